@@ -1,0 +1,801 @@
+//! The bake (paper 3.1 and 3.3): for every sampling direction and every texel centre `O` of the
+//! reference plane, the depth of the first hit `Q` of the ray from `O` along that direction,
+//! baked at an oversampled resolution, min-downscaled by eq. 2 and quantised toward the
+//! shallower value.
+//!
+//! ## How the first hits are found
+//!
+//! Not by marching from every texel: each ray is traced exactly (the cell solver of
+//! [`crate::exact`]) through a **min-depth mip pyramid** of the height field's cells. Level 0
+//! holds, per bilinear cell, its shallowest corner (a bilinear patch has its extremes at its
+//! corners); level `k` the minimum over `2^k × 2^k` cells. A ray skips a whole block when its
+//! depth on leaving the block is still shallower than the block's minimum, and descends
+//! otherwise, so a ray costs O(log N) block steps plus the cells next to its hit, and a direction
+//! costs O(N² log N) for N² origins. The result is the exact first hit (to `f64` rounding), the
+//! same as [`crate::exact::first_hit`].
+//!
+//! Directions are independent and every value is computed from its own ray, so the bake is
+//! parallel (rayon) and byte-identical whatever the thread count.
+
+use crate::directions::Directions;
+use crate::exact::CellPatch;
+use crate::height::{Addressing, HeightField};
+use glam::Vec2;
+use rayon::prelude::*;
+use thiserror::Error;
+
+/// Quantisation of the stored depths.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum BitDepth {
+    /// 8 bits per texel (`R8Unorm` on the GPU). The default.
+    #[default]
+    Eight,
+    /// 16 bits per texel (`R16Unorm`-style on the GPU).
+    Sixteen,
+}
+
+impl BitDepth {
+    /// Bits per texel.
+    #[must_use]
+    pub fn bits(self) -> u32 {
+        match self {
+            BitDepth::Eight => 8,
+            BitDepth::Sixteen => 16,
+        }
+    }
+
+    /// The largest code, `2^bits − 1`.
+    #[must_use]
+    pub fn max_code(self) -> u32 {
+        (1u32 << self.bits()) - 1
+    }
+
+    /// From a bit count (8 or 16).
+    #[must_use]
+    pub fn from_bits(bits: u32) -> Option<Self> {
+        match bits {
+            8 => Some(BitDepth::Eight),
+            16 => Some(BitDepth::Sixteen),
+            _ => None,
+        }
+    }
+
+    /// The code of depth `d`, rounded toward the shallower value: `floor(d · max_code)`, so the
+    /// dequantised depth is never deeper than `d` and at most one step shallower.
+    #[must_use]
+    pub fn quantise(self, d: f32) -> u32 {
+        let m = self.max_code() as f32;
+        ((d.clamp(0.0, 1.0) * m).floor() as u32).min(self.max_code())
+    }
+
+    /// The depth of a code.
+    #[must_use]
+    pub fn dequantise(self, code: u32) -> f32 {
+        code as f32 / self.max_code() as f32
+    }
+
+    /// One quantisation step, `1 / max_code`.
+    #[must_use]
+    pub fn step(self) -> f32 {
+        1.0 / self.max_code() as f32
+    }
+}
+
+/// Errors of the bake and of using a bake.
+#[derive(Debug, Error)]
+pub enum BakeError {
+    /// A parameter is out of range.
+    #[error("invalid bake parameter: {0}")]
+    Invalid(String),
+    /// The set was baked from another height map.
+    #[error("depth maps were baked for another height map (hash {baked:016x}, {baked_w}x{baked_h}; this one is {got:016x}, {got_w}x{got_h})")]
+    HeightMismatch {
+        /// Hash recorded in the bake.
+        baked: u64,
+        /// Width recorded in the bake.
+        baked_w: u32,
+        /// Height recorded in the bake.
+        baked_h: u32,
+        /// Hash of the field offered.
+        got: u64,
+        /// Its width.
+        got_w: u32,
+        /// Its height.
+        got_h: u32,
+    },
+    /// The set was baked for another depth scale.
+    #[error("depth maps were baked for depth scale {baked}, not {got}")]
+    DepthScaleMismatch {
+        /// Depth scale recorded in the bake.
+        baked: f32,
+        /// Depth scale asked for.
+        got: f32,
+    },
+    /// The set was baked with another addressing mode.
+    #[error("depth maps were baked with {baked} addressing, the height field uses {got}")]
+    AddressingMismatch {
+        /// Addressing recorded in the bake.
+        baked: &'static str,
+        /// Addressing of the field.
+        got: &'static str,
+    },
+}
+
+/// The stored texels of a [`DepthMapSet`]: one contiguous array, layer-major, then row, then
+/// column.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum DepthData {
+    /// 8-bit codes.
+    U8(Vec<u8>),
+    /// 16-bit codes.
+    U16(Vec<u16>),
+}
+
+impl DepthData {
+    /// Number of texels.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        match self {
+            DepthData::U8(v) => v.len(),
+            DepthData::U16(v) => v.len(),
+        }
+    }
+
+    /// Whether there are no texels.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The code at flat index `i`.
+    #[inline]
+    #[must_use]
+    pub fn code(&self, i: usize) -> u32 {
+        match self {
+            DepthData::U8(v) => u32::from(v[i]),
+            DepthData::U16(v) => u32::from(v[i]),
+        }
+    }
+
+    /// The payload as little-endian bytes (what the file format and the GPU upload store).
+    #[must_use]
+    pub fn to_le_bytes(&self) -> Vec<u8> {
+        match self {
+            DepthData::U8(v) => v.clone(),
+            DepthData::U16(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        }
+    }
+}
+
+/// A baked set of depth maps: for each direction of [`Directions`] (layer index as documented
+/// there), a `resolution × resolution` map of first-hit depths, quantised to [`BitDepth`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepthMapSet {
+    /// The sampling directions; layer `l` is direction `l`.
+    pub directions: Directions,
+    /// Side of each stored map, in texels.
+    pub resolution: u32,
+    /// Side of the oversampled maps the stored ones were min-downscaled from.
+    pub oversample: u32,
+    /// Relief depth in uv units the maps were baked for.
+    pub depth_scale: f32,
+    /// Quantisation.
+    pub bits: BitDepth,
+    /// Addressing of the height field (and of depth-map lookups).
+    pub addressing: Addressing,
+    /// [`HeightField::content_hash`] of the field baked.
+    pub height_hash: u64,
+    /// Width of the field baked.
+    pub height_width: u32,
+    /// Height of the field baked.
+    pub height_height: u32,
+    /// The codes, layer-major.
+    pub data: DepthData,
+}
+
+impl DepthMapSet {
+    /// Number of layers (= directions).
+    #[must_use]
+    pub fn layers(&self) -> u32 {
+        self.directions.count()
+    }
+
+    /// Bytes of the stored maps (what the GPU holds).
+    #[must_use]
+    pub fn byte_size(&self) -> usize {
+        self.data.len() * (self.bits.bits() as usize / 8)
+    }
+
+    /// The stored depth at texel `(x, y)` of `layer`, dequantised.
+    #[inline]
+    #[must_use]
+    pub fn texel(&self, layer: u32, x: u32, y: u32) -> f32 {
+        let r = self.resolution as usize;
+        let i = layer as usize * r * r + y as usize * r + x as usize;
+        self.bits.dequantise(self.data.code(i))
+    }
+
+    /// One depth-map fetch: the stored depth of `layer` at texture coordinates `uv`, nearest
+    /// texel (`floor(uv · R)`, addressed like the height field). Mirrors `fetch_depth_map` in the
+    /// WGSL.
+    #[inline]
+    #[must_use]
+    pub fn fetch(&self, layer: u32, uv: Vec2) -> f32 {
+        let r = self.resolution;
+        let x = self
+            .addressing
+            .resolve((uv.x * r as f32).floor() as i64, r);
+        let y = self
+            .addressing
+            .resolve((uv.y * r as f32).floor() as i64, r);
+        self.texel(layer, x as u32, y as u32)
+    }
+
+    /// Checks that this set was baked for `field` and `depth_scale`.
+    ///
+    /// # Errors
+    /// [`BakeError::HeightMismatch`], [`BakeError::DepthScaleMismatch`] or
+    /// [`BakeError::AddressingMismatch`].
+    pub fn check_compatible(&self, field: &HeightField, depth_scale: f32) -> Result<(), BakeError> {
+        let got = field.content_hash();
+        if got != self.height_hash
+            || field.width() != self.height_width
+            || field.height() != self.height_height
+        {
+            return Err(BakeError::HeightMismatch {
+                baked: self.height_hash,
+                baked_w: self.height_width,
+                baked_h: self.height_height,
+                got,
+                got_w: field.width(),
+                got_h: field.height(),
+            });
+        }
+        if depth_scale.to_bits() != self.depth_scale.to_bits() {
+            return Err(BakeError::DepthScaleMismatch {
+                baked: self.depth_scale,
+                got: depth_scale,
+            });
+        }
+        if field.addressing() != self.addressing {
+            return Err(BakeError::AddressingMismatch {
+                baked: self.addressing.name(),
+                got: field.addressing().name(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Progress of a bake: `(directions done, directions in all)`.
+pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
+
+/// The bake builder.
+///
+/// ```
+/// # use depthrelief_bake::{Bake, builtin::Builtin};
+/// let field = Builtin::Pyramids.build(64);
+/// let set = Bake::new(0.1).directions(8, 4).oversample(64).resolution(16).build(&field)?;
+/// assert_eq!(set.layers(), 32);
+/// # Ok::<(), depthrelief_bake::BakeError>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct Bake {
+    depth_scale: f32,
+    directions: Directions,
+    resolution: u32,
+    oversample: u32,
+    bits: BitDepth,
+}
+
+impl Bake {
+    /// A bake for a relief `depth_scale` deep (uv units), with the defaults: 32 × 16
+    /// directions, 512² oversampled, 32² stored, 8 bits.
+    #[must_use]
+    pub fn new(depth_scale: f32) -> Self {
+        Self {
+            depth_scale,
+            directions: Directions::default(),
+            resolution: 32,
+            oversample: 512,
+            bits: BitDepth::Eight,
+        }
+    }
+
+    /// `azimuth × polar` sampling directions.
+    #[must_use]
+    pub fn directions(mut self, azimuth: u32, polar: u32) -> Self {
+        self.directions = Directions {
+            azimuth,
+            polar,
+        };
+        self
+    }
+
+    /// Side of the stored maps.
+    #[must_use]
+    pub fn resolution(mut self, r: u32) -> Self {
+        self.resolution = r;
+        self
+    }
+
+    /// Side of the oversampled maps (a power-of-two multiple of the resolution).
+    #[must_use]
+    pub fn oversample(mut self, r: u32) -> Self {
+        self.oversample = r;
+        self
+    }
+
+    /// Quantisation.
+    #[must_use]
+    pub fn bits(mut self, bits: BitDepth) -> Self {
+        self.bits = bits;
+        self
+    }
+
+    /// The parameters checked.
+    ///
+    /// # Errors
+    /// [`BakeError::Invalid`] naming the parameter.
+    pub fn validate(&self) -> Result<(), BakeError> {
+        if !(self.depth_scale.is_finite() && self.depth_scale > 0.0) {
+            return Err(BakeError::Invalid(format!(
+                "depth scale {} must be finite and > 0",
+                self.depth_scale
+            )));
+        }
+        if Directions::try_new(self.directions.azimuth, self.directions.polar).is_none() {
+            return Err(BakeError::Invalid(format!(
+                "directions {}x{} (each at least 1, at most 65536 in all)",
+                self.directions.azimuth, self.directions.polar
+            )));
+        }
+        if self.resolution == 0 || self.resolution > 4096 {
+            return Err(BakeError::Invalid(format!(
+                "resolution {} (1 to 4096)",
+                self.resolution
+            )));
+        }
+        if self.oversample < self.resolution
+            || self.oversample % self.resolution != 0
+            || !(self.oversample / self.resolution).is_power_of_two()
+            || self.oversample > 8192
+        {
+            return Err(BakeError::Invalid(format!(
+                "oversample {} must be the resolution {} times a power of two, at most 8192",
+                self.oversample, self.resolution
+            )));
+        }
+        let texels = u64::from(self.directions.count()) * u64::from(self.resolution).pow(2);
+        if texels > 1 << 30 {
+            return Err(BakeError::Invalid(format!(
+                "{texels} stored texels is above the 2^30 budget"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Bakes `field`.
+    ///
+    /// # Errors
+    /// [`BakeError::Invalid`] for bad parameters.
+    pub fn build(&self, field: &HeightField) -> Result<DepthMapSet, BakeError> {
+        self.build_with_progress(field, &|_, _| {})
+    }
+
+    /// Bakes `field`, calling `progress(done, total)` after each direction (from worker threads,
+    /// in no particular order; `done` counts up to `total`).
+    ///
+    /// # Errors
+    /// [`BakeError::Invalid`] for bad parameters.
+    pub fn build_with_progress(
+        &self,
+        field: &HeightField,
+        progress: Progress<'_>,
+    ) -> Result<DepthMapSet, BakeError> {
+        self.validate()?;
+        let tracer = MipTracer::new(field);
+        let dirs = self.directions;
+        let n = dirs.count() as usize;
+        let r = self.resolution as usize;
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        // The zenith ring (j = 0) samples one direction: trace it once.
+        let zenith = self.oversampled_layer(&tracer, 0);
+        let zenith_small = min_downscale(&zenith, self.oversample, self.resolution);
+        let layers: Vec<Vec<f32>> = (0..n)
+            .into_par_iter()
+            .map(|layer| {
+                let maps = if (layer as u32) < dirs.azimuth {
+                    zenith_small.clone()
+                } else {
+                    let full = self.oversampled_layer(&tracer, layer as u32);
+                    min_downscale(&full, self.oversample, self.resolution)
+                };
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                progress(k, n);
+                maps
+            })
+            .collect();
+        let data = match self.bits {
+            BitDepth::Eight => DepthData::U8(
+                layers
+                    .iter()
+                    .flat_map(|l| l.iter().map(|&d| self.bits.quantise(d) as u8))
+                    .collect(),
+            ),
+            BitDepth::Sixteen => DepthData::U16(
+                layers
+                    .iter()
+                    .flat_map(|l| l.iter().map(|&d| self.bits.quantise(d) as u16))
+                    .collect(),
+            ),
+        };
+        debug_assert_eq!(data.len(), n * r * r);
+        Ok(DepthMapSet {
+            directions: dirs,
+            resolution: self.resolution,
+            oversample: self.oversample,
+            depth_scale: self.depth_scale,
+            bits: self.bits,
+            addressing: field.addressing(),
+            height_hash: field.content_hash(),
+            height_width: field.width(),
+            height_height: field.height(),
+            data,
+        })
+    }
+
+    /// The oversampled first-hit depths of one direction (before downscaling and
+    /// quantisation), `oversample²` values, row-major: exposed so tests can hold them against
+    /// the exact intersector.
+    ///
+    /// # Errors
+    /// [`BakeError::Invalid`] for bad parameters or a layer out of range.
+    pub fn oversampled(&self, field: &HeightField, layer: u32) -> Result<Vec<f32>, BakeError> {
+        self.validate()?;
+        if layer >= self.directions.count() {
+            return Err(BakeError::Invalid(format!(
+                "layer {layer} of {}",
+                self.directions.count()
+            )));
+        }
+        Ok(self.oversampled_layer(&MipTracer::new(field), layer))
+    }
+
+    /// The slope `(a, b)` in uv per unit depth of a layer's direction.
+    #[must_use]
+    pub fn layer_slope(&self, layer: u32) -> (f64, f64) {
+        let (t, p) = self.directions.angles(layer);
+        let s = f64::from(self.depth_scale) * t.tan();
+        (s * p.cos(), s * p.sin())
+    }
+
+    fn oversampled_layer(&self, tracer: &MipTracer<'_>, layer: u32) -> Vec<f32> {
+        let (a, b) = self.layer_slope(layer);
+        let n = self.oversample as usize;
+        let mut out = vec![0f32; n * n];
+        out.par_chunks_mut(n).enumerate().for_each(|(y, row)| {
+            let v = (y as f64 + 0.5) / n as f64;
+            for (x, o) in row.iter_mut().enumerate() {
+                let u = (x as f64 + 0.5) / n as f64;
+                *o = tracer.first_hit(u, v, a, b) as f32;
+            }
+        });
+        out
+    }
+}
+
+/// Min-downscales a `from × from` map to `to × to` by repeated eq. 2 (the minimum of each 2 × 2
+/// block, i.e. the shallowest).
+#[must_use]
+pub fn min_downscale(map: &[f32], from: u32, to: u32) -> Vec<f32> {
+    let mut cur = map.to_vec();
+    let mut n = from as usize;
+    while n > to as usize {
+        let h = n / 2;
+        let mut next = vec![0f32; h * h];
+        for y in 0..h {
+            for x in 0..h {
+                let t = |xx: usize, yy: usize| cur[yy * n + xx];
+                next[y * h + x] = t(2 * x, 2 * y)
+                    .min(t(2 * x, 2 * y + 1))
+                    .min(t(2 * x + 1, 2 * y).min(t(2 * x + 1, 2 * y + 1)));
+            }
+        }
+        cur = next;
+        n = h;
+    }
+    cur
+}
+
+/// One axis of the cell grid seen by the mip tracer. Cells are the bilinear patches between
+/// texel centres. With wrap, `n` cells per period, cell `c` spans `[c, c + 1]` (texel space,
+/// reduced into the period) with corner texels `c` and `c + 1 mod n`. With clamp, `n + 1` cells:
+/// cell 0 is the half-line left of texel 0, cell `c` spans `[c − 1, c]`, cell `n` the half-line
+/// right of texel `n − 1`.
+#[derive(Clone, Copy, Debug)]
+struct Axis {
+    n: i64,
+    wrap: bool,
+}
+
+/// Where a coordinate lies on an [`Axis`]: the cell and the offset of the period it is in.
+#[derive(Clone, Copy, Debug)]
+struct Located {
+    cell: i64,
+    base: f64,
+}
+
+impl Axis {
+    fn cells(&self) -> i64 {
+        if self.wrap {
+            self.n
+        } else {
+            self.n + 1
+        }
+    }
+
+    /// The cell containing `x` for a ray moving with sign `dir` (on a boundary, the cell it
+    /// moves into).
+    #[inline]
+    fn locate(&self, x: f64, dir: f64) -> Located {
+        let r = x.round();
+        let x = if (x - r).abs() < 1e-9 { r } else { x };
+        let mut f = x.floor();
+        if dir < 0.0 && f == x {
+            f -= 1.0;
+        }
+        if self.wrap {
+            let n = self.n as f64;
+            let period = (f / n).floor();
+            let base = period * n;
+            Located {
+                cell: (f - base) as i64,
+                base,
+            }
+        } else {
+            Located {
+                cell: (f as i64 + 1).clamp(0, self.n),
+                base: 0.0,
+            }
+        }
+    }
+
+    /// Texel-space extent `[lo, hi]` of cells `c0..c1` in the period at `base`.
+    #[inline]
+    fn extent(&self, c0: i64, c1: i64, base: f64) -> (f64, f64) {
+        if self.wrap {
+            (base + c0 as f64, base + c1 as f64)
+        } else {
+            let lo = if c0 == 0 {
+                f64::NEG_INFINITY
+            } else {
+                (c0 - 1) as f64
+            };
+            let hi = if c1 >= self.n + 1 {
+                f64::INFINITY
+            } else {
+                (c1 - 1) as f64
+            };
+            (lo, hi)
+        }
+    }
+
+    /// Corner texels of a cell and its local origin (texel-space coordinate of local 0), or
+    /// `None` for the origin of a clamp half-line cell (constant along this axis).
+    #[inline]
+    fn corners(&self, cell: i64, base: f64) -> (usize, usize, Option<f64>) {
+        if self.wrap {
+            (
+                cell as usize,
+                ((cell + 1) % self.n) as usize,
+                Some(base + cell as f64),
+            )
+        } else {
+            let a = (cell - 1).clamp(0, self.n - 1) as usize;
+            let b = cell.clamp(0, self.n - 1) as usize;
+            let origin = (cell >= 1 && cell <= self.n - 1).then(|| (cell - 1) as f64);
+            (a, b, origin)
+        }
+    }
+}
+
+/// Exact first hits through a min-depth mip pyramid of the cells.
+struct MipTracer<'a> {
+    field: &'a HeightField,
+    ax: Axis,
+    ay: Axis,
+    /// `levels[k]` = (blocks in x, blocks in y, minimum depth per block).
+    levels: Vec<(i64, i64, Vec<f32>)>,
+}
+
+impl<'a> MipTracer<'a> {
+    fn new(field: &'a HeightField) -> Self {
+        let wrap = field.addressing() == Addressing::Wrap;
+        let ax = Axis {
+            n: i64::from(field.width()),
+            wrap,
+        };
+        let ay = Axis {
+            n: i64::from(field.height()),
+            wrap,
+        };
+        let (cw, ch) = (ax.cells(), ay.cells());
+        let w = field.width() as usize;
+        let mut base = vec![0f32; (cw * ch) as usize];
+        for cy in 0..ch {
+            let (y0, y1, _) = ay.corners(cy, 0.0);
+            for cx in 0..cw {
+                let (x0, x1, _) = ax.corners(cx, 0.0);
+                let d = field.depths();
+                base[(cy * cw + cx) as usize] = d[y0 * w + x0]
+                    .min(d[y0 * w + x1])
+                    .min(d[y1 * w + x0])
+                    .min(d[y1 * w + x1]);
+            }
+        }
+        let mut levels = vec![(cw, ch, base)];
+        while {
+            let (bw, bh, _) = levels[levels.len() - 1];
+            bw > 1 || bh > 1
+        } {
+            let (bw, bh, prev) = &levels[levels.len() - 1];
+            let (nw, nh) = ((bw + 1) / 2, (bh + 1) / 2);
+            let mut next = vec![f32::INFINITY; (nw * nh) as usize];
+            for y in 0..*bh {
+                for x in 0..*bw {
+                    let i = ((y / 2) * nw + x / 2) as usize;
+                    next[i] = next[i].min(prev[(y * bw + x) as usize]);
+                }
+            }
+            levels.push((nw, nh, next));
+        }
+        Self {
+            field,
+            ax,
+            ay,
+            levels,
+        }
+    }
+
+    /// The exact first hit depth of the ray from `(u0, v0)` with slope `(a, b)`.
+    fn first_hit(&self, u0: f64, v0: f64, a: f64, b: f64) -> f64 {
+        let w = f64::from(self.field.width());
+        let h = f64::from(self.field.height());
+        let x0 = u0 * w - 0.5;
+        let y0 = v0 * h - 0.5;
+        let sx = a * w;
+        let sy = b * h;
+        let top = self.levels.len() - 1;
+        let fw = self.field.width() as usize;
+        let depths = self.field.depths();
+        let mut d = 0.0f64;
+        let mut level = 0usize;
+        loop {
+            let lx = self.ax.locate(x0 + sx * d, sx);
+            let ly = self.ay.locate(y0 + sy * d, sy);
+            let (bw, _, ref mins) = self.levels[level];
+            let (bx, by) = (lx.cell >> level, ly.cell >> level);
+            let (xlo, xhi) = self.ax.extent(
+                bx << level,
+                ((bx + 1) << level).min(self.ax.cells()),
+                lx.base,
+            );
+            let (ylo, yhi) = self.ay.extent(
+                by << level,
+                ((by + 1) << level).min(self.ay.cells()),
+                ly.base,
+            );
+            let exit_x = if sx > 0.0 {
+                (xhi - x0) / sx
+            } else if sx < 0.0 {
+                (xlo - x0) / sx
+            } else {
+                f64::INFINITY
+            };
+            let exit_y = if sy > 0.0 {
+                (yhi - y0) / sy
+            } else if sy < 0.0 {
+                (ylo - y0) / sy
+            } else {
+                f64::INFINITY
+            };
+            let mut d_exit = exit_x.min(exit_y).min(1.0);
+            if d_exit <= d {
+                // Rounding left us on the boundary: step a hair further.
+                d_exit = (d + 1e-12).min(1.0);
+            }
+            if level == 0 {
+                let (tx0, tx1, ox) = self.ax.corners(lx.cell, lx.base);
+                let (ty0, ty1, oy) = self.ay.corners(ly.cell, ly.base);
+                let (px, qx) = ox.map_or((0.0, 0.0), |o| (x0 - o, sx));
+                let (py, qy) = oy.map_or((0.0, 0.0), |o| (y0 - o, sy));
+                let patch = CellPatch {
+                    h00: f64::from(depths[ty0 * fw + tx0]),
+                    h10: f64::from(depths[ty0 * fw + tx1]),
+                    h01: f64::from(depths[ty1 * fw + tx0]),
+                    h11: f64::from(depths[ty1 * fw + tx1]),
+                    px,
+                    qx,
+                    py,
+                    qy,
+                };
+                if let Some(hit) = patch.solve(d, d_exit) {
+                    return hit;
+                }
+                if d_exit >= 1.0 {
+                    return 1.0;
+                }
+                d = d_exit;
+                level = 1.min(top);
+            } else if f64::from(mins[(by * bw + bx) as usize]) > d_exit {
+                // The ray leaves this block above everything in it.
+                if d_exit >= 1.0 {
+                    return 1.0;
+                }
+                d = d_exit;
+                level = (level + 1).min(top);
+            } else {
+                level -= 1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::exact::first_hit_from;
+
+    fn wavy(w: u32, h: u32) -> HeightField {
+        HeightField::from_fn(w, h, |u, v| {
+            let t = std::f64::consts::TAU;
+            (0.5 + 0.3 * (t * 3.0 * u).sin() * (t * 2.0 * v).cos() + 0.2 * (t * 5.0 * (u + v)).sin())
+                .clamp(0.0, 1.0)
+        })
+    }
+
+    #[test]
+    fn mip_tracer_matches_exact_dda() {
+        for (field, name) in [
+            (wavy(37, 23), "wrap"),
+            (wavy(37, 23).with_addressing(Addressing::Clamp), "clamp"),
+            (wavy(1, 1), "1x1"),
+            (wavy(64, 64), "64"),
+        ] {
+            let tracer = MipTracer::new(&field);
+            let mut worst = 0.0f64;
+            for k in 0..4000u32 {
+                let h = |s: u32| ((k.wrapping_mul(2654435761).wrapping_add(s * 40503)) % 10007) as f64 / 10007.0;
+                let u0 = h(1) * 1.5 - 0.25;
+                let v0 = h(2) * 1.5 - 0.25;
+                let ang = h(3) * std::f64::consts::TAU;
+                let len = h(4) * h(4) * 3.0;
+                let (a, b) = (len * ang.cos(), len * ang.sin());
+                let want = first_hit_from(&field, u0, v0, a, b).d;
+                let got = tracer.first_hit(u0, v0, a, b);
+                worst = worst.max((want - got).abs());
+                assert!((want - got).abs() < 1e-9, "{name} ray {k}: exact {want} mip {got}");
+            }
+            assert!(worst < 1e-9, "{name}");
+        }
+    }
+
+    #[test]
+    fn quantise_rounds_toward_shallow() {
+        for bits in [BitDepth::Eight, BitDepth::Sixteen] {
+            for i in 0..=1000 {
+                let d = i as f32 / 1000.0;
+                let q = bits.dequantise(bits.quantise(d));
+                assert!(q <= d && d - q <= bits.step() * 1.0001, "{d} -> {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn min_downscale_keeps_the_shallowest() {
+        let m: Vec<f32> = (0..16).map(|i| i as f32 / 16.0).collect();
+        assert_eq!(min_downscale(&m, 4, 2), vec![0.0, 2.0 / 16.0, 8.0 / 16.0, 10.0 / 16.0]);
+        assert_eq!(min_downscale(&m, 4, 1), vec![0.0]);
+    }
+}

@@ -1,0 +1,40 @@
+//! # depthrelief-bake
+//!
+//! The CPU half of depthrelief: height fields ([`height`]), the exact ground-truth intersector
+//! ([`exact`]), the CPU reference of every relief method with exact fetch counts ([`methods`]),
+//! the depth-map bake of T. Suzuki, "An Accelerated Relief Mapping Using Depth Maps"
+//! ([`bake`], [`directions`]), its file format ([`format`]), the per-pixel ray record
+//! ([`record`]) and the error metrics against ground truth ([`metrics`]).
+//!
+//! ## Conventions (see `docs/method.md`)
+//!
+//! - A height field stores **depth** `H(u, v)` in `[0, 1]`: 0 is the reference plane (the
+//!   polygon), 1 the bottom of the relief. `d < H` is free space, `d >= H` is solid.
+//! - Texel centres sit at `((i + 0.5) / W, (j + 0.5) / H)`; row 0 is the first row of the image
+//!   file; `v` grows downward. Sampling is bilinear, wrap by default, exactly as a GPU linear
+//!   sampler computes it.
+//! - A view ray is `p(d) = (u0 + a d, v0 + b d, d)` with slope `(a, b) = depth_scale * (x, y) / -z`
+//!   for the tangent-space view vector `(x, y, z)`, `z < 0`.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod atomic;
+pub mod bake;
+pub mod builtin;
+pub mod directions;
+pub mod exact;
+pub mod format;
+pub mod height;
+pub mod load;
+pub mod methods;
+pub mod metrics;
+pub mod ray;
+pub mod record;
+pub mod scene;
+pub mod shade;
+pub mod heatmap;
+
+pub use bake::{Bake, BakeError, BitDepth, DepthMapSet};
+pub use directions::Directions;
+pub use height::{Addressing, HeightError, HeightField};
+pub use ray::ViewRay;

@@ -1,0 +1,100 @@
+//! What the methods share: the result of a trace, fetch counting, and the linear and binary
+//! searches. WGSL twin: `shaders/common.wgsl` (same names).
+
+use crate::height::HeightField;
+use crate::ray::ViewRay;
+
+/// The result of tracing one view ray with one method.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Trace {
+    /// Depth of the hit found, in `[0, 1]`; the hit is `(ray.uv_at(hit_d), hit_d)`.
+    pub hit_d: f32,
+    /// Height-texture fetches spent.
+    pub height_fetches: u32,
+    /// Depth-map fetches spent.
+    pub depthmap_fetches: u32,
+}
+
+/// A height field read through a fetch counter. WGSL twin: `fetch_height` incrementing
+/// `height_fetches`.
+pub struct Fetcher<'a> {
+    /// The field.
+    pub field: &'a HeightField,
+    /// The ray.
+    pub ray: &'a ViewRay,
+    /// Height fetches so far.
+    pub height_fetches: u32,
+}
+
+impl<'a> Fetcher<'a> {
+    /// A counter at zero.
+    #[must_use]
+    pub fn new(field: &'a HeightField, ray: &'a ViewRay) -> Self {
+        Self {
+            field,
+            ray,
+            height_fetches: 0,
+        }
+    }
+
+    /// One fetch: the relief depth under the ray at depth `d`.
+    #[inline]
+    pub fn fetch_height(&mut self, d: f32) -> f32 {
+        self.height_fetches += 1;
+        let uv = self.ray.uv_at(d);
+        self.field.sample(uv.x, uv.y)
+    }
+
+    /// Whether the ray point at depth `d` is solid (`d >= H`). Depths `>= 1` are solid without
+    /// a fetch.
+    #[inline]
+    pub fn is_inside(&mut self, d: f32) -> bool {
+        d >= 1.0 || d >= self.fetch_height(d)
+    }
+}
+
+/// Linear search: from `d_start` (free space), step `step` deeper until the first solid sample.
+/// Returns `(outside, inside)`: the last free depth and the first solid one. WGSL twin:
+/// `linear_search`.
+#[inline]
+pub fn linear_search(f: &mut Fetcher<'_>, d_start: f32, step: f32) -> (f32, f32) {
+    let mut outside = d_start;
+    loop {
+        let d = (outside + step).min(1.0);
+        if f.is_inside(d) {
+            return (outside, d);
+        }
+        outside = d;
+    }
+}
+
+/// Backward search: from `d_start` (solid), step `step` toward the viewer until the first free
+/// sample (depth 0 counts as free without a fetch: the ray enters there). Returns
+/// `(outside, inside)`. WGSL twin: `backward_search`.
+#[inline]
+pub fn backward_search(f: &mut Fetcher<'_>, d_start: f32, step: f32) -> (f32, f32) {
+    let mut inside = d_start;
+    loop {
+        let d = (inside - step).max(0.0);
+        if d <= 0.0 || !f.is_inside(d) {
+            return (d, inside);
+        }
+        inside = d;
+    }
+}
+
+/// Binary search between a free depth `outside` and a solid depth `inside`, `steps` halvings.
+/// Returns the final solid bound. WGSL twin: `binary_search`.
+#[inline]
+pub fn binary_search(f: &mut Fetcher<'_>, outside: f32, inside: f32, steps: u32) -> f32 {
+    let (mut lo, mut hi) = (outside, inside);
+    for _ in 0..steps {
+        let mid = 0.5 * (lo + hi);
+        if f.is_inside(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}

@@ -1,0 +1,104 @@
+//! The paper's method (`docs/method.md` §3): pick the sampled direction for the view vector,
+//! fetch that direction's stored first-hit depth at the entry, project it onto the view ray
+//! (eq. 1), then search forward if the start is in free space or backward if it is already
+//! inside, and refine by binary search. WGSL twin: `shaders/depthmap.wgsl`, `trace_depthmap`.
+//!
+//! ## Choices where the paper is silent
+//!
+//! - **Direction**: [`crate::directions::Directions::select`] (polar ring at or above `V`,
+//!   nearest azimuth).
+//! - **Depth-map fetch**: nearest texel at the entry `(u0, v0)` ([`DepthMapSet::fetch`]): with
+//!   min-downscaled maps, the nearest texel's value is the shallowest hit over the block that
+//!   contains the entry, which keeps the start in front (bilinear filtering could mix in a
+//!   deeper neighbour).
+//! - **Eq. 1** is evaluated in tangent space with the relief at its real depth
+//!   (`depth_scale`), where the paper's angles live: with unit `s` (sampled direction) and `v`
+//!   (view), the stored depth `h` puts `P'` at distance `h · depth_scale / −s.z` along `s`; its
+//!   projection onto `v` has depth `d_P = h · (s·v) · v.z / s.z`, clamped to `[0, 1]`.
+//! - **Searches** use relief's step `1 / linear` in depth from `d_P`, forward or backward, and
+//!   the same `binary` halvings, so at equal parameters both methods have equal precision.
+
+use super::common::{backward_search, binary_search, linear_search, Fetcher, Trace};
+use super::MethodError;
+use crate::bake::DepthMapSet;
+use crate::directions::PolarChoice;
+use crate::height::HeightField;
+use crate::ray::ViewRay;
+use glam::Vec3;
+
+/// Parameters of the depth-map method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct DepthMapParams {
+    /// Linear search steps over the full depth (the step is `1 / linear`), at least 1.
+    pub linear: u32,
+    /// Binary search halvings.
+    pub binary: u32,
+    /// How the polar ring is chosen (the paper: [`PolarChoice::ZenithSide`]).
+    pub polar_choice: PolarChoice,
+}
+
+impl Default for DepthMapParams {
+    /// 32 linear, 6 binary, the paper's zenith-side choice.
+    fn default() -> Self {
+        Self {
+            linear: 32,
+            binary: 6,
+            polar_choice: PolarChoice::ZenithSide,
+        }
+    }
+}
+
+impl DepthMapParams {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`MethodError::Invalid`] for zero linear steps or too many steps.
+    pub fn validate(&self) -> Result<(), MethodError> {
+        if self.linear == 0 || self.linear > 4096 || self.binary > 32 {
+            return Err(MethodError::Invalid(format!(
+                "depthmap linear {} (1..=4096), binary {} (0..=32)",
+                self.linear, self.binary
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Eq. 1: the depth of `P`, the projection onto the view ray of the stored hit `P'` at depth `h`
+/// along the sampled direction `s` (both unit, pointing into the relief).
+#[inline]
+#[must_use]
+pub fn depthmap_start(h: f32, s: Vec3, v: Vec3) -> f32 {
+    (h * s.dot(v) * v.z / s.z).clamp(0.0, 1.0)
+}
+
+/// The depth-map method for one ray.
+#[must_use]
+pub fn trace_depthmap(
+    field: &HeightField,
+    maps: &DepthMapSet,
+    ray: &ViewRay,
+    depth_scale: f32,
+    params: DepthMapParams,
+) -> Trace {
+    let v = ray.tangent_dir(depth_scale);
+    let layer = maps.directions.select_with(v, params.polar_choice);
+    let s = maps.directions.tangent_dir(layer);
+    let h = maps.fetch(layer, ray.entry);
+    let d_start = depthmap_start(h, s, v);
+    let mut f = Fetcher::new(field, ray);
+    let step = 1.0 / params.linear as f32;
+    let (outside, inside) = if d_start <= 0.0 {
+        linear_search(&mut f, 0.0, step)
+    } else if f.is_inside(d_start) {
+        backward_search(&mut f, d_start, step)
+    } else {
+        linear_search(&mut f, d_start, step)
+    };
+    let hit_d = binary_search(&mut f, outside, inside, params.binary);
+    Trace {
+        hit_d,
+        height_fetches: f.height_fetches,
+        depthmap_fetches: 1,
+    }
+}

@@ -1,0 +1,150 @@
+//! The CPU reference of every relief method, each counting its height fetches and depth-map
+//! fetches exactly.
+//!
+//! Each file here has a WGSL twin in `shaders/` with the same function names, so a reader can
+//! hold them side by side: [`relief`] (`relief.wgsl`), [`pom`] (`pom.wgsl`), [`depthmap`]
+//! (`depthmap.wgsl`); [`common`] holds the searches they share (`common.wgsl`).
+//!
+//! Arithmetic is `f32`, as on the GPU. One height fetch is one bilinear sample of the height
+//! field ([`HeightField::sample`]); one depth-map fetch is one nearest-texel read of a depth map
+//! ([`DepthMapSet::fetch`]). A search sample at depth `d >= 1` is solid by definition (`H <= 1`)
+//! and costs no fetch.
+
+pub mod common;
+pub mod depthmap;
+pub mod pom;
+pub mod relief;
+
+use crate::bake::{BakeError, DepthMapSet};
+use crate::exact;
+use crate::height::HeightField;
+use crate::ray::ViewRay;
+use thiserror::Error;
+
+pub use common::Trace;
+pub use depthmap::DepthMapParams;
+pub use pom::PomParams;
+pub use relief::ReliefParams;
+
+/// A method and its parameters: the pipeline key of the renderer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Relief mapping: linear then binary search (Policarpo et al. 2005).
+    Relief(ReliefParams),
+    /// Parallax occlusion mapping as Bevy does it.
+    Pom(PomParams),
+    /// The paper's method: depth-map start, then linear and binary search.
+    DepthMap(DepthMapParams),
+    /// The exact ground-truth intersector ([`exact::first_hit`]); its height-fetch count is the
+    /// number of cells (bilinear patches) it solved.
+    Exact,
+}
+
+impl Method {
+    /// Stable name: `relief`, `pom`, `depthmap` or `exact`.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Relief(_) => "relief",
+            Method::Pom(_) => "pom",
+            Method::DepthMap(_) => "depthmap",
+            Method::Exact => "exact",
+        }
+    }
+
+    /// Whether the method needs a [`DepthMapSet`].
+    #[must_use]
+    pub fn needs_depth_maps(&self) -> bool {
+        matches!(self, Method::DepthMap(_))
+    }
+}
+
+/// Errors setting up a [`Tracer`].
+#[derive(Debug, Error)]
+pub enum MethodError {
+    /// The method needs depth maps and none were given.
+    #[error("method {0} needs a depth-map set")]
+    MissingDepthMaps(&'static str),
+    /// The depth maps do not belong to this field and depth scale.
+    #[error(transparent)]
+    Incompatible(#[from] BakeError),
+    /// A parameter is out of range.
+    #[error("invalid method parameter: {0}")]
+    Invalid(String),
+}
+
+/// A method bound to its height field, depth scale and (where needed) depth maps, checked once;
+/// then [`Tracer::trace`] traces rays.
+#[derive(Clone, Copy, Debug)]
+pub struct Tracer<'a> {
+    field: &'a HeightField,
+    maps: Option<&'a DepthMapSet>,
+    depth_scale: f32,
+    method: Method,
+}
+
+impl<'a> Tracer<'a> {
+    /// Binds `method` to `field` at `depth_scale`, with `maps` for [`Method::DepthMap`].
+    ///
+    /// # Errors
+    /// Missing or incompatible depth maps, or parameters out of range (zero linear steps or
+    /// layers, a non-positive depth scale).
+    pub fn new(
+        field: &'a HeightField,
+        depth_scale: f32,
+        method: Method,
+        maps: Option<&'a DepthMapSet>,
+    ) -> Result<Self, MethodError> {
+        if !(depth_scale.is_finite() && depth_scale > 0.0) {
+            return Err(MethodError::Invalid(format!(
+                "depth scale {depth_scale} must be finite and > 0"
+            )));
+        }
+        match method {
+            Method::Relief(p) => p.validate()?,
+            Method::Pom(p) => p.validate()?,
+            Method::DepthMap(p) => {
+                p.validate()?;
+                let m = maps.ok_or(MethodError::MissingDepthMaps("depthmap"))?;
+                m.check_compatible(field, depth_scale)?;
+            }
+            Method::Exact => {}
+        }
+        Ok(Self {
+            field,
+            maps,
+            depth_scale,
+            method,
+        })
+    }
+
+    /// The method.
+    #[must_use]
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// Traces one view ray.
+    #[must_use]
+    pub fn trace(&self, ray: &ViewRay) -> Trace {
+        match self.method {
+            Method::Relief(p) => relief::trace_relief(self.field, ray, p),
+            Method::Pom(p) => pom::trace_pom(self.field, ray, self.depth_scale, p),
+            Method::DepthMap(p) => depthmap::trace_depthmap(
+                self.field,
+                self.maps.expect("checked in Tracer::new"),
+                ray,
+                self.depth_scale,
+                p,
+            ),
+            Method::Exact => {
+                let hit = exact::first_hit(self.field, ray);
+                Trace {
+                    hit_d: hit.d as f32,
+                    height_fetches: hit.cells,
+                    depthmap_fetches: 0,
+                }
+            }
+        }
+    }
+}

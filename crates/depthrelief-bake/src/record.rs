@@ -1,0 +1,263 @@
+//! The per-pixel ray record (`docs/method.md` §6) and its OpenEXR file.
+//!
+//! One row per image row, 32-bit float channels named exactly `entry_u`, `entry_v`, `slope_u`,
+//! `slope_v`, `hit_d`, `height_fetches`, `depthmap_fetches`, and, when shadows or ambient
+//! occlusion are on, `light_slope_u`, `light_slope_v`, `lit`, `ao`. `hit_d` is NaN where the
+//! pixel shows no relief surface.
+
+use crate::ray::ViewRay;
+use glam::Vec2;
+use std::path::Path;
+use thiserror::Error;
+
+/// Errors reading or writing a ray record.
+#[derive(Debug, Error)]
+pub enum RecordError {
+    /// I/O.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The EXR library refused the file.
+    #[error("{path}: {reason}")]
+    Exr {
+        /// The file.
+        path: String,
+        /// What it said.
+        reason: String,
+    },
+    /// A required channel is missing or has the wrong size.
+    #[error("{path}: {reason}")]
+    Format {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// The names of the required channels, in file order.
+pub const CHANNELS: [&str; 7] = [
+    "entry_u",
+    "entry_v",
+    "slope_u",
+    "slope_v",
+    "hit_d",
+    "height_fetches",
+    "depthmap_fetches",
+];
+
+/// The names of the optional shadow / AO channels.
+pub const OPTIONAL_CHANNELS: [&str; 4] = ["light_slope_u", "light_slope_v", "lit", "ao"];
+
+/// The ray record of a render: per pixel, row-major, row 0 at the top of the image.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RayRecord {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `entry_u`.
+    pub entry_u: Vec<f32>,
+    /// `entry_v`.
+    pub entry_v: Vec<f32>,
+    /// `slope_u`.
+    pub slope_u: Vec<f32>,
+    /// `slope_v`.
+    pub slope_v: Vec<f32>,
+    /// `hit_d` (NaN: no relief surface).
+    pub hit_d: Vec<f32>,
+    /// `height_fetches`.
+    pub height_fetches: Vec<u32>,
+    /// `depthmap_fetches`.
+    pub depthmap_fetches: Vec<u32>,
+    /// Optional channels present, each `width * height` values: `(name, values)`.
+    pub optional: Vec<(String, Vec<f32>)>,
+}
+
+impl RayRecord {
+    /// An empty record of `width x height` pixels, every `hit_d` NaN.
+    #[must_use]
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize;
+        Self {
+            width,
+            height,
+            entry_u: vec![0.0; n],
+            entry_v: vec![0.0; n],
+            slope_u: vec![0.0; n],
+            slope_v: vec![0.0; n],
+            hit_d: vec![f32::NAN; n],
+            height_fetches: vec![0; n],
+            depthmap_fetches: vec![0; n],
+            optional: Vec::new(),
+        }
+    }
+
+    /// Number of pixels.
+    #[must_use]
+    pub fn pixels(&self) -> usize {
+        self.hit_d.len()
+    }
+
+    /// Whether pixel `i` shows relief (its `hit_d` is a number).
+    #[must_use]
+    pub fn is_relief(&self, i: usize) -> bool {
+        !self.hit_d[i].is_nan()
+    }
+
+    /// The view ray of pixel `i`.
+    #[must_use]
+    pub fn ray(&self, i: usize) -> ViewRay {
+        ViewRay::new(
+            Vec2::new(self.entry_u[i], self.entry_v[i]),
+            Vec2::new(self.slope_u[i], self.slope_v[i]),
+        )
+    }
+
+    /// Sets pixel `i`.
+    pub fn set(&mut self, i: usize, ray: &ViewRay, hit_d: f32, height: u32, depthmap: u32) {
+        self.entry_u[i] = ray.entry.x;
+        self.entry_v[i] = ray.entry.y;
+        self.slope_u[i] = ray.slope.x;
+        self.slope_v[i] = ray.slope.y;
+        self.hit_d[i] = hit_d;
+        self.height_fetches[i] = height;
+        self.depthmap_fetches[i] = depthmap;
+    }
+
+    /// Writes the record as an OpenEXR file (32-bit float channels, uncompressed scan lines
+    /// are not required: ZIP compression, lossless), atomically.
+    ///
+    /// # Errors
+    /// [`RecordError`] naming the file.
+    pub fn write_exr(&self, path: &Path) -> Result<(), RecordError> {
+        use exr::prelude::*;
+        let name = path.display().to_string();
+        let size = (self.width as usize, self.height as usize);
+        let mut list: Vec<AnyChannel<FlatSamples>> = Vec::new();
+        let to_f = |v: &[u32]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+        let required: [(&str, Vec<f32>); 7] = [
+            ("entry_u", self.entry_u.clone()),
+            ("entry_v", self.entry_v.clone()),
+            ("slope_u", self.slope_u.clone()),
+            ("slope_v", self.slope_v.clone()),
+            ("hit_d", self.hit_d.clone()),
+            ("height_fetches", to_f(&self.height_fetches)),
+            ("depthmap_fetches", to_f(&self.depthmap_fetches)),
+        ];
+        for (n, v) in required {
+            list.push(AnyChannel::new(n, FlatSamples::F32(v)));
+        }
+        for (n, v) in &self.optional {
+            list.push(AnyChannel::new(n.as_str(), FlatSamples::F32(v.clone())));
+        }
+        let channels = AnyChannels::sort(list.into());
+        let layer = Layer::new(
+            size,
+            LayerAttributes::named("ray_record"),
+            Encoding::SMALL_LOSSLESS,
+            channels,
+        );
+        let image = Image::from_layer(layer);
+        let mut buf = std::io::Cursor::new(Vec::new());
+        image
+            .write()
+            .to_buffered(&mut buf)
+            .map_err(|e| RecordError::Exr {
+                path: name.clone(),
+                reason: e.to_string(),
+            })?;
+        crate::atomic::write_bytes_atomic(path, buf.get_ref()).map_err(|source| RecordError::Io {
+            path: name,
+            source,
+        })
+    }
+
+    /// Reads a record written by [`RayRecord::write_exr`] (or by any tool with the same
+    /// channel names).
+    ///
+    /// # Errors
+    /// [`RecordError`] naming the file and the missing channel.
+    pub fn read_exr(path: &Path) -> Result<Self, RecordError> {
+        use exr::prelude::*;
+        let name = path.display().to_string();
+        let image = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_file(path)
+            .map_err(|e| RecordError::Exr {
+                path: name.clone(),
+                reason: e.to_string(),
+            })?;
+        let layer = &image.layer_data;
+        let (w, h) = (layer.size.width(), layer.size.height());
+        let get = |want: &str| -> Option<Vec<f32>> {
+            layer
+                .channel_data
+                .list
+                .iter()
+                .find(|c| c.name.to_string() == want)
+                .map(|c| c.sample_data.values_as_f32().collect())
+        };
+        let need = |want: &str| {
+            get(want).ok_or_else(|| RecordError::Format {
+                path: name.clone(),
+                reason: format!("missing channel {want}"),
+            })
+        };
+        let to_u = |v: Vec<f32>| v.into_iter().map(|x| x as u32).collect::<Vec<u32>>();
+        let mut rec = RayRecord {
+            width: w as u32,
+            height: h as u32,
+            entry_u: need("entry_u")?,
+            entry_v: need("entry_v")?,
+            slope_u: need("slope_u")?,
+            slope_v: need("slope_v")?,
+            hit_d: need("hit_d")?,
+            height_fetches: to_u(need("height_fetches")?),
+            depthmap_fetches: to_u(need("depthmap_fetches")?),
+            optional: Vec::new(),
+        };
+        for n in OPTIONAL_CHANNELS {
+            if let Some(v) = get(n) {
+                rec.optional.push((n.to_owned(), v));
+            }
+        }
+        Ok(rec)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exr_round_trip_keeps_every_channel() {
+        let mut r = RayRecord::new(3, 2);
+        r.set(
+            4,
+            &ViewRay::new(Vec2::new(1.5, -2.25), Vec2::new(0.125, 3.0)),
+            0.75,
+            17,
+            1,
+        );
+        r.optional.push(("lit".into(), vec![1.0, 0.0, 1.0, 1.0, 0.0, 1.0]));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("aov.exr");
+        r.write_exr(&p).unwrap();
+        let back = RayRecord::read_exr(&p).unwrap();
+        assert_eq!(back.width, 3);
+        assert_eq!(back.entry_u, r.entry_u);
+        assert_eq!(back.slope_v, r.slope_v);
+        assert_eq!(back.height_fetches, r.height_fetches);
+        assert!(back.hit_d[0].is_nan() && back.hit_d[4] == 0.75);
+        assert_eq!(back.optional, r.optional);
+    }
+}

@@ -1,0 +1,2 @@
+//! depthrelief: re-exports.
+pub use depthrelief_bake as bake;
