@@ -408,8 +408,7 @@ impl Bake {
                 let maps = if (layer as u32) < dirs.azimuth {
                     zenith_small.clone()
                 } else {
-                    let full = self.oversampled_layer(&tracer, layer as u32);
-                    min_downscale(&full, self.oversample, self.resolution)
+                    self.downscaled_layer(&tracer, layer as u32)
                 };
                 let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 progress(k, n);
@@ -470,6 +469,44 @@ impl Bake {
         (s * p.cos(), s * p.sin())
     }
 
+    /// One direction's stored map: for each stored texel, the minimum over its block of
+    /// `(oversample / resolution)²` oversampled first hits — the same values as
+    /// [`min_downscale`] of [`Bake::oversampled`], found faster: the block's origins are traced
+    /// shallowest-surface first, and each later ray only down to the block's minimum so far
+    /// (a ray that gets there without a hit cannot lower the minimum).
+    fn downscaled_layer(&self, tracer: &MipTracer<'_>, layer: u32) -> Vec<f32> {
+        let (a, b) = self.layer_slope(layer);
+        let n = self.oversample as usize;
+        let r = self.resolution as usize;
+        let s = n / r;
+        let mut out = vec![0f32; r * r];
+        out.par_chunks_mut(r).enumerate().for_each(|(by, row)| {
+            let mut origins: Vec<(f32, f64, f64)> = Vec::with_capacity(s * s);
+            for (bx, o) in row.iter_mut().enumerate() {
+                origins.clear();
+                for y in by * s..(by + 1) * s {
+                    let v = (y as f64 + 0.5) / n as f64;
+                    for x in bx * s..(bx + 1) * s {
+                        let u = (x as f64 + 0.5) / n as f64;
+                        origins.push((tracer.field.sample_f64(u, v) as f32, u, v));
+                    }
+                }
+                // Stable order: shallowest surface first, ties in raster order.
+                origins.sort_by(|p, q| p.0.total_cmp(&q.0));
+                let mut m = 1.0f64;
+                for &(_, u, v) in &origins {
+                    m = m.min(tracer.first_hit_capped(u, v, a, b, m));
+                    if m <= 0.0 {
+                        break;
+                    }
+                }
+                // Exact values are f32-rounded like `oversampled`, so min of rounded = rounded min.
+                *o = m as f32;
+            }
+        });
+        out
+    }
+
     fn oversampled_layer(&self, tracer: &MipTracer<'_>, layer: u32) -> Vec<f32> {
         let (a, b) = self.layer_slope(layer);
         let n = self.oversample as usize;
@@ -516,6 +553,7 @@ pub fn min_downscale(map: &[f32], from: u32, to: u32) -> Vec<f32> {
 #[derive(Clone, Copy, Debug)]
 struct Axis {
     n: i64,
+    inv_n: f64,
     wrap: bool,
 }
 
@@ -539,23 +577,35 @@ impl Axis {
     /// moves into).
     #[inline]
     fn locate(&self, x: f64, dir: f64) -> Located {
-        let r = x.round();
-        let x = if (x - r).abs() < 1e-9 { r } else { x };
-        let mut f = x.floor();
-        if dir < 0.0 && f == x {
-            f -= 1.0;
+        // floor without a libm call (this is the bake's hottest line); snap to a boundary within
+        // 1e-9 texel so a ray that just reached a boundary is not placed back behind it.
+        let mut f = fast_floor(x);
+        let frac = x - f as f64;
+        if frac > 1.0 - 1e-9 {
+            f += 1;
+        }
+        let on_boundary = frac < 1e-9 || frac > 1.0 - 1e-9;
+        if dir < 0.0 && on_boundary {
+            f -= 1;
         }
         if self.wrap {
-            let n = self.n as f64;
-            let period = (f / n).floor();
-            let base = period * n;
+            // Euclidean division without an integer divide (slow on x86).
+            let mut base = fast_floor(f as f64 * self.inv_n) * self.n;
+            let mut cell = f - base;
+            if cell < 0 {
+                cell += self.n;
+                base -= self.n;
+            } else if cell >= self.n {
+                cell -= self.n;
+                base += self.n;
+            }
             Located {
-                cell: (f - base) as i64,
-                base,
+                cell,
+                base: base as f64,
             }
         } else {
             Located {
-                cell: (f as i64 + 1).clamp(0, self.n),
+                cell: (f + 1).clamp(0, self.n),
                 base: 0.0,
             }
         }
@@ -600,6 +650,20 @@ impl Axis {
     }
 }
 
+pub static RAYS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+pub static ITERS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+pub static L0: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+/// `floor(x)` as an integer, for finite `x` well inside the `i64` range.
+#[inline]
+fn fast_floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// Exact first hits through a min-depth mip pyramid of the cells.
 struct MipTracer<'a> {
     field: &'a HeightField,
@@ -614,10 +678,12 @@ impl<'a> MipTracer<'a> {
         let wrap = field.addressing() == Addressing::Wrap;
         let ax = Axis {
             n: i64::from(field.width()),
+            inv_n: 1.0 / f64::from(field.width()),
             wrap,
         };
         let ay = Axis {
             n: i64::from(field.height()),
+            inv_n: 1.0 / f64::from(field.height()),
             wrap,
         };
         let (cw, ch) = (ax.cells(), ay.cells());
@@ -660,18 +726,27 @@ impl<'a> MipTracer<'a> {
 
     /// The exact first hit depth of the ray from `(u0, v0)` with slope `(a, b)`.
     fn first_hit(&self, u0: f64, v0: f64, a: f64, b: f64) -> f64 {
+        self.first_hit_capped(u0, v0, a, b, 1.0)
+    }
+
+    /// `min(first hit, cap)`: the ray is traced no deeper than `cap` (`0 < cap <= 1`).
+    fn first_hit_capped(&self, u0: f64, v0: f64, a: f64, b: f64, cap: f64) -> f64 {
         let w = f64::from(self.field.width());
         let h = f64::from(self.field.height());
         let x0 = u0 * w - 0.5;
         let y0 = v0 * h - 0.5;
         let sx = a * w;
         let sy = b * h;
+        let (inv_sx, inv_sy) = (1.0 / sx, 1.0 / sy);
         let top = self.levels.len() - 1;
         let fw = self.field.width() as usize;
         let depths = self.field.depths();
         let mut d = 0.0f64;
         let mut level = 0usize;
+        RAYS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         loop {
+            ITERS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if level == 0 { L0.fetch_add(1, std::sync::atomic::Ordering::Relaxed); }
             let lx = self.ax.locate(x0 + sx * d, sx);
             let ly = self.ay.locate(y0 + sy * d, sy);
             let (bw, _, ref mins) = self.levels[level];
@@ -687,25 +762,32 @@ impl<'a> MipTracer<'a> {
                 ly.base,
             );
             let exit_x = if sx > 0.0 {
-                (xhi - x0) / sx
+                (xhi - x0) * inv_sx
             } else if sx < 0.0 {
-                (xlo - x0) / sx
+                (xlo - x0) * inv_sx
             } else {
                 f64::INFINITY
             };
             let exit_y = if sy > 0.0 {
-                (yhi - y0) / sy
+                (yhi - y0) * inv_sy
             } else if sy < 0.0 {
-                (ylo - y0) / sy
+                (ylo - y0) * inv_sy
             } else {
                 f64::INFINITY
             };
-            let mut d_exit = exit_x.min(exit_y).min(1.0);
+            let mut d_exit = exit_x.min(exit_y).min(cap);
             if d_exit <= d {
                 // Rounding left us on the boundary: step a hair further.
-                d_exit = (d + 1e-12).min(1.0);
+                d_exit = (d + 1e-12).min(cap);
             }
-            if level == 0 {
+            if level == 0 && f64::from(self.levels[0].2[(ly.cell * bw + lx.cell) as usize]) > d_exit {
+                // The whole cell is deeper than the ray here: no need to solve it.
+                if d_exit >= cap {
+                    return cap;
+                }
+                d = d_exit;
+                level = 1.min(top);
+            } else if level == 0 {
                 let (tx0, tx1, ox) = self.ax.corners(lx.cell, lx.base);
                 let (ty0, ty1, oy) = self.ay.corners(ly.cell, ly.base);
                 let (px, qx) = ox.map_or((0.0, 0.0), |o| (x0 - o, sx));
@@ -723,15 +805,15 @@ impl<'a> MipTracer<'a> {
                 if let Some(hit) = patch.solve(d, d_exit) {
                     return hit;
                 }
-                if d_exit >= 1.0 {
-                    return 1.0;
+                if d_exit >= cap {
+                    return cap;
                 }
                 d = d_exit;
                 level = 1.min(top);
             } else if f64::from(mins[(by * bw + bx) as usize]) > d_exit {
                 // The ray leaves this block above everything in it.
-                if d_exit >= 1.0 {
-                    return 1.0;
+                if d_exit >= cap {
+                    return cap;
                 }
                 d = d_exit;
                 level = (level + 1).min(top);
@@ -778,6 +860,20 @@ mod tests {
                 assert!((want - got).abs() < 1e-9, "{name} ray {k}: exact {want} mip {got}");
             }
             assert!(worst < 1e-9, "{name}");
+        }
+    }
+
+    #[test]
+    fn block_minimum_equals_downscaled_oversample() {
+        for field in [wavy(48, 40), wavy(33, 64).with_addressing(Addressing::Clamp)] {
+            let bake = Bake::new(0.15).directions(8, 4).oversample(64).resolution(8);
+            let tracer = MipTracer::new(&field);
+            for layer in [5, 13, 22, 31] {
+                let full = bake.oversampled_layer(&tracer, layer);
+                let want = min_downscale(&full, 64, 8);
+                let got = bake.downscaled_layer(&tracer, layer);
+                assert_eq!(want, got, "layer {layer}");
+            }
         }
     }
 
