@@ -141,7 +141,7 @@ struct Args {
     size: Size,
 
     /// Relief depth in uv units (> 0).
-    #[arg(long, value_name = "S", default_value = "0.1", value_parser = parse_depth_scale)]
+    #[arg(long, value_name = "S", default_value = "0.1", value_parser = parse_depth_scale, allow_negative_numbers = true)]
     depth_scale: f32,
 
     /// Linear search steps over the full depth (relief, depthmap).
@@ -344,11 +344,20 @@ fn main() -> Result<()> {
             .exit();
     }
     let oversample = args.oversample.unwrap_or_else(|| default_oversample(args.maps));
+    let bake = Bake::new(args.depth_scale)
+        .directions(args.dirs.azimuth, args.dirs.polar)
+        .resolution(args.maps)
+        .oversample(oversample)
+        .bits(args.bits);
+    if args.method == MethodArg::Depthmap {
+        bake.validate()
+            .context("depth maps (--dirs, --maps, --oversample)")?;
+    }
     if !args.cpu {
         eprintln!("note: the GPU renderer is not built yet; rendering on the CPU reference");
     }
 
-    let out = render(&args, kind, (az, theta), oversample)?;
+    let out = render(&args, kind, (az, theta), &bake)?;
     write_outputs(&args.out, &out)?;
 
     let s = &out.stats;
@@ -405,7 +414,8 @@ fn method_of(args: &Args) -> Method {
     }
 }
 
-fn render(args: &Args, kind: SceneKind, view: (f32, f32), oversample: u32) -> Result<Outputs> {
+fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result<Outputs> {
+    let oversample = args.oversample.unwrap_or_else(|| default_oversample(args.maps));
     let field = load_height(args)?;
     let method = method_of(args);
     let params = SceneParams::new(kind, args.size.width, args.size.height)
@@ -424,13 +434,9 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), oversample: u32) -> Re
             args.bits.bits()
         );
         let t = Instant::now();
-        let set = Bake::new(args.depth_scale)
-            .directions(args.dirs.azimuth, args.dirs.polar)
-            .resolution(args.maps)
-            .oversample(oversample)
-            .bits(args.bits)
+        let set = bake
             .build(&field)
-            .context("bake (--dirs, --maps, --oversample)")?;
+            .context("depth maps (--dirs, --maps, --oversample)")?;
         bake_ms = t.elapsed().as_secs_f64() * 1e3;
         Some(set)
     } else {
