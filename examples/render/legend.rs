@@ -89,7 +89,11 @@ fn put(img: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>) {
 /// as `?`.
 fn draw_text(img: &mut RgbImage, x: i64, y: i64, text: &str, c: Rgb<u8>) {
     for (k, ch) in text.chars().enumerate() {
-        let code = if ch.is_ascii() { ch as usize } else { '?' as usize };
+        let code = if ch.is_ascii() {
+            ch as usize
+        } else {
+            '?' as usize
+        };
         let glyph = font8x8::legacy::BASIC_LEGACY[code];
         let gx = x + k as i64 * GLYPH;
         for (row, bits) in glyph.iter().enumerate() {

@@ -103,10 +103,15 @@ struct View {
     theta: f32,
 }
 
-/// Headless relief-mapping render (CPU reference): writes color.png, steps.png, aov.exr,
-/// height.png and stats.json into --out.
+/// Headless relief-mapping render of a plane or a sphere on the CPU reference.
+///
+/// Writes into --out: color.png (shaded, 8-bit sRGB), steps.png (heatmap of height fetches per
+/// pixel, with its legend), aov.exr (the per-pixel ray record of docs/method.md §6),
+/// height.png (the traced field, 16-bit grey, depth convention) and stats.json (parameters,
+/// fetch counts, error against the exact intersector, timings). Nothing is written unless the
+/// whole render succeeds; each file is written atomically.
 #[derive(Debug, Parser)]
-#[command(name = "render", version, about, long_about = None)]
+#[command(name = "render", version)]
 struct Args {
     /// Render on the CPU reference. Required for now: the GPU renderer comes later; without
     /// this flag the render still runs on the CPU, with a note.
@@ -183,12 +188,7 @@ fn parse_height(s: &str) -> Result<HeightSource, String> {
         let names: Vec<&str> = Builtin::ALL.iter().map(|b| b.name()).collect();
         return Builtin::from_name(name)
             .map(HeightSource::Builtin)
-            .ok_or_else(|| {
-                format!(
-                    "unknown built-in '{name}' (known: {})",
-                    names.join(", ")
-                )
-            });
+            .ok_or_else(|| format!("unknown built-in '{name}' (known: {})", names.join(", ")));
     }
     if s.is_empty() {
         return Err("empty path".into());
@@ -245,9 +245,7 @@ fn parse_dirs(s: &str) -> Result<Dirs, String> {
 fn parse_view(s: &str) -> Result<View, String> {
     let (a, t) = parse_pair(s, ',', "AZ,THETA in degrees, e.g. 0,45")?;
     let angle = |x: &str| -> Result<f32, String> {
-        let v: f32 = x
-            .parse()
-            .map_err(|_| format!("'{x}' is not a number"))?;
+        let v: f32 = x.parse().map_err(|_| format!("'{x}' is not a number"))?;
         if !v.is_finite() {
             return Err(format!("'{x}' is not finite"));
         }
@@ -343,7 +341,9 @@ fn main() -> Result<()> {
             )
             .exit();
     }
-    let oversample = args.oversample.unwrap_or_else(|| default_oversample(args.maps));
+    let oversample = args
+        .oversample
+        .unwrap_or_else(|| default_oversample(args.maps));
     let bake = Bake::new(args.depth_scale)
         .directions(args.dirs.azimuth, args.dirs.polar)
         .resolution(args.maps)
@@ -415,7 +415,9 @@ fn method_of(args: &Args) -> Method {
 }
 
 fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result<Outputs> {
-    let oversample = args.oversample.unwrap_or_else(|| default_oversample(args.maps));
+    let oversample = args
+        .oversample
+        .unwrap_or_else(|| default_oversample(args.maps));
     let field = load_height(args)?;
     let method = method_of(args);
     let params = SceneParams::new(kind, args.size.width, args.size.height)

@@ -395,6 +395,7 @@ impl Bake {
     ) -> Result<DepthMapSet, BakeError> {
         self.validate()?;
         let tracer = MipTracer::new(field);
+        let bundles = Bundles::new(&tracer, self.oversample, (self.oversample / self.resolution) as usize);
         let dirs = self.directions;
         let n = dirs.count() as usize;
         let r = self.resolution as usize;
@@ -408,7 +409,7 @@ impl Bake {
                 let maps = if (layer as u32) < dirs.azimuth {
                     zenith_small.clone()
                 } else {
-                    self.downscaled_layer(&tracer, layer as u32)
+                    self.downscaled_layer(&tracer, &bundles, layer as u32)
                 };
                 let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 progress(k, n);
@@ -470,41 +471,78 @@ impl Bake {
     }
 
     /// One direction's stored map: for each stored texel, the minimum over its block of
-    /// `(oversample / resolution)²` oversampled first hits — the same values as
-    /// [`min_downscale`] of [`Bake::oversampled`], found faster: the block's origins are traced
-    /// shallowest-surface first, and each later ray only down to the block's minimum so far
-    /// (a ray that gets there without a hit cannot lower the minimum).
-    fn downscaled_layer(&self, tracer: &MipTracer<'_>, layer: u32) -> Vec<f32> {
+    /// `(oversample / resolution)²` oversampled first hits — exactly the values of
+    /// [`min_downscale`] of [`Bake::oversampled`], found faster. The block's rays are handled
+    /// as a quadtree of **bundles**: all rays of a bundle are parallel and share their depth at
+    /// every step, so one traversal of a pyramid of dilated cell minima gives a lower bound of
+    /// all their first hits. A bundle whose bound is not below the block's minimum so far cannot
+    /// lower it and is dropped; otherwise its four quarters are tried, smallest bound first,
+    /// down to single rays, which are traced exactly from their bundle's bound, no deeper than
+    /// the minimum so far.
+    fn downscaled_layer(&self, tracer: &MipTracer<'_>, bundles: &Bundles, layer: u32) -> Vec<f32> {
         let (a, b) = self.layer_slope(layer);
         let n = self.oversample as usize;
         let r = self.resolution as usize;
         let s = n / r;
         let mut out = vec![0f32; r * r];
         out.par_chunks_mut(r).enumerate().for_each(|(by, row)| {
-            let mut origins: Vec<(f32, f64, f64)> = Vec::with_capacity(s * s);
             for (bx, o) in row.iter_mut().enumerate() {
-                origins.clear();
-                for y in by * s..(by + 1) * s {
-                    let v = (y as f64 + 0.5) / n as f64;
-                    for x in bx * s..(bx + 1) * s {
-                        let u = (x as f64 + 0.5) / n as f64;
-                        origins.push((tracer.field.sample_f64(u, v) as f32, u, v));
-                    }
-                }
-                // Stable order: shallowest surface first, ties in raster order.
-                origins.sort_by(|p, q| p.0.total_cmp(&q.0));
                 let mut m = 1.0f64;
-                for &(_, u, v) in &origins {
-                    m = m.min(tracer.first_hit_capped(u, v, a, b, m));
-                    if m <= 0.0 {
-                        break;
-                    }
-                }
-                // Exact values are f32-rounded like `oversampled`, so min of rounded = rounded min.
+                self.bundle(tracer, bundles, (bx * s, by * s), s, a, b, 0.0, &mut m);
                 *o = m as f32;
             }
         });
         out
+    }
+
+    /// Lowers `m` to the smallest first hit of the `k × k` origins at `corner` (oversampled
+    /// texel indices), whose rays are all free before `d_start`.
+    #[allow(clippy::too_many_arguments)]
+    fn bundle(
+        &self,
+        tracer: &MipTracer<'_>,
+        bundles: &Bundles,
+        corner: (usize, usize),
+        k: usize,
+        a: f64,
+        b: f64,
+        d_start: f64,
+        m: &mut f64,
+    ) {
+        let n = self.oversample as f64;
+        let origin = |i: usize, j: usize| {
+            tracer.to_texels((i as f64 + 0.5) / n, (j as f64 + 0.5) / n, a, b)
+        };
+        if k == 1 {
+            let (x0, y0, sx, sy) = origin(corner.0, corner.1);
+            let hit = tracer.traverse(&tracer.cells, Leaf::Exact, x0, y0, sx, sy, d_start, *m);
+            *m = m.min(hit);
+            return;
+        }
+        let h = k / 2;
+        let quarters = [
+            (corner.0, corner.1),
+            (corner.0 + h, corner.1),
+            (corner.0, corner.1 + h),
+            (corner.0 + h, corner.1 + h),
+        ];
+        let mut bounds = [(0.0f64, 0usize); 4];
+        for (q, &(i, j)) in quarters.iter().enumerate() {
+            let bound = if h == 1 {
+                d_start
+            } else {
+                let mip = bundles.mip(h);
+                let (x0, y0, sx, sy) = origin(i, j);
+                tracer.traverse(mip, Leaf::Bound, x0, y0, sx, sy, d_start, *m)
+            };
+            bounds[q] = (bound, q);
+        }
+        bounds.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+        for (bound, q) in bounds {
+            if bound < *m {
+                self.bundle(tracer, bundles, quarters[q], h, a, b, bound, m);
+            }
+        }
     }
 
     fn oversampled_layer(&self, tracer: &MipTracer<'_>, layer: u32) -> Vec<f32> {
@@ -650,9 +688,6 @@ impl Axis {
     }
 }
 
-pub static RAYS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-pub static ITERS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-pub static L0: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 /// `floor(x)` as an integer, for finite `x` well inside the `i64` range.
 #[inline]
 fn fast_floor(x: f64) -> i64 {
@@ -664,13 +699,52 @@ fn fast_floor(x: f64) -> i64 {
     }
 }
 
-/// Exact first hits through a min-depth mip pyramid of the cells.
+/// A min pyramid over a grid of per-cell values: `levels[k]` = (blocks in x, blocks in y,
+/// minimum per `2^k × 2^k` block).
+struct MinMip {
+    levels: Vec<(i64, i64, Vec<f32>)>,
+}
+
+impl MinMip {
+    fn new(cw: i64, ch: i64, base: Vec<f32>) -> Self {
+        let mut levels = vec![(cw, ch, base)];
+        loop {
+            let (bw, bh, prev) = &levels[levels.len() - 1];
+            if *bw <= 1 && *bh <= 1 {
+                break;
+            }
+            let (nw, nh) = ((bw + 1) / 2, (bh + 1) / 2);
+            let mut next = vec![f32::INFINITY; (nw * nh) as usize];
+            for y in 0..*bh {
+                for x in 0..*bw {
+                    let i = ((y / 2) * nw + x / 2) as usize;
+                    next[i] = next[i].min(prev[(y * bw + x) as usize]);
+                }
+            }
+            levels.push((nw, nh, next));
+        }
+        Self { levels }
+    }
+}
+
+/// What a traversal does in a level-0 cell it cannot skip.
+#[derive(Clone, Copy)]
+enum Leaf {
+    /// Solve the bilinear patch exactly (a single ray).
+    Exact,
+    /// The cell's value is a lower bound of the surface depth over the cell (a bundle): the
+    /// "hit" is where the ray reaches it.
+    Bound,
+}
+
+/// Exact first hits of rays, and lower bounds of the first hits of bundles of parallel rays,
+/// through min pyramids of the height field's cells.
 struct MipTracer<'a> {
     field: &'a HeightField,
     ax: Axis,
     ay: Axis,
-    /// `levels[k]` = (blocks in x, blocks in y, minimum depth per block).
-    levels: Vec<(i64, i64, Vec<f32>)>,
+    /// Per-cell shallowest corner, and its pyramid.
+    cells: MinMip,
 }
 
 impl<'a> MipTracer<'a> {
@@ -688,79 +762,116 @@ impl<'a> MipTracer<'a> {
         };
         let (cw, ch) = (ax.cells(), ay.cells());
         let w = field.width() as usize;
+        let d = field.depths();
         let mut base = vec![0f32; (cw * ch) as usize];
         for cy in 0..ch {
             let (y0, y1, _) = ay.corners(cy, 0.0);
             for cx in 0..cw {
                 let (x0, x1, _) = ax.corners(cx, 0.0);
-                let d = field.depths();
                 base[(cy * cw + cx) as usize] = d[y0 * w + x0]
                     .min(d[y0 * w + x1])
                     .min(d[y1 * w + x0])
                     .min(d[y1 * w + x1]);
             }
         }
-        let mut levels = vec![(cw, ch, base)];
-        while {
-            let (bw, bh, _) = levels[levels.len() - 1];
-            bw > 1 || bh > 1
-        } {
-            let (bw, bh, prev) = &levels[levels.len() - 1];
-            let (nw, nh) = ((bw + 1) / 2, (bh + 1) / 2);
-            let mut next = vec![f32::INFINITY; (nw * nh) as usize];
-            for y in 0..*bh {
-                for x in 0..*bw {
-                    let i = ((y / 2) * nw + x / 2) as usize;
-                    next[i] = next[i].min(prev[(y * bw + x) as usize]);
-                }
-            }
-            levels.push((nw, nh, next));
-        }
         Self {
             field,
             ax,
             ay,
-            levels,
+            cells: MinMip::new(cw, ch, base),
         }
+    }
+
+    /// A pyramid of *dilated* cell minima for bundles: the value of cell `c` is the minimum over
+    /// cells `c − 1 ..= c + wx` (and likewise in y), so that a bundle whose rays span `wx − 1`
+    /// texels ahead of its corner is covered whatever cell its corner is in.
+    fn dilated(&self, wx: i64, wy: i64) -> MinMip {
+        let (cw, ch, base) = &self.cells.levels[0];
+        let (cw, ch) = (*cw, *ch);
+        let pick = |axis: &Axis, c: i64, cells: i64| -> Option<i64> {
+            if axis.wrap {
+                Some(c.rem_euclid(cells))
+            } else {
+                (0..cells).contains(&c).then_some(c)
+            }
+        };
+        let mut rows = vec![f32::INFINITY; (cw * ch) as usize];
+        for y in 0..ch {
+            for x in 0..cw {
+                let mut m = f32::INFINITY;
+                for k in x - 1..=x + wx {
+                    if let Some(k) = pick(&self.ax, k, cw) {
+                        m = m.min(base[(y * cw + k) as usize]);
+                    }
+                }
+                rows[(y * cw + x) as usize] = m;
+            }
+        }
+        let mut out = vec![f32::INFINITY; (cw * ch) as usize];
+        for y in 0..ch {
+            for x in 0..cw {
+                let mut m = f32::INFINITY;
+                for k in y - 1..=y + wy {
+                    if let Some(k) = pick(&self.ay, k, ch) {
+                        m = m.min(rows[(k * cw + x) as usize]);
+                    }
+                }
+                out[(y * cw + x) as usize] = m;
+            }
+        }
+        MinMip::new(cw, ch, out)
     }
 
     /// The exact first hit depth of the ray from `(u0, v0)` with slope `(a, b)`.
     fn first_hit(&self, u0: f64, v0: f64, a: f64, b: f64) -> f64 {
-        self.first_hit_capped(u0, v0, a, b, 1.0)
+        let (x0, y0, sx, sy) = self.to_texels(u0, v0, a, b);
+        self.traverse(&self.cells, Leaf::Exact, x0, y0, sx, sy, 0.0, 1.0)
     }
 
-    /// `min(first hit, cap)`: the ray is traced no deeper than `cap` (`0 < cap <= 1`).
-    fn first_hit_capped(&self, u0: f64, v0: f64, a: f64, b: f64, cap: f64) -> f64 {
+    /// Texel-space start and slope of a ray.
+    #[inline]
+    fn to_texels(&self, u0: f64, v0: f64, a: f64, b: f64) -> (f64, f64, f64, f64) {
         let w = f64::from(self.field.width());
         let h = f64::from(self.field.height());
-        let x0 = u0 * w - 0.5;
-        let y0 = v0 * h - 0.5;
-        let sx = a * w;
-        let sy = b * h;
+        (u0 * w - 0.5, v0 * h - 0.5, a * w, b * h)
+    }
+
+    /// `min(first hit, cap)` of the ray `x = x0 + sx d`, `y = y0 + sy d` (texel space), known to
+    /// be in free space before `d_start`; with [`Leaf::Bound`] over a dilated pyramid, a lower
+    /// bound of the first hits of every ray of the bundle instead.
+    #[allow(clippy::too_many_arguments)]
+    fn traverse(
+        &self,
+        mip: &MinMip,
+        leaf: Leaf,
+        x0: f64,
+        y0: f64,
+        sx: f64,
+        sy: f64,
+        d_start: f64,
+        cap: f64,
+    ) -> f64 {
         let (inv_sx, inv_sy) = (1.0 / sx, 1.0 / sy);
-        let top = self.levels.len() - 1;
+        let top = mip.levels.len() - 1;
         let fw = self.field.width() as usize;
         let depths = self.field.depths();
-        let mut d = 0.0f64;
+        let (cw, ch) = (self.ax.cells(), self.ay.cells());
+        let mut d = d_start;
         let mut level = 0usize;
-        RAYS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         loop {
-            ITERS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            if level == 0 { L0.fetch_add(1, std::sync::atomic::Ordering::Relaxed); }
+            if d >= cap {
+                return cap;
+            }
             let lx = self.ax.locate(x0 + sx * d, sx);
             let ly = self.ay.locate(y0 + sy * d, sy);
-            let (bw, _, ref mins) = self.levels[level];
+            let (bw, _, ref mins) = mip.levels[level];
             let (bx, by) = (lx.cell >> level, ly.cell >> level);
-            let (xlo, xhi) = self.ax.extent(
-                bx << level,
-                ((bx + 1) << level).min(self.ax.cells()),
-                lx.base,
-            );
-            let (ylo, yhi) = self.ay.extent(
-                by << level,
-                ((by + 1) << level).min(self.ay.cells()),
-                ly.base,
-            );
+            let (xlo, xhi) = self
+                .ax
+                .extent(bx << level, ((bx + 1) << level).min(cw), lx.base);
+            let (ylo, yhi) = self
+                .ay
+                .extent(by << level, ((by + 1) << level).min(ch), ly.base);
             let exit_x = if sx > 0.0 {
                 (xhi - x0) * inv_sx
             } else if sx < 0.0 {
@@ -780,50 +891,81 @@ impl<'a> MipTracer<'a> {
                 // Rounding left us on the boundary: step a hair further.
                 d_exit = (d + 1e-12).min(cap);
             }
-            if level == 0 && f64::from(self.levels[0].2[(ly.cell * bw + lx.cell) as usize]) > d_exit {
-                // The whole cell is deeper than the ray here: no need to solve it.
-                if d_exit >= cap {
-                    return cap;
-                }
-                d = d_exit;
-                level = 1.min(top);
-            } else if level == 0 {
-                let (tx0, tx1, ox) = self.ax.corners(lx.cell, lx.base);
-                let (ty0, ty1, oy) = self.ay.corners(ly.cell, ly.base);
-                let (px, qx) = ox.map_or((0.0, 0.0), |o| (x0 - o, sx));
-                let (py, qy) = oy.map_or((0.0, 0.0), |o| (y0 - o, sy));
-                let patch = CellPatch {
-                    h00: f64::from(depths[ty0 * fw + tx0]),
-                    h10: f64::from(depths[ty0 * fw + tx1]),
-                    h01: f64::from(depths[ty1 * fw + tx0]),
-                    h11: f64::from(depths[ty1 * fw + tx1]),
-                    px,
-                    qx,
-                    py,
-                    qy,
-                };
-                if let Some(hit) = patch.solve(d, d_exit) {
-                    return hit;
-                }
-                if d_exit >= cap {
-                    return cap;
-                }
-                d = d_exit;
-                level = 1.min(top);
-            } else if f64::from(mins[(by * bw + bx) as usize]) > d_exit {
-                // The ray leaves this block above everything in it.
-                if d_exit >= cap {
-                    return cap;
-                }
+            let block_min = f64::from(mins[(by * bw + bx) as usize]);
+            if block_min > d_exit {
+                // The ray leaves this block (or cell) above everything in it.
                 d = d_exit;
                 level = (level + 1).min(top);
-            } else {
+                continue;
+            }
+            if level > 0 {
                 level -= 1;
+                continue;
+            }
+            match leaf {
+                Leaf::Bound => return block_min.max(d),
+                Leaf::Exact => {
+                    let (tx0, tx1, ox) = self.ax.corners(lx.cell, lx.base);
+                    let (ty0, ty1, oy) = self.ay.corners(ly.cell, ly.base);
+                    let (px, qx) = ox.map_or((0.0, 0.0), |o| (x0 - o, sx));
+                    let (py, qy) = oy.map_or((0.0, 0.0), |o| (y0 - o, sy));
+                    let patch = CellPatch {
+                        h00: f64::from(depths[ty0 * fw + tx0]),
+                        h10: f64::from(depths[ty0 * fw + tx1]),
+                        h01: f64::from(depths[ty1 * fw + tx0]),
+                        h11: f64::from(depths[ty1 * fw + tx1]),
+                        px,
+                        qx,
+                        py,
+                        qy,
+                    };
+                    if let Some(hit) = patch.solve(d, d_exit) {
+                        return hit.min(cap);
+                    }
+                    d = d_exit;
+                    level = 1.min(top);
+                }
             }
         }
     }
 }
 
+/// The bundles of one bake: for bundle sizes `s, s/2, …, 2` origins per side, the dilated
+/// pyramid that bounds them.
+struct Bundles {
+    /// `(origins per side, pyramid)`, largest first.
+    sizes: Vec<(usize, MinMip)>,
+}
+
+impl Bundles {
+    /// The pyramid for `k × k` bundles.
+    fn mip(&self, k: usize) -> &MinMip {
+        &self
+            .sizes
+            .iter()
+            .find(|(size, _)| *size == k)
+            .expect("a pyramid for every bundle size")
+            .1
+    }
+}
+
+impl Bundles {
+    fn new(tracer: &MipTracer<'_>, oversample: u32, block: usize) -> Self {
+        let mut sizes = Vec::new();
+        let mut k = block / 2;
+        while k >= 2 {
+            // Origins of a k × k bundle span (k − 1) oversampled texels: in field texels
+            // (k − 1) W / N on x; the window covers that plus one cell either side.
+            let ex = (k - 1) as f64 * f64::from(tracer.field.width()) / f64::from(oversample);
+            let ey = (k - 1) as f64 * f64::from(tracer.field.height()) / f64::from(oversample);
+            let wx = ex.floor() as i64 + 1;
+            let wy = ey.floor() as i64 + 1;
+            sizes.push((k, tracer.dilated(wx, wy)));
+            k /= 2;
+        }
+        Self { sizes }
+    }
+}
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -871,7 +1013,8 @@ mod tests {
             for layer in [5, 13, 22, 31] {
                 let full = bake.oversampled_layer(&tracer, layer);
                 let want = min_downscale(&full, 64, 8);
-                let got = bake.downscaled_layer(&tracer, layer);
+                let bundles = Bundles::new(&tracer, 64, 8);
+                let got = bake.downscaled_layer(&tracer, &bundles, layer);
                 assert_eq!(want, got, "layer {layer}");
             }
         }

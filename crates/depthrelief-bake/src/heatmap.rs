@@ -68,7 +68,11 @@ pub fn heatmap_image(
     scale_max: u32,
 ) -> RgbImage {
     let n = width as usize * height as usize;
-    assert_eq!(values.len(), n, "heatmap_image: values for {width}x{height}");
+    assert_eq!(
+        values.len(),
+        n,
+        "heatmap_image: values for {width}x{height}"
+    );
     assert_eq!(mask.len(), n, "heatmap_image: mask for {width}x{height}");
     let scale = scale_max.max(1) as f32;
     let mut img = RgbImage::new(width, height);

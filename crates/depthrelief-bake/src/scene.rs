@@ -217,8 +217,7 @@ impl SceneParams {
     /// # Errors
     /// [`SceneError`] naming the bad value.
     pub fn validate(&self) -> Result<(), SceneError> {
-        if self.width == 0 || self.height == 0 || self.width > MAX_SIDE || self.height > MAX_SIDE
-        {
+        if self.width == 0 || self.height == 0 || self.width > MAX_SIDE || self.height > MAX_SIDE {
             return Err(SceneError::Size {
                 width: self.width,
                 height: self.height,
@@ -226,7 +225,7 @@ impl SceneParams {
         }
         let (lo, hi) = self.kind.theta_range();
         let theta = self.view_theta_deg;
-        if !self.view_azimuth_deg.is_finite() || !(theta >= lo && theta <= hi) {
+        if !(self.view_azimuth_deg.is_finite() && (lo..=hi).contains(&theta)) {
             return Err(SceneError::View {
                 kind: self.kind,
                 azimuth: self.view_azimuth_deg,
@@ -293,8 +292,7 @@ impl Camera {
                 let heading = az.cos() * t + az.sin() * b;
                 let fov_deg = VERTICAL_FOV_DEG.min(2.0 * (89.0 - f64::from(params.view_theta_deg)));
                 let tan_half_fov = (fov_deg.to_radians() / 2.0).tan();
-                let distance =
-                    f64::from(params.plane_tiles_across) / (2.0 * aspect * tan_half_fov);
+                let distance = f64::from(params.plane_tiles_across) / (2.0 * aspect * tan_half_fov);
                 let forward = theta.sin() * heading - theta.cos() * n;
                 let up = theta.cos() * heading + theta.sin() * n;
                 Self {
@@ -363,7 +361,11 @@ impl PixelRay {
     /// A world-space vector in this pixel's tangent space: `(w·T, w·B, w·N)`.
     #[must_use]
     pub fn to_tangent(&self, w: Vec3) -> Vec3 {
-        Vec3::new(w.dot(self.tangent), w.dot(self.bitangent), w.dot(self.normal))
+        Vec3::new(
+            w.dot(self.tangent),
+            w.dot(self.bitangent),
+            w.dot(self.normal),
+        )
     }
 }
 
@@ -376,7 +378,9 @@ struct SurfaceHit {
 }
 
 fn hit_plane(origin: DVec3, dir: DVec3) -> Option<SurfaceHit> {
-    if !(dir.y < 0.0) || !(origin.y > 0.0) {
+    // Only rays going down from above the plane meet it (NaN fails both tests).
+    let down = dir.y < 0.0 && origin.y > 0.0;
+    if !down {
         return None;
     }
     let t = -origin.y / dir.y;
@@ -394,11 +398,11 @@ fn hit_sphere(origin: DVec3, dir: DVec3, seam_opposite: f64) -> Option<SurfaceHi
     // |o + t d|² = 1 with |d| = 1.
     let od = origin.dot(dir);
     let disc = od * od - (origin.length_squared() - 1.0);
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     let t = -od - disc.sqrt();
-    if !(t > 0.0) {
+    if t.is_nan() || t <= 0.0 {
         return None;
     }
     let p = (origin + t * dir).normalize();
@@ -483,7 +487,11 @@ mod tests {
             let p = SceneParams::new(kind, 33, 21).with_view(30.0, 40.0);
             for r in pixel_rays(&p).unwrap().into_iter().flatten() {
                 let tb = r.tangent.cross(r.bitangent);
-                assert!((tb - r.normal).length() < 1e-4, "{kind}: {tb} vs {}", r.normal);
+                assert!(
+                    (tb - r.normal).length() < 1e-4,
+                    "{kind}: {tb} vs {}",
+                    r.normal
+                );
                 assert!(r.tangent.dot(r.bitangent).abs() < 1e-5);
                 assert!((r.normal.length() - 1.0).abs() < 1e-5);
                 assert!(r.view_tangent.z < 0.0);
@@ -493,7 +501,12 @@ mod tests {
 
     #[test]
     fn plane_centre_ray_has_the_view_angles() {
-        for (az, theta) in [(0.0f32, 45.0f32), (90.0, 30.0), (-135.0, 70.0), (10.0, 85.0)] {
+        for (az, theta) in [
+            (0.0f32, 45.0f32),
+            (90.0, 30.0),
+            (-135.0, 70.0),
+            (10.0, 85.0),
+        ] {
             let p = SceneParams::new(SceneKind::Plane, 65, 49).with_view(az, theta);
             let r = centre(&p).expect("the centre sees the plane");
             let v = r.view_tangent;
@@ -531,7 +544,10 @@ mod tests {
     fn grazing_plane_fills_the_frame() {
         for theta in [85.0f32, 88.0] {
             let p = SceneParams::new(SceneKind::Plane, 40, 30).with_view(0.0, theta);
-            assert!(pixel_rays(&p).unwrap().iter().all(Option::is_some), "{theta}");
+            assert!(
+                pixel_rays(&p).unwrap().iter().all(Option::is_some),
+                "{theta}"
+            );
         }
         // At a steep view, nothing misses either.
         let p = SceneParams::new(SceneKind::Plane, 40, 30).with_view(0.0, 45.0);
@@ -542,7 +558,11 @@ mod tests {
     fn sphere_centre_hits_the_equator_head_on() {
         let p = SceneParams::new(SceneKind::Sphere, 63, 63);
         let r = centre(&p).unwrap();
-        assert!((r.view_tangent - Vec3::NEG_Z).length() < 1e-6, "{}", r.view_tangent);
+        assert!(
+            (r.view_tangent - Vec3::NEG_Z).length() < 1e-6,
+            "{}",
+            r.view_tangent
+        );
         assert!(r.ray.entry.x.abs() < 1e-6, "{}", r.ray.entry);
         assert!((r.ray.entry.y - 2.0).abs() < 1e-6, "{}", r.ray.entry);
         // At latitude 30 the centre hits v = 4 · 60° / 180° and still looks straight in.

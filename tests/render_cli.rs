@@ -1,0 +1,358 @@
+//! End-to-end tests of the `render` example: tiny renders with every method, the outputs and
+//! their keys, bad flags, missing inputs, and determinism across thread counts.
+//!
+//! The example is built once per test run with `cargo build --example render --profile test`
+//! (a no-op when `cargo test` has already built the examples), and its executable is found
+//! from cargo's JSON messages, so the tests run it directly.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+
+use depthrelief::bake::record::RayRecord;
+
+/// Image size of the tiny renders.
+const W: u32 = 48;
+const H: u32 = 32;
+/// Height of the legend band under the heatmap (`LEGEND_HEIGHT` of the example).
+const LEGEND: u32 = 40;
+/// Flags that keep a render (and its bake) small.
+const TINY: [&str; 8] = [
+    "--size",
+    "48x32",
+    "--maps",
+    "8",
+    "--dirs",
+    "8x4",
+    "--oversample",
+    "64",
+];
+
+const KEYS: [&str; 25] = [
+    "method",
+    "depth_scale",
+    "linear",
+    "binary",
+    "layers",
+    "dirs",
+    "maps",
+    "bits",
+    "scene",
+    "view",
+    "size",
+    "height",
+    "pixels",
+    "relief_pixels",
+    "mean_height_fetches",
+    "max_height_fetches",
+    "mean_depthmap_fetches",
+    "depthmap_bytes",
+    "bake_ms",
+    "mean_err_texels",
+    "p99_err_texels",
+    "wrong_surface_share",
+    "wall_ms",
+    "oversample",
+    "renderer",
+];
+
+const FILES: [&str; 5] = [
+    "color.png",
+    "steps.png",
+    "aov.exr",
+    "height.png",
+    "stats.json",
+];
+
+fn render_bin() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let out = Command::new(env!("CARGO"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args([
+                "build",
+                "--example",
+                "render",
+                "--profile",
+                "test",
+                "--message-format=json-render-diagnostics",
+            ])
+            .stderr(Stdio::piped())
+            .output()
+            .expect("run cargo build");
+        assert!(
+            out.status.success(),
+            "cargo build --example render failed:\n{}",
+            text(&out.stderr)
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        stdout
+            .lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == "render")
+            .find_map(|m| m["executable"].as_str().map(PathBuf::from))
+            .expect("cargo reported the render executable")
+    })
+}
+
+fn run(out: &Path, args: &[&str], threads: Option<usize>) -> Output {
+    let mut cmd = Command::new(render_bin());
+    cmd.arg("--out").arg(out).args(args);
+    if let Some(t) = threads {
+        cmd.env("RAYON_NUM_THREADS", t.to_string());
+    }
+    cmd.output().expect("run the render example")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn stats(dir: &Path) -> serde_json::Value {
+    let s = std::fs::read_to_string(dir.join("stats.json")).expect("stats.json");
+    serde_json::from_str(&s).expect("stats.json is JSON")
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    match std::fs::read_dir(dir) {
+        Ok(rd) => rd
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+fn tiny_render_with(method: &str) {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let mut args = vec!["--cpu", "--method", method];
+    args.extend(TINY);
+    let o = run(&out, &args, None);
+    assert!(o.status.success(), "{method}: {}", text(&o.stderr));
+    let summary = text(&o.stdout);
+    assert!(
+        summary.contains(method) && summary.contains("48x32"),
+        "{summary}"
+    );
+
+    let mut names = files_in(&out);
+    names.sort();
+    let mut want: Vec<String> = FILES.iter().map(|s| s.to_string()).collect();
+    want.sort();
+    assert_eq!(names, want, "exactly the five outputs, no temporary files");
+
+    let color = image::open(out.join("color.png")).unwrap();
+    assert_eq!((color.width(), color.height()), (W, H));
+    assert!(matches!(color, image::DynamicImage::ImageRgb8(_)));
+    let steps = image::open(out.join("steps.png")).unwrap();
+    assert_eq!((steps.width(), steps.height()), (W, H + LEGEND));
+    assert!(matches!(steps, image::DynamicImage::ImageRgb8(_)));
+    let height = image::open(out.join("height.png")).unwrap();
+    assert_eq!((height.width(), height.height()), (256, 256));
+    assert!(matches!(height, image::DynamicImage::ImageLuma16(_)));
+
+    let rec = RayRecord::read_exr(&out.join("aov.exr")).unwrap();
+    assert_eq!((rec.width, rec.height), (W, H));
+
+    let s = stats(&out);
+    for k in KEYS {
+        assert!(s.get(k).is_some(), "{method}: stats.json lacks {k}: {s}");
+    }
+    assert_eq!(s["method"], method);
+    assert_eq!(s["size"], serde_json::json!([48, 32]));
+    assert_eq!(s["dirs"], "8x4");
+    assert_eq!(s["maps"], 8);
+    assert_eq!(s["scene"], "sphere");
+    assert_eq!(s["view"], serde_json::json!([0.0, 0.0]));
+    assert_eq!(s["height"], "builtin:pyramids");
+    assert_eq!(s["pixels"], 48 * 32);
+    let relief = s["relief_pixels"].as_u64().unwrap();
+    assert!(relief > 0 && relief < 48 * 32, "{relief}");
+    let relief_in_aov = (0..rec.pixels()).filter(|&i| rec.is_relief(i)).count();
+    assert_eq!(relief as usize, relief_in_aov);
+    let mean = s["mean_height_fetches"].as_f64().unwrap();
+    let aov_mean = rec
+        .height_fetches
+        .iter()
+        .map(|&f| f64::from(f))
+        .sum::<f64>()
+        / relief as f64;
+    assert!((mean - aov_mean).abs() < 1e-9, "{mean} vs {aov_mean}");
+    let max = s["max_height_fetches"].as_u64().unwrap();
+    assert_eq!(max, u64::from(*rec.height_fetches.iter().max().unwrap()));
+    let wrong = s["wrong_surface_share"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&wrong), "{wrong}");
+    assert!(s["wall_ms"].as_f64().unwrap() >= 0.0);
+    if method == "depthmap" {
+        // 8 x 4 directions of 8 x 8 one-byte texels.
+        assert_eq!(s["depthmap_bytes"], 8 * 4 * 8 * 8);
+        assert_eq!(s["mean_depthmap_fetches"].as_f64().unwrap(), 1.0);
+    } else {
+        assert_eq!(s["depthmap_bytes"], 0);
+        assert_eq!(s["bake_ms"].as_f64().unwrap(), 0.0);
+        assert_eq!(s["mean_depthmap_fetches"].as_f64().unwrap(), 0.0);
+    }
+    if method == "exact" {
+        assert_eq!(wrong, 0.0);
+        assert!(s["mean_err_texels"].as_f64().unwrap() < 1e-6);
+    }
+}
+
+#[test]
+fn relief_writes_all_outputs() {
+    tiny_render_with("relief");
+}
+
+#[test]
+fn pom_writes_all_outputs() {
+    tiny_render_with("pom");
+}
+
+#[test]
+fn depthmap_writes_all_outputs() {
+    tiny_render_with("depthmap");
+}
+
+#[test]
+fn exact_writes_all_outputs() {
+    tiny_render_with("exact");
+}
+
+#[test]
+fn bad_values_fail_naming_the_value_and_write_nothing() {
+    let cases: [(&[&str], &str); 10] = [
+        (&["--method", "nope"], "nope"),
+        (&["--size", "0x5"], "0x5"),
+        (&["--size", "9000x5"], "9000x5"),
+        (&["--dirs", "3"], "3"),
+        (&["--view", "a,b"], "a,b"),
+        (&["--scene", "plane", "--view", "0,89"], "0,89"),
+        (&["--bits", "12"], "12"),
+        (&["--depth-scale", "-1"], "-1"),
+        (&["--height", "builtin:cubes"], "cubes"),
+        (&["--maps", "48", "--oversample", "100"], "100"),
+    ];
+    for (args, value) in cases {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("out");
+        let mut all = vec!["--cpu", "--size", "16x16"];
+        all.extend_from_slice(args);
+        // `--size` given twice: clap refuses a repeated flag, so drop our default.
+        if args.contains(&"--size") {
+            all.drain(1..3);
+        }
+        let o = run(&out, &all, None);
+        let err = text(&o.stderr);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(
+            err.contains(value),
+            "{args:?}: message does not name {value}: {err}"
+        );
+        assert!(
+            files_in(&out).is_empty(),
+            "{args:?} left {:?}",
+            files_in(&out)
+        );
+    }
+}
+
+#[test]
+fn missing_height_file_is_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let missing = tmp.path().join("no-such-height.png");
+    let m = missing.to_str().unwrap();
+    let o = run(&out, &["--cpu", "--size", "8x8", "--height", m], None);
+    assert!(!o.status.success());
+    let err = text(&o.stderr);
+    assert!(err.contains(m), "{err}");
+    assert!(files_in(&out).is_empty());
+}
+
+#[test]
+fn outputs_do_not_depend_on_the_thread_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut args = vec!["--cpu", "--method", "depthmap"];
+    args.extend(TINY);
+    let dirs: Vec<PathBuf> = [1usize, 3]
+        .iter()
+        .map(|&t| {
+            let d = tmp.path().join(format!("t{t}"));
+            let o = run(&d, &args, Some(t));
+            assert!(o.status.success(), "{}", text(&o.stderr));
+            d
+        })
+        .collect();
+    for f in ["color.png", "steps.png", "aov.exr", "height.png"] {
+        let a = std::fs::read(dirs[0].join(f)).unwrap();
+        let b = std::fs::read(dirs[1].join(f)).unwrap();
+        assert!(a == b, "{f} differs between 1 and 3 threads");
+    }
+}
+
+#[test]
+fn plane_scene_with_another_builtin() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = run(
+        &out,
+        &[
+            "--cpu",
+            "--method",
+            "relief",
+            "--scene",
+            "plane",
+            "--view",
+            "-30,80",
+            "--size",
+            "40x24",
+            "--height",
+            "builtin:thin-walls",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = stats(&out);
+    assert_eq!(s["scene"], "plane");
+    assert_eq!(s["view"], serde_json::json!([-30.0, 80.0]));
+    assert_eq!(s["height"], "builtin:thin-walls");
+    // At 80° every pixel of the frame sees the plane.
+    assert_eq!(s["relief_pixels"], 40 * 24);
+}
+
+#[test]
+fn height_file_is_traced_in_the_depth_convention() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("ramp.png");
+    let ramp = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(16, 8, |x, y| {
+        image::Luma([(x * 4000 + y * 300) as u16])
+    });
+    ramp.save(&src).unwrap();
+    let src_s = src.to_str().unwrap();
+    for (flag, depth_input) in [(None, false), (Some("--depth-input"), true)] {
+        let out = tmp.path().join(format!("out-{depth_input}"));
+        let mut args = vec!["--cpu", "--method", "relief", "--size", "12x12"];
+        args.extend(["--height", src_s]);
+        args.extend(flag);
+        let o = run(&out, &args, None);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        assert_eq!(stats(&out)["height"], src_s);
+        let traced = image::open(out.join("height.png")).unwrap().into_luma16();
+        assert_eq!(traced.dimensions(), (16, 8));
+        for (a, b) in traced.pixels().zip(ramp.pixels()) {
+            let want = if depth_input { b.0[0] } else { 65535 - b.0[0] };
+            assert_eq!(a.0[0], want);
+        }
+    }
+}
+
+#[test]
+fn without_cpu_flag_renders_on_the_cpu_and_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = run(&out, &["--method", "relief", "--size", "8x8"], None);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let all = text(&o.stdout) + &text(&o.stderr);
+    assert!(all.contains("GPU renderer not built yet"), "{all}");
+    assert_eq!(files_in(&out).len(), 5);
+}
