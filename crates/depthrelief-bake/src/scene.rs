@@ -8,7 +8,10 @@
 //! - `T` points along `+u` (`∂p/∂u`, normalised), `B` along `+v` (`∂p/∂v`, normalised),
 //! - `N` is the surface normal pointing **out** of the surface, so a view ray going into the
 //!   surface has a tangent-space `z < 0`,
-//! - both scenes are parameterised so that the frame is **right-handed**: `T × B = N`.
+//! - images have `v` growing downward (row 0 is the top of the file), so a texture seen from
+//!   outside reads the right way round when `u` grows to the right and `v` downward; the frame
+//!   is then **left-handed**, `T × B = −N` (the usual frame for v-down texture coordinates;
+//!   components are plain dot products, so handedness changes nothing else).
 //!
 //! The tangent-space view vector is `V_t = (V·T, V·B, V·N)` for the unit world direction `V`
 //! of the camera ray, and the pixel's ray is `ViewRay::from_tangent(entry_uv, V_t,
@@ -17,10 +20,6 @@
 //! world units at the sphere's equator; tangent space is treated in uv units (as a GPU shader
 //! that builds `V_t` from a normalised TBN does), so `depth_scale` is the relief depth in uv
 //! units as everywhere else.
-//!
-//! A consequence of the right-handed frame: images have `v` growing downward, so seen from
-//! outside the surface a texture reads mirrored (a right-handed frame with `B` pointing down
-//! the screen has `T` pointing left). For the symmetric built-in fields this is invisible.
 //!
 //! ## Camera
 //!
@@ -31,13 +30,13 @@
 //!
 //! ## Scenes
 //!
-//! - [`SceneKind::Plane`]: the infinite plane `y = 0`, `N = +Y`, `T = +X`, `B = −Z`
-//!   (`+X × −Z = +Y`), `u = x`, `v = −z` (one tile per world unit).
+//! - [`SceneKind::Plane`]: the infinite plane `y = 0`, `N = +Y`, `T = +X`, `B = +Z`
+//!   (`+X × +Z = −Y`), `u = x`, `v = z` (one tile per world unit).
 //! - [`SceneKind::Sphere`]: the unit sphere at the origin,
 //!   `p(φ, ϑ) = (sin ϑ cos φ, cos ϑ, sin ϑ sin φ)` (`ϑ` the polar angle from the north pole
-//!   `+Y`), `u = 8 φ / 2π`, `v = 4 ϑ / π` (square texels at the equator),
-//!   `T = (−sin φ, 0, cos φ)`, `B = (cos ϑ cos φ, −sin ϑ, cos ϑ sin φ)`, `N = p`: right-handed
-//!   as it stands, no sign flip needed.
+//!   `+Y`), `u = −8 φ / 2π` (so `u` grows to the right seen from outside),
+//!   `v = 4 ϑ / π` (square texels at the equator), `T = (sin φ, 0, −cos φ)`,
+//!   `B = (cos ϑ cos φ, −sin ϑ, cos ϑ sin φ)`, `N = p`.
 //!
 //! Everything is computed per pixel from the pixel alone (in `f64`, stored as `f32`), so the
 //! result does not depend on the number of threads.
@@ -285,9 +284,9 @@ impl Camera {
         let theta = f64::from(params.view_theta_deg).to_radians();
         match params.kind {
             SceneKind::Plane => {
-                // Plane axes: T = +X (u), B = −Z (v), N = +Y.
+                // Plane axes: T = +X (u), B = +Z (v), N = +Y.
                 let t = DVec3::X;
-                let b = DVec3::NEG_Z;
+                let b = DVec3::Z;
                 let n = DVec3::Y;
                 let heading = az.cos() * t + az.sin() * b;
                 let fov_deg = VERTICAL_FOV_DEG.min(2.0 * (89.0 - f64::from(params.view_theta_deg)));
@@ -385,11 +384,11 @@ fn hit_plane(origin: DVec3, dir: DVec3) -> Option<SurfaceHit> {
     }
     let t = -origin.y / dir.y;
     let p = origin + t * dir;
-    let uv = DVec2::new(p.x, -p.z);
+    let uv = DVec2::new(p.x, p.z);
     uv.is_finite().then_some(SurfaceHit {
         uv,
         t: DVec3::X,
-        b: DVec3::NEG_Z,
+        b: DVec3::Z,
         n: DVec3::Y,
     })
 }
@@ -417,13 +416,13 @@ fn hit_sphere(origin: DVec3, dir: DVec3, seam_opposite: f64) -> Option<SurfaceHi
     let phi = seam_opposite + (raw - seam_opposite + std::f64::consts::PI).rem_euclid(tau)
         - std::f64::consts::PI;
     let uv = DVec2::new(
-        SPHERE_TILES_U * phi / tau,
+        -SPHERE_TILES_U * phi / tau,
         SPHERE_TILES_V * polar / std::f64::consts::PI,
     );
     let (cos_phi, sin_phi) = (p.x / sin_theta, p.z / sin_theta);
     Some(SurfaceHit {
         uv,
-        t: DVec3::new(-sin_phi, 0.0, cos_phi),
+        t: DVec3::new(sin_phi, 0.0, -cos_phi),
         b: DVec3::new(p.y * cos_phi, -sin_theta, p.y * sin_phi),
         n: p,
     })
@@ -482,13 +481,13 @@ mod tests {
     }
 
     #[test]
-    fn frames_are_right_handed_and_orthonormal() {
+    fn frames_are_v_down_left_handed_and_orthonormal() {
         for kind in [SceneKind::Plane, SceneKind::Sphere] {
             let p = SceneParams::new(kind, 33, 21).with_view(30.0, 40.0);
             for r in pixel_rays(&p).unwrap().into_iter().flatten() {
                 let tb = r.tangent.cross(r.bitangent);
                 assert!(
-                    (tb - r.normal).length() < 1e-4,
+                    (tb + r.normal).length() < 1e-4,
                     "{kind}: {tb} vs {}",
                     r.normal
                 );
@@ -534,10 +533,11 @@ mod tests {
         let right = pixel_ray(&p, &cam, 100, 25).unwrap().ray.entry;
         let span = (right - left).length();
         assert!((span - 1.5 * 100.0 / 101.0).abs() < 1e-4, "{span}");
-        // Top of the frame is the heading (+u at azimuth 0), right of the frame is −v.
+        // Top of the frame is the heading (+u at azimuth 0), right of the frame is +v: the
+        // texture turned a quarter, not mirrored.
         let top = pixel_ray(&p, &cam, 50, 0).unwrap().ray.entry;
         assert!(top.x > 0.3 && top.y.abs() < 1e-5, "{top}");
-        assert!(right.y < -0.5 && right.x.abs() < 1e-5, "{right}");
+        assert!(right.y > 0.5 && right.x.abs() < 1e-5, "{right}");
     }
 
     #[test]
@@ -570,7 +570,7 @@ mod tests {
         let r = centre(&p).unwrap();
         assert!((r.view_tangent - Vec3::NEG_Z).length() < 1e-5);
         assert!((r.ray.entry.y - 4.0 / 3.0).abs() < 1e-5, "{}", r.ray.entry);
-        assert!((r.ray.entry.x - 2.0).abs() < 1e-5, "{}", r.ray.entry);
+        assert!((r.ray.entry.x + 2.0).abs() < 1e-5, "{}", r.ray.entry);
     }
 
     #[test]
@@ -599,8 +599,8 @@ mod tests {
         let below = pixel_ray(&p, &cam, 50, 70).unwrap().ray.entry;
         let left = pixel_ray(&p, &cam, 30, 50).unwrap().ray.entry;
         assert!(below.y > c.y, "v grows downward on screen");
-        // Right-handed frame, B down the screen: T (and u) point left.
-        assert!(left.x > c.x, "u grows to the left");
+        // Not mirrored: u grows to the right on screen.
+        assert!(left.x < c.x, "u grows to the right");
     }
 
     #[test]
@@ -612,7 +612,7 @@ mod tests {
             .map(|i| pixel_ray(&p, &cam, i, 50).unwrap().ray.entry.x)
             .collect();
         assert!(us.windows(2).all(|w| (w[1] - w[0]).abs() < 0.1), "{us:?}");
-        assert!((us[30] - 4.0).abs() < 1e-4, "{}", us[30]);
+        assert!((us[30] + 4.0).abs() < 1e-4, "{}", us[30]);
     }
 
     #[test]

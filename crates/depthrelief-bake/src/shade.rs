@@ -20,14 +20,14 @@ pub const ALBEDO_DEPTH_DARKENING: f32 = 0.4;
 pub const BACKGROUND_SRGB: [u8; 3] = [22, 24, 30];
 
 /// The unit world direction **toward** a directional light at `azimuth_deg` around `+Y`
-/// (measured from `+X` toward `−Z`, which on the plane scene is from `+u` toward `+v`) and
+/// (measured from `+X` toward `+Z`, which on the plane scene is from `+u` toward `+v`) and
 /// `elevation_deg` above the plane `y = 0`:
-/// `(cos el cos az, sin el, −cos el sin az)`.
+/// `(cos el cos az, sin el, cos el sin az)`.
 #[must_use]
 pub fn light_direction(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
     let (sa, ca) = azimuth_deg.to_radians().sin_cos();
     let (se, ce) = elevation_deg.to_radians().sin_cos();
-    Vec3::new(ce * ca, se, -ce * sa).normalize()
+    Vec3::new(ce * ca, se, ce * sa).normalize()
 }
 
 /// The default light: [`DEFAULT_LIGHT_AZIMUTH_DEG`], [`DEFAULT_LIGHT_ELEVATION_DEG`].
@@ -128,7 +128,7 @@ mod tests {
         let l = default_light();
         assert!((l.length() - 1.0).abs() < 1e-6);
         assert!((l.y - 50f32.to_radians().sin()).abs() < 1e-6);
-        assert!(l.x > 0.0 && l.z < 0.0);
+        assert!(l.x > 0.0 && l.z > 0.0);
         assert_eq!(linear_to_srgb8(0.0), 0);
         assert_eq!(linear_to_srgb8(1.0), 255);
         assert_eq!(linear_to_srgb8(2.0), 255);
