@@ -21,10 +21,19 @@ fn oversampled_values_match_exact_first_hits() {
     let cases: Vec<(&str, HeightField, f32)> = vec![
         ("pyramids", Builtin::Pyramids.build(256), 0.1),
         ("rocks", rocks(), 0.08),
-        ("thin-walls-clamp", Builtin::ThinWalls.build(128).with_addressing(Addressing::Clamp), 0.1),
+        (
+            "thin-walls-clamp",
+            Builtin::ThinWalls
+                .build(128)
+                .with_addressing(Addressing::Clamp),
+            0.1,
+        ),
     ];
     for (name, field, depth_scale) in cases {
-        let bake = Bake::new(depth_scale).directions(16, 8).oversample(128).resolution(16);
+        let bake = Bake::new(depth_scale)
+            .directions(16, 8)
+            .oversample(128)
+            .resolution(16);
         let mut texels = 0usize;
         let mut within = 0usize;
         for layer in [9u32, 37, 70, 101, 127] {
@@ -49,7 +58,10 @@ fn oversampled_values_match_exact_first_hits() {
             }
         }
         let share = within as f64 / texels as f64;
-        eprintln!("{name}: {within} of {texels} texels within 1/256 ({:.4} %)", share * 100.0);
+        eprintln!(
+            "{name}: {within} of {texels} texels within 1/256 ({:.4} %)",
+            share * 100.0
+        );
         assert!(share >= 0.999, "{name}: only {share}");
     }
 }
@@ -59,14 +71,22 @@ fn oversampled_values_match_exact_first_hits() {
 fn stored_maps_are_min_downscaled_and_floored() {
     let field = Builtin::Bumps.build(64);
     for bits in [BitDepth::Eight, BitDepth::Sixteen] {
-        let bake = Bake::new(0.12).directions(8, 4).oversample(64).resolution(8).bits(bits);
+        let bake = Bake::new(0.12)
+            .directions(8, 4)
+            .oversample(64)
+            .resolution(8)
+            .bits(bits);
         let set = bake.build(&field).unwrap();
         for layer in 0..set.layers() {
             let full = bake.oversampled(&field, layer).unwrap();
             let small = min_downscale(&full, 64, 8);
             for (i, &d) in small.iter().enumerate() {
                 let got = set.texel(layer, (i % 8) as u32, (i / 8) as u32);
-                assert_eq!(got, bits.dequantise(bits.quantise(d)), "layer {layer} texel {i}");
+                assert_eq!(
+                    got,
+                    bits.dequantise(bits.quantise(d)),
+                    "layer {layer} texel {i}"
+                );
             }
         }
     }
@@ -76,7 +96,10 @@ fn stored_maps_are_min_downscaled_and_floored() {
 #[test]
 fn bake_is_deterministic_across_thread_counts() {
     let field = rocks();
-    let bake = Bake::new(0.1).directions(8, 4).oversample(128).resolution(16);
+    let bake = Bake::new(0.1)
+        .directions(8, 4)
+        .oversample(128)
+        .resolution(16);
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -88,7 +111,14 @@ fn bake_is_deterministic_across_thread_counts() {
     let two = run(2);
     assert!(one == two, "bake differs between 1 and 2 threads");
     // And the comparison can fail: another depth scale gives other bytes.
-    let other = format::to_bytes(&Bake::new(0.11).directions(8, 4).oversample(128).resolution(16).build(&field).unwrap());
+    let other = format::to_bytes(
+        &Bake::new(0.11)
+            .directions(8, 4)
+            .oversample(128)
+            .resolution(16)
+            .build(&field)
+            .unwrap(),
+    );
     assert!(other != one);
 }
 

@@ -59,7 +59,10 @@ fn maps() -> Vec<(String, HeightField)> {
         ("pyramids".into(), Builtin::Pyramids.build(256)),
         ("thin-walls".into(), Builtin::ThinWalls.build(128)),
         ("spikes".into(), Builtin::Spikes.build(128)),
-        ("bricks-clamp".into(), Builtin::Bricks.build(96).with_addressing(Addressing::Clamp)),
+        (
+            "bricks-clamp".into(),
+            Builtin::Bricks.build(96).with_addressing(Addressing::Clamp),
+        ),
         ("rocks".into(), rocks),
         ("bevy-cube".into(), cube),
     ]
@@ -88,7 +91,10 @@ fn exact_agrees_with_dense_march() {
                 rays += 1;
                 let f = |d: f64| field.sample_f64(u0 + a * d, v0 + b * d) - d;
                 assert!(exact.d >= 0.0 && exact.d <= 1.0);
-                assert!(f(exact.d) <= 1e-9, "{name} θ={theta}: exact hit is not solid");
+                assert!(
+                    f(exact.d) <= 1e-9,
+                    "{name} θ={theta}: exact hit is not solid"
+                );
                 if (exact.d - marched).abs() <= 1e-5 {
                     agreed += 1;
                     continue;
@@ -108,15 +114,22 @@ fn exact_agrees_with_dense_march() {
         }
     }
     assert!(rays >= 10_000, "{rays} rays");
-    eprintln!("{rays} rays: {agreed} agree to 1e-5, {excused} sub-step intrusions missed by the march");
-    assert!(excused * 100 < rays, "too many excused rays: {excused} of {rays}");
+    eprintln!(
+        "{rays} rays: {agreed} agree to 1e-5, {excused} sub-step intrusions missed by the march"
+    );
+    assert!(
+        excused * 100 < rays,
+        "too many excused rays: {excused} of {rays}"
+    );
 }
 
 #[test]
 fn perturbed_intersector_fails_the_comparison() {
     // Test of the test: an intersector that misreads the field by one texel (diagonally) must disagree.
     let field = Builtin::Pyramids.build(64);
-    let shifted = HeightField::from_fn(64, 64, |u, v| field.sample_f64(u + 1.0 / 64.0, v + 1.0 / 64.0));
+    let shifted = HeightField::from_fn(64, 64, |u, v| {
+        field.sample_f64(u + 1.0 / 64.0, v + 1.0 / 64.0)
+    });
     let mut rng = Rng(7);
     let mut disagree = 0;
     for _ in 0..200 {
@@ -127,5 +140,8 @@ fn perturbed_intersector_fails_the_comparison() {
             disagree += 1;
         }
     }
-    assert!(disagree > 180, "only {disagree} of 200 rays noticed the perturbation");
+    assert!(
+        disagree > 180,
+        "only {disagree} of 200 rays noticed the perturbation"
+    );
 }

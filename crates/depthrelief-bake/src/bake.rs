@@ -222,12 +222,8 @@ impl DepthMapSet {
     #[must_use]
     pub fn fetch(&self, layer: u32, uv: Vec2) -> f32 {
         let r = self.resolution;
-        let x = self
-            .addressing
-            .resolve((uv.x * r as f32).floor() as i64, r);
-        let y = self
-            .addressing
-            .resolve((uv.y * r as f32).floor() as i64, r);
+        let x = self.addressing.resolve((uv.x * r as f32).floor() as i64, r);
+        let y = self.addressing.resolve((uv.y * r as f32).floor() as i64, r);
         self.texel(layer, x as u32, y as u32)
     }
 
@@ -305,10 +301,7 @@ impl Bake {
     /// `azimuth × polar` sampling directions.
     #[must_use]
     pub fn directions(mut self, azimuth: u32, polar: u32) -> Self {
-        self.directions = Directions {
-            azimuth,
-            polar,
-        };
+        self.directions = Directions { azimuth, polar };
         self
     }
 
@@ -395,7 +388,11 @@ impl Bake {
     ) -> Result<DepthMapSet, BakeError> {
         self.validate()?;
         let tracer = MipTracer::new(field);
-        let bundles = Bundles::new(&tracer, self.oversample, (self.oversample / self.resolution) as usize);
+        let bundles = Bundles::new(
+            &tracer,
+            self.oversample,
+            (self.oversample / self.resolution) as usize,
+        );
         let dirs = self.directions;
         let n = dirs.count() as usize;
         let r = self.resolution as usize;
@@ -510,9 +507,8 @@ impl Bake {
         m: &mut f64,
     ) {
         let n = self.oversample as f64;
-        let origin = |i: usize, j: usize| {
-            tracer.to_texels((i as f64 + 0.5) / n, (j as f64 + 0.5) / n, a, b)
-        };
+        let origin =
+            |i: usize, j: usize| tracer.to_texels((i as f64 + 0.5) / n, (j as f64 + 0.5) / n, a, b);
         if k == 1 {
             let (x0, y0, sx, sy) = origin(corner.0, corner.1);
             let hit = tracer.traverse(&tracer.cells, Leaf::Exact, x0, y0, sx, sy, d_start, *m);
@@ -622,7 +618,7 @@ impl Axis {
         if frac > 1.0 - 1e-9 {
             f += 1;
         }
-        let on_boundary = frac < 1e-9 || frac > 1.0 - 1e-9;
+        let on_boundary = !(1e-9..=1.0 - 1e-9).contains(&frac);
         if dir < 0.0 && on_boundary {
             f -= 1;
         }
@@ -660,7 +656,7 @@ impl Axis {
             } else {
                 (c0 - 1) as f64
             };
-            let hi = if c1 >= self.n + 1 {
+            let hi = if c1 > self.n {
                 f64::INFINITY
             } else {
                 (c1 - 1) as f64
@@ -682,7 +678,7 @@ impl Axis {
         } else {
             let a = (cell - 1).clamp(0, self.n - 1) as usize;
             let b = cell.clamp(0, self.n - 1) as usize;
-            let origin = (cell >= 1 && cell <= self.n - 1).then(|| (cell - 1) as f64);
+            let origin = (cell >= 1 && cell < self.n).then(|| (cell - 1) as f64);
             (a, b, origin)
         }
     }
@@ -974,8 +970,9 @@ mod tests {
     fn wavy(w: u32, h: u32) -> HeightField {
         HeightField::from_fn(w, h, |u, v| {
             let t = std::f64::consts::TAU;
-            (0.5 + 0.3 * (t * 3.0 * u).sin() * (t * 2.0 * v).cos() + 0.2 * (t * 5.0 * (u + v)).sin())
-                .clamp(0.0, 1.0)
+            (0.5 + 0.3 * (t * 3.0 * u).sin() * (t * 2.0 * v).cos()
+                + 0.2 * (t * 5.0 * (u + v)).sin())
+            .clamp(0.0, 1.0)
         })
     }
 
@@ -990,7 +987,9 @@ mod tests {
             let tracer = MipTracer::new(&field);
             let mut worst = 0.0f64;
             for k in 0..4000u32 {
-                let h = |s: u32| ((k.wrapping_mul(2654435761).wrapping_add(s * 40503)) % 10007) as f64 / 10007.0;
+                let h = |s: u32| {
+                    ((k.wrapping_mul(2654435761).wrapping_add(s * 40503)) % 10007) as f64 / 10007.0
+                };
                 let u0 = h(1) * 1.5 - 0.25;
                 let v0 = h(2) * 1.5 - 0.25;
                 let ang = h(3) * std::f64::consts::TAU;
@@ -999,7 +998,10 @@ mod tests {
                 let want = first_hit_from(&field, u0, v0, a, b).d;
                 let got = tracer.first_hit(u0, v0, a, b);
                 worst = worst.max((want - got).abs());
-                assert!((want - got).abs() < 1e-9, "{name} ray {k}: exact {want} mip {got}");
+                assert!(
+                    (want - got).abs() < 1e-9,
+                    "{name} ray {k}: exact {want} mip {got}"
+                );
             }
             assert!(worst < 1e-9, "{name}");
         }
@@ -1007,8 +1009,14 @@ mod tests {
 
     #[test]
     fn block_minimum_equals_downscaled_oversample() {
-        for field in [wavy(48, 40), wavy(33, 64).with_addressing(Addressing::Clamp)] {
-            let bake = Bake::new(0.15).directions(8, 4).oversample(64).resolution(8);
+        for field in [
+            wavy(48, 40),
+            wavy(33, 64).with_addressing(Addressing::Clamp),
+        ] {
+            let bake = Bake::new(0.15)
+                .directions(8, 4)
+                .oversample(64)
+                .resolution(8);
             let tracer = MipTracer::new(&field);
             for layer in [5, 13, 22, 31] {
                 let full = bake.oversampled_layer(&tracer, layer);
@@ -1034,7 +1042,10 @@ mod tests {
     #[test]
     fn min_downscale_keeps_the_shallowest() {
         let m: Vec<f32> = (0..16).map(|i| i as f32 / 16.0).collect();
-        assert_eq!(min_downscale(&m, 4, 2), vec![0.0, 2.0 / 16.0, 8.0 / 16.0, 10.0 / 16.0]);
+        assert_eq!(
+            min_downscale(&m, 4, 2),
+            vec![0.0, 2.0 / 16.0, 8.0 / 16.0, 10.0 / 16.0]
+        );
         assert_eq!(min_downscale(&m, 4, 1), vec![0.0]);
     }
 }

@@ -3,7 +3,7 @@
 //! The CPU half of depthrelief: height fields ([`height`]), the exact ground-truth intersector
 //! ([`exact`]), the CPU reference of every relief method with exact fetch counts ([`methods`]),
 //! the depth-map bake of T. Suzuki, "An Accelerated Relief Mapping Using Depth Maps"
-//! ([`bake`], [`directions`]), its file format ([`format`]), the per-pixel ray record
+//! ([`bake`], [`directions`]), its file format ([`format`](mod@format)), the per-pixel ray record
 //! ([`record`]) and the error metrics against ground truth ([`metrics`]).
 //!
 //! ## Conventions (see `docs/method.md`)
@@ -24,6 +24,7 @@ pub mod builtin;
 pub mod directions;
 pub mod exact;
 pub mod format;
+pub mod heatmap;
 pub mod height;
 pub mod load;
 pub mod methods;
@@ -32,7 +33,6 @@ pub mod ray;
 pub mod record;
 pub mod scene;
 pub mod shade;
-pub mod heatmap;
 
 pub use bake::{Bake, BakeError, BitDepth, DepthMapSet};
 pub use directions::Directions;

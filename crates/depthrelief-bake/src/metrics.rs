@@ -86,7 +86,11 @@ pub fn summarise(errors: &[Option<PixelError>]) -> ErrorStats {
     if n == 0 {
         return ErrorStats::default();
     }
-    let wrong = errors.iter().flatten().filter(|e| e.wrong_surface()).count();
+    let wrong = errors
+        .iter()
+        .flatten()
+        .filter(|e| e.wrong_surface())
+        .count();
     let over = texels.iter().filter(|&&t| t > WRONG_SURFACE_TEXELS).count();
     let mean = texels.iter().sum::<f64>() / n as f64;
     texels.sort_by(f64::total_cmp);

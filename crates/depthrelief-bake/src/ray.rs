@@ -35,7 +35,7 @@ impl ViewRay {
     /// As [`ViewRay::from_tangent`], `None` where `v.z >= 0` or `v` is not finite.
     #[must_use]
     pub fn try_from_tangent(entry: Vec2, v: Vec3, depth_scale: f32) -> Option<Self> {
-        if !(v.z < 0.0) || !v.is_finite() {
+        if v.z.is_nan() || v.z >= 0.0 || !v.is_finite() {
             return None;
         }
         Some(Self {

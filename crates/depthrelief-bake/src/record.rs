@@ -171,10 +171,8 @@ impl RayRecord {
                 path: name.clone(),
                 reason: e.to_string(),
             })?;
-        crate::atomic::write_bytes_atomic(path, buf.get_ref()).map_err(|source| RecordError::Io {
-            path: name,
-            source,
-        })
+        crate::atomic::write_bytes_atomic(path, buf.get_ref())
+            .map_err(|source| RecordError::Io { path: name, source })
     }
 
     /// Reads a record written by [`RayRecord::write_exr`] (or by any tool with the same
@@ -248,7 +246,8 @@ mod tests {
             17,
             1,
         );
-        r.optional.push(("lit".into(), vec![1.0, 0.0, 1.0, 1.0, 0.0, 1.0]));
+        r.optional
+            .push(("lit".into(), vec![1.0, 0.0, 1.0, 1.0, 0.0, 1.0]));
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("aov.exr");
         r.write_exr(&p).unwrap();

@@ -63,7 +63,11 @@ pub fn trace_pom(field: &HeightField, ray: &ViewRay, depth_scale: f32, params: P
     let next_depth = texture_depth - current_layer_depth;
     let previous_depth = f.fetch_height(previous_layer_depth) - previous_layer_depth;
     let denom = next_depth - previous_depth;
-    let weight = if denom != 0.0 { next_depth / denom } else { 0.0 };
+    let weight = if denom != 0.0 {
+        next_depth / denom
+    } else {
+        0.0
+    };
     let hit_d = current_layer_depth + (previous_layer_depth - current_layer_depth) * weight;
     Trace {
         hit_d: hit_d.clamp(0.0, 1.0),
