@@ -205,7 +205,9 @@ mod tests {
 
     #[test]
     fn straight_down_is_the_bilinear_sample() {
-        let f = HeightField::from_fn(7, 5, |u, v| 0.5 + 0.4 * (std::f64::consts::TAU * u).sin() * v);
+        let f = HeightField::from_fn(7, 5, |u, v| {
+            0.5 + 0.4 * (std::f64::consts::TAU * u).sin() * v
+        });
         let hit = first_hit_from(&f, 0.37, 0.61, 0.0, 0.0);
         assert!((hit.d - f.sample_f64(0.37, 0.61)).abs() < 1e-12);
         assert_eq!(hit.cells, 1);
