@@ -1,7 +1,7 @@
 //! End-to-end tests of the `render` example: tiny renders with every method, the outputs and
 //! their keys, bad flags, missing inputs, and determinism across thread counts.
 //!
-//! The example is built once per test run with `cargo build --example render --profile test`
+//! The example is located through `cargo build --example render` in the test's own profile (already built by `cargo test`, so a no-op)
 //! (a no-op when `cargo test` has already built the examples), and its executable is found
 //! from cargo's JSON messages, so the tests run it directly.
 
@@ -74,7 +74,13 @@ fn render_bin() -> &'static Path {
                 "--example",
                 "render",
                 "--profile",
-                "test",
+                // The profile this test was built with: `cargo test` has already built the
+                // examples there, so this is a no-op instead of a second full build.
+                if cfg!(debug_assertions) {
+                    "test"
+                } else {
+                    "release"
+                },
                 "--message-format=json-render-diagnostics",
             ])
             .stderr(Stdio::piped())

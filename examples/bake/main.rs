@@ -1,22 +1,193 @@
-//! Bakes the depth maps of a height map and reports the time (the file format comes next).
-use anyhow::Result;
-use depthrelief::bake::{builtin::Builtin, Bake};
+//! `bake`: bakes the depth maps of a height map (paper 3.1 and 3.3) and saves them as a DRDM
+//! file (`depthrelief::bake::format`), for `render --bake FILE` and the renderers to come.
+//!
+//! ```text
+//! cargo run --release --example bake -- --height builtin:pyramids --out pyramids.drdm
+//! ```
+//!
+//! See `examples/bake/README.md` for the flags. The file is written atomically and only once
+//! the bake has succeeded, so a failed run leaves no file (and never a partial one).
+
+#[path = "../common/args.rs"]
+mod args;
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
 
+use anyhow::{Context, Result};
+use args::{
+    default_oversample, parse_bits, parse_depth_scale, parse_dirs, parse_height, Dirs, HeightSource,
+};
+use clap::Parser;
+use depthrelief::bake::{format, Addressing, Bake, BitDepth};
+
+/// Progress updates on a terminal (`\r`-rewritten line) and in a log (one line each).
+const TERMINAL_UPDATES: usize = 20;
+const LOG_UPDATES: usize = 4;
+
+/// Bakes the depth maps of a height map and saves them as a DRDM file.
+///
+/// A bake is tied to its height map (content hash and size), its depth scale and its addressing
+/// mode: `render --bake FILE` refuses it for anything else.
+#[derive(Debug, Parser)]
+#[command(name = "bake", version)]
+struct Args {
+    /// Height map: a PNG (8/16-bit) or OpenEXR file, or `builtin:NAME` (pyramids, bricks,
+    /// bumps, thin-walls, spikes, terraces; 256 x 256).
+    #[arg(long, value_name = "FILE|builtin:NAME", default_value = "builtin:pyramids", value_parser = parse_height)]
+    height: HeightSource,
+
+    /// Read the height map file as depth (white = deep) instead of height (white = high).
+    /// Built-ins are depth already and ignore it.
+    #[arg(long)]
+    depth_input: bool,
+
+    /// Relief depth in uv units (> 0) the maps are baked for.
+    #[arg(long, value_name = "S", default_value = "0.1", value_parser = parse_depth_scale, allow_negative_numbers = true)]
+    depth_scale: f32,
+
+    /// Depth-map sampling directions: azimuth x polar bins.
+    #[arg(long, value_name = "AxP", default_value = "32x16", value_parser = parse_dirs)]
+    dirs: Dirs,
+
+    /// Depth-map resolution R (R x R per direction). The bake runs at R * 2^k, the largest such
+    /// size not above max(512, R), unless --oversample says otherwise.
+    #[arg(long, value_name = "R", default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    maps: u32,
+
+    /// Oversampled bake resolution: R times a power of two, at most 8192 (default: see --maps).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=8192))]
+    oversample: Option<u32>,
+
+    /// Bits per stored depth-map texel.
+    #[arg(long, value_name = "8|16", default_value = "8", value_parser = parse_bits)]
+    bits: BitDepth,
+
+    /// Clamp-to-edge addressing of the height map and the depth maps (default: wrap, tiling).
+    #[arg(long)]
+    clamp: bool,
+
+    /// The DRDM file to write (replaced atomically if it exists).
+    #[arg(long, value_name = "FILE.drdm")]
+    out: PathBuf,
+}
+
+/// Reports bake progress on stderr at most `updates` times, in increasing order, whatever order
+/// the worker threads finish their directions in.
+struct ProgressLine {
+    terminal: bool,
+    step: usize,
+    shown: Mutex<usize>,
+}
+
+impl ProgressLine {
+    fn new(total: usize) -> Self {
+        let terminal = std::io::stderr().is_terminal();
+        let updates = if terminal {
+            TERMINAL_UPDATES
+        } else {
+            LOG_UPDATES
+        };
+        Self {
+            terminal,
+            step: total.div_ceil(updates).max(1),
+            shown: Mutex::new(0),
+        }
+    }
+
+    fn report(&self, done: usize, total: usize) {
+        if done != total && done % self.step != 0 {
+            return;
+        }
+        let mut shown = self.shown.lock().unwrap_or_else(|e| e.into_inner());
+        if done <= *shown {
+            return;
+        }
+        *shown = done;
+        let mut err = std::io::stderr().lock();
+        // Progress is best effort: a closed stderr must not stop the bake.
+        let _ = if self.terminal {
+            let end = if done == total { "\n" } else { "" };
+            write!(err, "\rbaking: {done}/{total} directions{end}")
+        } else {
+            writeln!(err, "baking: {done}/{total} directions")
+        };
+        let _ = err.flush();
+    }
+}
+
+/// Refuses, before the bake, an `--out` that cannot be written: a folder, or a file in a folder
+/// that does not exist (nothing is created).
+fn check_out(out: &Path) -> Result<()> {
+    if out.as_os_str().is_empty() {
+        anyhow::bail!("--out: empty path");
+    }
+    if out.is_dir() {
+        anyhow::bail!("--out {}: is a folder, expected a file", out.display());
+    }
+    match out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(dir) if !dir.is_dir() => anyhow::bail!(
+            "--out {}: folder {} does not exist",
+            out.display(),
+            dir.display()
+        ),
+        _ => Ok(()),
+    }
+}
+
 fn main() -> Result<()> {
-    let size: u32 = std::env::args()
-        .nth(1)
-        .map(|s| s.parse())
-        .transpose()?
-        .unwrap_or(512);
-    let field = Builtin::Pyramids.build(size);
+    let args = Args::parse();
+    let oversample = args
+        .oversample
+        .unwrap_or_else(|| default_oversample(args.maps));
+    let bake = Bake::new(args.depth_scale)
+        .directions(args.dirs.azimuth, args.dirs.polar)
+        .resolution(args.maps)
+        .oversample(oversample)
+        .bits(args.bits);
+    bake.validate()
+        .context("depth maps (--dirs, --maps, --oversample)")?;
+    check_out(&args.out)?;
+
+    let addressing = if args.clamp {
+        Addressing::Clamp
+    } else {
+        Addressing::Wrap
+    };
+    let field = args
+        .height
+        .load(args.depth_input)?
+        .with_addressing(addressing);
+
+    let total = args.dirs.azimuth as usize * args.dirs.polar as usize;
+    let progress = ProgressLine::new(total);
     let t = Instant::now();
-    let set = Bake::new(0.1).oversample(size.max(32)).build(&field)?;
+    let set = bake
+        .build_with_progress(&field, &|done, total| progress.report(done, total))
+        .context("depth maps (--dirs, --maps, --oversample)")?;
+    let bake_ms = t.elapsed().as_secs_f64() * 1e3;
+
+    format::save(&set, &args.out).with_context(|| format!("--out {}", args.out.display()))?;
+    let file_bytes = std::fs::metadata(&args.out).map_or(0, |m| m.len());
+
     println!(
-        "{} layers {} bytes in {:.2} s",
-        set.layers(),
+        "bake: {} on {}x{} ({} addressing, depth scale {}): {}x{} directions, {}² -> {}², {} bits, {} bytes of maps ({} on disk), bake {:.1} ms -> {}",
+        args.height.name(),
+        field.width(),
+        field.height(),
+        set.addressing.name(),
+        set.depth_scale,
+        set.directions.azimuth,
+        set.directions.polar,
+        set.oversample,
+        set.resolution,
+        set.bits.bits(),
         set.byte_size(),
-        t.elapsed().as_secs_f64()
+        file_bytes,
+        bake_ms,
+        args.out.display()
     );
     Ok(())
 }

@@ -6,12 +6,17 @@
 //! cargo run --release --example render -- --cpu --method depthmap --scene sphere
 //! ```
 //!
+//! With `--bake FILE` the depth maps come from a file the `bake` example wrote, refused unless
+//! it was baked for this very height map and depth scale.
+//!
 //! See `examples/render/README.md` for the flags and the outputs. Everything is computed
 //! before anything is written, and every file is written atomically, so a failed run leaves no
 //! partial output. Pixels are traced in parallel (rayon), each from its own ray alone, so the
 //! images and the AOV are byte-identical whatever the thread count (`stats.json` differs only
 //! in its timings).
 
+#[path = "../common/args.rs"]
+mod args;
 mod legend;
 
 use std::io::Cursor;
@@ -19,17 +24,20 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use args::{
+    default_oversample, parse_bits, parse_depth_scale, parse_dirs, parse_height, parse_pair, Dirs,
+    HeightSource,
+};
 use clap::{CommandFactory, Parser, ValueEnum};
 use depthrelief::bake::{
     atomic::write_bytes_atomic,
-    builtin::Builtin,
+    format::{self, FormatError},
     heatmap,
-    load::{self, Convention},
     methods::{DepthMapParams, Method, PomParams, ReliefParams, Trace, Tracer},
     metrics,
     record::RayRecord,
     scene::{self, PixelRay, SceneKind, SceneParams},
-    shade, Bake, BitDepth, DepthMapSet, HeightField,
+    shade, Bake, BakeError, BitDepth, DepthMapSet, HeightField,
 };
 use image::{DynamicImage, ImageBuffer, ImageFormat, Luma, Rgb, RgbImage};
 use rayon::prelude::*;
@@ -37,8 +45,6 @@ use serde::Serialize;
 
 /// Largest image side accepted by `--size`.
 const MAX_SIDE: u32 = 8192;
-/// The oversampled bake resolution aimed at (see `--maps`).
-const OVERSAMPLE_TARGET: u32 = 512;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum MethodArg {
@@ -69,32 +75,10 @@ impl From<SceneArg> for SceneKind {
     }
 }
 
-/// Where the height field comes from.
-#[derive(Clone, Debug, PartialEq)]
-enum HeightSource {
-    Builtin(Builtin),
-    File(PathBuf),
-}
-
-impl HeightSource {
-    fn name(&self) -> String {
-        match self {
-            HeightSource::Builtin(b) => format!("builtin:{}", b.name()),
-            HeightSource::File(p) => p.display().to_string(),
-        }
-    }
-}
-
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Size {
     width: u32,
     height: u32,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Dirs {
-    azimuth: u32,
-    polar: u32,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -178,28 +162,16 @@ struct Args {
     #[arg(long, value_name = "8|16", default_value = "8", value_parser = parse_bits)]
     bits: BitDepth,
 
+    /// Use the depth maps saved in FILE by the `bake` example instead of baking (--method
+    /// depthmap only). The file must have been baked for this height map (and --depth-input)
+    /// and this --depth-scale; its directions, resolution, oversample and bits are used, so
+    /// --dirs, --maps, --oversample and --bits may not be given with it.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["dirs", "maps", "oversample", "bits"])]
+    bake: Option<PathBuf>,
+
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     out: PathBuf,
-}
-
-fn parse_height(s: &str) -> Result<HeightSource, String> {
-    if let Some(name) = s.strip_prefix("builtin:") {
-        let names: Vec<&str> = Builtin::ALL.iter().map(|b| b.name()).collect();
-        return Builtin::from_name(name)
-            .map(HeightSource::Builtin)
-            .ok_or_else(|| format!("unknown built-in '{name}' (known: {})", names.join(", ")));
-    }
-    if s.is_empty() {
-        return Err("empty path".into());
-    }
-    Ok(HeightSource::File(PathBuf::from(s)))
-}
-
-fn parse_pair<'a>(s: &'a str, sep: char, what: &str) -> Result<(&'a str, &'a str), String> {
-    s.split_once(sep)
-        .map(|(a, b)| (a.trim(), b.trim()))
-        .ok_or_else(|| format!("expected {what}"))
 }
 
 fn parse_size(s: &str) -> Result<Size, String> {
@@ -220,28 +192,6 @@ fn parse_size(s: &str) -> Result<Size, String> {
     })
 }
 
-fn parse_dirs(s: &str) -> Result<Dirs, String> {
-    let (a, p) = parse_pair(&s.to_ascii_lowercase(), 'x', "AxP, e.g. 32x16")
-        .map(|(a, b)| (a.to_owned(), b.to_owned()))?;
-    let count = |t: &str| -> Result<u32, String> {
-        let v: u32 = t
-            .parse()
-            .map_err(|_| format!("'{t}' is not a whole number"))?;
-        if v == 0 {
-            return Err("each count must be at least 1".into());
-        }
-        Ok(v)
-    };
-    let (azimuth, polar) = (count(&a)?, count(&p)?);
-    if u64::from(azimuth) * u64::from(polar) > 65536 {
-        return Err(format!(
-            "{azimuth}x{polar} is {} directions, at most 65536",
-            u64::from(azimuth) * u64::from(polar)
-        ));
-    }
-    Ok(Dirs { azimuth, polar })
-}
-
 fn parse_view(s: &str) -> Result<View, String> {
     let (a, t) = parse_pair(s, ',', "AZ,THETA in degrees, e.g. 0,45")?;
     let angle = |x: &str| -> Result<f32, String> {
@@ -255,33 +205,6 @@ fn parse_view(s: &str) -> Result<View, String> {
         azimuth: angle(a)?,
         theta: angle(t)?,
     })
-}
-
-fn parse_depth_scale(s: &str) -> Result<f32, String> {
-    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if !(v.is_finite() && v > 0.0) {
-        return Err("must be finite and > 0".into());
-    }
-    Ok(v)
-}
-
-fn parse_bits(s: &str) -> Result<BitDepth, String> {
-    s.trim()
-        .parse::<u32>()
-        .ok()
-        .and_then(BitDepth::from_bits)
-        .ok_or_else(|| "must be 8 or 16".into())
-}
-
-/// The default oversampled resolution for `--maps R`: `R · 2^k`, the largest not above
-/// `max(512, R)`.
-fn default_oversample(resolution: u32) -> u32 {
-    let cap = OVERSAMPLE_TARGET.max(resolution);
-    let mut o = resolution;
-    while o * 2 <= cap {
-        o *= 2;
-    }
-    o
 }
 
 /// The figures written to `stats.json`.
@@ -309,6 +232,7 @@ struct Stats {
     mean_depthmap_fetches: f64,
     depthmap_bytes: usize,
     bake_ms: f64,
+    bake_file: Option<String>,
     mean_err_texels: f64,
     p99_err_texels: f64,
     wrong_surface_share: f64,
@@ -349,7 +273,15 @@ fn main() -> Result<()> {
         .resolution(args.maps)
         .oversample(oversample)
         .bits(args.bits);
-    if args.method == MethodArg::Depthmap {
+    if args.bake.is_some() && args.method != MethodArg::Depthmap {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                "--bake is only used by --method depthmap",
+            )
+            .exit();
+    }
+    if args.method == MethodArg::Depthmap && args.bake.is_none() {
         bake.validate()
             .context("depth maps (--dirs, --maps, --oversample)")?;
     }
@@ -380,20 +312,32 @@ fn main() -> Result<()> {
     Ok(())
 }
 
-fn load_height(args: &Args) -> Result<HeightField> {
-    match &args.height {
-        HeightSource::Builtin(b) => b
-            .try_build(b.default_size())
-            .with_context(|| format!("--height builtin:{}", b.name())),
-        HeightSource::File(path) => {
-            let convention = if args.depth_input {
-                Convention::Depth
-            } else {
-                Convention::Height
-            };
-            load::load(path, convention).with_context(|| format!("--height {}", path.display()))
-        }
-    }
+/// Reads the depth maps of `--bake FILE`, refusing a bake made for another height map, depth
+/// scale or addressing mode, with a hint at what to change.
+fn load_bake(path: &Path, field: &HeightField, depth_scale: f32) -> Result<DepthMapSet> {
+    format::load_for(path, field, depth_scale).map_err(|e| {
+        let hint = match &e {
+            FormatError::Incompatible { source, .. } => match source {
+                BakeError::HeightMismatch { .. } => {
+                    ": not baked for this height map; bake it again (`--example bake`) with the \
+                     same --height and --depth-input"
+                        .to_owned()
+                }
+                BakeError::DepthScaleMismatch { baked, got } => format!(
+                    ": baked for --depth-scale {baked}; render with that, or bake it again with \
+                     --depth-scale {got}"
+                ),
+                BakeError::AddressingMismatch { baked, got } => format!(
+                    ": baked with {baked} addressing, this render uses {got}; bake it again \
+                     without --clamp"
+                ),
+                _ => String::new(),
+            },
+            _ => String::new(),
+        };
+        // The library error names the file and says what differs; one line of it is enough.
+        anyhow::anyhow!("{e}").context(format!("--bake {}{hint}", path.display()))
+    })
 }
 
 fn method_of(args: &Args) -> Method {
@@ -418,7 +362,7 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
     let oversample = args
         .oversample
         .unwrap_or_else(|| default_oversample(args.maps));
-    let field = load_height(args)?;
+    let field = args.height.load(args.depth_input)?;
     let method = method_of(args);
     let params = SceneParams::new(kind, args.size.width, args.size.height)
         .with_view(view.0, view.1)
@@ -427,23 +371,36 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
 
     // Bake (depth-map method only).
     let mut bake_ms = 0.0;
-    let maps: Option<DepthMapSet> = if method.needs_depth_maps() {
-        eprintln!(
-            "baking {}x{} directions, {oversample}² -> {}², {} bits ...",
-            args.dirs.azimuth,
-            args.dirs.polar,
-            args.maps,
-            args.bits.bits()
-        );
-        let t = Instant::now();
-        let set = bake
-            .build(&field)
-            .context("depth maps (--dirs, --maps, --oversample)")?;
-        bake_ms = t.elapsed().as_secs_f64() * 1e3;
-        Some(set)
-    } else {
-        None
-    };
+    let maps: Option<DepthMapSet> =
+        if let (true, Some(path)) = (method.needs_depth_maps(), &args.bake) {
+            let set = load_bake(path, &field, args.depth_scale)?;
+            eprintln!(
+                "using the depth maps of {}: {}x{} directions, {}² -> {}², {} bits",
+                path.display(),
+                set.directions.azimuth,
+                set.directions.polar,
+                set.oversample,
+                set.resolution,
+                set.bits.bits()
+            );
+            Some(set)
+        } else if method.needs_depth_maps() {
+            eprintln!(
+                "baking {}x{} directions, {oversample}² -> {}², {} bits ...",
+                args.dirs.azimuth,
+                args.dirs.polar,
+                args.maps,
+                args.bits.bits()
+            );
+            let t = Instant::now();
+            let set = bake
+                .build(&field)
+                .context("depth maps (--dirs, --maps, --oversample)")?;
+            bake_ms = t.elapsed().as_secs_f64() * 1e3;
+            Some(set)
+        } else {
+            None
+        };
     let tracer = Tracer::new(&field, args.depth_scale, method, maps.as_ref())?;
 
     // Trace: the timed part.
@@ -503,10 +460,13 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
         linear: args.linear,
         binary: args.binary,
         layers: args.layers,
-        dirs: format!("{}x{}", args.dirs.azimuth, args.dirs.polar),
-        maps: args.maps,
-        oversample,
-        bits: args.bits.bits(),
+        dirs: maps.as_ref().map_or_else(
+            || format!("{}x{}", args.dirs.azimuth, args.dirs.polar),
+            |m| format!("{}x{}", m.directions.azimuth, m.directions.polar),
+        ),
+        maps: maps.as_ref().map_or(args.maps, |m| m.resolution),
+        oversample: maps.as_ref().map_or(oversample, |m| m.oversample),
+        bits: maps.as_ref().map_or(args.bits, |m| m.bits).bits(),
         scene: kind.name(),
         view: [view.0, view.1],
         size: [w, h],
@@ -519,6 +479,11 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
         mean_depthmap_fetches: mean(|t| t.depthmap_fetches),
         depthmap_bytes: maps.as_ref().map_or(0, DepthMapSet::byte_size),
         bake_ms,
+        bake_file: args
+            .bake
+            .as_ref()
+            .filter(|_| maps.is_some())
+            .map(|p| p.display().to_string()),
         mean_err_texels: errors.mean_err_texels,
         p99_err_texels: errors.p99_err_texels,
         wrong_surface_share: errors.wrong_surface_share,
