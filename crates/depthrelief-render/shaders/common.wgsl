@@ -1,0 +1,132 @@
+// depthrelief: what the relief methods share. WGSL twin of
+// `depthrelief_bake::methods::common` (same names, same f32 arithmetic).
+//
+// Conventions (docs/method.md): the height texture stores DEPTH in [0, 1] (0 = the polygon,
+// 1 = the bottom), texel centres at (i + 0.5) / W, row 0 first, v down. A view ray is
+// p(d) = (entry + slope * d, d). One height fetch is one bilinear sample, computed by hand from
+// four textureLoad()s exactly as a GPU linear sampler computes it (so the CPU reference
+// reproduces it bit for bit); no sampler and no implicit derivatives, so every function here
+// may be called inside loops and non-uniform control flow.
+//
+// Every function takes its textures as parameters: this file binds nothing and can be pasted
+// into another engine's shader.
+
+/// A view ray in height-field space.
+struct ViewRay {
+    entry: vec2<f32>,
+    slope: vec2<f32>,
+}
+
+/// The result of one trace: depth of the hit (the hit is entry + slope * hit_d) and the fetches
+/// spent.
+struct Trace {
+    hit_d: f32,
+    height_fetches: u32,
+    depthmap_fetches: u32,
+}
+
+/// Addressing modes: repeat (tiling) or clamp to edge.
+const ADDRESS_WRAP: u32 = 0u;
+const ADDRESS_CLAMP: u32 = 1u;
+
+/// A texel index (any integer) mapped into 0..n.
+fn address(i: i32, n: i32, addressing: u32) -> i32 {
+    if addressing == ADDRESS_WRAP {
+        return ((i % n) + n) % n;
+    }
+    return clamp(i, 0, n - 1);
+}
+
+/// Bilinear depth at uv (not counted). Twin of `HeightField::sample`.
+fn sample_height(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> f32 {
+    let size = vec2<i32>(textureDimensions(height));
+    let x = uv.x * f32(size.x) - 0.5;
+    let y = uv.y * f32(size.y) - 0.5;
+    let x0 = floor(x);
+    let y0 = floor(y);
+    let fx = x - x0;
+    let fy = y - y0;
+    let i0 = address(i32(x0), size.x, addressing);
+    let i1 = address(i32(x0) + 1, size.x, addressing);
+    let j0 = address(i32(y0), size.y, addressing);
+    let j1 = address(i32(y0) + 1, size.y, addressing);
+    let h00 = textureLoad(height, vec2<i32>(i0, j0), 0).r;
+    let h10 = textureLoad(height, vec2<i32>(i1, j0), 0).r;
+    let h01 = textureLoad(height, vec2<i32>(i0, j1), 0).r;
+    let h11 = textureLoad(height, vec2<i32>(i1, j1), 0).r;
+    let top = h00 + (h10 - h00) * fx;
+    let bottom = h01 + (h11 - h01) * fx;
+    return top + (bottom - top) * fy;
+}
+
+/// One counted fetch: the relief depth under the ray at depth d. Twin of
+/// `Fetcher::fetch_height`.
+fn fetch_height(height: texture_2d<f32>, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> f32 {
+    *count = *count + 1u;
+    return sample_height(height, ray.entry + ray.slope * d, addressing);
+}
+
+/// Whether the ray point at depth d is solid (d >= H); depths >= 1 are solid without a fetch.
+/// Twin of `Fetcher::is_inside`.
+fn is_inside(height: texture_2d<f32>, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> bool {
+    if d >= 1.0 {
+        return true;
+    }
+    return d >= fetch_height(height, ray, d, addressing, count);
+}
+
+/// From d_start (free), step deeper until the first solid sample: (last free, first solid).
+/// Twin of `linear_search`.
+fn linear_search(height: texture_2d<f32>, ray: ViewRay, d_start: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+    var outside = d_start;
+    loop {
+        let d = min(outside + step, 1.0);
+        if is_inside(height, ray, d, addressing, count) {
+            return vec2<f32>(outside, d);
+        }
+        outside = d;
+    }
+    return vec2<f32>(outside, 1.0);
+}
+
+/// From d_start (solid), step toward the viewer until the first free sample (depth 0 is free
+/// without a fetch): (first free, last solid). Twin of `backward_search`.
+fn backward_search(height: texture_2d<f32>, ray: ViewRay, d_start: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+    var inside = d_start;
+    loop {
+        let d = max(inside - step, 0.0);
+        if d <= 0.0 || !is_inside(height, ray, d, addressing, count) {
+            return vec2<f32>(d, inside);
+        }
+        inside = d;
+    }
+    return vec2<f32>(0.0, inside);
+}
+
+/// Binary search between a free and a solid depth, `steps` halvings; the final solid bound.
+/// Twin of `binary_search`.
+fn binary_search(height: texture_2d<f32>, ray: ViewRay, outside: f32, inside: f32, steps: u32, addressing: u32, count: ptr<function, u32>) -> f32 {
+    var lo = outside;
+    var hi = inside;
+    for (var k = 0u; k < steps; k = k + 1u) {
+        let mid = 0.5 * (lo + hi);
+        if is_inside(height, ray, mid, addressing, count) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    return hi;
+}
+
+/// The unit tangent-space direction of a ray for a relief depth_scale deep. Twin of
+/// `ViewRay::tangent_dir`.
+fn ray_tangent_dir(ray: ViewRay, depth_scale: f32) -> vec3<f32> {
+    return normalize(vec3<f32>(ray.slope.x / depth_scale, ray.slope.y / depth_scale, -1.0));
+}
+
+/// The ray entering at uv along the tangent-space view vector v (v.z < 0). Twin of
+/// `ViewRay::from_tangent`.
+fn view_ray_from_tangent(uv: vec2<f32>, v: vec3<f32>, depth_scale: f32) -> ViewRay {
+    return ViewRay(uv, depth_scale * v.xy / -v.z);
+}

@@ -1,0 +1,80 @@
+// depthrelief: the paper's method (T. Suzuki, "An Accelerated Relief Mapping Using Depth
+// Maps"). WGSL twin of `depthrelief_bake::methods::depthmap` and
+// `depthrelief_bake::directions`. Needs common.wgsl.
+//
+// The depth maps are one texture_2d_array<u32> (R8Uint or R16Uint), one layer per sampling
+// direction, layer = polar_bin * azimuth + azimuth_bin; polar bin j at theta_j = j * 90 / polar
+// degrees (bin 0 is the zenith), azimuth bin k at phi_k = k * 360 / azimuth degrees from +u
+// toward +v. A stored code c means depth c / max_code.
+
+const PI: f32 = 3.14159265358979;
+const TAU: f32 = 6.28318530717959;
+const FRAC_PI_2: f32 = 1.57079632679490;
+
+/// Polar choices: the ring at or nearer the zenith than the view (the paper), or the nearest.
+const POLAR_ZENITH_SIDE: u32 = 0u;
+const POLAR_NEAREST: u32 = 1u;
+
+/// The layer serving the tangent-space view direction v (v.z < 0). Twin of
+/// `Directions::select_with`.
+fn select_direction(v: vec3<f32>, azimuth: u32, polar: u32, polar_choice: u32) -> u32 {
+    let horizontal = sqrt(v.x * v.x + v.y * v.y);
+    let theta = atan2(horizontal, -v.z);
+    let t = theta / (FRAC_PI_2 / f32(polar));
+    var j = floor(t);
+    if polar_choice == POLAR_NEAREST {
+        j = round(t);
+    }
+    let jj = min(u32(max(j, 0.0)), polar - 1u);
+    var phi = atan2(v.y, v.x);
+    if phi < 0.0 {
+        phi = phi + TAU;
+    }
+    let k = u32(round(phi / (TAU / f32(azimuth)))) % azimuth;
+    return jj * azimuth + k;
+}
+
+/// The unit direction of a layer, pointing into the relief. Twin of `Directions::tangent_dir`.
+fn direction_of_layer(layer: u32, azimuth: u32, polar: u32) -> vec3<f32> {
+    let j = layer / azimuth;
+    let k = layer % azimuth;
+    let theta = f32(j) * FRAC_PI_2 / f32(polar);
+    let phi = f32(k) * TAU / f32(azimuth);
+    return vec3<f32>(sin(theta) * cos(phi), sin(theta) * sin(phi), -cos(theta));
+}
+
+/// One depth-map fetch: the stored depth of a layer at uv, nearest texel. Twin of
+/// `DepthMapSet::fetch`.
+fn fetch_depth_map(maps: texture_2d_array<u32>, layer: u32, uv: vec2<f32>, max_code: f32, addressing: u32) -> f32 {
+    let r = i32(textureDimensions(maps).x);
+    let x = address(i32(floor(uv.x * f32(r))), r, addressing);
+    let y = address(i32(floor(uv.y * f32(r))), r, addressing);
+    return f32(textureLoad(maps, vec2<i32>(x, y), i32(layer), 0).r) / max_code;
+}
+
+/// Eq. 1: the depth of the projection onto the view ray of the stored hit at depth h along the
+/// sampled direction s (both unit, into the relief). Twin of `depthmap_start`.
+fn depthmap_start(h: f32, s: vec3<f32>, v: vec3<f32>) -> f32 {
+    return clamp(h * dot(s, v) * v.z / s.z, 0.0, 1.0);
+}
+
+/// The depth-map method for one ray. Twin of `trace_depthmap`.
+fn trace_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, max_code: f32, addressing: u32) -> Trace {
+    let v = ray_tangent_dir(ray, depth_scale);
+    let layer = select_direction(v, azimuth, polar, polar_choice);
+    let s = direction_of_layer(layer, azimuth, polar);
+    let h = fetch_depth_map(maps, layer, ray.entry, max_code, addressing);
+    let d_start = depthmap_start(h, s, v);
+    var count = 0u;
+    let step = 1.0 / f32(linear_steps);
+    var bracket: vec2<f32>;
+    if d_start <= 0.0 {
+        bracket = linear_search(height, ray, 0.0, step, addressing, &count);
+    } else if is_inside(height, ray, d_start, addressing, &count) {
+        bracket = backward_search(height, ray, d_start, step, addressing, &count);
+    } else {
+        bracket = linear_search(height, ray, d_start, step, addressing, &count);
+    }
+    let hit_d = binary_search(height, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
+    return Trace(hit_d, count, 1u);
+}

@@ -1,0 +1,237 @@
+// depthrelief: the renderer's pipeline shader (vertex stage, bindings, one fragment entry point
+// per method). The method is chosen per pipeline by its entry point, never by a branch inside
+// the hot loop. Needs common.wgsl, relief.wgsl, pom.wgsl, depthmap.wgsl, shading.wgsl,
+// heatmap.wgsl.
+
+/// WGSL twin of `depthrelief_render::ReliefUniforms` (same fields, same order, 144 bytes).
+struct ReliefUniforms {
+    view_proj: mat4x4<f32>,
+    camera_pos: vec4<f32>,
+    light_dir: vec4<f32>,
+    depth_scale: f32,
+    linear_steps: u32,
+    binary_steps: u32,
+    pom_max_layers: f32,
+    dirs_azimuth: u32,
+    dirs_polar: u32,
+    polar_choice: u32,
+    map_max_code: f32,
+    addressing: u32,
+    display: u32,
+    heatmap_max: f32,
+    reference_steps: u32,
+}
+
+/// Display modes: shaded, heatmap of height fetches, heatmap of depth-map fetches.
+const DISPLAY_SHADED: u32 = 0u;
+const DISPLAY_HEIGHT_FETCHES: u32 = 1u;
+const DISPLAY_DEPTHMAP_FETCHES: u32 = 2u;
+
+@group(0) @binding(0) var<uniform> uniforms: ReliefUniforms;
+@group(0) @binding(1) var height_map: texture_2d<f32>;
+@group(0) @binding(2) var depth_maps: texture_2d_array<u32>;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    // xyz: unit tangent along +u; w: sign such that B = w * cross(N, T) points along +v.
+    @location(3) tangent: vec4<f32>,
+}
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent: vec4<f32>,
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    out.clip = uniforms.view_proj * vec4<f32>(in.position, 1.0);
+    out.world_pos = in.position;
+    out.normal = in.normal;
+    out.uv = in.uv;
+    out.tangent = in.tangent;
+    return out;
+}
+
+/// Colour, fetch counts (height | depth-map << 16), the ray (entry_u, entry_v, slope_u,
+/// slope_v) and hit_d: the ray record of docs/method.md §6.
+struct FragOut {
+    @location(0) color: vec4<f32>,
+    @location(1) counts: u32,
+    @location(2) ray: vec4<f32>,
+    @location(3) hit_d: f32,
+}
+
+/// As FragOut, plus the depth of the relief hit (so relief intersects other geometry).
+struct FragOutDepth {
+    @location(0) color: vec4<f32>,
+    @location(1) counts: u32,
+    @location(2) ray: vec4<f32>,
+    @location(3) hit_d: f32,
+    @builtin(frag_depth) depth: f32,
+}
+
+/// The fragment's view ray and tangent frame.
+struct Fragment {
+    ray: ViewRay,
+    v_tangent: vec3<f32>,
+    v_world: vec3<f32>,
+    t: vec3<f32>,
+    b: vec3<f32>,
+    n: vec3<f32>,
+    valid: bool,
+}
+
+fn fragment(in: VertexOut) -> Fragment {
+    var f: Fragment;
+    f.n = normalize(in.normal);
+    f.t = normalize(in.tangent.xyz - f.n * dot(f.n, in.tangent.xyz));
+    f.b = in.tangent.w * cross(f.n, f.t);
+    f.v_world = normalize(in.world_pos - uniforms.camera_pos.xyz);
+    f.v_tangent = vec3<f32>(dot(f.v_world, f.t), dot(f.v_world, f.b), dot(f.v_world, f.n));
+    f.valid = f.v_tangent.z < 0.0;
+    f.ray = view_ray_from_tangent(in.uv, normalize(f.v_tangent), uniforms.depth_scale);
+    return f;
+}
+
+fn finish(f: Fragment, trace: Trace) -> FragOut {
+    var out: FragOut;
+    let hit_uv = f.ray.entry + f.ray.slope * trace.hit_d;
+    var rgb: vec3<f32>;
+    if uniforms.display == DISPLAY_HEIGHT_FETCHES {
+        rgb = srgb_to_linear(heatmap_color(f32(trace.height_fetches) / uniforms.heatmap_max));
+    } else if uniforms.display == DISPLAY_DEPTHMAP_FETCHES {
+        rgb = srgb_to_linear(heatmap_color(f32(trace.depthmap_fetches) / uniforms.heatmap_max));
+    } else {
+        let normal = tangent_normal(height_map, hit_uv, uniforms.depth_scale, uniforms.addressing);
+        let l = uniforms.light_dir.xyz;
+        let light_t = vec3<f32>(dot(l, f.t), dot(l, f.b), dot(l, f.n));
+        rgb = shade(albedo(trace.hit_d), normal, light_t);
+    }
+    out.color = vec4<f32>(rgb, 1.0);
+    out.counts = min(trace.height_fetches, 0xffffu) | (min(trace.depthmap_fetches, 0xffffu) << 16u);
+    out.ray = vec4<f32>(f.ray.entry, f.ray.slope);
+    out.hit_d = trace.hit_d;
+    return out;
+}
+
+/// The depth of the relief hit: the fragment pushed along the view ray by the hit's distance,
+/// in world units (uv-to-world scale from the screen-space derivatives of the fragment).
+fn hit_depth(f: Fragment, in: VertexOut, trace: Trace, world_per_uv: f32) -> f32 {
+    let dist = trace.hit_d * uniforms.depth_scale * world_per_uv / max(-f.v_tangent.z, 1e-4);
+    let world_hit = in.world_pos + f.v_world * dist;
+    let clip = uniforms.view_proj * vec4<f32>(world_hit, 1.0);
+    return clamp(clip.z / clip.w, 0.0, 1.0);
+}
+
+fn with_depth(out: FragOut, depth: f32) -> FragOutDepth {
+    return FragOutDepth(out.color, out.counts, out.ray, out.hit_d, depth);
+}
+
+/// World units per uv unit at the fragment (from derivatives, in uniform control flow).
+fn world_per_uv(in: VertexOut) -> f32 {
+    let dw = length(dpdx(in.world_pos)) + length(dpdy(in.world_pos));
+    let du = length(dpdx(in.uv)) + length(dpdy(in.uv));
+    return dw / max(du, 1e-12);
+}
+
+fn run_relief(f: Fragment) -> Trace {
+    return trace_relief(height_map, f.ray, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing);
+}
+
+fn run_pom(f: Fragment) -> Trace {
+    return trace_pom(height_map, f.ray, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing);
+}
+
+fn run_depthmap(f: Fragment) -> Trace {
+    return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.map_max_code, uniforms.addressing);
+}
+
+fn run_reference(f: Fragment) -> Trace {
+    return trace_relief(height_map, f.ray, uniforms.reference_steps, 16u, uniforms.addressing);
+}
+
+@fragment
+fn fs_relief(in: VertexOut) -> FragOut {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish(f, run_relief(f));
+}
+
+@fragment
+fn fs_pom(in: VertexOut) -> FragOut {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish(f, run_pom(f));
+}
+
+@fragment
+fn fs_depthmap(in: VertexOut) -> FragOut {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish(f, run_depthmap(f));
+}
+
+@fragment
+fn fs_reference(in: VertexOut) -> FragOut {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish(f, run_reference(f));
+}
+
+@fragment
+fn fs_relief_depth(in: VertexOut) -> FragOutDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_relief(f);
+    return with_depth(finish(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
+fn fs_pom_depth(in: VertexOut) -> FragOutDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_pom(f);
+    return with_depth(finish(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
+fn fs_depthmap_depth(in: VertexOut) -> FragOutDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_depthmap(f);
+    return with_depth(finish(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
+fn fs_reference_depth(in: VertexOut) -> FragOutDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_reference(f);
+    return with_depth(finish(f, t), hit_depth(f, in, t, scale));
+}

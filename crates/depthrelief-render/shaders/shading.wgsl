@@ -1,0 +1,33 @@
+// depthrelief: shading of a relief hit. WGSL twin of `depthrelief_bake::shade`. Needs
+// common.wgsl.
+
+const AMBIENT: f32 = 0.12;
+const ALBEDO_TOP: f32 = 0.78;
+const ALBEDO_DEPTH_DARKENING: f32 = 0.4;
+
+/// The unit tangent-space normal (z out of the surface) of the relief at uv, from central
+/// differences half a texel apart (not counted as fetches). Twin of `tangent_normal`.
+fn tangent_normal(height: texture_2d<f32>, uv: vec2<f32>, depth_scale: f32, addressing: u32) -> vec3<f32> {
+    let size = vec2<f32>(textureDimensions(height));
+    let du = 0.5 / size.x;
+    let dv = 0.5 / size.y;
+    let dh_du = (sample_height(height, vec2<f32>(uv.x + du, uv.y), addressing) - sample_height(height, vec2<f32>(uv.x - du, uv.y), addressing)) / (2.0 * du);
+    let dh_dv = (sample_height(height, vec2<f32>(uv.x, uv.y + dv), addressing) - sample_height(height, vec2<f32>(uv.x, uv.y - dv), addressing)) / (2.0 * dv);
+    return normalize(vec3<f32>(depth_scale * dh_du, depth_scale * dh_dv, 1.0));
+}
+
+/// Linear albedo at a depth. Twin of `albedo`.
+fn albedo(depth: f32) -> vec3<f32> {
+    let g = ALBEDO_TOP * (1.0 - ALBEDO_DEPTH_DARKENING * clamp(depth, 0.0, 1.0));
+    return vec3<f32>(g, g, g);
+}
+
+/// Lambert plus ambient, the direct light faded out toward the macro surface's horizon.
+/// Twin of `shade`. Linear RGB.
+fn shade(albedo_rgb: vec3<f32>, normal_t: vec3<f32>, light_t: vec3<f32>) -> vec3<f32> {
+    let l = normalize(light_t);
+    let n = normalize(normal_t);
+    let horizon = clamp(10.0 * l.z, 0.0, 1.0);
+    let k = AMBIENT + (1.0 - AMBIENT) * max(dot(n, l), 0.0) * horizon;
+    return albedo_rgb * k;
+}

@@ -1,0 +1,21 @@
+//! # depthrelief-render
+//!
+//! The wgpu half of depthrelief: upload a height field and its [`DepthMapSet`], and draw
+//! relief-mapped meshes with relief mapping, parallax occlusion mapping or the paper's
+//! depth-map method, with exact fetch counts per pixel and the per-pixel ray record.
+//!
+//! - [`shaders`]: the WGSL (`shaders/*.wgsl`), and [`shaders::RELIEF_LIBRARY_WGSL`], the
+//!   engine-agnostic functions another engine can paste or import without our pipeline.
+//! - [`ReliefUniforms`]: the one uniform, shared by CPU and GPU.
+//! - [`Vertex`]: the vertex layout of every mesh.
+//!
+//! [`DepthMapSet`]: depthrelief_bake::DepthMapSet
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod shaders;
+pub mod uniforms;
+pub mod vertex;
+
+pub use uniforms::{Display, ReliefUniforms};
+pub use vertex::Vertex;

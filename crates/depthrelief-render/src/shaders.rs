@@ -1,0 +1,111 @@
+//! The WGSL of depthrelief, as strings.
+//!
+//! The files in `shaders/` (inside this crate, so it packages with them; the repository's
+//! top-level `shaders/` points here):
+//!
+//! | file | what | CPU twin |
+//! | --- | --- | --- |
+//! | `common.wgsl` | `ViewRay`, `Trace`, `sample_height`, `fetch_height`, `is_inside`, `linear_search`, `backward_search`, `binary_search` | `depthrelief_bake::methods::common` |
+//! | `relief.wgsl` | `trace_relief` | `methods::relief` |
+//! | `pom.wgsl` | `trace_pom` | `methods::pom` |
+//! | `depthmap.wgsl` | `select_direction`, `direction_of_layer`, `fetch_depth_map`, `depthmap_start`, `trace_depthmap` | `methods::depthmap`, `directions` |
+//! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade` | `depthrelief_bake::shade` |
+//! | `heatmap.wgsl` | `heatmap_color` (the table is generated from `depthrelief_bake::heatmap::HEATMAP_STOPS`) | `depthrelief_bake::heatmap` |
+//! | `main.wgsl` | the pipeline: `ReliefUniforms`, bindings, `vs_main`, `fs_relief`, `fs_pom`, `fs_depthmap`, `fs_reference` and their `_depth` variants | this crate |
+//!
+//! ## Using the methods from another engine
+//!
+//! [`RELIEF_LIBRARY_WGSL`] is `common.wgsl` + `relief.wgsl` + `pom.wgsl` + `depthmap.wgsl`: plain
+//! functions that bind nothing (textures are parameters) and use no derivatives, so they can be
+//! pasted into any WGSL shader or prepended to one. From the interpolated uv and the unit
+//! tangent-space view vector `v` (`x` along `+u`, `y` along `+v`, `z` out of the surface, so
+//! `v.z < 0` looking in):
+//!
+//! ```wgsl
+//! let ray = view_ray_from_tangent(uv, v, depth_scale);
+//! let t = trace_depthmap(height, maps, ray, depth_scale, 32u, 6u, 32u, 16u, 0u, 255.0, 0u);
+//! let parallaxed_uv = ray.entry + ray.slope * t.hit_d;   // shade here
+//! // t.height_fetches, t.depthmap_fetches: the cost
+//! ```
+//!
+//! `height` is a `texture_2d<f32>` of **depth** (0 = the polygon, 1 = the bottom; an `R32Float`,
+//! `R16Float` or `R8Unorm` texture read with `textureLoad`), `maps` the baked
+//! `texture_2d_array<u32>`; see the doc comments in the WGSL for every parameter.
+
+/// `shaders/common.wgsl`.
+pub const COMMON_WGSL: &str = include_str!("../shaders/common.wgsl");
+/// `shaders/relief.wgsl`.
+pub const RELIEF_WGSL: &str = include_str!("../shaders/relief.wgsl");
+/// `shaders/pom.wgsl`.
+pub const POM_WGSL: &str = include_str!("../shaders/pom.wgsl");
+/// `shaders/depthmap.wgsl`.
+pub const DEPTHMAP_WGSL: &str = include_str!("../shaders/depthmap.wgsl");
+/// `shaders/shading.wgsl`.
+pub const SHADING_WGSL: &str = include_str!("../shaders/shading.wgsl");
+/// `shaders/heatmap.wgsl` (without its table: see [`heatmap_table_wgsl`]).
+pub const HEATMAP_WGSL: &str = include_str!("../shaders/heatmap.wgsl");
+/// `shaders/main.wgsl`.
+pub const MAIN_WGSL: &str = include_str!("../shaders/main.wgsl");
+
+/// The engine-agnostic relief functions: `common.wgsl`, `relief.wgsl`, `pom.wgsl` and
+/// `depthmap.wgsl`, concatenated. Binds nothing.
+pub const RELIEF_LIBRARY_WGSL: &str = concat!(
+    include_str!("../shaders/common.wgsl"),
+    "\n",
+    include_str!("../shaders/relief.wgsl"),
+    "\n",
+    include_str!("../shaders/pom.wgsl"),
+    "\n",
+    include_str!("../shaders/depthmap.wgsl"),
+);
+
+/// The heatmap table as WGSL constants, generated from the one table
+/// `depthrelief_bake::heatmap::HEATMAP_STOPS`.
+#[must_use]
+pub fn heatmap_table_wgsl() -> String {
+    use depthrelief_bake::heatmap::{HEATMAP_STOPS, HEATMAP_STOP_COUNT};
+    let stops: Vec<String> = HEATMAP_STOPS
+        .iter()
+        .map(|[r, g, b]| format!("vec3<f32>({r:?}, {g:?}, {b:?})"))
+        .collect();
+    format!(
+        "const HEATMAP_STOP_COUNT: u32 = {HEATMAP_STOP_COUNT}u;\n\
+         const HEATMAP_STOPS = array<vec3<f32>, {HEATMAP_STOP_COUNT}>({});\n",
+        stops.join(", ")
+    )
+}
+
+/// The whole pipeline shader: the library, shading, the heatmap (with its generated table) and
+/// `main.wgsl`.
+#[must_use]
+pub fn pipeline_wgsl() -> String {
+    [
+        RELIEF_LIBRARY_WGSL,
+        SHADING_WGSL,
+        &heatmap_table_wgsl(),
+        HEATMAP_WGSL,
+        MAIN_WGSL,
+    ]
+    .join("\n")
+}
+
+/// The fragment entry point of a method (`fs_relief`, `fs_pom`, `fs_depthmap`, `fs_reference`
+/// for [`depthrelief_bake::methods::Method::Exact`], which the GPU draws with a dense march),
+/// with `_depth` appended when the pipeline writes `frag_depth`.
+#[must_use]
+pub fn fragment_entry(
+    method: &depthrelief_bake::methods::Method,
+    write_depth: bool,
+) -> &'static str {
+    use depthrelief_bake::methods::Method;
+    match (method, write_depth) {
+        (Method::Relief(_), false) => "fs_relief",
+        (Method::Pom(_), false) => "fs_pom",
+        (Method::DepthMap(_), false) => "fs_depthmap",
+        (Method::Exact, false) => "fs_reference",
+        (Method::Relief(_), true) => "fs_relief_depth",
+        (Method::Pom(_), true) => "fs_pom_depth",
+        (Method::DepthMap(_), true) => "fs_depthmap_depth",
+        (Method::Exact, true) => "fs_reference_depth",
+    }
+}

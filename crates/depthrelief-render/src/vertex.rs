@@ -1,0 +1,37 @@
+//! The vertex layout of every relief mesh.
+
+use bytemuck::{Pod, Zeroable};
+
+/// One vertex: world position, unit normal, texture coordinates and tangent. WGSL twin:
+/// `struct VertexIn` in `shaders/main.wgsl` (locations 0 to 3).
+///
+/// `tangent.xyz` is the unit tangent along `+u`; `tangent.w` is the sign such that the
+/// bitangent `B = w · cross(N, T)` points along `+v` (glTF's and MikkTSpace's convention).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Vertex {
+    /// World-space position.
+    pub position: [f32; 3],
+    /// Unit normal, pointing out of the surface.
+    pub normal: [f32; 3],
+    /// Texture coordinates (not wrapped; tiling is the sampler's business).
+    pub uv: [f32; 2],
+    /// Unit tangent along `+u` and the bitangent sign.
+    pub tangent: [f32; 4],
+}
+
+impl Vertex {
+    /// The vertex buffer layout (locations 0: position, 1: normal, 2: uv, 3: tangent).
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 4] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
+
+    /// The `wgpu` vertex buffer layout of [`Vertex`].
+    #[must_use]
+    pub fn layout() -> wgpu::VertexBufferLayout<'static> {
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as wgpu::BufferAddress,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &Self::ATTRIBUTES,
+        }
+    }
+}

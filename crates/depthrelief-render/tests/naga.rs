@@ -1,0 +1,155 @@
+//! Every WGSL source parsed and validated by naga (`ValidationFlags::all()`), and the uniform's
+//! layout held against naga's.
+
+use depthrelief_render::shaders;
+use depthrelief_render::ReliefUniforms;
+
+fn validate(name: &str, src: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: parse error:\n{}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{name}: invalid:\n{}", e.emit_to_string(src)));
+    module
+}
+
+#[test]
+fn every_shader_file_validates() {
+    // Each file in the composition it is used in: the library alone (what other engines paste),
+    // each method file on the common functions, and the whole pipeline.
+    validate("common.wgsl", shaders::COMMON_WGSL);
+    for (name, src) in [
+        ("relief.wgsl", shaders::RELIEF_WGSL),
+        ("pom.wgsl", shaders::POM_WGSL),
+        ("depthmap.wgsl", shaders::DEPTHMAP_WGSL),
+        ("shading.wgsl", shaders::SHADING_WGSL),
+    ] {
+        validate(name, &format!("{}\n{src}", shaders::COMMON_WGSL));
+    }
+    validate(
+        "heatmap.wgsl",
+        &format!(
+            "{}\n{}",
+            shaders::heatmap_table_wgsl(),
+            shaders::HEATMAP_WGSL
+        ),
+    );
+    validate("library", shaders::RELIEF_LIBRARY_WGSL);
+    let module = validate("pipeline", &shaders::pipeline_wgsl());
+    for entry in [
+        "vs_main",
+        "fs_relief",
+        "fs_pom",
+        "fs_depthmap",
+        "fs_reference",
+        "fs_relief_depth",
+        "fs_pom_depth",
+        "fs_depthmap_depth",
+        "fs_reference_depth",
+    ] {
+        assert!(
+            module.entry_points.iter().any(|e| e.name == entry),
+            "missing entry point {entry}"
+        );
+    }
+}
+
+#[test]
+fn a_broken_shader_is_refused() {
+    // Test of the test: a type error must fail validation.
+    let bad = shaders::RELIEF_WGSL.replace("f32(linear_steps)", "linear_steps");
+    let src = format!("{}\n{bad}", shaders::COMMON_WGSL);
+    let parsed = naga::front::wgsl::parse_str(&src);
+    let failed = match parsed {
+        Err(_) => true,
+        Ok(m) => naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&m)
+        .is_err(),
+    };
+    assert!(failed, "a shader with a type error passed");
+}
+
+#[test]
+fn uniform_layout_matches_wgsl() {
+    let module = validate("pipeline", &shaders::pipeline_wgsl());
+    let ty = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("ReliefUniforms"))
+        .map(|(_, t)| t)
+        .expect("struct ReliefUniforms in main.wgsl");
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("ReliefUniforms is not a struct");
+    };
+    assert_eq!(
+        *span as usize,
+        std::mem::size_of::<ReliefUniforms>(),
+        "size"
+    );
+    let u = ReliefUniforms::default();
+    let base = std::ptr::addr_of!(u) as usize;
+    let rust: Vec<(&str, usize)> = vec![
+        ("view_proj", std::ptr::addr_of!(u.view_proj) as usize - base),
+        (
+            "camera_pos",
+            std::ptr::addr_of!(u.camera_pos) as usize - base,
+        ),
+        ("light_dir", std::ptr::addr_of!(u.light_dir) as usize - base),
+        (
+            "depth_scale",
+            std::ptr::addr_of!(u.depth_scale) as usize - base,
+        ),
+        (
+            "linear_steps",
+            std::ptr::addr_of!(u.linear_steps) as usize - base,
+        ),
+        (
+            "binary_steps",
+            std::ptr::addr_of!(u.binary_steps) as usize - base,
+        ),
+        (
+            "pom_max_layers",
+            std::ptr::addr_of!(u.pom_max_layers) as usize - base,
+        ),
+        (
+            "dirs_azimuth",
+            std::ptr::addr_of!(u.dirs_azimuth) as usize - base,
+        ),
+        (
+            "dirs_polar",
+            std::ptr::addr_of!(u.dirs_polar) as usize - base,
+        ),
+        (
+            "polar_choice",
+            std::ptr::addr_of!(u.polar_choice) as usize - base,
+        ),
+        (
+            "map_max_code",
+            std::ptr::addr_of!(u.map_max_code) as usize - base,
+        ),
+        (
+            "addressing",
+            std::ptr::addr_of!(u.addressing) as usize - base,
+        ),
+        ("display", std::ptr::addr_of!(u.display) as usize - base),
+        (
+            "heatmap_max",
+            std::ptr::addr_of!(u.heatmap_max) as usize - base,
+        ),
+        (
+            "reference_steps",
+            std::ptr::addr_of!(u.reference_steps) as usize - base,
+        ),
+    ];
+    assert_eq!(members.len(), rust.len(), "field count");
+    for (m, (name, offset)) in members.iter().zip(rust) {
+        assert_eq!(m.name.as_deref(), Some(name), "field order");
+        assert_eq!(m.offset as usize, offset, "offset of {name}");
+    }
+}
