@@ -13,6 +13,37 @@ fn rocks() -> HeightField {
     load(&p, Convention::Height).expect("assets/gray_rocks_disp_512.png")
 }
 
+/// Share of `got` within 1/256 of `want`, and whether every value, quantised, is never deeper
+/// than `want` and at most one step shallower.
+fn accuracy(got: &[f32], want: &[f64]) -> (f64, bool) {
+    let within = got
+        .iter()
+        .zip(want)
+        .filter(|(&g, &w)| (f64::from(g) - w).abs() <= 1.0 / 256.0)
+        .count();
+    let conservative = got.iter().zip(want).all(|(&g, &w)| {
+        [BitDepth::Eight, BitDepth::Sixteen].iter().all(|bits| {
+            let q = f64::from(bits.dequantise(bits.quantise(g)));
+            q <= w + 1e-6 && w - q <= f64::from(bits.step()) + 1e-6
+        })
+    });
+    (within as f64 / got.len() as f64, conservative)
+}
+
+#[test]
+fn accuracy_check_fails_on_perturbed_values() {
+    // Test of the test: values one 1/128 too deep on 1 % of texels break both clauses.
+    let want: Vec<f64> = (0..10_000).map(|i| f64::from(i % 200) / 400.0).collect();
+    let good: Vec<f32> = want.iter().map(|&w| w as f32).collect();
+    assert_eq!(accuracy(&good, &want), (1.0, true));
+    let mut bad = good.clone();
+    for v in bad.iter_mut().step_by(50) {
+        *v += 1.0 / 128.0;
+    }
+    let (share, conservative) = accuracy(&bad, &want);
+    assert!(share < 0.999 && !conservative);
+}
+
 /// Before downscaling, every stored value against the exact first hit from its texel centre:
 /// within 1/256 for >= 99.9 % of texels, and after quantisation never deeper than the exact hit
 /// (and at most one quantisation step shallower).
