@@ -110,3 +110,56 @@ pub fn summarise(errors: &[Option<PixelError>]) -> ErrorStats {
 pub fn compare_to_exact(field: &HeightField, record: &RayRecord) -> ErrorStats {
     summarise(&record_errors(field, record))
 }
+
+/// How a ray record made elsewhere (the GPU) agrees with the CPU reference of the same method,
+/// replayed on the record's own rays.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReplayStats {
+    /// Relief pixels compared.
+    pub relief_pixels: usize,
+    /// Share whose `hit_d` is within the tolerance of the CPU's.
+    pub hit_within_share: f64,
+    /// Share whose height and depth-map fetch counts both equal the CPU's.
+    pub counts_equal_share: f64,
+    /// Largest `|hit_d − cpu hit_d|`.
+    pub max_hit_diff: f64,
+}
+
+/// Replays every relief pixel of `record` through `tracer` (the CPU reference of the method
+/// that made the record) and measures the agreement: `hit_d` within `tolerance`, and identical
+/// fetch counts.
+#[must_use]
+pub fn replay(
+    record: &RayRecord,
+    tracer: &crate::methods::Tracer<'_>,
+    tolerance: f32,
+) -> ReplayStats {
+    let per_pixel: Vec<Option<(bool, bool, f64)>> = (0..record.pixels())
+        .into_par_iter()
+        .map(|i| {
+            record.is_relief(i).then(|| {
+                let t = tracer.trace(&record.ray(i));
+                let diff = (t.hit_d - record.hit_d[i]).abs();
+                (
+                    diff <= tolerance,
+                    t.height_fetches == record.height_fetches[i]
+                        && t.depthmap_fetches == record.depthmap_fetches[i],
+                    f64::from(diff),
+                )
+            })
+        })
+        .collect();
+    let n = per_pixel.iter().flatten().count();
+    if n == 0 {
+        return ReplayStats::default();
+    }
+    let hits = per_pixel.iter().flatten().filter(|p| p.0).count();
+    let counts = per_pixel.iter().flatten().filter(|p| p.1).count();
+    let max = per_pixel.iter().flatten().map(|p| p.2).fold(0.0, f64::max);
+    ReplayStats {
+        relief_pixels: n,
+        hit_within_share: hits as f64 / n as f64,
+        counts_equal_share: counts as f64 / n as f64,
+        max_hit_diff: max,
+    }
+}

@@ -13,9 +13,22 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod context;
+pub mod headless;
+pub mod pipeline;
 pub mod shaders;
+pub mod mesh;
+pub mod timing;
 pub mod uniforms;
+pub mod upload;
 pub mod vertex;
 
 pub use uniforms::{Display, ReliefUniforms};
 pub use vertex::Vertex;
+pub use mesh::{Mesh, MeshError};
+
+pub use context::{with_error_scopes, GpuContext, GpuError};
+pub use headless::{set_camera, view_proj_for, HeadlessFrame, HeadlessTarget};
+pub use pipeline::{MeshBuffers, MethodKind, ReliefMaterial, ReliefPipelineKey, ReliefRenderer};
+pub use timing::{FrameTiming, PassTimer, TimingSource};
+pub use upload::{check_layers, DepthMapTexture, HeightTexture};

@@ -1,0 +1,444 @@
+//! Headless rendering: offscreen targets for colour and the ray record, one-frame renders (timed
+//! or not), read-back to the CPU, and the camera of the CPU's analytic scenes as a
+//! view-projection matrix.
+
+use crate::context::{map_read, with_error_scopes, GpuContext, GpuError};
+use crate::pipeline::{MeshBuffers, MethodKind, ReliefMaterial, ReliefPipelineKey, ReliefRenderer};
+use crate::timing::{FrameTiming, PassTimer, TimingSource};
+use crate::uniforms::ReliefUniforms;
+use crate::upload::check_size;
+use depthrelief_bake::methods::Method;
+use depthrelief_bake::record::RayRecord;
+use depthrelief_bake::scene::Camera;
+use std::time::Instant;
+
+/// The view-projection matrix of a CPU scene camera: right-handed `look_to` from
+/// `camera.position` along `camera.forward` with `camera.up`, perspective with the camera's
+/// vertical field of view (`2 atan(tan_half_fov)`) and aspect, wgpu depth `0..1` between
+/// `near` and `far` (`0 < near < far`).
+///
+/// Pixel `(i, j)` of a `camera.width × camera.height` target (row 0 at the top) then sees
+/// exactly the direction [`Camera::pixel_dir`]`(i, j)`.
+#[must_use]
+pub fn view_proj_for(camera: &Camera, near: f32, far: f32) -> glam::Mat4 {
+    let fov_y = 2.0 * camera.tan_half_fov.atan();
+    let proj = glam::DMat4::perspective_rh(fov_y, camera.aspect, f64::from(near), f64::from(far));
+    let view = glam::DMat4::look_to_rh(camera.position, camera.forward, camera.up);
+    (proj * view).as_mat4()
+}
+
+/// The uniforms' camera fields for a CPU scene camera: `view_proj` ([`view_proj_for`]) and
+/// `camera_pos`.
+pub fn set_camera(uniforms: &mut ReliefUniforms, camera: &Camera, near: f32, far: f32) {
+    uniforms.view_proj = view_proj_for(camera, near, far).to_cols_array_2d();
+    let p = camera.position.as_vec3();
+    uniforms.camera_pos = [p.x, p.y, p.z, 1.0];
+}
+
+/// The sRGB background of the CPU renders ([`depthrelief_bake::shade::BACKGROUND_SRGB`]) as a
+/// linear clear colour.
+#[must_use]
+pub fn background_color() -> wgpu::Color {
+    let lin = |c: u8| {
+        let c = f64::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let [r, g, b] = depthrelief_bake::shade::BACKGROUND_SRGB;
+    wgpu::Color {
+        r: lin(r),
+        g: lin(g),
+        b: lin(b),
+        a: 1.0,
+    }
+}
+
+/// One offscreen texture with its view.
+#[derive(Debug, Clone)]
+struct Target {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+}
+
+/// The offscreen targets of a headless render: colour (`Rgba8UnormSrgb`), fetch counts
+/// (`R32Uint`), ray (`Rgba32Float`), hit depth (`R32Float`) and a `Depth32Float` depth buffer.
+#[derive(Debug, Clone)]
+pub struct HeadlessTarget {
+    width: u32,
+    height: u32,
+    color: Target,
+    counts: Target,
+    ray: Target,
+    hit_d: Target,
+    depth: Target,
+    /// What the colour target is cleared to (linear; default [`background_color`]).
+    pub clear_color: wgpu::Color,
+    /// Whether the pipelines write the relief hit's depth (`frag_depth`, the `_depth` entry
+    /// points) instead of the polygon's. Off by default: it matters only where relief meets
+    /// other geometry, and it turns off early depth tests.
+    pub frag_depth: bool,
+}
+
+/// Bytes per row of a `width`-texel copy of `bytes_per_texel` texels, padded to
+/// [`wgpu::COPY_BYTES_PER_ROW_ALIGNMENT`].
+#[must_use]
+pub fn padded_bytes_per_row(width: u32, bytes_per_texel: u32) -> u32 {
+    let unpadded = width * bytes_per_texel;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    unpadded.div_ceil(align) * align
+}
+
+impl HeadlessTarget {
+    /// The colour format.
+    pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+    /// The depth format.
+    pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+    /// `hit_d` where the relief does not cover the pixel.
+    pub const NO_HIT: f32 = -1.0;
+
+    /// Targets of `width × height` pixels.
+    ///
+    /// # Errors
+    /// [`GpuError::BadSize`] for a side of 0 or above the device's `max_texture_dimension_2d`;
+    /// [`GpuError::Wgpu`] when wgpu refuses a texture.
+    pub fn new(ctx: &GpuContext, width: u32, height: u32) -> Result<Self, GpuError> {
+        let device = &ctx.device;
+        check_size(width, height, device.limits().max_texture_dimension_2d)?;
+        let make = |label: &str, format: wgpu::TextureFormat| {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            Target { texture, view }
+        };
+        let [counts, ray, hit_d] = crate::pipeline::AOV_FORMATS;
+        with_error_scopes(device, || Self {
+            width,
+            height,
+            color: make("depthrelief color", Self::COLOR_FORMAT),
+            counts: make("depthrelief counts", counts),
+            ray: make("depthrelief ray", ray),
+            hit_d: make("depthrelief hit_d", hit_d),
+            depth: make("depthrelief depth", Self::DEPTH_FORMAT),
+            clear_color: background_color(),
+            frag_depth: false,
+        })
+    }
+
+    /// Width, pixels.
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height, pixels.
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The colour texture (e.g. to copy elsewhere).
+    #[must_use]
+    pub fn color_texture(&self) -> &wgpu::Texture {
+        &self.color.texture
+    }
+
+    /// Renders one frame of `mesh` with `method` into the targets (all cleared first), and
+    /// waits for nothing: follow with [`HeadlessTarget::read_back`].
+    ///
+    /// `uniforms` are written to `material` with the parameters of `method` applied
+    /// ([`ReliefUniforms::set_method`]); the pipeline is [`ReliefPipelineKey::headless`].
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when wgpu refuses the pipeline or the commands.
+    pub fn render(
+        &self,
+        ctx: &GpuContext,
+        renderer: &mut ReliefRenderer,
+        material: &ReliefMaterial,
+        mesh: &MeshBuffers,
+        method: &Method,
+        uniforms: &ReliefUniforms,
+    ) -> Result<(), GpuError> {
+        self.submit(ctx, renderer, material, mesh, method, uniforms, None)
+            .map(|_| ())
+    }
+
+    /// As [`HeadlessTarget::render`], then waits for the device and returns the frame's time:
+    /// the render pass on the GPU from timestamp queries when the device has
+    /// [`wgpu::Features::TIMESTAMP_QUERY`], else the wall-clock time from submit to idle.
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] as for `render`; [`GpuError::ReadBack`] when waiting or reading the
+    /// timestamps fails.
+    pub fn render_timed(
+        &self,
+        ctx: &GpuContext,
+        renderer: &mut ReliefRenderer,
+        material: &ReliefMaterial,
+        mesh: &MeshBuffers,
+        method: &Method,
+        uniforms: &ReliefUniforms,
+    ) -> Result<FrameTiming, GpuError> {
+        let timer = PassTimer::new(&ctx.device, &ctx.queue)?;
+        let start = self.submit(
+            ctx,
+            renderer,
+            material,
+            mesh,
+            method,
+            uniforms,
+            timer.as_ref(),
+        )?;
+        ctx.wait_idle()?;
+        let wall_ms = start.elapsed().as_secs_f64() * 1.0e3;
+        match timer {
+            Some(timer) => Ok(FrameTiming {
+                ms: timer.read_ms(&ctx.device)?,
+                source: TimingSource::Timestamp,
+                wall_ms,
+            }),
+            None => Ok(FrameTiming {
+                ms: wall_ms,
+                source: TimingSource::Wall,
+                wall_ms,
+            }),
+        }
+    }
+
+    /// Records and submits the frame; returns the instant just before the submit.
+    #[allow(clippy::too_many_arguments)]
+    fn submit(
+        &self,
+        ctx: &GpuContext,
+        renderer: &mut ReliefRenderer,
+        material: &ReliefMaterial,
+        mesh: &MeshBuffers,
+        method: &Method,
+        uniforms: &ReliefUniforms,
+        timer: Option<&PassTimer>,
+    ) -> Result<Instant, GpuError> {
+        let device = &ctx.device;
+        let pipeline =
+            renderer.pipeline(
+            device,
+            ReliefPipelineKey {
+                write_depth: self.frag_depth,
+                ..ReliefPipelineKey::headless(MethodKind::of(method))
+            },
+        )?;
+        let mut u = *uniforms;
+        u.set_method(method);
+        with_error_scopes(device, || {
+            material.set_uniforms(&ctx.queue, &u);
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("depthrelief headless"),
+            });
+            {
+                let clear = |view, value| {
+                    Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(value),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })
+                };
+                let zero = wgpu::Color::TRANSPARENT;
+                let no_hit = wgpu::Color {
+                    r: f64::from(Self::NO_HIT),
+                    g: 0.0,
+                    b: 0.0,
+                    a: 0.0,
+                };
+                let attachments = [
+                    clear(&self.color.view, self.clear_color),
+                    clear(&self.counts.view, zero),
+                    clear(&self.ray.view, zero),
+                    clear(&self.hit_d.view, no_hit),
+                ];
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("depthrelief headless"),
+                    color_attachments: &attachments,
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &self.depth.view,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: timer.map(PassTimer::timestamp_writes),
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                renderer.draw(&mut pass, &pipeline, material, mesh);
+            }
+            if let Some(timer) = timer {
+                timer.resolve(&mut encoder);
+            }
+            let start = Instant::now();
+            ctx.queue.submit([encoder.finish()]);
+            start
+        })
+    }
+
+    /// Copies every target to the CPU (rows padded to 256 bytes on the GPU, unpadded here) and
+    /// waits for the device.
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when wgpu refuses the copies; [`GpuError::ReadBack`] when mapping
+    /// fails.
+    pub fn read_back(&self, ctx: &GpuContext) -> Result<HeadlessFrame, GpuError> {
+        let device = &ctx.device;
+        let (w, h) = (self.width, self.height);
+        let targets: [(&Target, u32); 4] = [
+            (&self.color, 4),
+            (&self.counts, 4),
+            (&self.ray, 16),
+            (&self.hit_d, 4),
+        ];
+        let buffers = with_error_scopes(device, || {
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("depthrelief read-back"),
+            });
+            let buffers: Vec<wgpu::Buffer> = targets
+                .iter()
+                .map(|&(target, bpp)| {
+                    let row = padded_bytes_per_row(w, bpp);
+                    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("depthrelief read-back"),
+                        size: u64::from(row) * u64::from(h),
+                        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    });
+                    encoder.copy_texture_to_buffer(
+                        target.texture.as_image_copy(),
+                        wgpu::TexelCopyBufferInfo {
+                            buffer: &buffer,
+                            layout: wgpu::TexelCopyBufferLayout {
+                                offset: 0,
+                                bytes_per_row: Some(row),
+                                rows_per_image: Some(h),
+                            },
+                        },
+                        wgpu::Extent3d {
+                            width: w,
+                            height: h,
+                            depth_or_array_layers: 1,
+                        },
+                    );
+                    buffer
+                })
+                .collect();
+            ctx.queue.submit([encoder.finish()]);
+            buffers
+        })?;
+        let refs: Vec<&wgpu::Buffer> = buffers.iter().collect();
+        let bytes = map_read(device, &refs)?;
+        let unpad = |data: &[u8], bpp: u32| -> Vec<u8> {
+            let row = padded_bytes_per_row(w, bpp) as usize;
+            let used = (w * bpp) as usize;
+            data.chunks_exact(row)
+                .take(h as usize)
+                .flat_map(|r| &r[..used])
+                .copied()
+                .collect()
+        };
+        let [color_bytes, count_bytes, ray_bytes, hit_bytes]: [Vec<u8>; 4] = bytes
+            .try_into()
+            .map_err(|_| GpuError::ReadBack("missing read-back buffer".into()))?;
+        let color_srgb = unpad(&color_bytes, 4);
+        let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&unpad(&count_bytes, 4));
+        let ray: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&unpad(&ray_bytes, 16));
+        let hit_d: Vec<f32> = bytemuck::pod_collect_to_vec(&unpad(&hit_bytes, 4));
+        let n = w as usize * h as usize;
+        if color_srgb.len() != 4 * n || counts.len() != n || ray.len() != n || hit_d.len() != n {
+            return Err(GpuError::ReadBack("short read-back buffer".into()));
+        }
+        Ok(HeadlessFrame {
+            width: w,
+            height: h,
+            color_srgb,
+            counts,
+            ray,
+            hit_d,
+        })
+    }
+}
+
+/// One frame read back: per pixel, row-major, row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeadlessFrame {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// RGBA8, sRGB-encoded, 4 bytes per pixel.
+    pub color_srgb: Vec<u8>,
+    /// `height_fetches | depthmap_fetches << 16` (each saturated at 65535).
+    pub counts: Vec<u32>,
+    /// `(entry_u, entry_v, slope_u, slope_v)`.
+    pub ray: Vec<[f32; 4]>,
+    /// The hit depth in `[0, 1]`; [`HeadlessTarget::NO_HIT`] (−1) where no relief covers the
+    /// pixel.
+    pub hit_d: Vec<f32>,
+}
+
+impl HeadlessFrame {
+    /// Whether pixel `i` shows relief.
+    #[must_use]
+    pub fn is_relief(&self, i: usize) -> bool {
+        self.hit_d.get(i).is_some_and(|&d| d >= 0.0)
+    }
+
+    /// Height fetches of pixel `i`.
+    #[must_use]
+    pub fn height_fetches(&self, i: usize) -> u32 {
+        self.counts.get(i).map_or(0, |c| c & 0xffff)
+    }
+
+    /// Depth-map fetches of pixel `i`.
+    #[must_use]
+    pub fn depthmap_fetches(&self, i: usize) -> u32 {
+        self.counts.get(i).map_or(0, |c| c >> 16)
+    }
+
+    /// The ray record (`docs/method.md` §6): where no relief covers a pixel (`hit_d < 0`),
+    /// `hit_d` is NaN and every other channel 0.
+    #[must_use]
+    pub fn to_ray_record(&self) -> RayRecord {
+        let mut record = RayRecord::new(self.width, self.height);
+        let n = record.pixels().min(self.hit_d.len());
+        for i in 0..n {
+            if !self.is_relief(i) {
+                continue;
+            }
+            let [eu, ev, su, sv] = self.ray.get(i).copied().unwrap_or_default();
+            record.entry_u[i] = eu;
+            record.entry_v[i] = ev;
+            record.slope_u[i] = su;
+            record.slope_v[i] = sv;
+            record.hit_d[i] = self.hit_d[i];
+            record.height_fetches[i] = self.height_fetches(i);
+            record.depthmap_fetches[i] = self.depthmap_fetches(i);
+        }
+        record
+    }
+}

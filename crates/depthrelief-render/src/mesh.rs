@@ -1,0 +1,836 @@
+//! Triangle meshes for the renderer: the analytic plane and sphere of
+//! [`depthrelief_bake::scene`] (same positions, texture coordinates and tangent frames, so that
+//! GPU renders match the CPU scenes), the Utah teapot, and glTF 2.0 files.
+//!
+//! ## Conventions
+//!
+//! Every [`Mesh`] is an indexed triangle list whose front faces are **counter-clockwise** seen
+//! from the side the normal points to (from outside). Every [`Vertex`] carries a unit normal,
+//! texture coordinates and a unit tangent `T` along `+u` with the sign `w` such that
+//! `B = w · cross(N, T)` points along `+v` (glTF's and MikkTSpace's convention).
+//!
+//! | mesh | surface | uv | `T` | `B` | `w` |
+//! |---|---|---|---|---|---|
+//! | [`Mesh::plane`] | `y = 0`, `N = +Y` | `(x, z)` | `+X` | `+Z` | `−1` |
+//! | [`Mesh::uv_sphere`] | unit sphere, `N = p` | `(−tiles_u φ / 2π, tiles_v ϑ / π)` | `(sin φ, 0, −cos φ)` | `(cos ϑ cos φ, −sin ϑ, cos ϑ sin φ)` | `−1` |
+//! | [`Mesh::teapot`] | Newell's patches | per patch, see there | `∂p/∂u` | `∂p/∂v` | `−1` |
+//!
+//! with `p(φ, ϑ) = (sin ϑ cos φ, cos ϑ, sin ϑ sin φ)`. The three built-in meshes have the
+//! scene's left-handed frame (`T × B = −N`): a texture seen from outside reads the right way
+//! round, `u` to the right and `v` downward, as image rows do.
+
+use crate::vertex::Vertex;
+use glam::{DVec3, Mat3, Mat4, Vec2, Vec3, Vec4};
+use std::collections::HashMap;
+use std::f64::consts::{PI, TAU};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+#[path = "teapot_data.rs"]
+mod teapot_data;
+
+/// Largest `subdivisions` of [`Mesh::plane`] and `segments` / `rings` of [`Mesh::uv_sphere`];
+/// larger values are clamped to it (so that every index fits a `u32`).
+pub const MAX_GRID: u32 = 4096;
+
+/// Largest `subdivisions` of [`Mesh::teapot`]; larger values are clamped to it.
+pub const MAX_TEAPOT_SUBDIVISIONS: u32 = 256;
+
+/// Number of Bézier patches of the Utah teapot.
+pub const TEAPOT_PATCHES: usize = teapot_data::PATCH_COUNT;
+
+/// World length (the teapot is 1 tall) that one uv unit spans on [`Mesh::teapot`], roughly:
+/// each patch's `(s, t)` is scaled by whole numbers of tiles closest to its mean side lengths
+/// divided by this.
+pub const TEAPOT_UV_TILE: f32 = 0.25;
+
+/// Errors of mesh loading and tangent generation.
+#[derive(Debug, Error)]
+pub enum MeshError {
+    /// The file cannot be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// The glTF is malformed, or a buffer cannot be loaded or read.
+    #[error("glTF {}: {reason}", path.display())]
+    Gltf {
+        /// The file (or the name given to [`Mesh::from_gltf_slice`]).
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A primitive has no `TEXCOORD_0`: relief mapping needs texture coordinates.
+    #[error("glTF {}: a primitive has no TEXCOORD_0 (relief mapping needs texture coordinates; add a UV map in the modelling tool)", path.display())]
+    NoUv {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A primitive is not a triangle list.
+    #[error("glTF {}: primitive mode {mode} is not supported, only triangle lists (mode 4)", path.display())]
+    NotTriangles {
+        /// The file.
+        path: PathBuf,
+        /// The primitive's mode, e.g. `TriangleStrip (5)`.
+        mode: String,
+    },
+    /// The scene has no triangles.
+    #[error("glTF {}: no triangles in the scene", path.display())]
+    Empty {
+        /// The file.
+        path: PathBuf,
+    },
+    /// MikkTSpace gave up: no triangles, an index out of range, or an index count that is not
+    /// a multiple of 3.
+    #[error("MikkTSpace could not generate tangents (no triangles, an index out of range or an index count not a multiple of 3)")]
+    TangentsFailed,
+}
+
+/// An indexed triangle list, counter-clockwise front faces seen from outside (see the
+/// [module documentation](self) for the frame conventions).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// The vertices.
+    pub vertices: Vec<Vertex>,
+    /// Three indices into [`Mesh::vertices`] per triangle.
+    pub indices: Vec<u32>,
+}
+
+impl Mesh {
+    /// The square `[−h, h] × [−h, h]` of the plane `y = 0` (`h = |half_extent|`), split into
+    /// `subdivisions × subdivisions` cells (clamped to `1..=`[`MAX_GRID`]), as in
+    /// [`SceneKind::Plane`](depthrelief_bake::scene::SceneKind::Plane): `N = +Y`, uv `= (x, z)`
+    /// (one uv unit per world unit), `T = +X`, `B = +Z`, `w = −1`. A zero or non-finite
+    /// `half_extent` gives a degenerate mesh.
+    #[must_use]
+    pub fn plane(half_extent: f32, subdivisions: u32) -> Mesh {
+        let n = subdivisions.clamp(1, MAX_GRID);
+        let h = f64::from(half_extent.abs());
+        let row = n + 1;
+        let mut vertices = Vec::with_capacity((row * row) as usize);
+        for j in 0..=n {
+            let z = (-h + 2.0 * h * f64::from(j) / f64::from(n)) as f32;
+            for i in 0..=n {
+                let x = (-h + 2.0 * h * f64::from(i) / f64::from(n)) as f32;
+                vertices.push(Vertex {
+                    position: [x, 0.0, z],
+                    normal: [0.0, 1.0, 0.0],
+                    uv: [x, z],
+                    tangent: [1.0, 0.0, 0.0, -1.0],
+                });
+            }
+        }
+        let mut indices = Vec::with_capacity((6 * n * n) as usize);
+        for j in 0..n {
+            for i in 0..n {
+                let a = j * row + i;
+                let (b, c, d) = (a + 1, a + row + 1, a + row);
+                // Seen from +Y (x to the right, z toward the viewer's bottom) these wind CCW.
+                indices.extend_from_slice(&[a, c, b, a, d, c]);
+            }
+        }
+        Mesh { vertices, indices }
+    }
+
+    /// The unit sphere at the origin, `segments` around the axis (clamped to
+    /// `3..=`[`MAX_GRID`]) by `rings` from pole to pole (clamped to `2..=`[`MAX_GRID`]), as in
+    /// [`SceneKind::Sphere`](depthrelief_bake::scene::SceneKind::Sphere):
+    /// `p(φ, ϑ) = (sin ϑ cos φ, cos ϑ, sin ϑ sin φ)`, `N = p`,
+    /// uv `= (−tiles_u · φ / 2π, tiles_v · ϑ / π)`, `T = (sin φ, 0, −cos φ)`,
+    /// `B = (cos ϑ cos φ, −sin ϑ, cos ϑ sin φ)`, `w = −1` (for positive tiles; a negative tile
+    /// count flips its axis and the frame follows). The scene uses
+    /// [`SPHERE_TILES_U`](depthrelief_bake::scene::SPHERE_TILES_U) ×
+    /// [`SPHERE_TILES_V`](depthrelief_bake::scene::SPHERE_TILES_V) `= 8 × 4`, see
+    /// [`Mesh::scene_sphere`].
+    ///
+    /// `φ` runs over `[0, 2π]`: the seam column (`φ = 0` and `φ = 2π`, `u = 0` and
+    /// `u = −tiles_u`) is duplicated so that uv is continuous over every triangle. Each pole
+    /// has one vertex per segment, at the segment's middle longitude, with that longitude's
+    /// tangent (the ring's tangent), so the pole triangles are not degenerate.
+    #[must_use]
+    pub fn uv_sphere(segments: u32, rings: u32, tiles_u: f32, tiles_v: f32) -> Mesh {
+        let seg = segments.clamp(3, MAX_GRID);
+        let rings = rings.clamp(2, MAX_GRID);
+        let (tu, tv) = (f64::from(tiles_u), f64::from(tiles_v));
+        let su = if tiles_u < 0.0 { -1.0 } else { 1.0 };
+        let sv = if tiles_v < 0.0 { -1.0 } else { 1.0 };
+        let w = -(su * sv) as f32;
+        let vertex = |phi: f64, theta: f64, pole: Option<f64>| {
+            let (sin_p, cos_p) = phi.sin_cos();
+            let (sin_t, cos_t) = theta.sin_cos();
+            let p = match pole {
+                Some(y) => DVec3::new(0.0, y, 0.0),
+                None => DVec3::new(sin_t * cos_p, cos_t, sin_t * sin_p),
+            };
+            let t = su * DVec3::new(sin_p, 0.0, -cos_p);
+            let p = p.as_vec3();
+            let t = t.as_vec3();
+            Vertex {
+                position: p.into(),
+                normal: p.into(),
+                uv: [(-tu * phi / TAU) as f32, (tv * theta / PI) as f32],
+                tangent: [t.x, t.y, t.z, w],
+            }
+        };
+        let row = seg + 1;
+        let mut vertices = Vec::with_capacity((row * (rings - 1) + 2 * seg) as usize);
+        // North pole: one vertex per segment, at the segment's middle.
+        for i in 0..seg {
+            let phi = TAU * (f64::from(i) + 0.5) / f64::from(seg);
+            vertices.push(vertex(phi, 0.0, Some(1.0)));
+        }
+        for j in 1..rings {
+            let theta = PI * f64::from(j) / f64::from(rings);
+            for i in 0..=seg {
+                let phi = TAU * f64::from(i) / f64::from(seg);
+                vertices.push(vertex(phi, theta, None));
+            }
+        }
+        let south = vertices.len() as u32;
+        for i in 0..seg {
+            let phi = TAU * (f64::from(i) + 0.5) / f64::from(seg);
+            vertices.push(vertex(phi, PI, Some(-1.0)));
+        }
+        // Ring j (1 ≤ j < rings), column i.
+        let at = |j: u32, i: u32| seg + (j - 1) * row + i;
+        let mut indices = Vec::with_capacity((6 * seg * (rings - 1)) as usize);
+        // Seen from outside, φ (column) grows to the left and ϑ (ring) downward.
+        for i in 0..seg {
+            indices.extend_from_slice(&[i, at(1, i + 1), at(1, i)]);
+        }
+        for j in 1..rings - 1 {
+            for i in 0..seg {
+                let (a, b, c, d) = (at(j, i), at(j, i + 1), at(j + 1, i + 1), at(j + 1, i));
+                indices.extend_from_slice(&[a, b, c, a, c, d]);
+            }
+        }
+        for i in 0..seg {
+            indices.extend_from_slice(&[at(rings - 1, i), at(rings - 1, i + 1), south + i]);
+        }
+        Mesh { vertices, indices }
+    }
+
+    /// [`Mesh::uv_sphere`] with the scene's tiling,
+    /// [`SPHERE_TILES_U`](depthrelief_bake::scene::SPHERE_TILES_U) ×
+    /// [`SPHERE_TILES_V`](depthrelief_bake::scene::SPHERE_TILES_V).
+    #[must_use]
+    pub fn scene_sphere(segments: u32, rings: u32) -> Mesh {
+        use depthrelief_bake::scene::{SPHERE_TILES_U, SPHERE_TILES_V};
+        Mesh::uv_sphere(segments, rings, SPHERE_TILES_U as f32, SPHERE_TILES_V as f32)
+    }
+
+    /// The Utah teapot: Newell's 32 bicubic Bézier patches (see
+    /// `src/teapot_data.rs` for the source of the data), each evaluated on a
+    /// `subdivisions × subdivisions` grid (clamped to `1..=`[`MAX_TEAPOT_SUBDIVISIONS`]), with
+    /// the degenerate triangles at the lid's and the bottom's poles left out:
+    /// `32 · 2 · n² − 8 n` triangles, `32 (n + 1)²` vertices (patches do not share vertices).
+    ///
+    /// - **Placement**: y up, 1 tall, `y ∈ [−0.5, 0.5]`, the lid's axis on the y axis, the
+    ///   spout toward `+x` and the handle toward `−x` (data `(x, y, z)`, z up, becomes
+    ///   `(x, z − 1.575, −y) / 3.15`, a rotation and a uniform scale).
+    /// - **Normals**: `∂p/∂s × ∂p/∂t` of the patch (outward on all 32 patches), normalised;
+    ///   where it vanishes (the lid's top and the bottom's centre, where a row of control
+    ///   points collapses to one point) the derivatives are taken a little inside the patch,
+    ///   toward its neighbouring samples, which gives the limit normal there.
+    /// - **uv**: per patch `u = k_u (1 − s)`, `v = k_v t` with `s` along the control point
+    ///   columns and `t` along the rows (`(s, t) ∈ [0, 1]²`); `k_u`, `k_v` are the whole
+    ///   numbers (at least 1) nearest to the patch's mean side lengths divided by
+    ///   [`TEAPOT_UV_TILE`], so texels are roughly square and tiles meet at patch edges. `u`
+    ///   runs against `s` so that a texture reads the right way round from outside, as on the
+    ///   sphere.
+    /// - **Tangents**: `T = ∂p/∂u` made orthogonal to `N` and normalised, `w` from the
+    ///   orientation, the sign of `cross(N, T) · ∂p/∂v` (`−1` everywhere).
+    ///
+    /// The original data is not watertight: the lid sits a little inside the rim, and the
+    /// handle's and spout's ends go through the body.
+    #[must_use]
+    pub fn teapot(subdivisions: u32) -> Mesh {
+        let n = subdivisions.clamp(1, MAX_TEAPOT_SUBDIVISIONS) as usize;
+        let per_patch = (n + 1) * (n + 1);
+        let mut mesh = Mesh {
+            vertices: Vec::with_capacity(TEAPOT_PATCHES * per_patch),
+            indices: Vec::with_capacity(TEAPOT_PATCHES * 6 * n * n),
+        };
+        let to_world = |p: [f64; 3]| DVec3::new(p[0], p[2] - 1.575, -p[1]) / 3.15;
+        let mut positions = Vec::with_capacity(per_patch);
+        for patch in &teapot_data::TEAPOT_PATCHES {
+            let cp: [[DVec3; 4]; 4] = std::array::from_fn(|r| {
+                std::array::from_fn(|c| {
+                    to_world(teapot_data::TEAPOT_VERTICES[usize::from(patch[4 * r + c])])
+                })
+            });
+            let (ku, kv) = tile_counts(&cp);
+            let size2 = patch_size2(&cp);
+            let base = mesh.vertices.len() as u32;
+            positions.clear();
+            for j in 0..=n {
+                let t = j as f64 / n as f64;
+                for i in 0..=n {
+                    let s = i as f64 / n as f64;
+                    let (p, _, _) = bezier_patch(&cp, s, t);
+                    let (normal, ds, dt) = patch_frame(&cp, s, t, size2);
+                    // u = k_u (1 − s), v = k_v t: ∂p/∂u ∝ −∂p/∂s, ∂p/∂v ∝ ∂p/∂t.
+                    let tangent = orthonormal_tangent(-ds, normal);
+                    let w = if normal.cross(tangent).dot(dt) < 0.0 {
+                        -1.0
+                    } else {
+                        1.0
+                    };
+                    positions.push(p);
+                    let (p, nv, tv) = (p.as_vec3(), normal.as_vec3(), tangent.as_vec3());
+                    mesh.vertices.push(Vertex {
+                        position: p.into(),
+                        normal: nv.into(),
+                        uv: [(ku * (1.0 - s)) as f32, (kv * t) as f32],
+                        tangent: [tv.x, tv.y, tv.z, w],
+                    });
+                }
+            }
+            let row = n + 1;
+            for j in 0..n {
+                for i in 0..n {
+                    let a = j * row + i;
+                    let (b, c, d) = (a + 1, a + row + 1, a + row);
+                    // (s, t) = (right, up) seen from outside: counter-clockwise.
+                    for [x, y, z] in [[a, b, c], [a, c, d]] {
+                        if !degenerate(positions[x], positions[y], positions[z]) {
+                            mesh.indices.extend_from_slice(&[
+                                base + x as u32,
+                                base + y as u32,
+                                base + z as u32,
+                            ]);
+                        }
+                    }
+                }
+            }
+        }
+        mesh
+    }
+
+    /// Loads the triangles of a glTF 2.0 file (`.gltf` with external or data-URI buffers, or
+    /// `.glb`), in world space.
+    ///
+    /// - **What**: every primitive of every mesh instanced by the nodes of the default scene
+    ///   (or the first scene where none is marked default; every mesh, untransformed, where
+    ///   the file has no scene), with the node transforms applied: positions and tangents by
+    ///   the world matrix, normals by its inverse transpose. Instances whose world matrix is
+    ///   singular (zero scale) are invisible and left out. Where the matrix mirrors
+    ///   (negative determinant) the triangles are rewound to stay counter-clockwise and the
+    ///   tangent signs are flipped, as glTF specifies. Images are not loaded.
+    /// - **Texture coordinates**: `TEXCOORD_0`, required ([`MeshError::NoUv`]); glTF's uv
+    ///   origin is the image's top left, as ours.
+    /// - **Normals**: used where present, else area-weighted face normals.
+    /// - **Tangents**: used where present (transformed, made orthogonal to the normal; `w`
+    ///   kept); else generated with MikkTSpace ([`Mesh::generate_tangents`]), per primitive.
+    ///
+    /// # Errors
+    /// [`MeshError::Io`] if the file cannot be read, [`MeshError::Gltf`] if it is not valid
+    /// glTF or a buffer cannot be loaded, [`MeshError::NotTriangles`] for a primitive that is
+    /// not a triangle list, [`MeshError::NoUv`], [`MeshError::Empty`] if there is no triangle.
+    pub fn from_gltf(path: &Path) -> Result<Mesh, MeshError> {
+        let bytes = std::fs::read(path).map_err(|source| MeshError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let base = match path.parent() {
+            Some(parent) if !parent.as_os_str().is_empty() => parent,
+            _ => Path::new("."),
+        };
+        load_gltf(&bytes, path, Some(base))
+    }
+
+    /// [`Mesh::from_gltf`] from bytes already in memory (`.gltf` JSON or `.glb`); `name`
+    /// names the data in errors. Buffers must be embedded (data URIs or the GLB binary
+    /// chunk): external files are not resolved.
+    ///
+    /// # Errors
+    /// As [`Mesh::from_gltf`], with [`MeshError::Gltf`] for an external buffer.
+    pub fn from_gltf_slice(bytes: &[u8], name: &str) -> Result<Mesh, MeshError> {
+        load_gltf(bytes, Path::new(name), None)
+    }
+
+    /// Replaces every tangent by MikkTSpace's (the `mikktspace` crate, the reference
+    /// algorithm that glTF and Blender use) from the positions, normals and uv, made exactly
+    /// orthogonal to the normal and unit, `w = ±1`. Where MikkTSpace gives one vertex
+    /// different tangents in different triangles (a uv mirror seam, a tangent-space split),
+    /// the vertex is duplicated so each triangle keeps its own. Vertices of no triangle keep
+    /// their tangent.
+    ///
+    /// # Errors
+    /// [`MeshError::TangentsFailed`] if the mesh has no triangle, an index out of range or an
+    /// index count that is not a multiple of 3, or MikkTSpace gives up.
+    pub fn generate_tangents(&mut self) -> Result<(), MeshError> {
+        if self.indices.is_empty() || self.indices.len() % 3 != 0 || !self.indices_in_range() {
+            return Err(MeshError::TangentsFailed);
+        }
+        let corners = {
+            let mut geometry = MikkGeometry {
+                mesh: self,
+                corners: vec![[0.0; 4]; self.indices.len()],
+            };
+            if !mikktspace::generate_tangents(&mut geometry) {
+                return Err(MeshError::TangentsFailed);
+            }
+            geometry.corners
+        };
+        // Assign each corner's tangent to its vertex, splitting vertices whose corners
+        // disagree.
+        let mut assigned = vec![false; self.vertices.len()];
+        let mut copies: HashMap<u32, Vec<u32>> = HashMap::new();
+        for (k, raw) in corners.iter().enumerate() {
+            let v = self.indices[k];
+            let normal = Vec3::from(self.vertices[v as usize].normal);
+            let t = orthonormal_tangent_f32(Vec3::new(raw[0], raw[1], raw[2]), normal);
+            let tangent = [t.x, t.y, t.z, if raw[3] < 0.0 { -1.0 } else { 1.0 }];
+            if !assigned[v as usize] {
+                assigned[v as usize] = true;
+                self.vertices[v as usize].tangent = tangent;
+                continue;
+            }
+            if same_tangent(self.vertices[v as usize].tangent, tangent) {
+                continue;
+            }
+            let list = copies.entry(v).or_default();
+            if let Some(&copy) = list
+                .iter()
+                .find(|&&c| same_tangent(self.vertices[c as usize].tangent, tangent))
+            {
+                self.indices[k] = copy;
+            } else {
+                let copy = self.vertices.len() as u32;
+                let mut vertex = self.vertices[v as usize];
+                vertex.tangent = tangent;
+                self.vertices.push(vertex);
+                list.push(copy);
+                self.indices[k] = copy;
+            }
+        }
+        Ok(())
+    }
+
+    /// Replaces every normal by the area-weighted mean of the normals of the triangles around
+    /// the vertex (`+Y` for a vertex of no non-degenerate triangle). Indices out of range are
+    /// skipped.
+    pub fn compute_normals(&mut self) {
+        let normals = self.area_normals();
+        for (vertex, n) in self.vertices.iter_mut().zip(normals) {
+            vertex.normal = n.unwrap_or(Vec3::Y).into();
+        }
+    }
+
+    /// The axis-aligned bounding box `(min, max)` of the vertices, `(0, 0)` for a mesh without
+    /// vertices.
+    #[must_use]
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        if self.vertices.is_empty() {
+            return (Vec3::ZERO, Vec3::ZERO);
+        }
+        self.vertices.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), v| {
+                let p = Vec3::from(v.position);
+                (lo.min(p), hi.max(p))
+            },
+        )
+    }
+
+    /// Number of triangles (`indices.len() / 3`).
+    #[must_use]
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    fn indices_in_range(&self) -> bool {
+        let n = self.vertices.len();
+        self.indices.iter().all(|&i| (i as usize) < n)
+    }
+
+    /// Per vertex, the normalised sum of the (area-weighted) normals of its triangles, `None`
+    /// where that sum vanishes.
+    fn area_normals(&self) -> Vec<Option<Vec3>> {
+        let mut sums = vec![DVec3::ZERO; self.vertices.len()];
+        for tri in self.indices.chunks_exact(3) {
+            let [a, b, c] = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
+            let n = self.vertices.len();
+            if a >= n || b >= n || c >= n {
+                continue;
+            }
+            let p = |i: usize| Vec3::from(self.vertices[i].position).as_dvec3();
+            let face = (p(b) - p(a)).cross(p(c) - p(a));
+            if !face.is_finite() {
+                continue;
+            }
+            for i in [a, b, c] {
+                sums[i] += face;
+            }
+        }
+        sums.into_iter()
+            .map(|s| {
+                let s = s.normalize_or_zero().as_vec3();
+                (s != Vec3::ZERO).then_some(s)
+            })
+            .collect()
+    }
+
+    /// Appends `other`, offsetting its indices.
+    fn append(&mut self, other: Mesh, path: &Path) -> Result<(), MeshError> {
+        let offset = self.vertices.len();
+        if offset + other.vertices.len() > u32::MAX as usize {
+            return Err(MeshError::Gltf {
+                path: path.to_path_buf(),
+                reason: "more than 2^32 vertices".into(),
+            });
+        }
+        let offset = offset as u32;
+        self.vertices.extend(other.vertices);
+        self.indices
+            .extend(other.indices.into_iter().map(|i| i + offset));
+        Ok(())
+    }
+}
+
+/// MikkTSpace's view of a [`Mesh`]: faces are triangles, corner tangents are collected per
+/// index.
+struct MikkGeometry<'a> {
+    mesh: &'a Mesh,
+    corners: Vec<[f32; 4]>,
+}
+
+impl MikkGeometry<'_> {
+    fn vertex(&self, face: usize, vert: usize) -> &Vertex {
+        &self.mesh.vertices[self.mesh.indices[face * 3 + vert] as usize]
+    }
+}
+
+impl mikktspace::Geometry for MikkGeometry<'_> {
+    fn num_faces(&self) -> usize {
+        self.mesh.indices.len() / 3
+    }
+
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.vertex(face, vert).position
+    }
+
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.vertex(face, vert).normal
+    }
+
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        self.vertex(face, vert).uv
+    }
+
+    fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
+        if let Some(slot) = self.corners.get_mut(face * 3 + vert) {
+            *slot = tangent;
+        }
+    }
+}
+
+/// Whether two tangents are the same up to rounding (same sign, directions within ~0.8°).
+fn same_tangent(a: [f32; 4], b: [f32; 4]) -> bool {
+    a[3] == b[3] && Vec3::new(a[0], a[1], a[2]).dot(Vec3::new(b[0], b[1], b[2])) > 0.9999
+}
+
+/// `t` made orthogonal to the unit `n` and normalised; any unit vector orthogonal to `n` where
+/// that vanishes.
+fn orthonormal_tangent(t: DVec3, n: DVec3) -> DVec3 {
+    let t = (t - n * n.dot(t)).normalize_or_zero();
+    if t == DVec3::ZERO {
+        n.any_orthonormal_vector()
+    } else {
+        t
+    }
+}
+
+/// [`orthonormal_tangent`] in `f32` (computed in `f64`).
+fn orthonormal_tangent_f32(t: Vec3, n: Vec3) -> Vec3 {
+    let n = n.as_dvec3().normalize_or_zero();
+    let n = if n == DVec3::ZERO { DVec3::Y } else { n };
+    orthonormal_tangent(t.as_dvec3(), n).as_vec3()
+}
+
+/// The cubic Bernstein polynomials and their derivatives at `t`.
+fn bernstein(t: f64) -> ([f64; 4], [f64; 4]) {
+    let u = 1.0 - t;
+    (
+        [u * u * u, 3.0 * t * u * u, 3.0 * t * t * u, t * t * t],
+        [
+            -3.0 * u * u,
+            3.0 * u * u - 6.0 * t * u,
+            6.0 * t * u - 3.0 * t * t,
+            3.0 * t * t,
+        ],
+    )
+}
+
+/// Point, `∂p/∂s` and `∂p/∂t` of the bicubic patch `cp[row][column]` at `(s, t)`, `s` along
+/// the columns and `t` along the rows.
+fn bezier_patch(cp: &[[DVec3; 4]; 4], s: f64, t: f64) -> (DVec3, DVec3, DVec3) {
+    let (bs, dbs) = bernstein(s);
+    let (bt, dbt) = bernstein(t);
+    let (mut p, mut ds, mut dt) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    for (r, row) in cp.iter().enumerate() {
+        for (c, &q) in row.iter().enumerate() {
+            p += bt[r] * bs[c] * q;
+            ds += bt[r] * dbs[c] * q;
+            dt += dbt[r] * bs[c] * q;
+        }
+    }
+    (p, ds, dt)
+}
+
+/// Squared diagonal of the control points' bounding box.
+fn patch_size2(cp: &[[DVec3; 4]; 4]) -> f64 {
+    let (lo, hi) = cp.iter().flatten().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &q| (lo.min(q), hi.max(q)),
+    );
+    (hi - lo).length_squared()
+}
+
+/// Unit normal `∂p/∂s × ∂p/∂t` and the derivatives at `(s, t)`, or, where the normal vanishes
+/// (a collapsed edge), a little way toward the patch's centre.
+fn patch_frame(cp: &[[DVec3; 4]; 4], s: f64, t: f64, size2: f64) -> (DVec3, DVec3, DVec3) {
+    for k in [0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0] {
+        let (s2, t2) = (s + (0.5 - s) * k, t + (0.5 - t) * k);
+        let (_, ds, dt) = bezier_patch(cp, s2, t2);
+        let n = ds.cross(dt);
+        if n.length() > 1e-10 * size2 {
+            return (n.normalize(), ds, dt);
+        }
+    }
+    (DVec3::Y, DVec3::NEG_X, DVec3::Z)
+}
+
+/// Whole tile counts `(k_u, k_v)` along `s` and `t` of a patch: its mean side lengths divided
+/// by [`TEAPOT_UV_TILE`], rounded, at least 1.
+fn tile_counts(cp: &[[DVec3; 4]; 4]) -> (f64, f64) {
+    const SAMPLES: usize = 16;
+    const LINES: usize = 5;
+    let arc = |f: &dyn Fn(f64) -> DVec3| {
+        (0..SAMPLES)
+            .map(|k| {
+                let a = k as f64 / SAMPLES as f64;
+                let b = (k + 1) as f64 / SAMPLES as f64;
+                (f(b) - f(a)).length()
+            })
+            .sum::<f64>()
+    };
+    let mut along_s = 0.0;
+    let mut along_t = 0.0;
+    for line in 0..LINES {
+        let fixed = line as f64 / (LINES - 1) as f64;
+        along_s += arc(&|s| bezier_patch(cp, s, fixed).0);
+        along_t += arc(&|t| bezier_patch(cp, fixed, t).0);
+    }
+    let tile = f64::from(TEAPOT_UV_TILE);
+    let count = |len: f64| (len / LINES as f64 / tile).round().max(1.0);
+    (count(along_s), count(along_t))
+}
+
+/// Whether the triangle has (numerically) no area.
+fn degenerate(a: DVec3, b: DVec3, c: DVec3) -> bool {
+    let longest = (b - a)
+        .length_squared()
+        .max((c - a).length_squared())
+        .max((c - b).length_squared());
+    (b - a).cross(c - a).length() <= 1e-9 * longest
+}
+
+/// The shared body of [`Mesh::from_gltf`] and [`Mesh::from_gltf_slice`].
+fn load_gltf(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mesh, MeshError> {
+    let gltf_err = |reason: String| MeshError::Gltf {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice(bytes).map_err(|e| gltf_err(e.to_string()))?;
+    let buffers =
+        gltf::import_buffers(&document, base, blob).map_err(|e| gltf_err(e.to_string()))?;
+    let mut mesh = Mesh::default();
+    for (gltf_mesh, world) in mesh_instances(&document) {
+        for primitive in gltf_mesh.primitives() {
+            if let Some(part) = load_primitive(&primitive, &buffers, world, path)? {
+                mesh.append(part, path)?;
+            }
+        }
+    }
+    if mesh.indices.is_empty() {
+        return Err(MeshError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(mesh)
+}
+
+/// Every mesh the scene instances, with its node's world matrix, in document order.
+fn mesh_instances(document: &gltf::Document) -> Vec<(gltf::Mesh<'_>, Mat4)> {
+    let mut out = Vec::new();
+    let Some(scene) = document.default_scene().or_else(|| document.scenes().next()) else {
+        out.extend(document.meshes().map(|m| (m, Mat4::IDENTITY)));
+        return out;
+    };
+    // Depth-first; a node met twice (invalid glTF: nodes form trees) is visited once, so a
+    // cycle cannot loop.
+    let mut visited = vec![false; document.nodes().len()];
+    let roots: Vec<_> = scene.nodes().collect();
+    let mut stack: Vec<(gltf::Node<'_>, Mat4)> =
+        roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY)).collect();
+    while let Some((node, parent)) = stack.pop() {
+        match visited.get_mut(node.index()) {
+            Some(seen) if !*seen => *seen = true,
+            _ => continue,
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if let Some(m) = node.mesh() {
+            out.push((m, world));
+        }
+        let children: Vec<_> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, world)));
+    }
+    out
+}
+
+/// One primitive in world space, `None` if its world matrix is singular.
+fn load_primitive(
+    primitive: &gltf::Primitive<'_>,
+    buffers: &[gltf::buffer::Data],
+    world: Mat4,
+    path: &Path,
+) -> Result<Option<Mesh>, MeshError> {
+    let gltf_err = |reason: String| MeshError::Gltf {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let mode = primitive.mode();
+    if mode != gltf::mesh::Mode::Triangles {
+        return Err(MeshError::NotTriangles {
+            path: path.to_path_buf(),
+            mode: format!("{mode:?} ({})", mode.as_gl_enum()),
+        });
+    }
+    if primitive.get(&gltf::Semantic::TexCoords(0)).is_none() {
+        return Err(MeshError::NoUv {
+            path: path.to_path_buf(),
+        });
+    }
+    let linear = Mat3::from_mat4(world);
+    let det = linear.determinant();
+    if !det.is_finite() || det == 0.0 || !world.is_finite() {
+        return Ok(None);
+    }
+    let normal_matrix = linear.inverse().transpose();
+    let mirrored = det < 0.0;
+
+    let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
+    let positions: Vec<[f32; 3]> = reader
+        .read_positions()
+        .ok_or_else(|| gltf_err("a primitive's POSITION is missing or unreadable".into()))?
+        .collect();
+    let count = positions.len();
+    let uvs: Vec<[f32; 2]> = reader
+        .read_tex_coords(0)
+        .ok_or_else(|| gltf_err("a primitive's TEXCOORD_0 is unreadable".into()))?
+        .into_f32()
+        .collect();
+    let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(Iterator::collect);
+    let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(Iterator::collect);
+    let counts_match = uvs.len() == count
+        && normals.as_ref().is_none_or(|n| n.len() == count)
+        && tangents.as_ref().is_none_or(|t| t.len() == count);
+    if !counts_match {
+        return Err(gltf_err(
+            "a primitive's attributes have different counts".into(),
+        ));
+    }
+    let mut indices: Vec<u32> = match reader.read_indices() {
+        Some(read) => read.into_u32().collect(),
+        None => {
+            let n = u32::try_from(count)
+                .map_err(|_| gltf_err("more than 2^32 vertices in a primitive".into()))?;
+            (0..n).collect()
+        }
+    };
+    if indices.len() % 3 != 0 {
+        return Err(gltf_err(format!(
+            "a triangle primitive has {} indices, not a multiple of 3",
+            indices.len()
+        )));
+    }
+    if let Some(&bad) = indices.iter().find(|&&i| i as usize >= count) {
+        return Err(gltf_err(format!(
+            "index {bad} out of range for a primitive of {count} vertices"
+        )));
+    }
+    if mirrored {
+        for tri in indices.chunks_exact_mut(3) {
+            tri.swap(1, 2);
+        }
+    }
+
+    let mut vertices = Vec::with_capacity(count);
+    for (p, uv) in positions.iter().zip(&uvs) {
+        let position = world.transform_point3(Vec3::from(*p));
+        let uv = Vec2::from(*uv);
+        if !position.is_finite() || !uv.is_finite() {
+            return Err(gltf_err(
+                "a primitive has a non-finite POSITION or TEXCOORD_0 value".into(),
+            ));
+        }
+        vertices.push(Vertex {
+            position: position.into(),
+            normal: [0.0; 3],
+            uv: uv.into(),
+            tangent: [0.0; 4],
+        });
+    }
+    let mut mesh = Mesh { vertices, indices };
+
+    // Normals: the file's, transformed; area-weighted face normals where absent or unusable.
+    let mut missing = true;
+    if let Some(normals) = &normals {
+        missing = false;
+        for (vertex, n) in mesh.vertices.iter_mut().zip(normals) {
+            let n = (normal_matrix * Vec3::from(*n)).normalize_or_zero();
+            missing |= n == Vec3::ZERO || !n.is_finite();
+            vertex.normal = n.into();
+        }
+    }
+    if missing {
+        let computed = mesh.area_normals();
+        for (vertex, c) in mesh.vertices.iter_mut().zip(computed) {
+            let n = Vec3::from(vertex.normal);
+            if n == Vec3::ZERO || !n.is_finite() {
+                vertex.normal = c.unwrap_or(Vec3::Y).into();
+            }
+        }
+    }
+
+    // Tangents: the file's, transformed; MikkTSpace where absent or unusable.
+    let mut generate = true;
+    if let Some(tangents) = &tangents {
+        generate = false;
+        for (vertex, t) in mesh.vertices.iter_mut().zip(tangents) {
+            let n = Vec3::from(vertex.normal);
+            let dir = linear * Vec4::from(*t).truncate();
+            let dir = (dir - n * n.dot(dir)).normalize_or_zero();
+            generate |= dir == Vec3::ZERO || !dir.is_finite();
+            let mut w = if t[3] < 0.0 { -1.0 } else { 1.0 };
+            if mirrored {
+                w = -w;
+            }
+            vertex.tangent = [dir.x, dir.y, dir.z, w];
+        }
+    }
+    if generate && !mesh.indices.is_empty() {
+        mesh.generate_tangents()?;
+    }
+    Ok(Some(mesh))
+}

@@ -1,0 +1,468 @@
+//! The relief pipelines: one shader module, one bind group layout, a cache of render pipelines
+//! keyed by method and targets, materials (uniforms + textures) and mesh buffers, and a draw call
+//! that records into the caller's render pass (so an engine can draw relief meshes among its
+//! own).
+
+use crate::context::{with_error_scopes, GpuError};
+use crate::shaders;
+use crate::uniforms::ReliefUniforms;
+use crate::upload::{DepthMapTexture, HeightTexture};
+use crate::vertex::Vertex;
+use depthrelief_bake::methods::{DepthMapParams, Method, PomParams, ReliefParams};
+use std::collections::HashMap;
+use wgpu::util::DeviceExt as _;
+
+/// Size of [`ReliefUniforms`] in bytes.
+const UNIFORM_SIZE: u64 = std::mem::size_of::<ReliefUniforms>() as u64;
+
+/// The method a pipeline runs: its fragment entry point. The method's parameters live in
+/// [`ReliefUniforms`], so one pipeline serves every parameter set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MethodKind {
+    /// Relief mapping (`fs_relief`).
+    Relief,
+    /// Parallax occlusion mapping (`fs_pom`).
+    Pom,
+    /// The paper's depth-map method (`fs_depthmap`).
+    DepthMap,
+    /// The dense reference march (`fs_reference`), the GPU's stand-in for
+    /// [`Method::Exact`].
+    Reference,
+}
+
+impl MethodKind {
+    /// Every kind.
+    pub const ALL: [MethodKind; 4] = [
+        MethodKind::Relief,
+        MethodKind::Pom,
+        MethodKind::DepthMap,
+        MethodKind::Reference,
+    ];
+
+    /// The kind of `method` ([`Method::Exact`] is drawn with the reference march).
+    #[must_use]
+    pub fn of(method: &Method) -> Self {
+        match method {
+            Method::Relief(_) => MethodKind::Relief,
+            Method::Pom(_) => MethodKind::Pom,
+            Method::DepthMap(_) => MethodKind::DepthMap,
+            Method::Exact => MethodKind::Reference,
+        }
+    }
+
+    /// A method of this kind with default parameters.
+    #[must_use]
+    pub fn default_method(self) -> Method {
+        match self {
+            MethodKind::Relief => Method::Relief(ReliefParams::default()),
+            MethodKind::Pom => Method::Pom(PomParams::default()),
+            MethodKind::DepthMap => Method::DepthMap(DepthMapParams::default()),
+            MethodKind::Reference => Method::Exact,
+        }
+    }
+
+    /// The fragment entry point ([`shaders::fragment_entry`]).
+    #[must_use]
+    pub fn fragment_entry(self, write_depth: bool) -> &'static str {
+        shaders::fragment_entry(&self.default_method(), write_depth)
+    }
+}
+
+impl From<&Method> for MethodKind {
+    fn from(method: &Method) -> Self {
+        MethodKind::of(method)
+    }
+}
+
+/// The formats of the targets after the colour one, at locations 1 to 3 (the ray record).
+pub const AOV_FORMATS: [wgpu::TextureFormat; 3] = [
+    wgpu::TextureFormat::R32Uint,
+    wgpu::TextureFormat::Rgba32Float,
+    wgpu::TextureFormat::R32Float,
+];
+
+/// What identifies a cached pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ReliefPipelineKey {
+    /// The method (fragment entry point).
+    pub method: MethodKind,
+    /// Whether the fragment writes the relief hit's depth (`frag_depth`), so relief intersects
+    /// other geometry correctly; needs `depth_format`.
+    pub write_depth: bool,
+    /// The colour target (location 0); linear RGB is written, so an `…Srgb` format gives the
+    /// usual encoding.
+    pub color_format: wgpu::TextureFormat,
+    /// The depth buffer, if the pass has one (depth test `Less`, depth writes on).
+    pub depth_format: Option<wgpu::TextureFormat>,
+    /// Whether the pass has the three ray-record targets at locations 1 to 3
+    /// ([`AOV_FORMATS`]: counts, ray, hit depth). Off for an engine pass with a single colour
+    /// target: the shader's other outputs are then discarded.
+    pub aovs: bool,
+}
+
+impl ReliefPipelineKey {
+    /// The key of the headless renderer: `Rgba8UnormSrgb` colour, `Depth32Float` depth, the
+    /// ray-record targets, `frag_depth` written.
+    #[must_use]
+    pub fn headless(method: MethodKind) -> Self {
+        Self {
+            method,
+            write_depth: true,
+            color_format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            depth_format: Some(wgpu::TextureFormat::Depth32Float),
+            aovs: true,
+        }
+    }
+
+    /// A key for an engine pass with one colour target of `color_format` and an optional
+    /// depth buffer (`frag_depth` written when there is one).
+    #[must_use]
+    pub fn color_only(
+        method: MethodKind,
+        color_format: wgpu::TextureFormat,
+        depth_format: Option<wgpu::TextureFormat>,
+    ) -> Self {
+        Self {
+            method,
+            write_depth: depth_format.is_some(),
+            color_format,
+            depth_format,
+            aovs: false,
+        }
+    }
+
+    /// The colour targets of the pipeline, in location order.
+    #[must_use]
+    pub fn targets(&self) -> Vec<Option<wgpu::ColorTargetState>> {
+        let mut targets = vec![Some(wgpu::ColorTargetState {
+            format: self.color_format,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        if self.aovs {
+            targets.extend(AOV_FORMATS.iter().map(|&format| {
+                Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })
+            }));
+        }
+        targets
+    }
+}
+
+/// A relief mesh on the GPU: vertex and index buffers.
+#[derive(Debug, Clone)]
+pub struct MeshBuffers {
+    /// Vertices ([`Vertex::layout`]).
+    pub vertex_buffer: wgpu::Buffer,
+    /// `u32` indices, a triangle list.
+    pub index_buffer: wgpu::Buffer,
+    /// Number of indices.
+    pub index_count: u32,
+}
+
+impl MeshBuffers {
+    /// Uploads a triangle list.
+    ///
+    /// # Errors
+    /// [`GpuError::Invalid`] for an empty mesh, an index count that is not a multiple of 3 or
+    /// an index out of range; [`GpuError::Wgpu`] when wgpu refuses a buffer.
+    pub fn new(
+        device: &wgpu::Device,
+        vertices: &[Vertex],
+        indices: &[u32],
+    ) -> Result<Self, GpuError> {
+        if vertices.is_empty() || indices.is_empty() {
+            return Err(GpuError::Invalid(format!(
+                "a mesh needs vertices and indices ({} vertices, {} indices)",
+                vertices.len(),
+                indices.len()
+            )));
+        }
+        if indices.len() % 3 != 0 {
+            return Err(GpuError::Invalid(format!(
+                "{} indices do not make a triangle list",
+                indices.len()
+            )));
+        }
+        if let Some(&bad) = indices.iter().find(|&&i| i as usize >= vertices.len()) {
+            return Err(GpuError::Invalid(format!(
+                "index {bad} out of range for {} vertices",
+                vertices.len()
+            )));
+        }
+        let index_count = u32::try_from(indices.len())
+            .map_err(|_| GpuError::Invalid(format!("{} indices are too many", indices.len())))?;
+        with_error_scopes(device, || Self {
+            vertex_buffer: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("depthrelief vertices"),
+                contents: bytemuck::cast_slice(vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            index_buffer: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("depthrelief indices"),
+                contents: bytemuck::cast_slice(indices),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            index_count,
+        })
+    }
+}
+
+/// What one relief object binds: its own uniform buffer and the bind group of group 0 (uniforms,
+/// height map, depth maps). Several materials can be drawn in one pass, each with its own
+/// uniforms.
+#[derive(Debug, Clone)]
+pub struct ReliefMaterial {
+    /// The uniform buffer (`UNIFORM | COPY_DST`, 144 bytes).
+    pub uniform_buffer: wgpu::Buffer,
+    /// Group 0.
+    pub bind_group: wgpu::BindGroup,
+}
+
+impl ReliefMaterial {
+    /// Writes the uniforms (takes effect at the next queue submission).
+    pub fn set_uniforms(&self, queue: &wgpu::Queue, uniforms: &ReliefUniforms) {
+        queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(uniforms));
+    }
+}
+
+/// The relief renderer: the shader module of [`shaders::pipeline_wgsl`], the bind group layout
+/// of group 0 and a cache of pipelines.
+///
+/// ```no_run
+/// # use depthrelief_render::*;
+/// # fn f(ctx: &GpuContext, h: &HeightTexture, m: &DepthMapTexture, mesh: &MeshBuffers,
+/// #      pass: &mut wgpu::RenderPass<'_>, u: &ReliefUniforms) -> Result<(), GpuError> {
+/// let mut renderer = ReliefRenderer::new(&ctx.device)?;
+/// let material = renderer.bind(&ctx.device, h, m)?;
+/// material.set_uniforms(&ctx.queue, u);
+/// let key = ReliefPipelineKey::color_only(
+///     MethodKind::DepthMap,
+///     wgpu::TextureFormat::Bgra8UnormSrgb,
+///     Some(wgpu::TextureFormat::Depth32Float),
+/// );
+/// let pipeline = renderer.pipeline(&ctx.device, key)?;
+/// renderer.draw(pass, &pipeline, &material, mesh);
+/// # Ok(()) }
+/// ```
+#[derive(Debug)]
+pub struct ReliefRenderer {
+    module: wgpu::ShaderModule,
+    bind_group_layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: HashMap<ReliefPipelineKey, wgpu::RenderPipeline>,
+}
+
+impl ReliefRenderer {
+    /// A renderer with the crate's pipeline shader.
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when wgpu refuses the shader or the layouts.
+    pub fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
+        Self::from_wgsl(device, &shaders::pipeline_wgsl())
+    }
+
+    /// A renderer with another pipeline shader (same bindings and entry points as
+    /// `main.wgsl`), e.g. a modified copy.
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when the WGSL does not compile or wgpu refuses the layouts.
+    pub fn from_wgsl(device: &wgpu::Device, wgsl: &str) -> Result<Self, GpuError> {
+        let module = with_error_scopes(device, || {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("depthrelief pipeline"),
+                source: wgpu::ShaderSource::Wgsl(wgsl.into()),
+            })
+        })?;
+        let (bind_group_layout, pipeline_layout) = with_error_scopes(device, || {
+            let bind_group_layout = device.create_bind_group_layout(&Self::layout_descriptor());
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("depthrelief"),
+                bind_group_layouts: &[Some(&bind_group_layout)],
+                immediate_size: 0,
+            });
+            (bind_group_layout, pipeline_layout)
+        })?;
+        Ok(Self {
+            module,
+            bind_group_layout,
+            pipeline_layout,
+            pipelines: HashMap::new(),
+        })
+    }
+
+    /// The bind group layout of group 0 (binding 0: [`ReliefUniforms`], 1: height map, 2: depth
+    /// maps).
+    #[must_use]
+    pub fn bind_group_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.bind_group_layout
+    }
+
+    /// The shader module.
+    #[must_use]
+    pub fn module(&self) -> &wgpu::ShaderModule {
+        &self.module
+    }
+
+    fn layout_descriptor() -> wgpu::BindGroupLayoutDescriptor<'static> {
+        const ENTRIES: [wgpu::BindGroupLayoutEntry; 3] = [
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(UNIFORM_SIZE),
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Uint,
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+                count: None,
+            },
+        ];
+        wgpu::BindGroupLayoutDescriptor {
+            label: Some("depthrelief group 0"),
+            entries: &ENTRIES,
+        }
+    }
+
+    /// A material: a new uniform buffer (holding [`ReliefUniforms::default`] until
+    /// [`ReliefMaterial::set_uniforms`]) bound with `height` and `maps` (use
+    /// [`DepthMapTexture::dummy`] for methods without depth maps).
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when wgpu refuses the bind group.
+    pub fn bind(
+        &self,
+        device: &wgpu::Device,
+        height: &HeightTexture,
+        maps: &DepthMapTexture,
+    ) -> Result<ReliefMaterial, GpuError> {
+        with_error_scopes(device, || {
+            let uniform_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("depthrelief uniforms"),
+                contents: bytemuck::bytes_of(&ReliefUniforms::default()),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("depthrelief group 0"),
+                layout: &self.bind_group_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: uniform_buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&height.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::TextureView(&maps.view),
+                    },
+                ],
+            });
+            ReliefMaterial {
+                uniform_buffer,
+                bind_group,
+            }
+        })
+    }
+
+    /// The pipeline of `key`, created (inside error scopes) on first use and cached. The
+    /// returned handle is a cheap clone of the cached one.
+    ///
+    /// # Errors
+    /// [`GpuError::Invalid`] when `write_depth` is asked without a depth format;
+    /// [`GpuError::Wgpu`] when wgpu refuses the pipeline (a missing entry point, a target
+    /// format the device cannot render to, too many colour-attachment bytes…). Nothing is
+    /// cached then.
+    pub fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        key: ReliefPipelineKey,
+    ) -> Result<wgpu::RenderPipeline, GpuError> {
+        if let Some(p) = self.pipelines.get(&key) {
+            return Ok(p.clone());
+        }
+        if key.write_depth && key.depth_format.is_none() {
+            return Err(GpuError::Invalid(
+                "a pipeline that writes frag_depth needs a depth format".into(),
+            ));
+        }
+        let targets = key.targets();
+        let pipeline = with_error_scopes(device, || {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(key.method.fragment_entry(key.write_depth)),
+                layout: Some(&self.pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &self.module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    buffers: &[Some(Vertex::layout())],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    // Both faces: the fragment discards where the view is behind the tangent
+                    // plane, whatever the mesh's winding.
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: key.depth_format.map(|format| wgpu::DepthStencilState {
+                    format,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: wgpu::StencilState::default(),
+                    bias: wgpu::DepthBiasState::default(),
+                }),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.module,
+                    entry_point: Some(key.method.fragment_entry(key.write_depth)),
+                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        })?;
+        self.pipelines.insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// Records one draw of `mesh` with `pipeline` and `material` into the caller's render pass
+    /// (its attachments must match the pipeline's key).
+    pub fn draw(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        pipeline: &wgpu::RenderPipeline,
+        material: &ReliefMaterial,
+        mesh: &MeshBuffers,
+    ) {
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &material.bind_group, &[]);
+        pass.set_vertex_buffer(0, mesh.vertex_buffer.slice(..));
+        pass.set_index_buffer(mesh.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+    }
+}

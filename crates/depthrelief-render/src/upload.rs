@@ -1,0 +1,226 @@
+//! Uploading a height field and its depth maps: the textures bound at group 0, bindings 1 and 2
+//! of `main.wgsl`.
+
+use crate::context::{with_error_scopes, GpuError};
+use depthrelief_bake::{BitDepth, DepthMapSet, HeightField};
+
+/// Checks that a texture of `width × height` fits a device whose `max_texture_dimension_2d` is
+/// `max` (each side 1 to `max`).
+///
+/// # Errors
+/// [`GpuError::BadSize`].
+pub fn check_size(width: u32, height: u32, max: u32) -> Result<(), GpuError> {
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(GpuError::BadSize { width, height, max });
+    }
+    Ok(())
+}
+
+/// Checks that `layers` depth maps fit a device whose `max_texture_array_layers` is `limit`.
+///
+/// # Errors
+/// [`GpuError::TooManyLayers`] when `layers > limit`; [`GpuError::Invalid`] for 0 layers.
+pub fn check_layers(layers: u32, limit: u32) -> Result<(), GpuError> {
+    if layers == 0 {
+        return Err(GpuError::Invalid("a depth-map set has no layers".into()));
+    }
+    if layers > limit {
+        return Err(GpuError::TooManyLayers { layers, limit });
+    }
+    Ok(())
+}
+
+/// The height field as an `R32Float` texture of exact `f32` depths (0 = the polygon, 1 = the
+/// bottom), read in the shader with `textureLoad` (non-filterable: bilinear filtering is done by
+/// `sample_height` in `common.wgsl`, exactly as the CPU reference does it).
+#[derive(Debug, Clone)]
+pub struct HeightTexture {
+    /// The texture (`TEXTURE_BINDING | COPY_DST`).
+    pub texture: wgpu::Texture,
+    /// Its default 2D view.
+    pub view: wgpu::TextureView,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+}
+
+impl HeightTexture {
+    /// The texture format.
+    pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+
+    /// Uploads `field`.
+    ///
+    /// # Errors
+    /// [`GpuError::BadSize`] when a side exceeds the device's `max_texture_dimension_2d`;
+    /// [`GpuError::Wgpu`] when wgpu refuses the texture.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        field: &HeightField,
+    ) -> Result<Self, GpuError> {
+        let (width, height) = (field.width(), field.height());
+        check_size(width, height, device.limits().max_texture_dimension_2d)?;
+        let depths = field.depths();
+        let expected = width as usize * height as usize;
+        if depths.len() != expected {
+            return Err(GpuError::Invalid(format!(
+                "height field of {width}x{height} holds {} depths, not {expected}",
+                depths.len()
+            )));
+        }
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        with_error_scopes(device, || {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("depthrelief height"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: Self::FORMAT,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            // queue.write_texture takes unpadded rows.
+            queue.write_texture(
+                texture.as_image_copy(),
+                bytemuck::cast_slice(depths),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(width * 4),
+                    rows_per_image: Some(height),
+                },
+                size,
+            );
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            Self {
+                texture,
+                view,
+                width,
+                height,
+            }
+        })
+    }
+}
+
+/// A depth-map set as one `texture_2d_array<u32>` (`R8Uint` or `R16Uint` by the set's
+/// [`BitDepth`]), one layer per direction in the set's layer order, read with `textureLoad`.
+#[derive(Debug, Clone)]
+pub struct DepthMapTexture {
+    /// The texture (`TEXTURE_BINDING | COPY_DST`).
+    pub texture: wgpu::Texture,
+    /// Its `D2Array` view over every layer.
+    pub view: wgpu::TextureView,
+    /// Side of each map, texels.
+    pub resolution: u32,
+    /// Number of layers (directions).
+    pub layers: u32,
+    /// `R8Uint` or `R16Uint`.
+    pub format: wgpu::TextureFormat,
+}
+
+impl DepthMapTexture {
+    /// The texture format of a bit depth.
+    #[must_use]
+    pub fn format_of(bits: BitDepth) -> wgpu::TextureFormat {
+        match bits {
+            BitDepth::Eight => wgpu::TextureFormat::R8Uint,
+            BitDepth::Sixteen => wgpu::TextureFormat::R16Uint,
+        }
+    }
+
+    /// Uploads `set`.
+    ///
+    /// # Errors
+    /// [`GpuError::TooManyLayers`] when the set has more layers than the device's
+    /// `max_texture_array_layers`; [`GpuError::BadSize`] when the resolution exceeds
+    /// `max_texture_dimension_2d`; [`GpuError::Invalid`] when the data does not hold
+    /// `layers × resolution²` codes; [`GpuError::Wgpu`] when wgpu refuses the texture.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        set: &DepthMapSet,
+    ) -> Result<Self, GpuError> {
+        let limits = device.limits();
+        let layers = set.layers();
+        check_layers(layers, limits.max_texture_array_layers)?;
+        let r = set.resolution;
+        check_size(r, r, limits.max_texture_dimension_2d)?;
+        let expected = layers as usize * r as usize * r as usize;
+        if set.data.len() != expected {
+            return Err(GpuError::Invalid(format!(
+                "depth-map set of {layers} layers of {r}x{r} holds {} codes, not {expected}",
+                set.data.len()
+            )));
+        }
+        let format = Self::format_of(set.bits);
+        let bytes = set.data.to_le_bytes();
+        let texel_bytes = set.bits.bits() / 8;
+        Self::from_bytes(device, queue, &bytes, r, layers, format, texel_bytes)
+    }
+
+    /// A 1 × 1 × 1 `R8Uint` texture holding 0, bound when a pipeline needs no depth maps (the
+    /// bind group layout is the same for every method).
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when wgpu refuses the texture.
+    pub fn dummy(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, GpuError> {
+        Self::from_bytes(device, queue, &[0], 1, 1, wgpu::TextureFormat::R8Uint, 1)
+    }
+
+    fn from_bytes(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        bytes: &[u8],
+        resolution: u32,
+        layers: u32,
+        format: wgpu::TextureFormat,
+        texel_bytes: u32,
+    ) -> Result<Self, GpuError> {
+        let size = wgpu::Extent3d {
+            width: resolution,
+            height: resolution,
+            depth_or_array_layers: layers,
+        };
+        with_error_scopes(device, || {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("depthrelief depth maps"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            // Layer-major, row-major: exactly the layout of `DepthData::to_le_bytes`.
+            queue.write_texture(
+                texture.as_image_copy(),
+                bytes,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(resolution * texel_bytes),
+                    rows_per_image: Some(resolution),
+                },
+                size,
+            );
+            // A single-layer texture's default view is 2D: ask for the array explicitly.
+            let view = texture.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("depthrelief depth maps"),
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                ..Default::default()
+            });
+            Self {
+                texture,
+                view,
+                resolution,
+                layers,
+                format,
+            }
+        })
+    }
+}
