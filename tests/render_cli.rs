@@ -353,12 +353,41 @@ fn height_file_is_traced_in_the_depth_convention() {
 }
 
 #[test]
-fn without_cpu_flag_renders_on_the_cpu_and_says_so() {
+fn without_cpu_flag_renders_on_the_gpu() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
-    let o = run(&out, &["--method", "relief", "--size", "8x8"], None);
+    let o = run(
+        &out,
+        &["--method", "relief", "--size", "16x12", "--frames", "2"],
+        None,
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let all = text(&o.stdout) + &text(&o.stderr);
-    assert!(all.contains("GPU renderer not built yet"), "{all}");
     assert_eq!(files_in(&out).len(), 5);
+    let s = stats(&out);
+    assert_eq!(s["renderer"], "gpu", "{s}");
+    assert!(s["adapter"].is_string() && s["backend"].is_string(), "{s}");
+    assert_eq!(s["frames"], 2);
+    assert!(s["gpu_ms_median"].as_f64().unwrap() > 0.0);
+    assert!(s["gpu_ms_min"].as_f64() <= s["gpu_ms_max"].as_f64());
+}
+
+#[test]
+fn without_an_adapter_the_main_job_says_what_to_install_and_renders_on_the_cpu() {
+    // WGPU_BACKEND=dx12 on Linux offers no adapter: the situation of a machine without
+    // lavapipe.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = Command::new(render_bin())
+        .env("WGPU_BACKEND", "dx12")
+        .arg("--out")
+        .arg(&out)
+        .args(["--method", "relief", "--size", "16x12"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(err.contains("mesa-vulkan-drivers"), "{err}");
+    assert!(err.contains("CPU reference instead"), "{err}");
+    assert_eq!(files_in(&out).len(), 5);
+    assert_eq!(stats(&out)["renderer"], "cpu");
 }

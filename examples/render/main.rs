@@ -1,10 +1,16 @@
-//! `render`: a headless render of a relief-mapped plane or sphere with one of the methods of
-//! depthrelief, on the CPU reference, writing the shaded image, a heatmap of height fetches,
-//! the per-pixel ray record (AOV), the traced height field and a JSON of the figures.
+//! `render`: a headless render of a relief-mapped plane, sphere, teapot or glTF mesh with one
+//! of the methods of depthrelief, on the GPU (wgpu; lavapipe where there is no GPU) or on the
+//! CPU reference, writing the shaded image, a heatmap of height fetches, the per-pixel ray
+//! record (AOV), the traced height field and a JSON of the figures.
 //!
 //! ```text
-//! cargo run --release --example render -- --cpu --method depthmap --scene sphere
+//! cargo run --release --example render                      # GPU, default scene
+//! cargo run --release --example render -- --cpu             # CPU reference, same scene
+//! cargo run --release --example render -- --compare relief,depthmap --frames 30
 //! ```
+//!
+//! Where no GPU adapter is found, the main job says so, names the package that brings lavapipe
+//! (`mesa-vulkan-drivers`) and renders the analytic scenes on the CPU instead.
 //!
 //! With `--bake FILE` the depth maps come from a file the `bake` example wrote, refused unless
 //! it was baked for this very height map and depth scale.
@@ -17,6 +23,7 @@
 
 #[path = "../common/args.rs"]
 mod args;
+mod gpu;
 mod legend;
 
 use std::io::Cursor;
@@ -58,21 +65,65 @@ enum MethodArg {
     Exact,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum SceneArg {
-    /// The infinite plane y = 0, camera looking at the origin.
+/// `--scene`: an analytic scene (CPU and GPU) or a mesh (GPU only).
+#[derive(Clone, Debug, PartialEq)]
+enum SceneChoice {
+    /// The plane y = 0, camera looking at the origin.
     Plane,
     /// The unit sphere, whole in frame, orbit camera.
     Sphere,
+    /// The Utah teapot (Newell's patches), orbit camera.
+    Teapot,
+    /// A glTF file, orbit camera around its bounds.
+    Gltf(PathBuf),
 }
 
-impl From<SceneArg> for SceneKind {
-    fn from(s: SceneArg) -> Self {
-        match s {
-            SceneArg::Plane => SceneKind::Plane,
-            SceneArg::Sphere => SceneKind::Sphere,
+impl SceneChoice {
+    /// The analytic scene, if this is one.
+    fn analytic(&self) -> Option<SceneKind> {
+        match self {
+            SceneChoice::Plane => Some(SceneKind::Plane),
+            SceneChoice::Sphere => Some(SceneKind::Sphere),
+            _ => None,
         }
     }
+
+    fn name(&self) -> String {
+        match self {
+            SceneChoice::Plane => "plane".into(),
+            SceneChoice::Sphere => "sphere".into(),
+            SceneChoice::Teapot => "teapot".into(),
+            SceneChoice::Gltf(p) => p.display().to_string(),
+        }
+    }
+
+    /// Default `--view` and the THETA range.
+    fn default_view(&self) -> (f32, f32) {
+        self.analytic().map_or((30.0, 20.0), |k| k.default_view())
+    }
+
+    fn theta_range(&self) -> (f32, f32) {
+        self.analytic().map_or((-89.0, 89.0), |k| k.theta_range())
+    }
+}
+
+fn parse_scene(s: &str) -> Result<SceneChoice, String> {
+    match s {
+        "plane" => Ok(SceneChoice::Plane),
+        "sphere" => Ok(SceneChoice::Sphere),
+        "teapot" => Ok(SceneChoice::Teapot),
+        f if f.ends_with(".gltf") || f.ends_with(".glb") => Ok(SceneChoice::Gltf(PathBuf::from(f))),
+        _ => Err("expected plane, sphere, teapot or a FILE.gltf / FILE.glb".to_owned()),
+    }
+}
+
+fn parse_compare(s: &str) -> Result<(MethodArg, MethodArg), String> {
+    let (a, b) = parse_pair(s, ',', "A,B, e.g. relief,depthmap")?;
+    let m = |x: &str| {
+        MethodArg::from_str(x, true)
+            .map_err(|_| format!("'{x}' is not a method (relief, pom, depthmap, exact)"))
+    };
+    Ok((m(a)?, m(b)?))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,7 +138,8 @@ struct View {
     theta: f32,
 }
 
-/// Headless relief-mapping render of a plane or a sphere on the CPU reference.
+/// Headless relief-mapping render of a plane, sphere, teapot or glTF mesh, on the GPU
+/// (default) or the CPU reference (--cpu).
 ///
 /// Writes into --out: color.png (shaded, 8-bit sRGB), steps.png (heatmap of height fetches per
 /// pixel, with its legend), aov.exr (the per-pixel ray record of docs/method.md §6),
@@ -97,10 +149,19 @@ struct View {
 #[derive(Debug, Parser)]
 #[command(name = "render", version)]
 struct Args {
-    /// Render on the CPU reference. Required for now: the GPU renderer comes later; without
-    /// this flag the render still runs on the CPU, with a note.
+    /// Render on the CPU reference (analytic plane and sphere only) instead of the GPU.
     #[arg(long)]
     cpu: bool,
+
+    /// GPU: timed frames after one warm-up frame (stats.json: gpu_ms_median, _min, _max).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    frames: u32,
+
+    /// GPU: render methods A and B alternately, frame by frame (--frames each), and write
+    /// compare.json (a, b, a_ms_median, b_ms_median, ratio_a_over_b, each method's mean fetches
+    /// and wrong-surface share) instead of the pictures.
+    #[arg(long, value_name = "A,B", value_parser = parse_compare, conflicts_with = "cpu")]
+    compare: Option<(MethodArg, MethodArg)>,
 
     /// Relief method.
     #[arg(long, value_enum, default_value_t = MethodArg::Depthmap)]
@@ -116,12 +177,13 @@ struct Args {
     #[arg(long)]
     depth_input: bool,
 
-    /// Scene.
-    #[arg(long, value_enum, default_value_t = SceneArg::Sphere)]
-    scene: SceneArg,
+    /// Scene: plane, sphere, teapot (GPU) or FILE.gltf / FILE.glb (GPU).
+    #[arg(long, value_name = "plane|sphere|teapot|FILE.gltf", default_value = "sphere", value_parser = parse_scene)]
+    scene: SceneChoice,
 
     /// View angles in degrees: azimuth and polar angle from the normal (plane, 0..=88, default
-    /// 0,45) or latitude (sphere, -90..=90, default 0,0).
+    /// 0,45) or latitude (sphere, -90..=90, default 0,0; teapot and glTF: orbit latitude,
+    /// default 30,20).
     #[arg(long, value_name = "AZ,THETA", value_parser = parse_view, allow_hyphen_values = true)]
     view: Option<View>,
 
@@ -220,7 +282,7 @@ struct Stats {
     maps: u32,
     oversample: u32,
     bits: u32,
-    scene: &'static str,
+    scene: String,
     view: [f32; 2],
     size: [u32; 2],
     height: String,
@@ -237,6 +299,21 @@ struct Stats {
     p99_err_texels: f64,
     wrong_surface_share: f64,
     wall_ms: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    adapter: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    backend: Option<String>,
+    /// `timestamp` (GPU timestamp queries around the render pass) or `wall` (submit to idle).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    timing: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frames: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gpu_ms_median: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gpu_ms_min: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gpu_ms_max: Option<f64>,
 }
 
 /// Everything a run writes, computed before anything is written.
@@ -250,30 +327,26 @@ struct Outputs {
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let kind = SceneKind::from(args.scene);
     let (az, theta) = args
         .view
-        .map_or_else(|| kind.default_view(), |v| (v.azimuth, v.theta));
-    let (lo, hi) = kind.theta_range();
+        .map_or_else(|| args.scene.default_view(), |v| (v.azimuth, v.theta));
+    let (lo, hi) = args.scene.theta_range();
     if !(lo..=hi).contains(&theta) {
         Args::command()
             .error(
                 clap::error::ErrorKind::ValueValidation,
                 format!(
-                    "invalid value '{az},{theta}' for '--view <AZ,THETA>': for the {kind} THETA must lie in {lo}..={hi}"
+                    "invalid value '{az},{theta}' for '--view <AZ,THETA>': for the {} THETA must lie in {lo}..={hi}",
+                    args.scene.name()
                 ),
             )
             .exit();
     }
-    let oversample = args
-        .oversample
-        .unwrap_or_else(|| default_oversample(args.maps));
-    let bake = Bake::new(args.depth_scale)
-        .directions(args.dirs.azimuth, args.dirs.polar)
-        .resolution(args.maps)
-        .oversample(oversample)
-        .bits(args.bits);
-    if args.bake.is_some() && args.method != MethodArg::Depthmap {
+    let methods_needing_maps = match args.compare {
+        Some((a, b)) => a == MethodArg::Depthmap || b == MethodArg::Depthmap,
+        None => args.method == MethodArg::Depthmap,
+    };
+    if args.bake.is_some() && !methods_needing_maps {
         Args::command()
             .error(
                 clap::error::ErrorKind::ArgumentConflict,
@@ -281,35 +354,158 @@ fn main() -> Result<()> {
             )
             .exit();
     }
-    if args.method == MethodArg::Depthmap && args.bake.is_none() {
+    if args.cpu && args.scene.analytic().is_none() {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                format!(
+                    "--cpu renders the analytic plane and sphere only, not {}",
+                    args.scene.name()
+                ),
+            )
+            .exit();
+    }
+    let bake = bake_of(&args);
+    if methods_needing_maps && args.bake.is_none() {
         bake.validate()
             .context("depth maps (--dirs, --maps, --oversample)")?;
     }
-    if !args.cpu {
-        eprintln!("note: the GPU renderer is not built yet; rendering on the CPU reference");
+    let view = (az, theta);
+
+    let ctx = if args.cpu {
+        None
+    } else {
+        match depthrelief::render::GpuContext::new_headless() {
+            Ok(ctx) => Some(ctx),
+            Err(e @ depthrelief::render::GpuError::NoAdapter) => {
+                let Some(_) = args.scene.analytic() else {
+                    return Err(e).context(format!("--scene {}", args.scene.name()));
+                };
+                eprintln!("warning: {e}");
+                eprintln!("warning: rendering on the CPU reference instead");
+                None
+            }
+            Err(e) => return Err(e).context("GPU"),
+        }
+    };
+
+    if let Some((a, b)) = args.compare {
+        let ctx = ctx.context("--compare needs a GPU adapter")?;
+        let prepared = prepare(&args, methods_needing_maps, &bake)?;
+        let report = gpu::compare(
+            &args,
+            &ctx,
+            view,
+            &prepared,
+            method_of(&args, a),
+            method_of(&args, b),
+        )?;
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("--out {}", args.out.display()))?;
+        let mut json = serde_json::to_vec_pretty(&report).context("encoding compare.json")?;
+        json.push(b'\n');
+        let p = args.out.join("compare.json");
+        write_bytes_atomic(&p, &json).with_context(|| format!("writing {}", p.display()))?;
+        println!(
+            "compare on {} ({}): {} {:.3} ms, {} {:.3} ms, ratio {:.3} -> {}",
+            report.adapter,
+            report.timing,
+            report.a,
+            report.a_ms_median,
+            report.b,
+            report.b_ms_median,
+            report.ratio_a_over_b,
+            p.display()
+        );
+        return Ok(());
     }
 
-    let out = render(&args, kind, (az, theta), &bake)?;
+    let prepared = prepare(&args, methods_needing_maps, &bake)?;
+    let out = match (&ctx, args.scene.analytic()) {
+        (Some(ctx), _) => gpu::render(&args, ctx, view, &prepared)?,
+        (None, Some(kind)) => render_cpu(&args, kind, view, &prepared)?,
+        (None, None) => unreachable!("checked above"),
+    };
     write_outputs(&args.out, &out)?;
 
     let s = &out.stats;
     println!(
-        "render: {} on {} {}x{} ({}): {:.2} height fetches/px, wrong surface {:.2} %, trace {:.1} ms -> {}",
+        "render: {} on {} {}x{} ({}): {:.2} height fetches/px, wrong surface {:.2} %, {} {:.1} ms -> {}",
         s.method,
         s.scene,
         s.size[0],
         s.size[1],
-        if args.cpu {
-            "CPU"
-        } else {
-            "CPU: GPU renderer not built yet"
-        },
+        s.adapter.as_deref().unwrap_or("CPU"),
         s.mean_height_fetches,
         100.0 * s.wrong_surface_share,
-        s.wall_ms,
+        if s.gpu_ms_median.is_some() { "GPU frame" } else { "trace" },
+        s.gpu_ms_median.unwrap_or(s.wall_ms),
         args.out.display()
     );
     Ok(())
+}
+
+/// The bake the flags describe.
+fn bake_of(args: &Args) -> Bake {
+    let oversample = args
+        .oversample
+        .unwrap_or_else(|| default_oversample(args.maps));
+    Bake::new(args.depth_scale)
+        .directions(args.dirs.azimuth, args.dirs.polar)
+        .resolution(args.maps)
+        .oversample(oversample)
+        .bits(args.bits)
+}
+
+/// What every renderer starts from: the height field and, where needed, its depth maps.
+struct Prepared {
+    field: HeightField,
+    maps: Option<DepthMapSet>,
+    bake_ms: f64,
+    oversample: u32,
+}
+
+fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prepared> {
+    let oversample = args
+        .oversample
+        .unwrap_or_else(|| default_oversample(args.maps));
+    let field = args.height.load(args.depth_input)?;
+    let mut bake_ms = 0.0;
+    let maps: Option<DepthMapSet> = if let (true, Some(path)) = (needs_maps, &args.bake) {
+        let set = load_bake(path, &field, args.depth_scale)?;
+        eprintln!(
+            "using the depth maps of {}: {}x{} directions, {}² -> {}², {} bits",
+            path.display(),
+            set.directions.azimuth,
+            set.directions.polar,
+            set.oversample,
+            set.resolution,
+            set.bits.bits()
+        );
+        Some(set)
+    } else if needs_maps {
+        eprintln!(
+            "baking {}x{} directions, {oversample}² -> {}², {} bits ...",
+            args.dirs.azimuth,
+            args.dirs.polar,
+            args.maps,
+            args.bits.bits()
+        );
+        let t = Instant::now();
+        let set = bake
+            .build(&field)
+            .context("depth maps (--dirs, --maps, --oversample)")?;
+        bake_ms = t.elapsed().as_secs_f64() * 1e3;
+        Some(set)
+    } else {
+        None
+    };
+    Ok(Prepared {
+        field,
+        maps,
+        bake_ms,
+        oversample,
+    })
 }
 
 /// Reads the depth maps of `--bake FILE`, refusing a bake made for another height map, depth
@@ -340,8 +536,8 @@ fn load_bake(path: &Path, field: &HeightField, depth_scale: f32) -> Result<Depth
     })
 }
 
-fn method_of(args: &Args) -> Method {
-    match args.method {
+fn method_of(args: &Args, method: MethodArg) -> Method {
+    match method {
         MethodArg::Relief => Method::Relief(ReliefParams {
             linear: args.linear,
             binary: args.binary,
@@ -358,50 +554,33 @@ fn method_of(args: &Args) -> Method {
     }
 }
 
-fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result<Outputs> {
-    let oversample = args
-        .oversample
-        .unwrap_or_else(|| default_oversample(args.maps));
-    let field = args.height.load(args.depth_input)?;
-    let method = method_of(args);
+/// What a renderer knows of its run, for `stats.json`.
+struct RunInfo {
+    renderer: &'static str,
+    scene: String,
+    view: (f32, f32),
+    pixels: usize,
+    wall_ms: f64,
+    gpu: Option<GpuInfo>,
+}
+
+/// The GPU part of `stats.json`.
+struct GpuInfo {
+    adapter: String,
+    backend: String,
+    timing: &'static str,
+    frames: u32,
+    ms: Vec<f64>,
+}
+
+fn render_cpu(args: &Args, kind: SceneKind, view: (f32, f32), prep: &Prepared) -> Result<Outputs> {
+    let field = &prep.field;
+    let method = method_of(args, args.method);
     let params = SceneParams::new(kind, args.size.width, args.size.height)
         .with_view(view.0, view.1)
         .with_depth_scale(args.depth_scale);
     let rays = scene::pixel_rays(&params).context("scene")?;
-
-    // Bake (depth-map method only).
-    let mut bake_ms = 0.0;
-    let maps: Option<DepthMapSet> =
-        if let (true, Some(path)) = (method.needs_depth_maps(), &args.bake) {
-            let set = load_bake(path, &field, args.depth_scale)?;
-            eprintln!(
-                "using the depth maps of {}: {}x{} directions, {}² -> {}², {} bits",
-                path.display(),
-                set.directions.azimuth,
-                set.directions.polar,
-                set.oversample,
-                set.resolution,
-                set.bits.bits()
-            );
-            Some(set)
-        } else if method.needs_depth_maps() {
-            eprintln!(
-                "baking {}x{} directions, {oversample}² -> {}², {} bits ...",
-                args.dirs.azimuth,
-                args.dirs.polar,
-                args.maps,
-                args.bits.bits()
-            );
-            let t = Instant::now();
-            let set = bake
-                .build(&field)
-                .context("depth maps (--dirs, --maps, --oversample)")?;
-            bake_ms = t.elapsed().as_secs_f64() * 1e3;
-            Some(set)
-        } else {
-            None
-        };
-    let tracer = Tracer::new(&field, args.depth_scale, method, maps.as_ref())?;
+    let tracer = Tracer::new(field, args.depth_scale, method, prep.maps.as_ref())?;
 
     // Trace: the timed part.
     let t = Instant::now();
@@ -419,7 +598,6 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
             record.set(i, &p.ray, tr.hit_d, tr.height_fetches, tr.depthmap_fetches);
         }
     }
-    let errors = metrics::compare_to_exact(&field, &record);
 
     // Shaded image.
     let light = shade::default_light();
@@ -427,24 +605,67 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
         .par_iter()
         .zip(traces.par_iter())
         .map(|(p, tr)| match (p, tr) {
-            (Some(p), Some(tr)) => shade_pixel(&field, args.depth_scale, light, p, tr),
+            (Some(p), Some(tr)) => shade_pixel(field, args.depth_scale, light, p, tr),
             _ => shade::BACKGROUND_SRGB,
         })
         .collect();
     let color = RgbImage::from_fn(w, h, |x, y| Rgb(colours[(y * w + x) as usize]));
-
-    // Figures.
-    let mask: Vec<bool> = traces.iter().map(Option::is_some).collect();
-    let relief: Vec<&Trace> = traces.iter().flatten().collect();
-    let relief_pixels = relief.len();
-    let mean = |f: fn(&Trace) -> u32| -> f64 {
-        if relief_pixels == 0 {
-            0.0
-        } else {
-            relief.iter().map(|t| u64::from(f(t))).sum::<u64>() as f64 / relief_pixels as f64
-        }
+    let info = RunInfo {
+        renderer: "cpu",
+        scene: kind.name().to_owned(),
+        view,
+        pixels: params.pixels(),
+        wall_ms,
+        gpu: None,
     };
-    let max_height_fetches = relief.iter().map(|t| t.height_fetches).max().unwrap_or(0);
+    outputs(args, prep, &method, record, color, info)
+}
+
+/// Mean of a per-pixel count over the relief pixels of a record.
+fn mean_count(record: &RayRecord, counts: &[u32]) -> f64 {
+    let (sum, n) = (0..record.pixels())
+        .filter(|&i| record.is_relief(i))
+        .fold((0u64, 0u64), |(s, n), i| (s + u64::from(counts[i]), n + 1));
+    if n == 0 {
+        0.0
+    } else {
+        sum as f64 / n as f64
+    }
+}
+
+/// Median, min and max of frame times.
+fn frame_stats(ms: &[f64]) -> (f64, f64, f64) {
+    let mut v = ms.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let median = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    (median, v[0], v[n - 1])
+}
+
+/// Everything a run writes, from its ray record and colour image.
+fn outputs(
+    args: &Args,
+    prep: &Prepared,
+    method: &Method,
+    record: RayRecord,
+    color: RgbImage,
+    info: RunInfo,
+) -> Result<Outputs> {
+    let field = &prep.field;
+    let maps = &prep.maps;
+    let (w, h) = (record.width, record.height);
+    let errors = metrics::compare_to_exact(field, &record);
+    let mask: Vec<bool> = (0..record.pixels()).map(|i| record.is_relief(i)).collect();
+    let relief_pixels = mask.iter().filter(|&&m| m).count();
+    let max_height_fetches = (0..record.pixels())
+        .filter(|&i| mask[i])
+        .map(|i| record.height_fetches[i])
+        .max()
+        .unwrap_or(0);
     let scale_max = heatmap::nice_scale_max(max_height_fetches);
     let steps_map = heatmap::heatmap_image(&record.height_fetches, &mask, w, h, scale_max);
     let steps = legend::with_legend(
@@ -452,10 +673,10 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
         scale_max,
         &["height fetches / pixel", "fetches / px", "fetches"],
     );
-
+    let gpu_times = info.gpu.as_ref().map(|g| frame_stats(&g.ms));
     let stats = Stats {
         method: method.name(),
-        renderer: "cpu",
+        renderer: info.renderer,
         depth_scale: args.depth_scale,
         linear: args.linear,
         binary: args.binary,
@@ -465,20 +686,20 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
             |m| format!("{}x{}", m.directions.azimuth, m.directions.polar),
         ),
         maps: maps.as_ref().map_or(args.maps, |m| m.resolution),
-        oversample: maps.as_ref().map_or(oversample, |m| m.oversample),
+        oversample: maps.as_ref().map_or(prep.oversample, |m| m.oversample),
         bits: maps.as_ref().map_or(args.bits, |m| m.bits).bits(),
-        scene: kind.name(),
-        view: [view.0, view.1],
+        scene: info.scene,
+        view: [info.view.0, info.view.1],
         size: [w, h],
         height: args.height.name(),
         height_size: [field.width(), field.height()],
-        pixels: params.pixels(),
+        pixels: info.pixels,
         relief_pixels,
-        mean_height_fetches: mean(|t| t.height_fetches),
+        mean_height_fetches: mean_count(&record, &record.height_fetches),
         max_height_fetches,
-        mean_depthmap_fetches: mean(|t| t.depthmap_fetches),
+        mean_depthmap_fetches: mean_count(&record, &record.depthmap_fetches),
         depthmap_bytes: maps.as_ref().map_or(0, DepthMapSet::byte_size),
-        bake_ms,
+        bake_ms: prep.bake_ms,
         bake_file: args
             .bake
             .as_ref()
@@ -487,14 +708,21 @@ fn render(args: &Args, kind: SceneKind, view: (f32, f32), bake: &Bake) -> Result
         mean_err_texels: errors.mean_err_texels,
         p99_err_texels: errors.p99_err_texels,
         wrong_surface_share: errors.wrong_surface_share,
-        wall_ms,
+        wall_ms: info.wall_ms,
+        adapter: info.gpu.as_ref().map(|g| g.adapter.clone()),
+        backend: info.gpu.as_ref().map(|g| g.backend.clone()),
+        timing: info.gpu.as_ref().map(|g| g.timing),
+        frames: info.gpu.as_ref().map(|g| g.frames),
+        gpu_ms_median: gpu_times.map(|t| t.0),
+        gpu_ms_min: gpu_times.map(|t| t.1),
+        gpu_ms_max: gpu_times.map(|t| t.2),
     };
 
     Ok(Outputs {
         color: png(DynamicImage::ImageRgb8(color))?,
         steps: png(DynamicImage::ImageRgb8(steps))?,
         record,
-        height: png(DynamicImage::ImageLuma16(height_image(&field)))?,
+        height: png(DynamicImage::ImageLuma16(height_image(field)))?,
         stats,
     })
 }

@@ -233,8 +233,7 @@ impl HeadlessTarget {
         timer: Option<&PassTimer>,
     ) -> Result<Instant, GpuError> {
         let device = &ctx.device;
-        let pipeline =
-            renderer.pipeline(
+        let pipeline = renderer.pipeline(
             device,
             ReliefPipelineKey {
                 write_depth: self.frag_depth,

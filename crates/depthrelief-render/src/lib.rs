@@ -15,17 +15,17 @@
 
 pub mod context;
 pub mod headless;
+pub mod mesh;
 pub mod pipeline;
 pub mod shaders;
-pub mod mesh;
 pub mod timing;
 pub mod uniforms;
 pub mod upload;
 pub mod vertex;
 
+pub use mesh::{Mesh, MeshError};
 pub use uniforms::{Display, ReliefUniforms};
 pub use vertex::Vertex;
-pub use mesh::{Mesh, MeshError};
 
 pub use context::{with_error_scopes, GpuContext, GpuError};
 pub use headless::{set_camera, view_proj_for, HeadlessFrame, HeadlessTarget};

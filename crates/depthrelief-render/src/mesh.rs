@@ -104,11 +104,15 @@ impl Mesh {
     /// `subdivisions × subdivisions` cells (clamped to `1..=`[`MAX_GRID`]), as in
     /// [`SceneKind::Plane`](depthrelief_bake::scene::SceneKind::Plane): `N = +Y`, uv `= (x, z)`
     /// (one uv unit per world unit), `T = +X`, `B = +Z`, `w = −1`. A zero or non-finite
-    /// `half_extent` gives a degenerate mesh.
+    /// `half_extent` gives a mesh of zero size at the origin.
     #[must_use]
     pub fn plane(half_extent: f32, subdivisions: u32) -> Mesh {
         let n = subdivisions.clamp(1, MAX_GRID);
-        let h = f64::from(half_extent.abs());
+        let h = if half_extent.is_finite() {
+            f64::from(half_extent.abs())
+        } else {
+            0.0
+        };
         let row = n + 1;
         let mut vertices = Vec::with_capacity((row * row) as usize);
         for j in 0..=n {
@@ -141,7 +145,8 @@ impl Mesh {
     /// `p(φ, ϑ) = (sin ϑ cos φ, cos ϑ, sin ϑ sin φ)`, `N = p`,
     /// uv `= (−tiles_u · φ / 2π, tiles_v · ϑ / π)`, `T = (sin φ, 0, −cos φ)`,
     /// `B = (cos ϑ cos φ, −sin ϑ, cos ϑ sin φ)`, `w = −1` (for positive tiles; a negative tile
-    /// count flips its axis and the frame follows). The scene uses
+    /// count flips its axis and the frame follows; a non-finite one is taken as 0). The scene
+    /// uses
     /// [`SPHERE_TILES_U`](depthrelief_bake::scene::SPHERE_TILES_U) ×
     /// [`SPHERE_TILES_V`](depthrelief_bake::scene::SPHERE_TILES_V) `= 8 × 4`, see
     /// [`Mesh::scene_sphere`].
@@ -154,9 +159,10 @@ impl Mesh {
     pub fn uv_sphere(segments: u32, rings: u32, tiles_u: f32, tiles_v: f32) -> Mesh {
         let seg = segments.clamp(3, MAX_GRID);
         let rings = rings.clamp(2, MAX_GRID);
-        let (tu, tv) = (f64::from(tiles_u), f64::from(tiles_v));
-        let su = if tiles_u < 0.0 { -1.0 } else { 1.0 };
-        let sv = if tiles_v < 0.0 { -1.0 } else { 1.0 };
+        let finite = |x: f32| if x.is_finite() { f64::from(x) } else { 0.0 };
+        let (tu, tv) = (finite(tiles_u), finite(tiles_v));
+        let su = if tu < 0.0 { -1.0 } else { 1.0 };
+        let sv = if tv < 0.0 { -1.0 } else { 1.0 };
         let w = -(su * sv) as f32;
         let vertex = |phi: f64, theta: f64, pole: Option<f64>| {
             let (sin_p, cos_p) = phi.sin_cos();
@@ -219,14 +225,21 @@ impl Mesh {
     #[must_use]
     pub fn scene_sphere(segments: u32, rings: u32) -> Mesh {
         use depthrelief_bake::scene::{SPHERE_TILES_U, SPHERE_TILES_V};
-        Mesh::uv_sphere(segments, rings, SPHERE_TILES_U as f32, SPHERE_TILES_V as f32)
+        Mesh::uv_sphere(
+            segments,
+            rings,
+            SPHERE_TILES_U as f32,
+            SPHERE_TILES_V as f32,
+        )
     }
 
     /// The Utah teapot: Newell's 32 bicubic Bézier patches (see
     /// `src/teapot_data.rs` for the source of the data), each evaluated on a
     /// `subdivisions × subdivisions` grid (clamped to `1..=`[`MAX_TEAPOT_SUBDIVISIONS`]), with
     /// the degenerate triangles at the lid's and the bottom's poles left out:
-    /// `32 · 2 · n² − 8 n` triangles, `32 (n + 1)²` vertices (patches do not share vertices).
+    /// `32 · 2 · n² − 8 n` triangles for `n ≥ 2` (52 for `n = 1`, where the spout's lip
+    /// patches have their corners on one line), `32 (n + 1)²` vertices (patches do not share
+    /// vertices).
     ///
     /// - **Placement**: y up, 1 tall, `y ∈ [−0.5, 0.5]`, the lid's axis on the y axis, the
     ///   spout toward `+x` and the handle toward `−x` (data `(x, y, z)`, z up, becomes
@@ -357,7 +370,8 @@ impl Mesh {
     /// orthogonal to the normal and unit, `w = ±1`. Where MikkTSpace gives one vertex
     /// different tangents in different triangles (a uv mirror seam, a tangent-space split),
     /// the vertex is duplicated so each triangle keeps its own. Vertices of no triangle keep
-    /// their tangent.
+    /// their tangent, made orthogonal to the normal and unit (any such direction if it was
+    /// zero).
     ///
     /// # Errors
     /// [`MeshError::TangentsFailed`] if the mesh has no triangle, an index out of range or an
@@ -407,6 +421,12 @@ impl Mesh {
                 list.push(copy);
                 self.indices[k] = copy;
             }
+        }
+        // Vertices of no triangle: their tangent made valid (orthonormal, w = ±1).
+        for (vertex, _) in self.vertices.iter_mut().zip(&assigned).filter(|(_, &a)| !a) {
+            let t = vertex.tangent;
+            let dir = orthonormal_tangent_f32(Vec3::new(t[0], t[1], t[2]), vertex.normal.into());
+            vertex.tangent = [dir.x, dir.y, dir.z, if t[3] < 0.0 { -1.0 } else { 1.0 }];
         }
         Ok(())
     }
@@ -673,7 +693,10 @@ fn load_gltf(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mesh, Mes
 /// Every mesh the scene instances, with its node's world matrix, in document order.
 fn mesh_instances(document: &gltf::Document) -> Vec<(gltf::Mesh<'_>, Mat4)> {
     let mut out = Vec::new();
-    let Some(scene) = document.default_scene().or_else(|| document.scenes().next()) else {
+    let Some(scene) = document
+        .default_scene()
+        .or_else(|| document.scenes().next())
+    else {
         out.extend(document.meshes().map(|m| (m, Mat4::IDENTITY)));
         return out;
     };
@@ -681,8 +704,11 @@ fn mesh_instances(document: &gltf::Document) -> Vec<(gltf::Mesh<'_>, Mat4)> {
     // cycle cannot loop.
     let mut visited = vec![false; document.nodes().len()];
     let roots: Vec<_> = scene.nodes().collect();
-    let mut stack: Vec<(gltf::Node<'_>, Mat4)> =
-        roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY)).collect();
+    let mut stack: Vec<(gltf::Node<'_>, Mat4)> = roots
+        .into_iter()
+        .rev()
+        .map(|n| (n, Mat4::IDENTITY))
+        .collect();
     while let Some((node, parent)) = stack.pop() {
         match visited.get_mut(node.index()) {
             Some(seen) if !*seen => *seen = true,

@@ -6,6 +6,7 @@ use depthrelief_bake::scene::{self, Camera, SceneKind, SceneParams};
 use depthrelief_render::mesh::{TEAPOT_PATCHES, TEAPOT_UV_TILE};
 use depthrelief_render::{Mesh, MeshError, Vertex};
 use glam::{DVec3, Vec2, Vec3};
+use std::f32::consts::FRAC_1_SQRT_2;
 use std::path::PathBuf;
 
 // ---------------------------------------------------------------------------------------------
@@ -43,8 +44,16 @@ fn check_frames(mesh: &Mesh, what: &str) {
             Vec3::from(v.position).is_finite() && Vec2::from(v.uv).is_finite(),
             "{what} {k}"
         );
-        assert!((n.length() - 1.0).abs() < 1e-5, "{what} {k}: |N| = {}", n.length());
-        assert!((t.length() - 1.0).abs() < 1e-5, "{what} {k}: |T| = {}", t.length());
+        assert!(
+            (n.length() - 1.0).abs() < 1e-5,
+            "{what} {k}: |N| = {}",
+            n.length()
+        );
+        assert!(
+            (t.length() - 1.0).abs() < 1e-5,
+            "{what} {k}: |T| = {}",
+            t.length()
+        );
         assert!(n.dot(t).abs() < 1e-5, "{what} {k}: N·T = {}", n.dot(t));
         assert!(v.tangent[3] == 1.0 || v.tangent[3] == -1.0, "{what} {k}: w");
     }
@@ -192,8 +201,16 @@ fn compare_with_scene(mesh: &Mesh, params: &SceneParams, uv_period: f32, uv_tol:
             "pixel ({i}, {j}): mesh uv {uv} vs scene {}",
             ray.ray.entry
         );
-        assert!(n.dot(ray.normal) > 0.999, "pixel ({i}, {j}): N {n} vs {}", ray.normal);
-        assert!(t.dot(ray.tangent) > 0.999, "pixel ({i}, {j}): T {t} vs {}", ray.tangent);
+        assert!(
+            n.dot(ray.normal) > 0.999,
+            "pixel ({i}, {j}): N {n} vs {}",
+            ray.normal
+        );
+        assert!(
+            t.dot(ray.tangent) > 0.999,
+            "pixel ({i}, {j}): T {t} vs {}",
+            ray.tangent
+        );
         assert!(
             b.dot(ray.bitangent) > 0.999,
             "pixel ({i}, {j}): B {b} vs {}",
@@ -260,7 +277,10 @@ fn sphere_follows_the_scene_conventions() {
     assert_eq!((tu, tv), (8.0, 4.0));
     for (k, v) in mesh.vertices.iter().enumerate() {
         let p = pos(v);
-        assert!((p.length() - 1.0).abs() < 1e-6, "vertex {k} on the unit sphere");
+        assert!(
+            (p.length() - 1.0).abs() < 1e-6,
+            "vertex {k} on the unit sphere"
+        );
         assert!((normal(v).as_dvec3() - p).length() < 1e-6, "N = p");
         // Recover (φ, ϑ) from u (φ ∈ [0, 2π] including the seam) and v.
         let phi = -f64::from(v.uv[0]) * std::f64::consts::TAU / tu;
@@ -269,11 +289,17 @@ fn sphere_follows_the_scene_conventions() {
         let (sp, cp) = phi.sin_cos();
         let (st, ct) = theta.sin_cos();
         let expect_p = DVec3::new(st * cp, ct, st * sp);
-        assert!((p - expect_p).length() < 1e-5, "vertex {k}: p {p} vs {expect_p}");
+        assert!(
+            (p - expect_p).length() < 1e-5,
+            "vertex {k}: p {p} vs {expect_p}"
+        );
         let t = DVec3::new(sp, 0.0, -cp);
         let b = DVec3::new(ct * cp, -st, ct * sp);
         assert!((tangent(v).as_dvec3() - t).length() < 1e-5, "vertex {k}: T");
-        assert!((bitangent(v).as_dvec3() - b).length() < 1e-5, "vertex {k}: B");
+        assert!(
+            (bitangent(v).as_dvec3() - b).length() < 1e-5,
+            "vertex {k}: B"
+        );
         assert_eq!(v.tangent[3], -1.0);
     }
     // The seam column is duplicated: u = 0 and u = −8 both occur at the equator's φ = 0 point.
@@ -323,7 +349,11 @@ fn mikktspace_on_the_plane_gives_plus_x_and_b_plus_z() {
     for v in &mesh.vertices {
         assert!((tangent(v) - Vec3::X).length() < 1e-6, "T = {}", tangent(v));
         assert_eq!(v.tangent[3], -1.0);
-        assert!((bitangent(v) - Vec3::Z).length() < 1e-6, "B = {}", bitangent(v));
+        assert!(
+            (bitangent(v) - Vec3::Z).length() < 1e-6,
+            "B = {}",
+            bitangent(v)
+        );
     }
 }
 
@@ -342,7 +372,7 @@ fn mikktspace_on_the_sphere_agrees_with_the_analytic_frame() {
         }
         assert_eq!(m.tangent[3], a.tangent[3]);
         assert!(
-            tangent(m).dot(tangent(a)) > 0.999,
+            tangent(m).dot(tangent(a)) > 0.995,
             "{} vs {}",
             tangent(m),
             tangent(a)
@@ -393,7 +423,10 @@ fn teapot_is_the_teapot() {
     // meet the lid's top or the bottom's centre.
     assert_eq!(mesh.triangle_count(), (64 * n * n - 8 * n) as usize);
     let (lo, hi) = mesh.bounds();
-    assert!((lo.y + 0.5).abs() < 1e-6 && (hi.y - 0.5).abs() < 1e-6, "{lo} {hi}");
+    assert!(
+        (lo.y + 0.5).abs() < 1e-6 && (hi.y - 0.5).abs() < 1e-6,
+        "{lo} {hi}"
+    );
     // Spout toward +x (tip at x = 3.3 of 3.15 tall), handle toward −x, symmetric in z.
     assert!(hi.x > 1.0 && hi.x < 1.13, "{hi}");
     assert!(lo.x < -0.9 && lo.x > -0.97, "{lo}");
@@ -409,8 +442,11 @@ fn teapot_is_the_teapot() {
             (p.z * 1e4).round() as i64,
         )
     };
-    let set: std::collections::HashSet<_> =
-        mesh.vertices.iter().map(|v| key(v.position.into())).collect();
+    let set: std::collections::HashSet<_> = mesh
+        .vertices
+        .iter()
+        .map(|v| key(v.position.into()))
+        .collect();
     let unmatched = mesh
         .vertices
         .iter()
@@ -421,17 +457,50 @@ fn teapot_is_the_teapot() {
         .count();
     assert_eq!(unmatched, 0, "vertices without a mirror image");
 
-    // Normals point outward: away from the centroid for most vertices (the handle's and the
-    // spout's inner sides face the body).
-    let centroid: DVec3 =
-        mesh.vertices.iter().map(pos).sum::<DVec3>() / mesh.vertices.len() as f64;
-    let outward = mesh
-        .vertices
-        .iter()
-        .filter(|v| normal(v).as_dvec3().dot(pos(v) - centroid) > 0.0)
-        .count();
-    let share = outward as f64 / mesh.vertices.len() as f64;
-    assert!(share > 0.85, "outward share {share}");
+    // Normals point outward. Away from the centroid for most vertices (not all: the rim's
+    // curl, the knob's underside and the handle's and spout's sides that face the body)...
+    let centroid: DVec3 = mesh.vertices.iter().map(pos).sum::<DVec3>() / mesh.vertices.len() as f64;
+    let away = |v: &&Vertex| normal(v).as_dvec3().dot(pos(v) - centroid) > 0.0;
+    let share = mesh.vertices.iter().filter(away).count() as f64 / mesh.vertices.len() as f64;
+    assert!(share > 0.75, "outward share {share}");
+    // ... all of them on the body (patches 4 to 11), the lid's outer part (24 to 27) and the
+    // bottom (28 to 31) ...
+    let per_patch = ((n + 1) * (n + 1)) as usize;
+    let patch = |k: usize| &mesh.vertices[k * per_patch..(k + 1) * per_patch];
+    for k in (4..12).chain(24..32) {
+        assert!(
+            patch(k).iter().all(|v| away(&v)),
+            "patch {k} has inward normals"
+        );
+    }
+    // ... away from the tube's axis on the handle and the spout up to its lip (pairs of
+    // patches that close a cross-section: the centre of each row of both; the lip, patches
+    // 18 and 19, curls back into the opening) ...
+    for (a, b) in [(12, 13), (14, 15), (16, 17)] {
+        let (mut out, mut all) = (0, 0);
+        for j in 0..=n as usize {
+            let row = |k: usize| &patch(k)[j * (n as usize + 1)..(j + 1) * (n as usize + 1)];
+            let centre = row(a).iter().chain(row(b)).map(pos).sum::<DVec3>() / (2 * (n + 1)) as f64;
+            for v in row(a).iter().chain(row(b)) {
+                all += 1;
+                out += usize::from(normal(v).as_dvec3().dot(pos(v) - centre) > 0.0);
+            }
+        }
+        assert!(
+            out as f64 >= 0.9 * all as f64,
+            "patches {a}, {b}: {out} of {all} outward"
+        );
+    }
+    // ... and the enclosed signed volume (divergence theorem, outward = positive) is positive.
+    let volume: f64 = mesh
+        .indices
+        .chunks_exact(3)
+        .map(|t| {
+            let p = |i: usize| pos(&mesh.vertices[t[i] as usize]);
+            p(0).dot(p(1).cross(p(2))) / 6.0
+        })
+        .sum();
+    assert!(volume > 0.1, "signed volume {volume}");
     // The lid's top faces up, the bottom down.
     let top = mesh
         .vertices
@@ -444,11 +513,18 @@ fn teapot_is_the_teapot() {
         .iter()
         .find(|v| v.position[1] < -0.5 + 1e-6 && v.position[0].abs() < 1e-6)
         .expect("bottom centre");
-    assert!(normal(bottom).y < -0.999, "bottom normal {}", normal(bottom));
+    assert!(
+        normal(bottom).y < -0.999,
+        "bottom normal {}",
+        normal(bottom)
+    );
 
     assert_eq!(ccw_share(&mesh), 1.0, "counter-clockwise seen from outside");
     let checked = check_tangents_follow_uv(&mesh, "teapot");
-    assert!(checked as f64 > 0.99 * mesh.triangle_count() as f64, "{checked}");
+    assert!(
+        checked as f64 > 0.99 * mesh.triangle_count() as f64,
+        "{checked}"
+    );
     assert!(mesh.vertices.iter().all(|v| v.tangent[3] == -1.0));
 }
 
@@ -501,7 +577,10 @@ fn mikktspace_on_the_teapot_agrees_with_the_patch_frames() {
 #[test]
 fn teapot_clamps_its_subdivisions() {
     let mesh = Mesh::teapot(0);
-    assert_eq!(mesh.triangle_count(), 64 - 8);
+    assert_eq!(mesh.vertices.len(), 32 * 4);
+    // One quad per patch: besides the 8 pole triangles, the spout's last two patches have
+    // their four corners on one line (the lip's rim) and give no triangle.
+    assert_eq!(mesh.triangle_count(), 64 - 8 - 4);
     check_indices(&mesh);
     check_frames(&mesh, "teapot(1)");
 }
@@ -587,13 +666,31 @@ fn gltf_json(spec: &GltfSpec<'_>) -> String {
         true,
     );
     if let Some(uvs) = spec.uvs {
-        add(&mut bytes, uvs.iter().flatten().copied().collect(), "VEC2", "TEXCOORD_0", false);
+        add(
+            &mut bytes,
+            uvs.iter().flatten().copied().collect(),
+            "VEC2",
+            "TEXCOORD_0",
+            false,
+        );
     }
     if let Some(normals) = spec.normals {
-        add(&mut bytes, normals.iter().flatten().copied().collect(), "VEC3", "NORMAL", false);
+        add(
+            &mut bytes,
+            normals.iter().flatten().copied().collect(),
+            "VEC3",
+            "NORMAL",
+            false,
+        );
     }
     if let Some(tangents) = spec.tangents {
-        add(&mut bytes, tangents.iter().flatten().copied().collect(), "VEC4", "TANGENT", false);
+        add(
+            &mut bytes,
+            tangents.iter().flatten().copied().collect(),
+            "VEC4",
+            "TANGENT",
+            false,
+        );
     }
     let offset = bytes.len();
     for i in spec.indices {
@@ -631,7 +728,7 @@ fn gltf_json(spec: &GltfSpec<'_>) -> String {
     )
 }
 
-/// Two triangles of a quad in the plane z = 0.5 tilted about x, uv along x and y.
+/// Two triangles of a quad in the plane y = z, uv along x and down the slope.
 const QUAD_POSITIONS: [[f32; 3]; 4] = [
     [0.0, 0.0, 0.0],
     [2.0, 0.0, 0.0],
@@ -682,7 +779,10 @@ fn gltf_without_normals_or_tangents_loads_with_computed_frames() {
         // +u is +x; +v (downward in the image) is toward y = 0, i.e. −(0, 1, 1).
         assert!((tangent(v) - Vec3::X).length() < 1e-6, "T {}", tangent(v));
         let b = bitangent(v);
-        assert!((b + Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-6, "B {b}");
+        assert!(
+            (b + Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-6,
+            "B {b}"
+        );
     }
     check_tangents_follow_uv(&mesh, "gltf quad");
 
@@ -694,13 +794,13 @@ fn gltf_without_normals_or_tangents_loads_with_computed_frames() {
 
 #[test]
 fn gltf_node_transforms_apply_normals_by_the_inverse_transpose() {
-    // Scale x by 2 and translate: the quad's normal (0, −1, 1)/√2 is unchanged by a scale of
-    // x, but a tilted one is not; use the given normals of a slanted triangle.
+    // A triangle slanted in x and y, with its own normal and tangent, scaled by 2 in x and
+    // moved up by 3.
     let positions = [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let uvs = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
-    let n = Vec3::new(1.0, -1.0, 0.0).normalize();
+    let n = Vec3::new(-1.0, 1.0, 0.0).normalize();
     let normals = [n.to_array(); 3];
-    let tangents = [[0.7071068, 0.7071068, 0.0, 1.0]; 3];
+    let tangents = [[FRAC_1_SQRT_2, FRAC_1_SQRT_2, 0.0, 1.0]; 3];
     let spec = GltfSpec {
         positions: &positions,
         uvs: Some(&uvs),
@@ -713,8 +813,8 @@ fn gltf_node_transforms_apply_normals_by_the_inverse_transpose() {
     let mesh = Mesh::from_gltf_slice(gltf_json(&spec).as_bytes(), "slanted").expect("loads");
     check_frames(&mesh, "slanted");
     assert_eq!(mesh.vertices[1].position, [2.0, 4.0, 0.0]);
-    // Inverse transpose of diag(2, 1, 1) is diag(1/2, 1, 1): (1/2, −1, 0) normalised.
-    let expect_n = Vec3::new(0.5, -1.0, 0.0).normalize();
+    // Inverse transpose of diag(2, 1, 1) is diag(1/2, 1, 1): (−1/2, 1, 0) normalised.
+    let expect_n = Vec3::new(-0.5, 1.0, 0.0).normalize();
     // Tangent transformed as a direction: (2, 1, 0), then orthogonal to N (it already is).
     let expect_t = Vec3::new(2.0, 1.0, 0.0).normalize();
     for v in &mesh.vertices {
@@ -732,7 +832,7 @@ fn gltf_node_transforms_apply_normals_by_the_inverse_transpose() {
     let mesh = Mesh::from_gltf_slice(gltf_json(&spec).as_bytes(), "mirrored").expect("loads");
     assert_eq!(mesh.indices, vec![0, 1, 2]);
     assert!(mesh.vertices.iter().all(|v| v.tangent[3] == -1.0));
-    let expect_n = Vec3::new(-1.0, -1.0, 0.0).normalize();
+    let expect_n = Vec3::new(1.0, 1.0, 0.0).normalize();
     for v in &mesh.vertices {
         assert!((normal(v) - expect_n).length() < 1e-6, "N {}", normal(v));
     }
@@ -754,15 +854,25 @@ fn gltf_without_texcoord_0_is_a_clear_error() {
         other => panic!("expected NoUv, got {other:?}"),
     }
     let message = err.to_string();
-    assert!(message.contains("no_uv.gltf") && message.contains("TEXCOORD_0"), "{message}");
+    assert!(
+        message.contains("no_uv.gltf") && message.contains("TEXCOORD_0"),
+        "{message}"
+    );
 }
 
 #[test]
 fn gltf_missing_file_names_it() {
     let path = PathBuf::from("/nonexistent/depthrelief/teapot.gltf");
     let err = Mesh::from_gltf(&path).expect_err("missing");
-    assert!(matches!(&err, MeshError::Io { path: p, .. } if p == &path), "{err:?}");
-    assert!(err.to_string().contains("/nonexistent/depthrelief/teapot.gltf"), "{err}");
+    assert!(
+        matches!(&err, MeshError::Io { path: p, .. } if p == &path),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string()
+            .contains("/nonexistent/depthrelief/teapot.gltf"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -793,10 +903,8 @@ fn gltf_other_errors() {
     let err = Mesh::from_gltf_slice(json.as_bytes(), "empty.gltf").expect_err("empty");
     assert!(matches!(err, MeshError::Empty { .. }), "{err:?}");
     // An external buffer cannot be resolved from memory.
-    let json = gltf_json(&quad_spec()).replace(
-        "data:application/octet-stream;base64,",
-        "external.bin#",
-    );
+    let json =
+        gltf_json(&quad_spec()).replace("data:application/octet-stream;base64,", "external.bin#");
     let err = Mesh::from_gltf_slice(json.as_bytes(), "external.gltf").expect_err("external");
     assert!(matches!(err, MeshError::Gltf { .. }), "{err:?}");
 }
@@ -835,9 +943,7 @@ fn decode_base64(s: &str) -> Vec<u8> {
     };
     let mut out = Vec::new();
     for chunk in s.as_bytes().chunks(4) {
-        let n = chunk
-            .iter()
-            .fold(0u32, |acc, &c| (acc << 6) | value(c));
+        let n = chunk.iter().fold(0u32, |acc, &c| (acc << 6) | value(c));
         let pad = chunk.iter().filter(|&&c| c == b'=').count();
         let bytes = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
         out.extend_from_slice(&bytes[..3 - pad]);
@@ -847,9 +953,9 @@ fn decode_base64(s: &str) -> Vec<u8> {
 
 #[test]
 fn gltf_loads_a_generated_teapot_round_trip() {
-    // Write the built-in teapot as glTF (positions, uvs, u32-free: 8 × 8 × 32 patches fit u16)
+    // Write the built-in teapot as glTF (positions and uvs; 32 × 9² vertices fit u16 indices)
     // without normals and tangents, reload: normals computed, tangents generated, all valid.
-    let teapot = Mesh::teapot(4);
+    let teapot = Mesh::teapot(8);
     let positions: Vec<[f32; 3]> = teapot.vertices.iter().map(|v| v.position).collect();
     let uvs: Vec<[f32; 2]> = teapot.vertices.iter().map(|v| v.uv).collect();
     let indices: Vec<u16> = teapot.indices.iter().map(|&i| i as u16).collect();

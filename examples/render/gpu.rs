@@ -1,0 +1,288 @@
+//! The GPU path of `render`: the same scenes, methods and outputs as the CPU path, drawn with
+//! `depthrelief::render` on a headless wgpu device.
+
+use anyhow::{Context, Result};
+use depthrelief::bake::methods::Method;
+use depthrelief::bake::metrics;
+use depthrelief::bake::scene::{Camera, SceneParams};
+use depthrelief::bake::shade;
+use depthrelief::render::{
+    set_camera, DepthMapTexture, GpuContext, HeadlessFrame, HeadlessTarget, HeightTexture, Mesh,
+    MeshBuffers, ReliefMaterial, ReliefRenderer, ReliefUniforms,
+};
+use glam::DVec3;
+use image::{Rgb, RgbImage};
+use serde::Serialize;
+
+use crate::{method_of, outputs, Args, GpuInfo, Outputs, Prepared, RunInfo, SceneChoice};
+
+/// Half extent of the plane mesh in uv units: beyond what the plane camera sees at 88°.
+const PLANE_HALF_EXTENT: f32 = 400.0;
+
+/// Everything set up for drawing.
+struct Gpu<'a> {
+    ctx: &'a GpuContext,
+    renderer: ReliefRenderer,
+    material: ReliefMaterial,
+    mesh: MeshBuffers,
+    target: HeadlessTarget,
+    uniforms: ReliefUniforms,
+    pixels: usize,
+}
+
+fn mesh_of(scene: &SceneChoice) -> Result<Mesh> {
+    Ok(match scene {
+        SceneChoice::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
+        SceneChoice::Sphere => Mesh::scene_sphere(128, 64),
+        SceneChoice::Teapot => Mesh::teapot(24),
+        SceneChoice::Gltf(path) => {
+            Mesh::from_gltf(path).with_context(|| format!("--scene {}", path.display()))?
+        }
+    })
+}
+
+/// An orbit camera around a mesh's bounds: azimuth around +Y, latitude `theta`, whole mesh in
+/// frame.
+fn orbit_camera(mesh: &Mesh, width: u32, height: u32, view: (f32, f32)) -> Camera {
+    let (lo, hi) = mesh.bounds();
+    let centre = ((lo + hi) * 0.5).as_dvec3();
+    let radius = f64::from((hi - lo).length() * 0.5).max(1e-6);
+    let aspect = f64::from(width) / f64::from(height);
+    let tan_half_fov = (15f64).to_radians().tan();
+    let fit = tan_half_fov * aspect.min(1.0);
+    let distance = radius / fit.atan().sin() * 1.05;
+    let (az, lat) = (
+        f64::from(view.0).to_radians(),
+        f64::from(view.1).to_radians(),
+    );
+    let dir = DVec3::new(lat.cos() * az.cos(), lat.sin(), lat.cos() * az.sin());
+    let forward = -dir;
+    let up = (DVec3::Y - forward * forward.dot(DVec3::Y)).normalize();
+    Camera {
+        position: centre + dir * distance,
+        forward,
+        right: forward.cross(up),
+        up,
+        tan_half_fov,
+        aspect,
+        width,
+        height,
+    }
+}
+
+fn setup<'a>(
+    args: &Args,
+    ctx: &'a GpuContext,
+    view: (f32, f32),
+    prep: &Prepared,
+) -> Result<Gpu<'a>> {
+    let (w, h) = (args.size.width, args.size.height);
+    let mesh = mesh_of(&args.scene)?;
+    let (camera, near, far) = match args.scene.analytic() {
+        Some(kind) => {
+            let params = SceneParams::new(kind, w, h)
+                .with_view(view.0, view.1)
+                .with_depth_scale(args.depth_scale);
+            params.validate().context("scene")?;
+            (Camera::new(&params), 0.01, 4.0 * PLANE_HALF_EXTENT)
+        }
+        None => {
+            let cam = orbit_camera(&mesh, w, h, view);
+            let (lo, hi) = mesh.bounds();
+            let r = (hi - lo).length();
+            (cam, 0.01 * r, 10.0 * r)
+        }
+    };
+    let mut renderer = ReliefRenderer::new(&ctx.device)?;
+    let height = HeightTexture::new(&ctx.device, &ctx.queue, &prep.field)?;
+    let maps = match &prep.maps {
+        Some(set) => DepthMapTexture::new(&ctx.device, &ctx.queue, set)?,
+        None => DepthMapTexture::dummy(&ctx.device, &ctx.queue)?,
+    };
+    let material = renderer.bind(&ctx.device, &height, &maps)?;
+    let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
+    let target = HeadlessTarget::new(ctx, w, h)?;
+    let mut uniforms = ReliefUniforms {
+        depth_scale: args.depth_scale,
+        ..ReliefUniforms::default()
+    };
+    let l = shade::default_light();
+    uniforms.light_dir = [l.x, l.y, l.z, 0.0];
+    uniforms.set_method(&method_of(args, crate::MethodArg::Relief));
+    uniforms.set_method(&method_of(args, crate::MethodArg::Pom));
+    uniforms.set_method(&method_of(args, crate::MethodArg::Depthmap));
+    uniforms.set_addressing(prep.field.addressing());
+    if let Some(set) = &prep.maps {
+        uniforms.set_depth_maps(set);
+    }
+    set_camera(&mut uniforms, &camera, near, far);
+    // Warm the pipelines now, so errors surface before timing.
+    let _ = &mut renderer;
+    Ok(Gpu {
+        ctx,
+        renderer,
+        material,
+        mesh: buffers,
+        target,
+        uniforms,
+        pixels: w as usize * h as usize,
+    })
+}
+
+impl Gpu<'_> {
+    fn frame(&mut self, method: &Method) -> Result<f64> {
+        let t = self.target.render_timed(
+            self.ctx,
+            &mut self.renderer,
+            &self.material,
+            &self.mesh,
+            method,
+            &self.uniforms,
+        )?;
+        Ok(t.ms)
+    }
+
+    fn timing_name(&mut self, method: &Method) -> Result<&'static str> {
+        let t = self.target.render_timed(
+            self.ctx,
+            &mut self.renderer,
+            &self.material,
+            &self.mesh,
+            method,
+            &self.uniforms,
+        )?;
+        Ok(t.source.name())
+    }
+
+    fn read(&mut self, method: &Method) -> Result<HeadlessFrame> {
+        self.target.render(
+            self.ctx,
+            &mut self.renderer,
+            &self.material,
+            &self.mesh,
+            method,
+            &self.uniforms,
+        )?;
+        Ok(self.target.read_back(self.ctx)?)
+    }
+
+    fn info(&self) -> (String, String) {
+        let a = self.ctx.adapter_info();
+        (a.name, format!("{:?}", a.backend).to_lowercase())
+    }
+}
+
+/// One method on the GPU: a warm-up frame, `--frames` timed frames, the read-back.
+pub fn render(args: &Args, ctx: &GpuContext, view: (f32, f32), prep: &Prepared) -> Result<Outputs> {
+    let method = method_of(args, args.method);
+    let mut gpu = setup(args, ctx, view, prep)?;
+    let timing = gpu.timing_name(&method)?; // the warm-up
+    let mut ms = Vec::with_capacity(args.frames as usize);
+    for _ in 0..args.frames {
+        ms.push(gpu.frame(&method)?);
+    }
+    let frame = gpu.read(&method)?;
+    let record = frame.to_ray_record();
+    let color = RgbImage::from_fn(frame.width, frame.height, |x, y| {
+        let i = 4 * (y * frame.width + x) as usize;
+        Rgb([
+            frame.color_srgb[i],
+            frame.color_srgb[i + 1],
+            frame.color_srgb[i + 2],
+        ])
+    });
+    let (adapter, backend) = gpu.info();
+    let info = RunInfo {
+        renderer: "gpu",
+        scene: args.scene.name(),
+        view,
+        pixels: gpu.pixels,
+        wall_ms: 0.0,
+        gpu: Some(GpuInfo {
+            adapter,
+            backend,
+            timing,
+            frames: args.frames,
+            ms,
+        }),
+    };
+    outputs(args, prep, &method, record, color, info)
+}
+
+/// `compare.json`.
+#[derive(Debug, Serialize)]
+pub struct CompareReport {
+    pub a: &'static str,
+    pub b: &'static str,
+    pub adapter: String,
+    pub backend: String,
+    pub timing: &'static str,
+    pub frames: u32,
+    pub size: [u32; 2],
+    pub scene: String,
+    pub a_ms_median: f64,
+    pub b_ms_median: f64,
+    pub ratio_a_over_b: f64,
+    pub a_ms_min: f64,
+    pub b_ms_min: f64,
+    pub a_mean_height_fetches: f64,
+    pub b_mean_height_fetches: f64,
+    pub a_mean_depthmap_fetches: f64,
+    pub b_mean_depthmap_fetches: f64,
+    pub a_wrong_surface_share: f64,
+    pub b_wrong_surface_share: f64,
+}
+
+/// Methods A and B alternately, frame by frame, after a warm-up of each.
+pub fn compare(
+    args: &Args,
+    ctx: &GpuContext,
+    view: (f32, f32),
+    prep: &Prepared,
+    a: Method,
+    b: Method,
+) -> Result<CompareReport> {
+    let mut gpu = setup(args, ctx, view, prep)?;
+    let timing = gpu.timing_name(&a)?;
+    gpu.frame(&b)?;
+    let (mut ta, mut tb) = (Vec::new(), Vec::new());
+    for _ in 0..args.frames {
+        ta.push(gpu.frame(&a)?);
+        tb.push(gpu.frame(&b)?);
+    }
+    let figures = |gpu: &mut Gpu<'_>, m: &Method| -> Result<(f64, f64, f64)> {
+        let rec = gpu.read(m)?.to_ray_record();
+        let err = metrics::compare_to_exact(&prep.field, &rec);
+        Ok((
+            crate::mean_count(&rec, &rec.height_fetches),
+            crate::mean_count(&rec, &rec.depthmap_fetches),
+            err.wrong_surface_share,
+        ))
+    };
+    let fa = figures(&mut gpu, &a)?;
+    let fb = figures(&mut gpu, &b)?;
+    let (am, amin, _) = crate::frame_stats(&ta);
+    let (bm, bmin, _) = crate::frame_stats(&tb);
+    let (adapter, backend) = gpu.info();
+    Ok(CompareReport {
+        a: a.name(),
+        b: b.name(),
+        adapter,
+        backend,
+        timing,
+        frames: args.frames,
+        size: [args.size.width, args.size.height],
+        scene: args.scene.name(),
+        a_ms_median: am,
+        b_ms_median: bm,
+        ratio_a_over_b: am / bm,
+        a_ms_min: amin,
+        b_ms_min: bmin,
+        a_mean_height_fetches: fa.0,
+        b_mean_height_fetches: fb.0,
+        a_mean_depthmap_fetches: fa.1,
+        b_mean_depthmap_fetches: fb.1,
+        a_wrong_surface_share: fa.2,
+        b_wrong_surface_share: fb.2,
+    })
+}
