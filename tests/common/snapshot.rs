@@ -50,7 +50,16 @@ pub fn compare(name: &str, img: &RgbaImage, tol: Tolerance) -> Result<(), String
         if d.iter().any(|&c| c > tol.channel) {
             outliers += 1;
         }
-        diff.put_pixel(x, y, Rgba([d[0].saturating_mul(8), d[1].saturating_mul(8), d[2].saturating_mul(8), 255]));
+        diff.put_pixel(
+            x,
+            y,
+            Rgba([
+                d[0].saturating_mul(8),
+                d[1].saturating_mul(8),
+                d[2].saturating_mul(8),
+                255,
+            ]),
+        );
     }
     let share = outliers as f64 / f64::from(img.width() * img.height());
     if share > tol.outliers {
