@@ -50,7 +50,7 @@ fn orbit_camera(mesh: &Mesh, width: u32, height: u32, view: (f32, f32)) -> Camer
     let aspect = f64::from(width) / f64::from(height);
     let tan_half_fov = (15f64).to_radians().tan();
     let fit = tan_half_fov * aspect.min(1.0);
-    let distance = radius / fit.atan().sin() * 1.05;
+    let distance = radius / fit.atan().sin() * 0.85;
     let (az, lat) = (
         f64::from(view.0).to_radians(),
         f64::from(view.1).to_radians(),
