@@ -35,6 +35,7 @@ fn rocks() -> HeightField {
 }
 
 /// One frame of an analytic scene on the GPU.
+#[allow(clippy::too_many_arguments)]
 fn render(
     ctx: &GpuContext,
     field: &HeightField,
