@@ -378,6 +378,9 @@ fn main() -> Result<()> {
         match depthrelief::render::GpuContext::new_headless() {
             Ok(ctx) => Some(ctx),
             Err(e @ depthrelief::render::GpuError::NoAdapter) => {
+                if args.compare.is_some() {
+                    return Err(e).context("--compare needs a GPU adapter");
+                }
                 let Some(_) = args.scene.analytic() else {
                     return Err(e).context(format!("--scene {}", args.scene.name()));
                 };

@@ -275,6 +275,33 @@ impl HeightField {
         top + (bottom - top) * fy
     }
 
+    /// Bilinear depth at `(u, v)` and its exact gradient `(∂H/∂u, ∂H/∂v)` on the bilinear cell
+    /// that contains `(u, v)`: one fetch's worth of texels. Mirrors `sample_height_gradient`
+    /// in the WGSL; the shading normal comes from it.
+    #[inline]
+    #[must_use]
+    pub fn sample_with_gradient(&self, u: f32, v: f32) -> (f32, f32, f32) {
+        let (w, h) = (self.width as f32, self.height as f32);
+        let x = u * w - 0.5;
+        let y = v * h - 0.5;
+        let x0 = x.floor();
+        let y0 = y.floor();
+        let fx = x - x0;
+        let fy = y - y0;
+        let i = x0 as i64;
+        let j = y0 as i64;
+        let h00 = self.texel(i, j);
+        let h10 = self.texel(i + 1, j);
+        let h01 = self.texel(i, j + 1);
+        let h11 = self.texel(i + 1, j + 1);
+        let top = h00 + (h10 - h00) * fx;
+        let bottom = h01 + (h11 - h01) * fx;
+        let depth = top + (bottom - top) * fy;
+        let ddx = (h10 - h00) + ((h11 - h01) - (h10 - h00)) * fy;
+        let ddy = bottom - top;
+        (depth, ddx * w, ddy * h)
+    }
+
     /// Bilinear depth at `(u, v)` in `f64`: the same surface as [`HeightField::sample`], at
     /// double precision (used by the exact intersector and the tests).
     #[inline]

@@ -40,14 +40,12 @@ pub fn default_light() -> Vec3 {
 ///
 /// The surface lies at height `−H(u, v) · depth_scale` (depth grows into the surface), so its
 /// normal is `normalize(depth_scale · ∂H/∂u, depth_scale · ∂H/∂v, 1)`; the derivatives are
-/// central differences of [`HeightField::sample`] half a texel either side. Tangent space is
-/// measured in uv units, like the view rays.
+/// the exact gradient of the bilinear cell the point lies in
+/// ([`HeightField::sample_with_gradient`]: the four texels of one fetch, not four more
+/// samples). Tangent space is measured in uv units, like the view rays.
 #[must_use]
 pub fn tangent_normal(field: &HeightField, uv: Vec2, depth_scale: f32) -> Vec3 {
-    let du = 0.5 / field.width() as f32;
-    let dv = 0.5 / field.height() as f32;
-    let dh_du = (field.sample(uv.x + du, uv.y) - field.sample(uv.x - du, uv.y)) / (2.0 * du);
-    let dh_dv = (field.sample(uv.x, uv.y + dv) - field.sample(uv.x, uv.y - dv)) / (2.0 * dv);
+    let (_, dh_du, dh_dv) = field.sample_with_gradient(uv.x, uv.y);
     Vec3::new(depth_scale * dh_du, depth_scale * dh_dv, 1.0).normalize()
 }
 

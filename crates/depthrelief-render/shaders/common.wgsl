@@ -59,6 +59,34 @@ fn sample_height(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> f32
     return top + (bottom - top) * fy;
 }
 
+/// Bilinear depth at uv and its exact gradient (d/du, d/dv) on the cell containing uv, as
+/// vec3(depth, dH/du, dH/dv) (not counted). Twin of `HeightField::sample_with_gradient`.
+fn sample_height_gradient(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> vec3<f32> {
+    let size = vec2<i32>(textureDimensions(height));
+    let w = f32(size.x);
+    let h = f32(size.y);
+    let x = uv.x * w - 0.5;
+    let y = uv.y * h - 0.5;
+    let x0 = floor(x);
+    let y0 = floor(y);
+    let fx = x - x0;
+    let fy = y - y0;
+    let i0 = address(i32(x0), size.x, addressing);
+    let i1 = address(i32(x0) + 1, size.x, addressing);
+    let j0 = address(i32(y0), size.y, addressing);
+    let j1 = address(i32(y0) + 1, size.y, addressing);
+    let h00 = textureLoad(height, vec2<i32>(i0, j0), 0).r;
+    let h10 = textureLoad(height, vec2<i32>(i1, j0), 0).r;
+    let h01 = textureLoad(height, vec2<i32>(i0, j1), 0).r;
+    let h11 = textureLoad(height, vec2<i32>(i1, j1), 0).r;
+    let top = h00 + (h10 - h00) * fx;
+    let bottom = h01 + (h11 - h01) * fx;
+    let depth = top + (bottom - top) * fy;
+    let ddx = (h10 - h00) + ((h11 - h01) - (h10 - h00)) * fy;
+    let ddy = bottom - top;
+    return vec3<f32>(depth, ddx * w, ddy * h);
+}
+
 /// One counted fetch: the relief depth under the ray at depth d. Twin of
 /// `Fetcher::fetch_height`.
 fn fetch_height(height: texture_2d<f32>, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> f32 {
@@ -101,6 +129,31 @@ fn backward_search(height: texture_2d<f32>, ray: ViewRay, d_start: f32, step: f3
         inside = d;
     }
     return vec2<f32>(0.0, inside);
+}
+
+/// From a start whose side is known, forward if free or backward if solid, in one loop whose
+/// direction is data (SIMD neighbours searching opposite ways share it): (free, solid).
+/// Twin of `search_from`.
+fn search_from(height: texture_2d<f32>, ray: ViewRay, d_start: f32, start_inside: bool, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+    let forward = !start_inside;
+    var d = d_start;
+    loop {
+        var next: f32;
+        if forward {
+            next = min(d + step, 1.0);
+        } else {
+            next = max(d - step, 0.0);
+        }
+        let inside = next > 0.0 && is_inside(height, ray, next, addressing, count);
+        if forward && inside {
+            return vec2<f32>(d, next);
+        }
+        if !forward && !inside {
+            return vec2<f32>(next, d);
+        }
+        d = next;
+    }
+    return vec2<f32>(0.0, d);
 }
 
 /// Binary search between a free and a solid depth, `steps` halvings; the final solid bound.

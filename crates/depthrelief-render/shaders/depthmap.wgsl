@@ -67,14 +67,8 @@ fn trace_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, ray: Vie
     let d_start = depthmap_start(h, s, v);
     var count = 0u;
     let step = 1.0 / f32(linear_steps);
-    var bracket: vec2<f32>;
-    if d_start <= 0.0 {
-        bracket = linear_search(height, ray, 0.0, step, addressing, &count);
-    } else if is_inside(height, ray, d_start, addressing, &count) {
-        bracket = backward_search(height, ray, d_start, step, addressing, &count);
-    } else {
-        bracket = linear_search(height, ray, d_start, step, addressing, &count);
-    }
+    let start_inside = d_start > 0.0 && is_inside(height, ray, d_start, addressing, &count);
+    let bracket = search_from(height, ray, d_start, start_inside, step, addressing, &count);
     let hit_d = binary_search(height, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
     return Trace(hit_d, count, 1u);
 }

@@ -5,15 +5,12 @@ const AMBIENT: f32 = 0.12;
 const ALBEDO_TOP: f32 = 0.78;
 const ALBEDO_DEPTH_DARKENING: f32 = 0.4;
 
-/// The unit tangent-space normal (z out of the surface) of the relief at uv, from central
-/// differences half a texel apart (not counted as fetches). Twin of `tangent_normal`.
+/// The unit tangent-space normal (z out of the surface) of the relief at uv: the exact
+/// gradient of the bilinear cell that contains uv (its four texels, one fetch's worth, not
+/// counted). Twin of `tangent_normal`.
 fn tangent_normal(height: texture_2d<f32>, uv: vec2<f32>, depth_scale: f32, addressing: u32) -> vec3<f32> {
-    let size = vec2<f32>(textureDimensions(height));
-    let du = 0.5 / size.x;
-    let dv = 0.5 / size.y;
-    let dh_du = (sample_height(height, vec2<f32>(uv.x + du, uv.y), addressing) - sample_height(height, vec2<f32>(uv.x - du, uv.y), addressing)) / (2.0 * du);
-    let dh_dv = (sample_height(height, vec2<f32>(uv.x, uv.y + dv), addressing) - sample_height(height, vec2<f32>(uv.x, uv.y - dv), addressing)) / (2.0 * dv);
-    return normalize(vec3<f32>(depth_scale * dh_du, depth_scale * dh_dv, 1.0));
+    let g = sample_height_gradient(height, uv, addressing);
+    return normalize(vec3<f32>(depth_scale * g.y, depth_scale * g.z, 1.0));
 }
 
 /// Linear albedo at a depth. Twin of `albedo`.

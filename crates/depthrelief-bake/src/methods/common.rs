@@ -83,6 +83,33 @@ pub fn backward_search(f: &mut Fetcher<'_>, d_start: f32, step: f32) -> (f32, f3
     }
 }
 
+/// Search from a start whose side is known: forward from a free start (as [`linear_search`])
+/// or backward from a solid one (as [`backward_search`]), in **one** loop whose direction is
+/// data, so that on a SIMD GPU neighbouring pixels that search in opposite directions share
+/// the loop instead of running both. Same samples, same fetches, same result as the two
+/// searches. Returns `(outside, inside)`. WGSL twin: `search_from`.
+#[inline]
+pub fn search_from(f: &mut Fetcher<'_>, d_start: f32, start_inside: bool, step: f32) -> (f32, f32) {
+    let forward = !start_inside;
+    let mut d = d_start;
+    loop {
+        let next = if forward {
+            (d + step).min(1.0)
+        } else {
+            (d - step).max(0.0)
+        };
+        // Depth 0 is free and depth 1 solid, without a fetch.
+        let inside = next > 0.0 && f.is_inside(next);
+        if forward && inside {
+            return (d, next);
+        }
+        if !forward && !inside {
+            return (next, d);
+        }
+        d = next;
+    }
+}
+
 /// Binary search between a free depth `outside` and a solid depth `inside`, `steps` halvings.
 /// Returns the final solid bound. WGSL twin: `binary_search`.
 #[inline]

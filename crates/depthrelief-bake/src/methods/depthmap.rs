@@ -16,9 +16,11 @@
 //!   (view), the stored depth `h` puts `P'` at distance `h · depth_scale / −s.z` along `s`; its
 //!   projection onto `v` has depth `d_P = h · (s·v) · v.z / s.z`, clamped to `[0, 1]`.
 //! - **Searches** use relief's step `1 / linear` in depth from `d_P`, forward or backward, and
-//!   the same `binary` halvings, so at equal parameters both methods have equal precision.
+//!   the same `binary` halvings, so at equal parameters both methods have equal precision. The
+//!   two directions run in one loop ([`search_from`]) so SIMD neighbours that go opposite ways
+//!   do not pay for both loops.
 
-use super::common::{backward_search, binary_search, linear_search, Fetcher, Trace};
+use super::common::{binary_search, search_from, Fetcher, Trace};
 use super::MethodError;
 use crate::bake::DepthMapSet;
 use crate::directions::PolarChoice;
@@ -88,13 +90,8 @@ pub fn trace_depthmap(
     let d_start = depthmap_start(h, s, v);
     let mut f = Fetcher::new(field, ray);
     let step = 1.0 / params.linear as f32;
-    let (outside, inside) = if d_start <= 0.0 {
-        linear_search(&mut f, 0.0, step)
-    } else if f.is_inside(d_start) {
-        backward_search(&mut f, d_start, step)
-    } else {
-        linear_search(&mut f, d_start, step)
-    };
+    let start_inside = d_start > 0.0 && f.is_inside(d_start);
+    let (outside, inside) = search_from(&mut f, d_start, start_inside, step);
     let hit_d = binary_search(&mut f, outside, inside, params.binary);
     Trace {
         hit_d,
