@@ -131,15 +131,18 @@ fn setup<'a>(
 
 impl Gpu<'_> {
     fn frame(&mut self, method: &Method) -> Result<f64> {
-        let t = self.target.render_timed(
+        Ok(self.timed(method)?.ms)
+    }
+
+    fn timed(&mut self, method: &Method) -> Result<depthrelief::render::FrameTiming> {
+        Ok(self.target.render_timed(
             self.ctx,
             &mut self.renderer,
             &self.material,
             &self.mesh,
             method,
             &self.uniforms,
-        )?;
-        Ok(t.ms)
+        )?)
     }
 
     fn timing_name(&mut self, method: &Method) -> Result<&'static str> {
@@ -178,8 +181,11 @@ pub fn render(args: &Args, ctx: &GpuContext, view: (f32, f32), prep: &Prepared) 
     let mut gpu = setup(args, ctx, view, prep)?;
     let timing = gpu.timing_name(&method)?; // the warm-up
     let mut ms = Vec::with_capacity(args.frames as usize);
+    let mut wall = Vec::with_capacity(args.frames as usize);
     for _ in 0..args.frames {
-        ms.push(gpu.frame(&method)?);
+        let t = gpu.timed(&method)?;
+        ms.push(t.ms);
+        wall.push(t.wall_ms);
     }
     let frame = gpu.read(&method)?;
     let record = frame.to_ray_record();
@@ -197,7 +203,8 @@ pub fn render(args: &Args, ctx: &GpuContext, view: (f32, f32), prep: &Prepared) 
         scene: args.scene.name(),
         view,
         pixels: gpu.pixels,
-        wall_ms: 0.0,
+        // Submit to idle, median over the timed frames.
+        wall_ms: crate::frame_stats(&wall).0,
         gpu: Some(GpuInfo {
             adapter,
             backend,
