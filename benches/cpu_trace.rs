@@ -1,0 +1,87 @@
+//! `cargo bench --bench cpu_trace`: the CPU reference of every method tracing the rays of a
+//! whole frame, single-threaded, reported in rays per second.
+//!
+//! Two scenes, 256 × 256, depth scale 0.1: the default one (built-in pyramids at 256², tiled on
+//! the sphere, view `0,0`) and the rocks map (`assets/gray_rocks_disp_512.png`) on the plane at
+//! view `0,60`. Methods: relief (32 linear, 6 binary), POM (16 layers), depthmap (the default
+//! bake: 32 × 16 directions stored at 32², 8 bits; 32 linear, 6 binary) and the exact
+//! intersector. The bake and the pixel rays are made once, outside the timing; only the pixels
+//! whose ray meets the surface are traced.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use depthrelief::bake::builtin::Builtin;
+use depthrelief::bake::load::{load, Convention};
+use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams, Tracer};
+use depthrelief::bake::scene::{pixel_rays, SceneKind, SceneParams};
+use depthrelief::bake::{Bake, HeightField, ViewRay};
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+const DEPTH_SCALE: f32 = 0.1;
+const SIZE: u32 = 256;
+
+/// The view rays of the pixels of `params` that meet the surface.
+fn rays_of(params: &SceneParams) -> Vec<ViewRay> {
+    pixel_rays(params)
+        .expect("valid scene")
+        .into_iter()
+        .flatten()
+        .map(|p| p.ray)
+        .collect()
+}
+
+fn methods() -> [Method; 4] {
+    [
+        Method::Relief(ReliefParams {
+            linear: 32,
+            binary: 6,
+        }),
+        Method::Pom(PomParams { max_layers: 16.0 }),
+        Method::DepthMap(DepthMapParams::default()),
+        Method::Exact,
+    ]
+}
+
+fn cpu_trace(c: &mut Criterion) {
+    let rocks_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gray_rocks_disp_512.png");
+    let scenes: [(&str, HeightField, SceneParams); 2] = [
+        (
+            "sphere-pyramids",
+            Builtin::Pyramids.build(256),
+            SceneParams::new(SceneKind::Sphere, SIZE, SIZE).with_depth_scale(DEPTH_SCALE),
+        ),
+        (
+            "plane-rocks-0-60",
+            load(&rocks_path, Convention::Height).expect("assets/gray_rocks_disp_512.png"),
+            SceneParams::new(SceneKind::Plane, SIZE, SIZE)
+                .with_view(0.0, 60.0)
+                .with_depth_scale(DEPTH_SCALE),
+        ),
+    ];
+
+    let mut group = c.benchmark_group("cpu_trace");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_secs(1));
+    group.measurement_time(Duration::from_secs(5));
+    for (scene, field, params) in &scenes {
+        let rays = rays_of(params);
+        let maps = Bake::new(DEPTH_SCALE).build(field).expect("valid bake");
+        group.throughput(Throughput::Elements(rays.len() as u64));
+        for method in methods() {
+            let tracer =
+                Tracer::new(field, DEPTH_SCALE, method, Some(&maps)).expect("valid method");
+            group.bench_with_input(BenchmarkId::new(method.name(), scene), &rays, |b, rays| {
+                b.iter(|| {
+                    for ray in rays {
+                        black_box(tracer.trace(black_box(ray)));
+                    }
+                });
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, cpu_trace);
+criterion_main!(benches);

@@ -1,0 +1,121 @@
+//! `cargo bench --bench gpu_frame`: one headless frame of the default scene (built-in pyramids
+//! at 256², tiled on the sphere, view `0,0`, depth scale 0.1) at 512 × 512 on the GPU, per
+//! method: relief (32 linear, 6 binary), POM (16 layers), depthmap (the default bake: 32 × 16
+//! directions stored at 32², 8 bits) and exact (drawn with the dense reference march).
+//!
+//! The time is the GPU's: each frame's [`HeadlessTarget::render_timed`] milliseconds (the render
+//! pass between timestamp queries where the device has them, else submit to idle), summed, so
+//! the CPU's recording and submitting are not counted. Without a GPU adapter the bench fails
+//! with the error, which names the package that brings lavapipe; it never skips.
+//!
+//! Flat sampling, 10 samples, 4 s each method: on the 2-core machine with lavapipe that is 2
+//! frames a sample for relief, POM and depthmap, and one for exact (about 2.7 s a frame; criterion
+//! warns that it cannot complete the samples in 4 s, which is expected), about a minute in all.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
+use depthrelief::bake::builtin::Builtin;
+use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams};
+use depthrelief::bake::scene::{Camera, SceneKind, SceneParams};
+use depthrelief::bake::{shade, Bake};
+use depthrelief::render::{
+    set_camera, DepthMapTexture, GpuContext, HeadlessTarget, HeightTexture, Mesh, MeshBuffers,
+    ReliefRenderer, ReliefUniforms,
+};
+use std::time::Duration;
+
+const DEPTH_SCALE: f32 = 0.1;
+const SIZE: u32 = 512;
+/// Near and far planes of the analytic scenes (as `examples/render`).
+const NEAR: f32 = 0.01;
+const FAR: f32 = 1600.0;
+
+fn methods() -> [Method; 4] {
+    [
+        Method::Relief(ReliefParams {
+            linear: 32,
+            binary: 6,
+        }),
+        Method::Pom(PomParams { max_layers: 16.0 }),
+        Method::DepthMap(DepthMapParams::default()),
+        Method::Exact,
+    ]
+}
+
+fn gpu_frame(c: &mut Criterion) {
+    let ctx = GpuContext::new_headless().unwrap_or_else(|e| panic!("gpu_frame: {e}"));
+    let fail = |e: depthrelief::render::GpuError| -> ! { panic!("gpu_frame: {e}") };
+
+    let field = Builtin::Pyramids.build(256);
+    let maps = Bake::new(DEPTH_SCALE).build(&field).expect("valid bake");
+    let params = SceneParams::new(SceneKind::Sphere, SIZE, SIZE).with_depth_scale(DEPTH_SCALE);
+    params.validate().expect("valid scene");
+    let mesh = Mesh::scene_sphere(128, 64);
+
+    let mut renderer = ReliefRenderer::new(&ctx.device).unwrap_or_else(|e| fail(e));
+    let height = HeightTexture::new(&ctx.device, &ctx.queue, &field).unwrap_or_else(|e| fail(e));
+    let maps_tex = DepthMapTexture::new(&ctx.device, &ctx.queue, &maps).unwrap_or_else(|e| fail(e));
+    let material = renderer
+        .bind(&ctx.device, &height, &maps_tex)
+        .unwrap_or_else(|e| fail(e));
+    let buffers =
+        MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices).unwrap_or_else(|e| fail(e));
+    let target = HeadlessTarget::new(&ctx, SIZE, SIZE).unwrap_or_else(|e| fail(e));
+    let mut uniforms = ReliefUniforms {
+        depth_scale: DEPTH_SCALE,
+        ..ReliefUniforms::default()
+    };
+    let l = shade::default_light();
+    uniforms.light_dir = [l.x, l.y, l.z, 0.0];
+    uniforms.set_depth_maps(&maps);
+    uniforms.set_addressing(field.addressing());
+    set_camera(&mut uniforms, &Camera::new(&params), NEAR, FAR);
+
+    // One frame of each method first: builds the pipelines, surfaces errors before timing, and
+    // says where the times come from.
+    let mut source = "";
+    for method in methods() {
+        let t = target
+            .render_timed(&ctx, &mut renderer, &material, &buffers, &method, &uniforms)
+            .unwrap_or_else(|e| fail(e));
+        source = t.source.name();
+    }
+    let info = ctx.adapter_info();
+    eprintln!(
+        "gpu_frame: adapter {} ({:?}), timing {source}",
+        info.name, info.backend
+    );
+
+    let mut group = c.benchmark_group("gpu_frame");
+    group.sample_size(10);
+    group.sampling_mode(SamplingMode::Flat);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(4));
+    for method in methods() {
+        group.bench_function(
+            BenchmarkId::new(method.name(), "sphere-pyramids-512"),
+            |b| {
+                b.iter_custom(|iters| {
+                    let mut gpu = Duration::ZERO;
+                    for _ in 0..iters {
+                        let t = target
+                            .render_timed(
+                                &ctx,
+                                &mut renderer,
+                                &material,
+                                &buffers,
+                                &method,
+                                &uniforms,
+                            )
+                            .unwrap_or_else(|e| fail(e));
+                        gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
+                    }
+                    gpu
+                });
+            },
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, gpu_frame);
+criterion_main!(benches);

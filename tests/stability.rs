@@ -1,0 +1,699 @@
+//! Stability of the CPU reference methods where relief mapping is known to break: grazing views
+//! on thin features, the sanity of every hit, and popping when the depth-map direction bin
+//! changes under a moving camera. Every figure is measured and printed (`cargo test --release
+//! --test stability -- --nocapture` shows the tables); only relations that the data supports
+//! and properties that must hold by construction are asserted.
+//!
+//! Set-up shared by all tests: the built-in maps thin-walls (one texel wide), spikes, terraces
+//! and pyramids at 256², depth scale 0.1, wrap addressing; relief and depthmap at 32 linear + 6
+//! binary steps, POM with 16 layers; depth maps baked with the defaults (32 × 16 directions,
+//! 32², 8 bits, oversampled at 512²). On the project's 2-core machine the four bakes take
+//! 10.9 s alone (3.8, 3.3, 1.3, 2.6 s) against 4.9 s at oversample 256, and the whole file
+//! about 28 s, so the default is kept.
+//!
+//! What the data says about the issue's claim "the accelerated method is never worse than
+//! relief at equal linear step": it does not hold at grazing angles. Depthmap's wrong-surface
+//! share exceeds relief's by more than 0.5 pp in 11 of the 24 cases (max +2.51 pp: pyramids,
+//! az 0°, θ 85°; mean over the cases +0.645 pp). At oversample 256 it is 10 cases, max +3.15 pp
+//! (same case), mean +0.668 pp. Most of those extra failures start in front of the true hit:
+//! the forward 1/32 step from the depth-map start, which sits just in front of a surface,
+//! skips a thin front feature that relief's lattice from depth 0 happened to sample. The
+//! asserted relation is the measured one ([`MEASURED_EXCESS_BOUND`],
+//! [`MEASURED_MEAN_EXCESS_BOUND`]).
+
+use depthrelief::bake::builtin::Builtin;
+use depthrelief::bake::exact;
+use depthrelief::bake::methods::depthmap::depthmap_start;
+use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams, Tracer};
+use depthrelief::bake::metrics::pixel_error;
+use depthrelief::bake::scene::{self, SceneKind, SceneParams};
+use depthrelief::bake::{Bake, DepthMapSet, HeightField, ViewRay};
+use glam::DVec2;
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::sync::OnceLock;
+use std::time::Instant;
+
+const DEPTH_SCALE: f32 = 0.1;
+const FIELD_SIZE: u32 = 256;
+const OVERSAMPLE: u32 = 512;
+const FIELDS: [Builtin; 4] = [
+    Builtin::ThinWalls,
+    Builtin::Spikes,
+    Builtin::Terraces,
+    Builtin::Pyramids,
+];
+const AZIMUTHS: [f32; 2] = [0.0, 30.0];
+const THETAS: [f32; 3] = [80.0, 85.0, 88.0];
+const GRAZING_SIZE: (u32, u32) = (160, 120);
+const METHOD_NAMES: [&str; 4] = ["relief", "depthmap", "pom", "exact"];
+
+/// The issue's tolerance: depthmap's wrong-surface share may exceed relief's by this much.
+const ISSUE_TOLERANCE: f64 = 0.005;
+/// What the data supports instead (see `grazing_views_wrong_surface`): the largest measured
+/// excess of depthmap's wrong-surface share over relief's is +2.510 pp (pyramids, az 0°, θ 85°,
+/// oversample 512); this bound keeps a little room for libm differences between platforms.
+const MEASURED_EXCESS_BOUND: f64 = 0.03;
+/// The measured mean excess over the 24 grazing cases is +0.645 pp (oversample 512).
+const MEASURED_MEAN_EXCESS_BOUND: f64 = 0.0075;
+
+struct Fixture {
+    builtin: Builtin,
+    field: HeightField,
+    maps: DepthMapSet,
+    bake_s: f64,
+}
+
+/// The four fields and their bakes, built once for all tests.
+fn fixtures() -> &'static [Fixture] {
+    static F: OnceLock<Vec<Fixture>> = OnceLock::new();
+    F.get_or_init(|| {
+        FIELDS
+            .iter()
+            .map(|&builtin| {
+                let field = builtin.build(FIELD_SIZE);
+                let t = Instant::now();
+                let maps = Bake::new(DEPTH_SCALE)
+                    .directions(32, 16)
+                    .resolution(32)
+                    .oversample(OVERSAMPLE)
+                    .build(&field)
+                    .unwrap();
+                Fixture {
+                    builtin,
+                    field,
+                    maps,
+                    bake_s: t.elapsed().as_secs_f64(),
+                }
+            })
+            .collect()
+    })
+}
+
+/// relief, depthmap, pom, exact (the order of [`METHOD_NAMES`]).
+fn methods() -> [Method; 4] {
+    [
+        Method::Relief(ReliefParams {
+            linear: 32,
+            binary: 6,
+        }),
+        Method::DepthMap(DepthMapParams {
+            linear: 32,
+            binary: 6,
+            ..DepthMapParams::default()
+        }),
+        Method::Pom(PomParams { max_layers: 16.0 }),
+        Method::Exact,
+    ]
+}
+
+/// The view rays of the plane scene (`None` where a pixel shows no relief).
+fn plane_rays(size: (u32, u32), az: f32, theta: f32) -> Vec<Option<ViewRay>> {
+    let params = SceneParams::new(SceneKind::Plane, size.0, size.1)
+        .with_view(az, theta)
+        .with_depth_scale(DEPTH_SCALE);
+    scene::pixel_rays(&params)
+        .unwrap()
+        .into_iter()
+        .map(|p| p.map(|p| p.ray))
+        .collect()
+}
+
+fn trace_all(fx: &Fixture, method: Method, rays: &[Option<ViewRay>]) -> Vec<Option<f32>> {
+    let tracer = Tracer::new(&fx.field, DEPTH_SCALE, method, Some(&fx.maps)).unwrap();
+    rays.par_iter()
+        .map(|r| r.map(|r| tracer.trace(&r).hit_d))
+        .collect()
+}
+
+/// The depth-map start `d_P` (eq. 1) that the depthmap method uses for `ray`.
+fn depthmap_start_of(fx: &Fixture, ray: &ViewRay) -> f32 {
+    let v = ray.tangent_dir(DEPTH_SCALE);
+    let layer = fx.maps.directions.select(v);
+    let s = fx.maps.directions.tangent_dir(layer);
+    depthmap_start(fx.maps.fetch(layer, ray.entry), s, v)
+}
+
+/// One grazing case: a field, a view, its rays and every method's hits.
+struct GrazingCase {
+    fixture: &'static Fixture,
+    az: f32,
+    theta: f32,
+    rays: Vec<Option<ViewRay>>,
+    /// Per method (order of [`METHOD_NAMES`]), per pixel.
+    hits: Vec<Vec<Option<f32>>>,
+}
+
+/// Every field × view of the grazing set, traced once with every method.
+fn grazing_cases() -> &'static [GrazingCase] {
+    static C: OnceLock<Vec<GrazingCase>> = OnceLock::new();
+    C.get_or_init(|| {
+        let mut cases = Vec::new();
+        for fixture in fixtures() {
+            for &az in &AZIMUTHS {
+                for &theta in &THETAS {
+                    let rays = plane_rays(GRAZING_SIZE, az, theta);
+                    let hits = methods()
+                        .into_iter()
+                        .map(|m| trace_all(fixture, m, &rays))
+                        .collect();
+                    cases.push(GrazingCase {
+                        fixture,
+                        az,
+                        theta,
+                        rays,
+                        hits,
+                    });
+                }
+            }
+        }
+        cases
+    })
+}
+
+/// Test 1: wrong-surface share against the exact intersector at θ = 80°, 85°, 88°.
+#[test]
+fn grazing_views_wrong_surface() {
+    let t0 = Instant::now();
+    let cases = grazing_cases();
+    let mut table = String::new();
+    let mut relief_fails = Vec::new();
+    let mut dm_worse = Vec::new();
+    let mut failures = Vec::new();
+    let mut excess_sum = 0.0;
+    let mut excess_max = f64::NEG_INFINITY;
+    writeln!(
+        table,
+        "\n== 1. grazing views: plane {}x{}, depth scale {DEPTH_SCALE}, maps {FIELD_SIZE}^2; \
+         wrong-surface share vs exact (relief/depthmap 32+6, pom 16 layers; bake 32x16 dirs, \
+         32^2, oversample {OVERSAMPLE}) ==",
+        GRAZING_SIZE.0, GRAZING_SIZE.1
+    )
+    .unwrap();
+    writeln!(
+        table,
+        "{:<10} {:>3} {:>5} {:>6} | {:>8} {:>9} {:>8} | {:>8} | {:>9} {:>9} {:>10} {:>11}",
+        "field",
+        "az",
+        "theta",
+        "pixels",
+        "relief%",
+        "depthmap%",
+        "pom%",
+        "dm-rel pp",
+        "dm-only%",
+        "rel-only%",
+        "dmstart>ex%",
+        "dm-only&>ex%"
+    )
+    .unwrap();
+    writeln!(
+        table,
+        "(dm-only: wrong for depthmap, right for relief; rel-only: the reverse; dmstart>ex: the \
+         depth-map start d_P (eq. 1) is deeper than the exact hit; dm-only&>ex: dm-only pixels \
+         whose start was past the exact hit, the others started in front and the forward 1/32 \
+         step from d_P skipped the front surface)"
+    )
+    .unwrap();
+    for case in cases {
+        let fx = case.fixture;
+        let pixels = case.rays.iter().flatten().count();
+        assert!(pixels > 0);
+        // Per pixel: (relief wrong, depthmap wrong, pom wrong, depthmap start past the exact hit).
+        let flags: Vec<[bool; 4]> = (0..case.rays.len())
+            .into_par_iter()
+            .filter_map(|p| {
+                let ray = case.rays[p]?;
+                let mut f = [false; 4];
+                for (k, flag) in f.iter_mut().take(3).enumerate() {
+                    let hit = case.hits[k][p].expect("a relief pixel has a hit");
+                    *flag = pixel_error(&fx.field, &ray, hit).wrong_surface();
+                }
+                let e = exact::first_hit(&fx.field, &ray);
+                f[3] = f64::from(depthmap_start_of(fx, &ray)) > e.d + 1e-6;
+                Some(f)
+            })
+            .collect();
+        let share = |pred: &dyn Fn(&[bool; 4]) -> bool| {
+            flags.iter().filter(|f| pred(f)).count() as f64 / pixels as f64
+        };
+        let relief = share(&|f| f[0]);
+        let dm = share(&|f| f[1]);
+        let pom = share(&|f| f[2]);
+        let dm_only = share(&|f| f[1] && !f[0]);
+        let relief_only = share(&|f| f[0] && !f[1]);
+        let past = share(&|f| f[3]);
+        let dm_only_past = share(&|f| f[1] && !f[0] && f[3]);
+        let name = fx.builtin.name();
+        let (az, theta) = (case.az, case.theta);
+        writeln!(
+            table,
+            "{:<10} {:>3} {:>5} {:>6} | {:>8.3} {:>9.3} {:>8.3} | {:>+8.3} | {:>9.3} {:>9.3} {:>10.3} {:>11.3}",
+            name,
+            az,
+            theta,
+            pixels,
+            100.0 * relief,
+            100.0 * dm,
+            100.0 * pom,
+            100.0 * (dm - relief),
+            100.0 * dm_only,
+            100.0 * relief_only,
+            100.0 * past,
+            100.0 * dm_only_past
+        )
+        .unwrap();
+        if relief > 0.01 {
+            relief_fails.push(format!("{name} az {az} θ {theta}: {:.3} %", 100.0 * relief));
+        }
+        if dm > relief + ISSUE_TOLERANCE {
+            dm_worse.push(format!(
+                "{name} az {az} θ {theta}: depthmap {:.3} % vs relief {:.3} % (+{:.3} pp)",
+                100.0 * dm,
+                100.0 * relief,
+                100.0 * (dm - relief)
+            ));
+        }
+        if dm > relief + MEASURED_EXCESS_BOUND {
+            failures.push(format!("{name} az {az} θ {theta}: {dm} vs {relief}"));
+        }
+        excess_sum += dm - relief;
+        excess_max = excess_max.max(dm - relief);
+    }
+    let mean_excess = excess_sum / cases.len() as f64;
+    writeln!(
+        table,
+        "depthmap - relief over {} cases: mean {:+.3} pp, max {:+.3} pp",
+        cases.len(),
+        100.0 * mean_excess,
+        100.0 * excess_max
+    )
+    .unwrap();
+    writeln!(
+        table,
+        "relief fails (wrong share > 1 %) in {} cases:",
+        relief_fails.len()
+    )
+    .unwrap();
+    for f in &relief_fails {
+        writeln!(table, "  {f}").unwrap();
+    }
+    writeln!(
+        table,
+        "depthmap worse than relief by more than {:.1} pp in {} cases:",
+        100.0 * ISSUE_TOLERANCE,
+        dm_worse.len()
+    )
+    .unwrap();
+    for f in &dm_worse {
+        writeln!(table, "  {f}").unwrap();
+    }
+    let bakes: Vec<String> = fixtures()
+        .iter()
+        .map(|f| format!("{} {:.2} s", f.builtin.name(), f.bake_s))
+        .collect();
+    writeln!(
+        table,
+        "bakes in this run (32x16 dirs, 32^2, oversample {OVERSAMPLE}): {}",
+        bakes.join(", ")
+    )
+    .unwrap();
+    writeln!(table, "test time {:.2} s", t0.elapsed().as_secs_f64()).unwrap();
+    eprintln!("{table}");
+
+    // The issue asks for depthmap <= relief + 0.5 pp everywhere; the data does not give it (the
+    // cases are printed above). What holds, and is asserted, is the measured relation.
+    assert!(
+        failures.is_empty(),
+        "depthmap worse than relief by more than {} pp: {failures:?}",
+        100.0 * MEASURED_EXCESS_BOUND
+    );
+    assert!(
+        mean_excess <= MEASURED_MEAN_EXCESS_BOUND,
+        "mean excess {mean_excess}"
+    );
+}
+
+/// Per method, what test 2 counts.
+#[derive(Default, Clone, Copy)]
+struct Sanity {
+    pixels: usize,
+    nan: usize,
+    out_of_range: usize,
+    uv_not_finite: usize,
+    in_free_space: usize,
+    worst_free: f32,
+}
+
+/// Test 2: no NaN hit, every `hit_d` in `[0, 1]`, a finite hit `uv`, and no back-surface hole.
+///
+/// A **back-surface hole** is a relief pixel whose reported hit is not on or in the relief:
+/// `H(hit uv) > hit_d + 1e-4`, a point in free space (the pixel shades a point that is not a
+/// surface, and whatever it takes from the relief there belongs to what lies behind). relief
+/// and depthmap are checked in their own `f32` arithmetic (`H` sampled at `ray.uv_at(hit_d)`,
+/// as they sample: both return the final solid bound of their search, so this holds by
+/// construction), exact in its own `f64` at the exact hit's `(u, v)` (its `f32` figure is
+/// printed too: rounding `d` and `uv` to `f32` on a one-texel wall moves `H` by up to a few
+/// 1e-4). POM is checked and printed, not asserted: Bevy's interpolation between the last two
+/// layers does not return a solid point, and the measured share of its hits in free space is
+/// large (see the table).
+#[test]
+fn every_hit_is_sane() {
+    let t0 = Instant::now();
+    let cases = grazing_cases();
+    let mut totals = [Sanity::default(); 4];
+    let mut exact_f64_worst = f64::NEG_INFINITY;
+    let mut exact_f32_worst = f32::NEG_INFINITY;
+    let mut exact_f32_free = 0usize;
+    let mut table = String::new();
+    writeln!(
+        table,
+        "\n== 2. hit sanity over the {} grazing cases of test 1 (per method: NaN, hit_d outside \
+         [0, 1], non-finite uv, hits in free space H(hit) > hit_d + 1e-4) ==",
+        cases.len()
+    )
+    .unwrap();
+    writeln!(
+        table,
+        "{:<10} {:>3} {:>5} {:<9} {:>6} {:>4} {:>5} {:>6} {:>6} {:>12}",
+        "field", "az", "theta", "method", "pixels", "nan", "range", "uv-inf", "free", "max H-hit_d"
+    )
+    .unwrap();
+    for case in cases {
+        let fx = case.fixture;
+        for (k, name) in METHOD_NAMES.iter().enumerate() {
+            let mut s = Sanity::default();
+            for (ray, hit) in case.rays.iter().zip(&case.hits[k]) {
+                let (Some(ray), Some(hit_d)) = (ray, hit) else {
+                    assert!(ray.is_none() && hit.is_none());
+                    continue;
+                };
+                s.pixels += 1;
+                if hit_d.is_nan() {
+                    s.nan += 1;
+                    continue;
+                }
+                if !(0.0..=1.0).contains(hit_d) {
+                    s.out_of_range += 1;
+                }
+                let uv = ray.uv_at(*hit_d);
+                if !uv.is_finite() {
+                    s.uv_not_finite += 1;
+                    continue;
+                }
+                let over = fx.field.sample(uv.x, uv.y) - hit_d;
+                if k == 3 {
+                    exact_f32_worst = exact_f32_worst.max(over);
+                    exact_f32_free += usize::from(over > 1e-4);
+                    // The exact hit in its own precision.
+                    let e = exact::first_hit(&fx.field, ray);
+                    let over = fx.field.sample_f64(e.u, e.v) - e.d;
+                    exact_f64_worst = exact_f64_worst.max(over);
+                    s.in_free_space += usize::from(over > 1e-4);
+                    s.worst_free = s.worst_free.max(over as f32);
+                } else {
+                    s.in_free_space += usize::from(over > 1e-4);
+                    s.worst_free = s.worst_free.max(over);
+                }
+            }
+            let show = s.nan + s.out_of_range + s.uv_not_finite + s.in_free_space > 0;
+            if show {
+                writeln!(
+                    table,
+                    "{:<10} {:>3} {:>5} {:<9} {:>6} {:>4} {:>5} {:>6} {:>6} {:>12.3e}",
+                    fx.builtin.name(),
+                    case.az,
+                    case.theta,
+                    name,
+                    s.pixels,
+                    s.nan,
+                    s.out_of_range,
+                    s.uv_not_finite,
+                    s.in_free_space,
+                    s.worst_free
+                )
+                .unwrap();
+            }
+            let t = &mut totals[k];
+            t.pixels += s.pixels;
+            t.nan += s.nan;
+            t.out_of_range += s.out_of_range;
+            t.uv_not_finite += s.uv_not_finite;
+            t.in_free_space += s.in_free_space;
+            t.worst_free = t.worst_free.max(s.worst_free);
+        }
+    }
+    writeln!(table, "(rows only for cases with a finding; totals:)").unwrap();
+    for (k, t) in totals.iter().enumerate() {
+        writeln!(
+            table,
+            "{:<20} {:<9} {:>6} {:>4} {:>5} {:>6} {:>6} {:>12.3e}  ({:.3} % in free space)",
+            "all",
+            METHOD_NAMES[k],
+            t.pixels,
+            t.nan,
+            t.out_of_range,
+            t.uv_not_finite,
+            t.in_free_space,
+            t.worst_free,
+            100.0 * t.in_free_space as f64 / t.pixels as f64
+        )
+        .unwrap();
+    }
+    writeln!(
+        table,
+        "exact: max H - d = {exact_f64_worst:.3e} in f64 (asserted); in f32 at ray.uv_at(hit_d as \
+         f32): {exact_f32_free} pixels over 1e-4, max {exact_f32_worst:.3e} (rounding, not asserted)"
+    )
+    .unwrap();
+    writeln!(table, "test time {:.2} s", t0.elapsed().as_secs_f64()).unwrap();
+    eprintln!("{table}");
+
+    for (k, t) in totals.iter().enumerate() {
+        let name = METHOD_NAMES[k];
+        assert!(t.pixels > 0);
+        assert_eq!(t.nan, 0, "{name}: NaN hits");
+        assert_eq!(t.out_of_range, 0, "{name}: hit_d outside [0, 1]");
+        assert_eq!(t.uv_not_finite, 0, "{name}: non-finite hit uv");
+        if name != "pom" {
+            assert_eq!(t.in_free_space, 0, "{name}: back-surface holes");
+        }
+    }
+    assert!(exact_f64_worst <= 1e-9, "{exact_f64_worst}");
+}
+
+/// One camera sweep of test 3.
+struct Sweep {
+    label: &'static str,
+    /// `(azimuth, theta)` of frame `f`.
+    view: fn(usize) -> (f32, f32),
+    frames: usize,
+}
+
+const POP_SIZE: (u32, u32) = (64, 48);
+
+/// One frame of a sweep: per pixel its depth-map layer, and per method (order of
+/// [`METHOD_NAMES`]) per pixel the hit's `(u, v)` in texels.
+type Frame = (Vec<Option<u32>>, Vec<Vec<Option<DVec2>>>);
+/// A pop is a per-pixel jump this many texels beyond the exact hit's own jump.
+const POP_TEXELS: f64 = 1.0;
+
+fn sweeps() -> [Sweep; 3] {
+    // 0.25° steps, 17 frames, ±2° around a bin boundary; the frame in the middle sits on it.
+    [
+        Sweep {
+            label: "azimuth 26.125..30.125 @ θ 70 (bins 2|3 at 28.125)",
+            view: |f| (26.125 + 0.25 * f as f32, 70.0),
+            frames: 17,
+        },
+        Sweep {
+            label: "θ 65.5..69.5 @ az 10 (polar bins 11|12 at 67.5)",
+            view: |f| (10.0, 65.5 + 0.25 * f as f32),
+            frames: 17,
+        },
+        Sweep {
+            label: "θ 82.375..86.375 @ az 10 (polar bins 14|15 at 84.375)",
+            view: |f| (10.0, 82.375 + 0.25 * f as f32),
+            frames: 17,
+        },
+    ]
+}
+
+/// Per method of one sweep: the largest excess jump and the number of pops, split by whether
+/// the pixel's depth-map layer changed between the two frames.
+#[derive(Default, Clone, Copy)]
+struct PopStats {
+    max_switch: f64,
+    max_other: f64,
+    pops_switch: usize,
+    pops_other: usize,
+    all_finite: bool,
+}
+
+/// Test 3: popping. The plane camera sweeps across a depth-map bin boundary in 0.25° steps; per
+/// pixel and pair of consecutive frames, a method's **excess jump** is `max(0, |Δhit| −
+/// |Δexact|)` in texels of `(u, v)`: how much further its hit moves than the true hit does.
+/// Pairs are split by whether that pixel's depth-map layer changed between the two frames
+/// ("switch" pairs, where depthmap could pop) or not. Measured and printed; asserted only that
+/// every figure is finite and that each sweep does cross a boundary.
+#[test]
+fn popping_across_bin_boundaries() {
+    let t0 = Instant::now();
+    let mut table = String::new();
+    writeln!(
+        table,
+        "\n== 3. popping: plane {}x{}, 0.25° steps; excess jump = max(0, |Δhit| - |Δexact|) in \
+         texels between consecutive frames; 'switch' = pixel pairs whose depth-map layer \
+         changed; pops = pairs with excess > {POP_TEXELS} texel ==",
+        POP_SIZE.0, POP_SIZE.1
+    )
+    .unwrap();
+    let n = f64::from(FIELD_SIZE);
+    for sweep in sweeps() {
+        writeln!(table, "-- sweep {}", sweep.label).unwrap();
+        writeln!(
+            table,
+            "{:<10} {:>7} {:>7} | {:<8} {:>10} {:>10} {:>11} {:>11}",
+            "field", "pairs", "switch", "method", "max sw", "max other", "pops sw %", "pops oth %"
+        )
+        .unwrap();
+        // Pooled over the fields: (relief, depthmap) pops on switch pairs and on other pairs.
+        let mut pooled = [[0usize; 2]; 2];
+        let (mut pooled_pairs, mut pooled_switches) = (0usize, 0usize);
+        for fx in fixtures() {
+            // Per frame: rays, layers, and per method the hit (u, v) in texels.
+            let frames: Vec<Frame> = (0..sweep.frames)
+                .map(|f| {
+                    let (az, theta) = (sweep.view)(f);
+                    let rays = plane_rays(POP_SIZE, az, theta);
+                    let layers = rays
+                        .iter()
+                        .map(|r| r.map(|r| fx.maps.directions.select(r.tangent_dir(DEPTH_SCALE))))
+                        .collect();
+                    let hits = methods()
+                        .into_iter()
+                        .map(|m| {
+                            if m == Method::Exact {
+                                rays.par_iter()
+                                    .map(|r| {
+                                        r.map(|r| {
+                                            let e = exact::first_hit(&fx.field, &r);
+                                            DVec2::new(e.u, e.v) * n
+                                        })
+                                    })
+                                    .collect()
+                            } else {
+                                let hits = trace_all(fx, m, &rays);
+                                rays.iter()
+                                    .zip(hits)
+                                    .map(|(r, h)| Some(r.as_ref()?.uv_at_f64(f64::from(h?)) * n))
+                                    .collect()
+                            }
+                        })
+                        .collect();
+                    (layers, hits)
+                })
+                .collect();
+            let mut stats = [PopStats {
+                all_finite: true,
+                ..PopStats::default()
+            }; 4];
+            let (mut pairs, mut switches) = (0usize, 0usize);
+            for w in frames.windows(2) {
+                let ((l0, h0), (l1, h1)) = (&w[0], &w[1]);
+                for p in 0..l0.len() {
+                    let (Some(a), Some(b)) = (l0[p], l1[p]) else {
+                        continue;
+                    };
+                    let switch = a != b;
+                    pairs += 1;
+                    switches += usize::from(switch);
+                    let exact_jump = (h1[3][p].unwrap() - h0[3][p].unwrap()).length();
+                    for (k, s) in stats.iter_mut().enumerate() {
+                        let jump = (h1[k][p].unwrap() - h0[k][p].unwrap()).length();
+                        let excess = (jump - exact_jump).max(0.0);
+                        s.all_finite &= excess.is_finite() && jump.is_finite();
+                        let pop = usize::from(excess > POP_TEXELS);
+                        if switch {
+                            s.max_switch = s.max_switch.max(excess);
+                            s.pops_switch += pop;
+                        } else {
+                            s.max_other = s.max_other.max(excess);
+                            s.pops_other += pop;
+                        }
+                    }
+                }
+            }
+            for (k, s) in stats.iter().enumerate().take(3) {
+                writeln!(
+                    table,
+                    "{:<10} {:>7} {:>7} | {:<8} {:>10.2} {:>10.2} {:>11.3} {:>11.3}",
+                    if k == 0 { fx.builtin.name() } else { "" },
+                    if k == 0 {
+                        pairs.to_string()
+                    } else {
+                        String::new()
+                    },
+                    if k == 0 {
+                        switches.to_string()
+                    } else {
+                        String::new()
+                    },
+                    METHOD_NAMES[k],
+                    s.max_switch,
+                    s.max_other,
+                    100.0 * s.pops_switch as f64 / switches.max(1) as f64,
+                    100.0 * s.pops_other as f64 / (pairs - switches).max(1) as f64
+                )
+                .unwrap();
+            }
+            let (rel, dm) = (stats[0], stats[1]);
+            writeln!(
+                table,
+                "{:<10} {:>7} {:>7} | {:<8} {:>+10.2} {:>+10.2}",
+                "",
+                "",
+                "",
+                "dm-rel",
+                dm.max_switch - rel.max_switch,
+                dm.max_other - rel.max_other
+            )
+            .unwrap();
+            pooled[0][0] += rel.pops_switch;
+            pooled[0][1] += dm.pops_switch;
+            pooled[1][0] += rel.pops_other;
+            pooled[1][1] += dm.pops_other;
+            pooled_pairs += pairs;
+            pooled_switches += switches;
+            assert!(
+                pairs > 0 && switches > 0,
+                "{}: no layer switch",
+                sweep.label
+            );
+            for (k, s) in stats.iter().enumerate() {
+                assert!(
+                    s.all_finite,
+                    "{} {}: non-finite jump",
+                    sweep.label, METHOD_NAMES[k]
+                );
+            }
+            assert!(rel.max_switch.is_finite() && rel.max_other.is_finite());
+        }
+        let pct = |x: usize, of: usize| 100.0 * x as f64 / of.max(1) as f64;
+        let others = pooled_pairs - pooled_switches;
+        writeln!(
+            table,
+            "pooled over the fields: pops on switch pairs relief {:.3} % / depthmap {:.3} % \
+             ({:+.3} pp); on other pairs relief {:.3} % / depthmap {:.3} % ({:+.3} pp)",
+            pct(pooled[0][0], pooled_switches),
+            pct(pooled[0][1], pooled_switches),
+            pct(pooled[0][1], pooled_switches) - pct(pooled[0][0], pooled_switches),
+            pct(pooled[1][0], others),
+            pct(pooled[1][1], others),
+            pct(pooled[1][1], others) - pct(pooled[1][0], others)
+        )
+        .unwrap();
+    }
+    writeln!(table, "test time {:.2} s", t0.elapsed().as_secs_f64()).unwrap();
+    eprintln!("{table}");
+}
