@@ -95,6 +95,28 @@ fn depthmap_counts_on_a_flat_field() {
 }
 
 #[test]
+fn search_from_forward_is_the_linear_search() {
+    // The unified search, forward and off the grid, takes exactly linear_search's samples.
+    use depthrelief::bake::methods::common::{linear_search, search_from, Fetcher};
+    let field = Builtin::Pyramids.build(64);
+    for k in 0..500u32 {
+        let ph = k as f32 * 2.399_963;
+        let s = 0.05 + 0.3 * ((k * 7) % 11) as f32 / 11.0;
+        let ray = ViewRay::new(
+            Vec2::new((k as f32 * 0.618) % 1.0, (k as f32 * 0.414) % 1.0),
+            Vec2::new(s * ph.cos(), s * ph.sin()),
+        );
+        let d0 = ((k * 13) % 17) as f32 / 40.0;
+        let mut a = Fetcher::new(&field, &ray);
+        let mut b = Fetcher::new(&field, &ray);
+        let x = linear_search(&mut a, d0, 1.0 / 24.0);
+        let y = search_from(&mut b, d0, false, 24, false);
+        assert_eq!(x, y, "ray {k}");
+        assert_eq!(a.height_fetches, b.height_fetches, "ray {k}");
+    }
+}
+
+#[test]
 fn depthmap_refuses_missing_or_foreign_maps() {
     let f = flat(0.5, 16, 16);
     let g = flat(0.25, 16, 16);

@@ -373,12 +373,14 @@ fn without_cpu_flag_renders_on_the_gpu() {
 
 #[test]
 fn without_an_adapter_the_main_job_says_what_to_install_and_renders_on_the_cpu() {
-    // WGPU_BACKEND=dx12 on Linux offers no adapter: the situation of a machine without
-    // lavapipe.
+    // No Vulkan driver at all (the situation of a machine without lavapipe): the loader finds
+    // no ICD. Mesa's GL, if present, is not used.
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     let o = Command::new(render_bin())
-        .env("WGPU_BACKEND", "dx12")
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .env_remove("WGPU_BACKEND")
         .arg("--out")
         .arg(&out)
         .args(["--method", "relief", "--size", "16x12"])

@@ -98,7 +98,7 @@ impl ProgressLine {
     }
 
     fn report(&self, done: usize, total: usize) {
-        if done != total && done % self.step != 0 {
+        if done != total && !done.is_multiple_of(self.step) {
             return;
         }
         let mut shown = self.shown.lock().unwrap_or_else(|e| e.into_inner());

@@ -93,7 +93,7 @@ fn setup<'a>(
             (cam, 0.01 * r, 10.0 * r)
         }
     };
-    let mut renderer = ReliefRenderer::new(&ctx.device)?;
+    let renderer = ReliefRenderer::new(&ctx.device)?;
     let height = HeightTexture::new(&ctx.device, &ctx.queue, &prep.field)?;
     let maps = match &prep.maps {
         Some(set) => DepthMapTexture::new(&ctx.device, &ctx.queue, set)?,
@@ -116,8 +116,6 @@ fn setup<'a>(
         uniforms.set_depth_maps(set);
     }
     set_camera(&mut uniforms, &camera, near, far);
-    // Warm the pipelines now, so errors surface before timing.
-    let _ = &mut renderer;
     Ok(Gpu {
         ctx,
         renderer,

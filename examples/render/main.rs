@@ -61,7 +61,7 @@ enum MethodArg {
     Pom,
     /// The paper's method: depth-map start, then linear and binary search.
     Depthmap,
-    /// The exact ground-truth intersector.
+    /// The exact ground-truth intersector (CPU only: renders on the CPU reference).
     Exact,
 }
 
@@ -220,6 +220,12 @@ struct Args {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=8192))]
     oversample: Option<u32>,
 
+    /// Depth-map method: march forward on relief mapping's own sample grid instead of from the
+    /// projected start (the paper): never a wrong surface where relief is right while the start
+    /// is in front, for half a fetch more per pixel.
+    #[arg(long)]
+    grid_aligned: bool,
+
     /// Bits per stored depth-map texel.
     #[arg(long, value_name = "8|16", default_value = "8", value_parser = parse_bits)]
     bits: BitDepth,
@@ -278,6 +284,7 @@ struct Stats {
     linear: u32,
     binary: u32,
     layers: u32,
+    grid_aligned: bool,
     dirs: String,
     maps: u32,
     oversample: u32,
@@ -365,6 +372,32 @@ fn main() -> Result<()> {
             )
             .exit();
     }
+    if let Some((a, b)) = args.compare {
+        if a == MethodArg::Exact || b == MethodArg::Exact {
+            Args::command()
+                .error(
+                    clap::error::ErrorKind::ArgumentConflict,
+                    "--compare: exact is the CPU ground truth, not a GPU method",
+                )
+                .exit();
+        }
+    }
+    // The exact intersector is CPU only: `--method exact` renders on the CPU reference.
+    let exact_on_cpu = args.method == MethodArg::Exact && args.compare.is_none() && !args.cpu;
+    if exact_on_cpu && args.scene.analytic().is_none() {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                format!(
+                    "--method exact is the CPU ground truth: it renders the analytic plane and sphere only, not {}",
+                    args.scene.name()
+                ),
+            )
+            .exit();
+    }
+    if exact_on_cpu {
+        eprintln!("note: --method exact is the CPU ground truth; rendering on the CPU reference");
+    }
     let bake = bake_of(&args);
     if methods_needing_maps && args.bake.is_none() {
         bake.validate()
@@ -372,7 +405,7 @@ fn main() -> Result<()> {
     }
     let view = (az, theta);
 
-    let ctx = if args.cpu {
+    let ctx = if args.cpu || exact_on_cpu {
         None
     } else {
         match depthrelief::render::GpuContext::new_headless() {
@@ -551,6 +584,7 @@ fn method_of(args: &Args, method: MethodArg) -> Method {
         MethodArg::Depthmap => Method::DepthMap(DepthMapParams {
             linear: args.linear,
             binary: args.binary,
+            grid_aligned: args.grid_aligned,
             ..DepthMapParams::default()
         }),
         MethodArg::Exact => Method::Exact,
@@ -684,6 +718,7 @@ fn outputs(
         linear: args.linear,
         binary: args.binary,
         layers: args.layers,
+        grid_aligned: args.grid_aligned,
         dirs: maps.as_ref().map_or_else(
             || format!("{}x{}", args.dirs.azimuth, args.dirs.polar),
             |m| format!("{}x{}", m.directions.azimuth, m.directions.polar),

@@ -22,9 +22,24 @@ fn dir() -> PathBuf {
 
 /// Compares `img` with `tests/snapshots/NAME.png`; `Err` says why it failed.
 pub fn compare(name: &str, img: &RgbaImage, tol: Tolerance) -> Result<(), String> {
-    let want_path = dir().join(format!("{name}.png"));
-    let new_path = dir().join(format!("{name}.new.png"));
-    let diff_path = dir().join(format!("{name}.diff.png"));
+    compare_in(&dir(), name, img, tol)
+}
+
+/// The committed snapshot `NAME.png`.
+pub fn committed(name: &str) -> PathBuf {
+    dir().join(format!("{name}.png"))
+}
+
+/// As [`compare`], against `folder/NAME.png`, writing `.new.png` / `.diff.png` there.
+pub fn compare_in(
+    folder: &std::path::Path,
+    name: &str,
+    img: &RgbaImage,
+    tol: Tolerance,
+) -> Result<(), String> {
+    let want_path = folder.join(format!("{name}.png"));
+    let new_path = folder.join(format!("{name}.new.png"));
+    let diff_path = folder.join(format!("{name}.diff.png"));
     let Ok(want) = image::open(&want_path) else {
         img.save(&new_path).map_err(|e| e.to_string())?;
         return Err(format!(

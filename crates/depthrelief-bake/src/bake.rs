@@ -350,7 +350,7 @@ impl Bake {
             )));
         }
         if self.oversample < self.resolution
-            || self.oversample % self.resolution != 0
+            || !self.oversample.is_multiple_of(self.resolution)
             || !(self.oversample / self.resolution).is_power_of_two()
             || self.oversample > 8192
         {

@@ -119,7 +119,7 @@ fn is_round_step(mut x: u32) -> bool {
     if x == 0 {
         return false;
     }
-    while x % 10 == 0 {
+    while x.is_multiple_of(10) {
         x /= 10;
     }
     matches!(x, 1 | 2 | 5 | 25)
@@ -136,8 +136,8 @@ pub fn ticks(scale_max: u32) -> Vec<u32> {
     }
     let parts = [5u32, 4, 6, 3]
         .into_iter()
-        .find(|&n| scale_max % n == 0 && is_round_step(scale_max / n))
-        .unwrap_or(if scale_max % 2 == 0 { 2 } else { 1 });
+        .find(|&n| scale_max.is_multiple_of(n) && is_round_step(scale_max / n))
+        .unwrap_or(if scale_max.is_multiple_of(2) { 2 } else { 1 });
     let step = scale_max / parts;
     (0..=parts).map(|k| k * step).collect()
 }

@@ -117,32 +117,26 @@ fn linear_search(height: texture_2d<f32>, ray: ViewRay, d_start: f32, step: f32,
     return vec2<f32>(outside, 1.0);
 }
 
-/// From d_start (solid), step toward the viewer until the first free sample (depth 0 is free
-/// without a fetch): (first free, last solid). Twin of `backward_search`.
-fn backward_search(height: texture_2d<f32>, ray: ViewRay, d_start: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
-    var inside = d_start;
-    loop {
-        let d = max(inside - step, 0.0);
-        if d <= 0.0 || !is_inside(height, ray, d, addressing, count) {
-            return vec2<f32>(d, inside);
-        }
-        inside = d;
-    }
-    return vec2<f32>(0.0, inside);
-}
-
-/// From a start whose side is known, forward if free or backward if solid, in one loop whose
-/// direction is data (SIMD neighbours searching opposite ways share it): (free, solid).
-/// Twin of `search_from`.
-fn search_from(height: texture_2d<f32>, ray: ViewRay, d_start: f32, start_inside: bool, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+/// From a start whose side is known, forward if free or backward if solid, in steps of
+/// 1 / linear_steps, in one loop whose direction is data (SIMD neighbours searching opposite
+/// ways share it): (free, solid). Forward with grid_aligned, the samples are relief's own,
+/// k / linear_steps after d_start; without, d_start + k / linear_steps (the paper). Twin of
+/// `search_from`.
+fn search_from(height: texture_2d<f32>, ray: ViewRay, d_start: f32, start_inside: bool, linear_steps: u32, grid_aligned: bool, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
     let forward = !start_inside;
+    let n = f32(linear_steps);
+    let step = 1.0 / n;
+    var k = floor(d_start * n);
     var d = d_start;
     loop {
         var next: f32;
-        if forward {
-            next = min(d + step, 1.0);
-        } else {
+        if !forward {
             next = max(d - step, 0.0);
+        } else if grid_aligned {
+            k = k + 1.0;
+            next = min(k / n, 1.0);
+        } else {
+            next = min(d + step, 1.0);
         }
         let inside = next > 0.0 && is_inside(height, ray, next, addressing, count);
         if forward && inside {

@@ -59,16 +59,16 @@ fn depthmap_start(h: f32, s: vec3<f32>, v: vec3<f32>) -> f32 {
 }
 
 /// The depth-map method for one ray. Twin of `trace_depthmap`.
-fn trace_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, max_code: f32, addressing: u32) -> Trace {
+/// grid_aligned: march forward on relief's sample grid (false: from d_P, the paper).
+fn trace_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, grid_aligned: bool, max_code: f32, addressing: u32) -> Trace {
     let v = ray_tangent_dir(ray, depth_scale);
     let layer = select_direction(v, azimuth, polar, polar_choice);
     let s = direction_of_layer(layer, azimuth, polar);
     let h = fetch_depth_map(maps, layer, ray.entry, max_code, addressing);
     let d_start = depthmap_start(h, s, v);
     var count = 0u;
-    let step = 1.0 / f32(linear_steps);
     let start_inside = d_start > 0.0 && is_inside(height, ray, d_start, addressing, &count);
-    let bracket = search_from(height, ray, d_start, start_inside, step, addressing, &count);
+    let bracket = search_from(height, ray, d_start, start_inside, linear_steps, grid_aligned, addressing, &count);
     let hit_d = binary_search(height, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
     return Trace(hit_d, count, 1u);
 }

@@ -3,7 +3,7 @@
 // the hot loop. Needs common.wgsl, relief.wgsl, pom.wgsl, depthmap.wgsl, shading.wgsl,
 // heatmap.wgsl.
 
-/// WGSL twin of `depthrelief_render::ReliefUniforms` (same fields, same order, 144 bytes).
+/// WGSL twin of `depthrelief_render::ReliefUniforms` (same fields, same order, 160 bytes).
 struct ReliefUniforms {
     view_proj: mat4x4<f32>,
     camera_pos: vec4<f32>,
@@ -20,6 +20,10 @@ struct ReliefUniforms {
     display: u32,
     heatmap_max: f32,
     reference_steps: u32,
+    grid_aligned: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 /// Display modes: shaded, heatmap of height fetches, heatmap of depth-map fetches.
@@ -149,7 +153,7 @@ fn run_pom(f: Fragment) -> Trace {
 }
 
 fn run_depthmap(f: Fragment) -> Trace {
-    return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.map_max_code, uniforms.addressing);
+    return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, uniforms.map_max_code, uniforms.addressing);
 }
 
 fn run_reference(f: Fragment) -> Trace {

@@ -108,7 +108,8 @@ pub struct GpuContext {
 
 impl GpuContext {
     /// A context without a window: backends from `WGPU_BACKEND` if set, else the primary ones
-    /// (Vulkan, Metal, DX12) and, when they offer no adapter, every backend (GL too).
+    /// (Vulkan, Metal, DX12). An adapter that cannot render to `Rgba32Float` (the ray record)
+    /// counts as none.
     ///
     /// The device gets the adapter's own limits (so `max_texture_array_layers`, 2048 on
     /// lavapipe, and the colour-attachment budget are as large as the adapter allows) and
@@ -119,13 +120,10 @@ impl GpuContext {
     /// [`GpuError::NoAdapter`] when no adapter is found (its message says how to install
     /// lavapipe); [`GpuError::Device`] when the adapter refuses the device.
     pub fn new_headless() -> Result<Self, GpuError> {
-        match wgpu::Backends::from_env() {
-            Some(backends) => Self::with_backends(backends),
-            None => match Self::with_backends(wgpu::Backends::PRIMARY) {
-                Err(GpuError::NoAdapter) => Self::with_backends(wgpu::Backends::all()),
-                other => other,
-            },
-        }
+        // Vulkan, Metal, DX12 only: the GL backend's downlevel adapters cannot render to the
+        // Rgba32Float ray-record target, so a machine that has only GL counts as having no
+        // adapter (and the message says how to get lavapipe).
+        Self::with_backends(wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY))
     }
 
     /// As [`GpuContext::new_headless`], on the given backends only (`WGPU_BACKEND` ignored).
@@ -144,6 +142,15 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|_| GpuError::NoAdapter)?;
+        // The ray record needs Rgba32Float render targets: an adapter without them (GL's
+        // downlevel ones) cannot run the renderer, which is the same as having none.
+        if !adapter
+            .get_texture_format_features(wgpu::TextureFormat::Rgba32Float)
+            .allowed_usages
+            .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+        {
+            return Err(GpuError::NoAdapter);
+        }
         let wanted =
             wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
         let available = adapter.features();

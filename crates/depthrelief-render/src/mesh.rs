@@ -377,7 +377,10 @@ impl Mesh {
     /// [`MeshError::TangentsFailed`] if the mesh has no triangle, an index out of range or an
     /// index count that is not a multiple of 3, or MikkTSpace gives up.
     pub fn generate_tangents(&mut self) -> Result<(), MeshError> {
-        if self.indices.is_empty() || self.indices.len() % 3 != 0 || !self.indices_in_range() {
+        if self.indices.is_empty()
+            || !self.indices.len().is_multiple_of(3)
+            || !self.indices_in_range()
+        {
             return Err(MeshError::TangentsFailed);
         }
         let corners = {
@@ -784,7 +787,7 @@ fn load_primitive(
             (0..n).collect()
         }
     };
-    if indices.len() % 3 != 0 {
+    if !indices.len().is_multiple_of(3) {
         return Err(gltf_err(format!(
             "a triangle primitive has {} indices, not a multiple of 3",
             indices.len()

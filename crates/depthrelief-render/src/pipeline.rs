@@ -181,7 +181,7 @@ impl MeshBuffers {
                 indices.len()
             )));
         }
-        if indices.len() % 3 != 0 {
+        if !indices.len().is_multiple_of(3) {
             return Err(GpuError::Invalid(format!(
                 "{} indices do not make a triangle list",
                 indices.len()

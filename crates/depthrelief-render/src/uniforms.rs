@@ -30,7 +30,7 @@ impl Display {
 }
 
 /// Every parameter of the relief pipeline, in one uniform buffer. WGSL twin:
-/// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 144 bytes; a test
+/// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 160 bytes; a test
 /// checks the offsets against naga's layout).
 ///
 /// The method itself is not here: it is the pipeline's key (its fragment entry point), so the
@@ -69,6 +69,15 @@ pub struct ReliefUniforms {
     pub heatmap_max: f32,
     /// Linear steps of the dense `reference` march (pictures only).
     pub reference_steps: u32,
+    /// 1: the depth-map method marches forward on relief's sample grid
+    /// (`DepthMapParams::grid_aligned`), 0: from the projected start (the paper, the default).
+    pub grid_aligned: u32,
+    /// Padding to a multiple of 16 bytes.
+    pub _pad0: u32,
+    /// Padding.
+    pub _pad1: u32,
+    /// Padding.
+    pub _pad2: u32,
 }
 
 impl Default for ReliefUniforms {
@@ -89,6 +98,10 @@ impl Default for ReliefUniforms {
             display: 0,
             heatmap_max: 64.0,
             reference_steps: 512,
+            grid_aligned: 0,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
         }
     }
 }
@@ -109,6 +122,7 @@ impl ReliefUniforms {
                     PolarChoice::ZenithSide => 0,
                     PolarChoice::Nearest => 1,
                 };
+                self.grid_aligned = u32::from(p.grid_aligned);
             }
             Method::Exact => {}
         }
@@ -135,7 +149,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn size_is_144_bytes() {
-        assert_eq!(std::mem::size_of::<ReliefUniforms>(), 144);
+    fn size_is_160_bytes() {
+        assert_eq!(std::mem::size_of::<ReliefUniforms>(), 160);
     }
 }

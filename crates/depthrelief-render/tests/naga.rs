@@ -146,6 +146,13 @@ fn uniform_layout_matches_wgsl() {
             "reference_steps",
             std::ptr::addr_of!(u.reference_steps) as usize - base,
         ),
+        (
+            "grid_aligned",
+            std::ptr::addr_of!(u.grid_aligned) as usize - base,
+        ),
+        ("_pad0", std::ptr::addr_of!(u._pad0) as usize - base),
+        ("_pad1", std::ptr::addr_of!(u._pad1) as usize - base),
+        ("_pad2", std::ptr::addr_of!(u._pad2) as usize - base),
     ];
     assert_eq!(members.len(), rust.len(), "field count");
     for (m, (name, offset)) in members.iter().zip(rust) {

@@ -68,35 +68,37 @@ pub fn linear_search(f: &mut Fetcher<'_>, d_start: f32, step: f32) -> (f32, f32)
     }
 }
 
-/// Backward search: from `d_start` (solid), step `step` toward the viewer until the first free
-/// sample (depth 0 counts as free without a fetch: the ray enters there). Returns
-/// `(outside, inside)`. WGSL twin: `backward_search`.
+/// Search from a start whose side is known: forward from a free start or backward from a
+/// solid one, in steps of `1 / linear`, in **one** loop whose direction is data, so that on a
+/// SIMD GPU neighbouring pixels that search in opposite directions share the loop instead of
+/// running both. Returns `(outside, inside)`. WGSL twin: `search_from`.
+///
+/// Forward, with `grid_aligned`, the samples are relief mapping's own, `k / linear` for the
+/// `k` after `d_start` (the first one less than a step away); without it they are
+/// `d_start + k / linear` (the paper). On the grid, whenever `d_start` is in front of the true
+/// hit, every relief sample before the first one taken here is in front of `d_start` and so
+/// free: both searches meet the same first solid sample.
 #[inline]
-pub fn backward_search(f: &mut Fetcher<'_>, d_start: f32, step: f32) -> (f32, f32) {
-    let mut inside = d_start;
-    loop {
-        let d = (inside - step).max(0.0);
-        if d <= 0.0 || !f.is_inside(d) {
-            return (d, inside);
-        }
-        inside = d;
-    }
-}
-
-/// Search from a start whose side is known: forward from a free start (as [`linear_search`])
-/// or backward from a solid one (as [`backward_search`]), in **one** loop whose direction is
-/// data, so that on a SIMD GPU neighbouring pixels that search in opposite directions share
-/// the loop instead of running both. Same samples, same fetches, same result as the two
-/// searches. Returns `(outside, inside)`. WGSL twin: `search_from`.
-#[inline]
-pub fn search_from(f: &mut Fetcher<'_>, d_start: f32, start_inside: bool, step: f32) -> (f32, f32) {
+pub fn search_from(
+    f: &mut Fetcher<'_>,
+    d_start: f32,
+    start_inside: bool,
+    linear: u32,
+    grid_aligned: bool,
+) -> (f32, f32) {
     let forward = !start_inside;
+    let n = linear as f32;
+    let step = 1.0 / n;
+    let mut k = (d_start * n).floor();
     let mut d = d_start;
     loop {
-        let next = if forward {
-            (d + step).min(1.0)
-        } else {
+        let next = if !forward {
             (d - step).max(0.0)
+        } else if grid_aligned {
+            k += 1.0;
+            (k / n).min(1.0)
+        } else {
+            (d + step).min(1.0)
         };
         // Depth 0 is free and depth 1 solid, without a fetch.
         let inside = next > 0.0 && f.is_inside(next);

@@ -37,15 +37,27 @@ pub struct DepthMapParams {
     pub binary: u32,
     /// How the polar ring is chosen (the paper: [`PolarChoice::ZenithSide`]).
     pub polar_choice: PolarChoice,
+    /// March forward from `P` on relief mapping's own sample grid (`k / linear`, the first
+    /// sample less than a step after `P`) instead of `P + k / linear` (the paper, the
+    /// default). Our variant: whenever `P` is in front of the true hit, every relief sample
+    /// before the first one taken is in front of `P` and so free, both methods meet the same
+    /// first solid sample, and the depth map no longer puts new sample positions where
+    /// relief's would have caught a thin feature. Measured in `tests/stability.rs`-style
+    /// grazing views (80° to 88°, four synthetic maps): the excess of wrong surfaces over
+    /// relief drops from +0.65 to +0.13 percentage points on average; it costs half a fetch
+    /// per pixel (the lattice no longer starts at the already-fetched `P`). See
+    /// [`search_from`].
+    pub grid_aligned: bool,
 }
 
 impl Default for DepthMapParams {
-    /// 32 linear, 6 binary, the paper's zenith-side choice.
+    /// 32 linear, 6 binary: the paper's zenith-side choice and its march from `P`.
     fn default() -> Self {
         Self {
             linear: 32,
             binary: 6,
             polar_choice: PolarChoice::ZenithSide,
+            grid_aligned: false,
         }
     }
 }
@@ -89,9 +101,14 @@ pub fn trace_depthmap(
     let h = maps.fetch(layer, ray.entry);
     let d_start = depthmap_start(h, s, v);
     let mut f = Fetcher::new(field, ray);
-    let step = 1.0 / params.linear as f32;
     let start_inside = d_start > 0.0 && f.is_inside(d_start);
-    let (outside, inside) = search_from(&mut f, d_start, start_inside, step);
+    let (outside, inside) = search_from(
+        &mut f,
+        d_start,
+        start_inside,
+        params.linear,
+        params.grid_aligned,
+    );
     let hit_d = binary_search(&mut f, outside, inside, params.binary);
     Trace {
         hit_d,
