@@ -289,3 +289,16 @@ fn snapshot_comparison_fails_on_a_changed_image() {
     let _ = std::fs::remove_file(dir.join("sphere_depthmap_heatmap.new.png"));
     let _ = std::fs::remove_file(dir.join("sphere_depthmap_heatmap.diff.png"));
 }
+
+#[test]
+fn height_texture_format_follows_the_source() {
+    // 8-bit rocks upload as R8Unorm (exact k / 255), procedural fields as R32Float.
+    assert_eq!(
+        HeightTexture::format_for(&rocks()),
+        wgpu::TextureFormat::R8Unorm
+    );
+    assert_eq!(
+        HeightTexture::format_for(&Builtin::Pyramids.build(256)),
+        wgpu::TextureFormat::R32Float
+    );
+}

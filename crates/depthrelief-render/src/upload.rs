@@ -30,9 +30,12 @@ pub fn check_layers(layers: u32, limit: u32) -> Result<(), GpuError> {
     Ok(())
 }
 
-/// The height field as an `R32Float` texture of exact `f32` depths (0 = the polygon, 1 = the
-/// bottom), read in the shader with `textureLoad` (non-filterable: bilinear filtering is done by
-/// `sample_height` in `common.wgsl`, exactly as the CPU reference does it).
+/// The height field as a texture of depths (0 = the polygon, 1 = the bottom), read in the shader
+/// with `textureLoad` (bilinear filtering is done by `sample_height` in `common.wgsl`, exactly
+/// as the CPU reference does it), in the smallest format that holds the field's values
+/// exactly: `R8Unorm` when every depth is a multiple of 1/255 (8-bit sources), `R32Float`
+/// otherwise (16-bit PNG, EXR, procedural fields). `R16Unorm` would need an optional device
+/// feature, so 16-bit sources take `R32Float`.
 #[derive(Debug, Clone)]
 pub struct HeightTexture {
     /// The texture (`TEXTURE_BINDING | COPY_DST`).
@@ -43,11 +46,28 @@ pub struct HeightTexture {
     pub width: u32,
     /// Height in texels.
     pub height: u32,
+    /// The format chosen ([`HeightTexture::format_for`]).
+    pub format: wgpu::TextureFormat,
 }
 
 impl HeightTexture {
-    /// The texture format.
+    /// The format of the full-precision path.
     pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+
+    /// The format `field` is uploaded in: `R8Unorm` if every depth is exactly `k / 255` (as
+    /// `f32`), else `R32Float`.
+    #[must_use]
+    pub fn format_for(field: &HeightField) -> wgpu::TextureFormat {
+        let eight_bit = field.depths().iter().all(|&d| {
+            let k = (d * 255.0).round();
+            k / 255.0 == d
+        });
+        if eight_bit {
+            wgpu::TextureFormat::R8Unorm
+        } else {
+            Self::FORMAT
+        }
+    }
 
     /// Uploads `field`.
     ///
@@ -74,6 +94,14 @@ impl HeightTexture {
             height,
             depth_or_array_layers: 1,
         };
+        let format = Self::format_for(field);
+        let codes: Vec<u8>;
+        let (bytes, texel): (&[u8], u32) = if format == wgpu::TextureFormat::R8Unorm {
+            codes = depths.iter().map(|&d| (d * 255.0).round() as u8).collect();
+            (&codes, 1)
+        } else {
+            (bytemuck::cast_slice(depths), 4)
+        };
         with_error_scopes(device, || {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("depthrelief height"),
@@ -81,17 +109,17 @@ impl HeightTexture {
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
-                format: Self::FORMAT,
+                format,
                 usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
                 view_formats: &[],
             });
             // queue.write_texture takes unpadded rows.
             queue.write_texture(
                 texture.as_image_copy(),
-                bytemuck::cast_slice(depths),
+                bytes,
                 wgpu::TexelCopyBufferLayout {
                     offset: 0,
-                    bytes_per_row: Some(width * 4),
+                    bytes_per_row: Some(width * texel),
                     rows_per_image: Some(height),
                 },
                 size,
@@ -102,6 +130,7 @@ impl HeightTexture {
                 view,
                 width,
                 height,
+                format,
             }
         })
     }
