@@ -404,6 +404,9 @@ fn main() -> Result<()> {
             .context("depth maps (--dirs, --maps, --oversample)")?;
     }
     let view = (az, theta);
+    if args.out.exists() && !args.out.is_dir() {
+        anyhow::bail!("--out {}: not a folder", args.out.display());
+    }
 
     let ctx = if args.cpu || exact_on_cpu {
         None
@@ -800,18 +803,47 @@ fn png(img: DynamicImage) -> Result<Vec<u8>> {
 
 fn write_outputs(dir: &Path, out: &Outputs) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("--out {}", dir.display()))?;
-    let file = |name: &str| dir.join(name);
-    let write = |name: &str, bytes: &[u8]| -> Result<()> {
-        let p = file(name);
-        write_bytes_atomic(&p, bytes).with_context(|| format!("writing {}", p.display()))
-    };
-    write("color.png", &out.color)?;
-    write("steps.png", &out.steps)?;
-    out.record
-        .write_exr(&file("aov.exr"))
-        .context("writing aov.exr")?;
-    write("height.png", &out.height)?;
     let mut json = serde_json::to_vec_pretty(&out.stats).context("encoding stats.json")?;
     json.push(b'\n');
-    write("stats.json", &json)
+    let exr = out.record.to_exr_bytes().context("encoding aov.exr")?;
+    let files: [(&str, &[u8]); 5] = [
+        ("color.png", &out.color),
+        ("steps.png", &out.steps),
+        ("aov.exr", &exr),
+        ("height.png", &out.height),
+        ("stats.json", &json),
+    ];
+    // The whole set or nothing: every target must be free to replace, every file goes to a
+    // temporary beside its target first, and only when all of them are written are they
+    // renamed into place.
+    for (name, _) in &files {
+        let target = dir.join(name);
+        if target.exists() && !target.is_file() {
+            anyhow::bail!(
+                "{}: exists and is not a file; nothing written",
+                target.display()
+            );
+        }
+    }
+    let temp = |name: &str| dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let staged: Result<()> = files.iter().try_for_each(|(name, bytes)| {
+        std::fs::write(temp(name), bytes)
+            .with_context(|| format!("writing {}", dir.join(name).display()))
+    });
+    if let Err(e) = staged {
+        for (name, _) in &files {
+            let _ = std::fs::remove_file(temp(name));
+        }
+        return Err(e);
+    }
+    for (name, _) in &files {
+        let target = dir.join(name);
+        if let Err(e) = std::fs::rename(temp(name), &target) {
+            for (n, _) in &files {
+                let _ = std::fs::remove_file(temp(n));
+            }
+            return Err(e).with_context(|| format!("writing {}", target.display()));
+        }
+    }
+    Ok(())
 }

@@ -135,8 +135,25 @@ impl RayRecord {
     /// # Errors
     /// [`RecordError`] naming the file.
     pub fn write_exr(&self, path: &Path) -> Result<(), RecordError> {
-        use exr::prelude::*;
         let name = path.display().to_string();
+        let bytes = self.to_exr_bytes().map_err(|e| match e {
+            RecordError::Exr { reason, .. } => RecordError::Exr {
+                path: name.clone(),
+                reason,
+            },
+            other => other,
+        })?;
+        crate::atomic::write_bytes_atomic(path, &bytes)
+            .map_err(|source| RecordError::Io { path: name, source })
+    }
+
+    /// The record as the bytes of an OpenEXR file (what [`RayRecord::write_exr`] writes).
+    ///
+    /// # Errors
+    /// [`RecordError::Exr`] if the EXR encoder refuses the image.
+    pub fn to_exr_bytes(&self) -> Result<Vec<u8>, RecordError> {
+        use exr::prelude::*;
+        let name = "<memory>".to_owned();
         let size = (self.width as usize, self.height as usize);
         let mut list: Vec<AnyChannel<FlatSamples>> = Vec::new();
         let to_f = |v: &[u32]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
@@ -168,11 +185,10 @@ impl RayRecord {
             .write()
             .to_buffered(&mut buf)
             .map_err(|e| RecordError::Exr {
-                path: name.clone(),
+                path: name,
                 reason: e.to_string(),
             })?;
-        crate::atomic::write_bytes_atomic(path, buf.get_ref())
-            .map_err(|source| RecordError::Io { path: name, source })
+        Ok(buf.into_inner())
     }
 
     /// Reads a record written by [`RayRecord::write_exr`] (or by any tool with the same
