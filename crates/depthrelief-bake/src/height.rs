@@ -252,24 +252,36 @@ impl HeightField {
         self.depth[y * self.width as usize + x]
     }
 
-    /// Bilinear depth at `(u, v)` in `f32`, computed the way a GPU linear sampler does
-    /// (`x = u W - 0.5`, `i = floor(x)`, weights `x - i`), and the way the WGSL of this project
-    /// does it: this is the sampling of every CPU reference method.
+    /// The bilinear cell under `(u, v)`: its four corner depths `[h00, h10, h01, h11]` and the
+    /// position in it `(fx, fy)`, computed the way a GPU linear sampler does (`x = u W - 0.5`,
+    /// `i = floor(x)`, weights `x - i`). Mirrors `bilinear_cell` in the WGSL.
     #[inline]
     #[must_use]
-    pub fn sample(&self, u: f32, v: f32) -> f32 {
+    pub fn bilinear_cell(&self, u: f32, v: f32) -> ([f32; 4], f32, f32) {
         let x = u * self.width as f32 - 0.5;
         let y = v * self.height as f32 - 0.5;
         let x0 = x.floor();
         let y0 = y.floor();
-        let fx = x - x0;
-        let fy = y - y0;
         let i = x0 as i64;
         let j = y0 as i64;
-        let h00 = self.texel(i, j);
-        let h10 = self.texel(i + 1, j);
-        let h01 = self.texel(i, j + 1);
-        let h11 = self.texel(i + 1, j + 1);
+        (
+            [
+                self.texel(i, j),
+                self.texel(i + 1, j),
+                self.texel(i, j + 1),
+                self.texel(i + 1, j + 1),
+            ],
+            x - x0,
+            y - y0,
+        )
+    }
+
+    /// Bilinear depth at `(u, v)` in `f32`, as a GPU linear sampler computes it, and as the
+    /// WGSL of this project does it: this is the sampling of every CPU reference method.
+    #[inline]
+    #[must_use]
+    pub fn sample(&self, u: f32, v: f32) -> f32 {
+        let ([h00, h10, h01, h11], fx, fy) = self.bilinear_cell(u, v);
         let top = h00 + (h10 - h00) * fx;
         let bottom = h01 + (h11 - h01) * fx;
         top + (bottom - top) * fy
@@ -281,25 +293,13 @@ impl HeightField {
     #[inline]
     #[must_use]
     pub fn sample_with_gradient(&self, u: f32, v: f32) -> (f32, f32, f32) {
-        let (w, h) = (self.width as f32, self.height as f32);
-        let x = u * w - 0.5;
-        let y = v * h - 0.5;
-        let x0 = x.floor();
-        let y0 = y.floor();
-        let fx = x - x0;
-        let fy = y - y0;
-        let i = x0 as i64;
-        let j = y0 as i64;
-        let h00 = self.texel(i, j);
-        let h10 = self.texel(i + 1, j);
-        let h01 = self.texel(i, j + 1);
-        let h11 = self.texel(i + 1, j + 1);
+        let ([h00, h10, h01, h11], fx, fy) = self.bilinear_cell(u, v);
         let top = h00 + (h10 - h00) * fx;
         let bottom = h01 + (h11 - h01) * fx;
         let depth = top + (bottom - top) * fy;
         let ddx = (h10 - h00) + ((h11 - h01) - (h10 - h00)) * fy;
         let ddy = bottom - top;
-        (depth, ddx * w, ddy * h)
+        (depth, ddx * self.width as f32, ddy * self.height as f32)
     }
 
     /// Bilinear depth at `(u, v)` in `f64`: the same surface as [`HeightField::sample`], at

@@ -37,54 +37,52 @@ fn address(i: i32, n: i32, addressing: u32) -> i32 {
     return clamp(i, 0, n - 1);
 }
 
-/// Bilinear depth at uv (not counted). Twin of `HeightField::sample`.
-fn sample_height(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> f32 {
+/// The bilinear cell under uv: corner depths h00, h10, h01, h11 and the position in it.
+struct BilinearCell {
+    h: vec4<f32>,
+    f: vec2<f32>,
+}
+
+/// Twin of `HeightField::bilinear_cell`: x = u W - 0.5, i = floor(x), weights x - i, the four
+/// texels by textureLoad with the addressing mode.
+fn bilinear_cell(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> BilinearCell {
     let size = vec2<i32>(textureDimensions(height));
     let x = uv.x * f32(size.x) - 0.5;
     let y = uv.y * f32(size.y) - 0.5;
     let x0 = floor(x);
     let y0 = floor(y);
-    let fx = x - x0;
-    let fy = y - y0;
     let i0 = address(i32(x0), size.x, addressing);
     let i1 = address(i32(x0) + 1, size.x, addressing);
     let j0 = address(i32(y0), size.y, addressing);
     let j1 = address(i32(y0) + 1, size.y, addressing);
-    let h00 = textureLoad(height, vec2<i32>(i0, j0), 0).r;
-    let h10 = textureLoad(height, vec2<i32>(i1, j0), 0).r;
-    let h01 = textureLoad(height, vec2<i32>(i0, j1), 0).r;
-    let h11 = textureLoad(height, vec2<i32>(i1, j1), 0).r;
-    let top = h00 + (h10 - h00) * fx;
-    let bottom = h01 + (h11 - h01) * fx;
-    return top + (bottom - top) * fy;
+    let h = vec4<f32>(
+        textureLoad(height, vec2<i32>(i0, j0), 0).r,
+        textureLoad(height, vec2<i32>(i1, j0), 0).r,
+        textureLoad(height, vec2<i32>(i0, j1), 0).r,
+        textureLoad(height, vec2<i32>(i1, j1), 0).r,
+    );
+    return BilinearCell(h, vec2<f32>(x - x0, y - y0));
+}
+
+/// Bilinear depth at uv (not counted). Twin of `HeightField::sample`.
+fn sample_height(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> f32 {
+    let c = bilinear_cell(height, uv, addressing);
+    let top = c.h.x + (c.h.y - c.h.x) * c.f.x;
+    let bottom = c.h.z + (c.h.w - c.h.z) * c.f.x;
+    return top + (bottom - top) * c.f.y;
 }
 
 /// Bilinear depth at uv and its exact gradient (d/du, d/dv) on the cell containing uv, as
 /// vec3(depth, dH/du, dH/dv) (not counted). Twin of `HeightField::sample_with_gradient`.
 fn sample_height_gradient(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> vec3<f32> {
-    let size = vec2<i32>(textureDimensions(height));
-    let w = f32(size.x);
-    let h = f32(size.y);
-    let x = uv.x * w - 0.5;
-    let y = uv.y * h - 0.5;
-    let x0 = floor(x);
-    let y0 = floor(y);
-    let fx = x - x0;
-    let fy = y - y0;
-    let i0 = address(i32(x0), size.x, addressing);
-    let i1 = address(i32(x0) + 1, size.x, addressing);
-    let j0 = address(i32(y0), size.y, addressing);
-    let j1 = address(i32(y0) + 1, size.y, addressing);
-    let h00 = textureLoad(height, vec2<i32>(i0, j0), 0).r;
-    let h10 = textureLoad(height, vec2<i32>(i1, j0), 0).r;
-    let h01 = textureLoad(height, vec2<i32>(i0, j1), 0).r;
-    let h11 = textureLoad(height, vec2<i32>(i1, j1), 0).r;
-    let top = h00 + (h10 - h00) * fx;
-    let bottom = h01 + (h11 - h01) * fx;
-    let depth = top + (bottom - top) * fy;
-    let ddx = (h10 - h00) + ((h11 - h01) - (h10 - h00)) * fy;
+    let c = bilinear_cell(height, uv, addressing);
+    let size = vec2<f32>(textureDimensions(height));
+    let top = c.h.x + (c.h.y - c.h.x) * c.f.x;
+    let bottom = c.h.z + (c.h.w - c.h.z) * c.f.x;
+    let depth = top + (bottom - top) * c.f.y;
+    let ddx = (c.h.y - c.h.x) + ((c.h.w - c.h.z) - (c.h.y - c.h.x)) * c.f.y;
     let ddy = bottom - top;
-    return vec3<f32>(depth, ddx * w, ddy * h);
+    return vec3<f32>(depth, ddx * size.x, ddy * size.y);
 }
 
 /// One counted fetch: the relief depth under the ray at depth d. Twin of
