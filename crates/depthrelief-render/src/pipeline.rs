@@ -102,7 +102,8 @@ pub struct ReliefPipelineKey {
 
 impl ReliefPipelineKey {
     /// The key of the headless renderer: `Rgba8UnormSrgb` colour, `Depth32Float` depth, the
-    /// ray-record targets, `frag_depth` written.
+    /// ray-record targets, `frag_depth` written (`HeadlessTarget` turns that off unless its
+    /// `frag_depth` is set).
     #[must_use]
     pub fn headless(method: MethodKind) -> Self {
         Self {
