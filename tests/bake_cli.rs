@@ -6,10 +6,11 @@
 //! --profile test` (a no-op when `cargo test` has already built the examples), and their
 //! executables are found from cargo's JSON messages, so the tests run them directly.
 
+mod common;
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::sync::OnceLock;
+use std::process::{Command, Output};
 
 use depthrelief::bake::{builtin::Builtin, format, Addressing, Bake, BitDepth, DepthMapSet};
 
@@ -35,53 +36,7 @@ const FILES: [&str; 5] = [
 ];
 
 fn bins() -> &'static HashMap<String, PathBuf> {
-    static BINS: OnceLock<HashMap<String, PathBuf>> = OnceLock::new();
-    BINS.get_or_init(|| {
-        let out = Command::new(env!("CARGO"))
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .args([
-                "build",
-                "--example",
-                "bake",
-                "--example",
-                "render",
-                "--profile",
-                // The profile this test was built with: `cargo test` has already built the
-                // examples there, so this is a no-op instead of a second full build.
-                if cfg!(debug_assertions) {
-                    "test"
-                } else {
-                    "release"
-                },
-                "--message-format=json-render-diagnostics",
-            ])
-            .stderr(Stdio::piped())
-            .output()
-            .expect("run cargo build");
-        assert!(
-            out.status.success(),
-            "cargo build --example bake --example render failed:\n{}",
-            text(&out.stderr)
-        );
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        let bins: HashMap<String, PathBuf> = stdout
-            .lines()
-            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-            .filter(|m| m["reason"] == "compiler-artifact")
-            .filter_map(|m| {
-                let name = m["target"]["name"].as_str()?.to_owned();
-                let exe = m["executable"].as_str()?;
-                Some((name, PathBuf::from(exe)))
-            })
-            .collect();
-        for name in ["bake", "render"] {
-            assert!(
-                bins.contains_key(name),
-                "cargo reported no {name} executable"
-            );
-        }
-        bins
-    })
+    common::examples::example_bins()
 }
 
 fn run(example: &str, args: &[&str]) -> Output {

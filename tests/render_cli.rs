@@ -5,9 +5,10 @@
 //! (a no-op when `cargo test` has already built the examples), and its executable is found
 //! from cargo's JSON messages, so the tests run it directly.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::sync::OnceLock;
+use std::process::{Command, Output};
 
 use depthrelief::bake::record::RayRecord;
 
@@ -65,40 +66,7 @@ const FILES: [&str; 5] = [
 ];
 
 fn render_bin() -> &'static Path {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let out = Command::new(env!("CARGO"))
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .args([
-                "build",
-                "--example",
-                "render",
-                "--profile",
-                // The profile this test was built with: `cargo test` has already built the
-                // examples there, so this is a no-op instead of a second full build.
-                if cfg!(debug_assertions) {
-                    "test"
-                } else {
-                    "release"
-                },
-                "--message-format=json-render-diagnostics",
-            ])
-            .stderr(Stdio::piped())
-            .output()
-            .expect("run cargo build");
-        assert!(
-            out.status.success(),
-            "cargo build --example render failed:\n{}",
-            text(&out.stderr)
-        );
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        stdout
-            .lines()
-            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-            .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == "render")
-            .find_map(|m| m["executable"].as_str().map(PathBuf::from))
-            .expect("cargo reported the render executable")
-    })
+    &common::examples::example_bins()["render"]
 }
 
 fn run(out: &Path, args: &[&str], threads: Option<usize>) -> Output {
