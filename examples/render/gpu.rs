@@ -143,16 +143,9 @@ impl Gpu<'_> {
         )?)
     }
 
+    /// A timed frame (the warm-up), for the name of its timing source.
     fn timing_name(&mut self, method: &Method) -> Result<&'static str> {
-        let t = self.target.render_timed(
-            self.ctx,
-            &mut self.renderer,
-            &self.material,
-            &self.mesh,
-            method,
-            &self.uniforms,
-        )?;
-        Ok(t.source.name())
+        Ok(self.timed(method)?.source.name())
     }
 
     fn read(&mut self, method: &Method) -> Result<HeadlessFrame> {

@@ -30,6 +30,41 @@ pub fn check_layers(layers: u32, limit: u32) -> Result<(), GpuError> {
     Ok(())
 }
 
+/// A sampled 2D (array) texture of `size` and `format`, filled with `bytes` (unpadded rows
+/// of `bytes_per_row`, layer after layer): what both uploads do.
+fn create_filled(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    size: wgpu::Extent3d,
+    format: wgpu::TextureFormat,
+    bytes: &[u8],
+    bytes_per_row: u32,
+) -> wgpu::Texture {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    // queue.write_texture takes unpadded rows.
+    queue.write_texture(
+        texture.as_image_copy(),
+        bytes,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(bytes_per_row),
+            rows_per_image: Some(size.height),
+        },
+        size,
+    );
+    texture
+}
+
 /// The height field as a texture of depths (0 = the polygon, 1 = the bottom), read in the shader
 /// with `textureLoad` (bilinear filtering is done by `sample_height` in `common.wgsl`, exactly
 /// as the CPU reference does it), in the smallest format that holds the field's values
@@ -103,26 +138,14 @@ impl HeightTexture {
             (bytemuck::cast_slice(depths), 4)
         };
         with_error_scopes(device, || {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("depthrelief height"),
+            let texture = create_filled(
+                device,
+                queue,
+                "depthrelief height",
                 size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
                 format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            });
-            // queue.write_texture takes unpadded rows.
-            queue.write_texture(
-                texture.as_image_copy(),
                 bytes,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(width * texel),
-                    rows_per_image: Some(height),
-                },
-                size,
+                width * texel,
             );
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
             Self {
@@ -216,26 +239,15 @@ impl DepthMapTexture {
             depth_or_array_layers: layers,
         };
         with_error_scopes(device, || {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("depthrelief depth maps"),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            });
             // Layer-major, row-major: exactly the layout of `DepthData::to_le_bytes`.
-            queue.write_texture(
-                texture.as_image_copy(),
-                bytes,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(resolution * texel_bytes),
-                    rows_per_image: Some(resolution),
-                },
+            let texture = create_filled(
+                device,
+                queue,
+                "depthrelief depth maps",
                 size,
+                format,
+                bytes,
+                resolution * texel_bytes,
             );
             // A single-layer texture's default view is 2D: ask for the array explicitly.
             let view = texture.create_view(&wgpu::TextureViewDescriptor {
