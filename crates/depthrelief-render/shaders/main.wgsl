@@ -21,7 +21,7 @@ struct ReliefUniforms {
     heatmap_max: f32,
     reference_steps: u32,
     grid_aligned: u32,
-    _pad0: u32,
+    start_filter: u32,
     _pad1: u32,
     _pad2: u32,
 }

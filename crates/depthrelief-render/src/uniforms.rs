@@ -72,8 +72,9 @@ pub struct ReliefUniforms {
     /// 1: the depth-map method marches forward on relief's sample grid
     /// (`DepthMapParams::grid_aligned`), 0: from the projected start (the paper, the default).
     pub grid_aligned: u32,
-    /// Padding to a multiple of 16 bytes.
-    pub _pad0: u32,
+    /// How the depth-map start is taken from the direction bins
+    /// (`DepthMapParams::start_filter`): 0 the paper's single selected bin.
+    pub start_filter: u32,
     /// Padding.
     pub _pad1: u32,
     /// Padding.
@@ -99,7 +100,7 @@ impl Default for ReliefUniforms {
             heatmap_max: 64.0,
             reference_steps: 512,
             grid_aligned: 0,
-            _pad0: 0,
+            start_filter: 0,
             _pad1: 0,
             _pad2: 0,
         }

@@ -150,7 +150,7 @@ fn uniform_layout_matches_wgsl() {
             "grid_aligned",
             std::ptr::addr_of!(u.grid_aligned) as usize - base,
         ),
-        ("_pad0", std::ptr::addr_of!(u._pad0) as usize - base),
+        ("start_filter", std::ptr::addr_of!(u.start_filter) as usize - base),
         ("_pad1", std::ptr::addr_of!(u._pad1) as usize - base),
         ("_pad2", std::ptr::addr_of!(u._pad2) as usize - base),
     ];
