@@ -1,0 +1,1612 @@
+//! The viewer's state and its egui UI, shared by the `viewer` example (`main.rs`) and its
+//! egui_kittest tests (`tests/viewer.rs` includes this module with `#[path]`).
+//!
+//! [`Viewer::ui`] draws the whole window: settings on the left, statistics on the right, the
+//! 3D view (one side, or baseline and accelerated side by side with the same camera) in the
+//! middle. The relief is drawn on the device egui draws with (eframe's or the harness's) into
+//! a [`view::SideView`] whose colour egui shows as a texture; bakes and error maps run in
+//! [`jobs`] on their own threads, so the window never waits for them.
+
+#[path = "../../common/args.rs"]
+#[allow(dead_code)]
+pub mod args;
+pub mod camera;
+pub mod jobs;
+pub mod legend;
+pub mod view;
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{self, Receiver};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context as _, Result};
+use args::{default_oversample, HeightSource};
+use camera::{Orbit, SceneChoice};
+use depthrelief::bake::{
+    builtin::Builtin,
+    directions::PolarChoice,
+    format::{self, FormatError},
+    heatmap,
+    load::{self, Convention},
+    methods::{DepthMapParams, Method, PomParams, ReliefParams},
+    metrics::{self, ErrorStats, PixelError},
+    record::RayRecord,
+    shade, Bake, BakeError, BitDepth, DepthMapSet, HeightField,
+};
+use depthrelief::render::{
+    set_camera, DepthMapTexture, Display, GpuContext, HeightTexture, MeshBuffers, ReliefMaterial,
+    ReliefRenderer, ReliefUniforms,
+};
+use egui::{Color32, RichText};
+use jobs::{Job, Poll};
+use rayon::prelude::*;
+use view::{EguiRenderer, FrameStats, SideView};
+
+/// The top of the error heatmap's scale, texels from the exact hit.
+pub const ERROR_SCALE_TEXELS: f32 = 4.0;
+
+/// The title of the fetch heatmap's legend (height fetches).
+pub const LEGEND_HEIGHT_FETCHES: &str = "height fetches / pixel";
+/// The title of the fetch heatmap's legend (depth-map fetches).
+pub const LEGEND_DEPTHMAP_FETCHES: &str = "depth-map fetches / pixel";
+/// The title of the error heatmap's legend.
+pub const LEGEND_ERROR: &str = "distance from the exact hit, texels";
+
+/// A relief method of the GPU renderer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MethodChoice {
+    /// Relief mapping (linear then binary search).
+    Relief,
+    /// Parallax occlusion mapping.
+    Pom,
+    /// The paper's depth-map method.
+    Depthmap,
+}
+
+impl MethodChoice {
+    /// Every method, in menu order.
+    pub const ALL: [MethodChoice; 3] = [
+        MethodChoice::Relief,
+        MethodChoice::Pom,
+        MethodChoice::Depthmap,
+    ];
+
+    /// `relief`, `pom` or `depthmap` (as `--method`).
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodChoice::Relief => "relief",
+            MethodChoice::Pom => "pom",
+            MethodChoice::Depthmap => "depthmap",
+        }
+    }
+
+    /// The method named `s`.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| format!("'{s}' is not a method (relief, pom, depthmap)"))
+    }
+}
+
+/// What the view shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ViewMode {
+    /// The shaded relief.
+    Shaded,
+    /// A heatmap of fetches per pixel.
+    Heatmap,
+    /// A heatmap of the distance from the exact hit (computed on the CPU).
+    Error,
+    /// The depth-map browser.
+    DepthMaps,
+}
+
+impl ViewMode {
+    /// The radio button's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            ViewMode::Shaded => "Shaded",
+            ViewMode::Heatmap => "Fetch heatmap",
+            ViewMode::Error => "Error vs exact",
+            ViewMode::DepthMaps => "Depth maps",
+        }
+    }
+}
+
+/// Which fetches the heatmap counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CountKind {
+    /// Height-map fetches.
+    Height,
+    /// Depth-map fetches.
+    DepthMap,
+}
+
+/// The bake's parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakeSettings {
+    /// Azimuth bins.
+    pub azimuth: u32,
+    /// Polar bins.
+    pub polar: u32,
+    /// Stored map side R.
+    pub resolution: u32,
+    /// Oversampled side.
+    pub oversample: u32,
+    /// Bits per texel.
+    pub bits: BitDepth,
+}
+
+impl BakeSettings {
+    /// The bake of these settings at `depth_scale`.
+    pub fn bake(&self, depth_scale: f32) -> Bake {
+        Bake::new(depth_scale)
+            .directions(self.azimuth, self.polar)
+            .resolution(self.resolution)
+            .oversample(self.oversample)
+            .bits(self.bits)
+    }
+
+    /// The settings a set was baked with.
+    pub fn of(set: &DepthMapSet) -> Self {
+        Self {
+            azimuth: set.directions.azimuth,
+            polar: set.directions.polar,
+            resolution: set.resolution,
+            oversample: set.oversample,
+            bits: set.bits,
+        }
+    }
+}
+
+/// Everything the user sets in the window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// The method of the single view.
+    pub method: MethodChoice,
+    /// The baseline (left side) of the split view; the right side is always `depthmap`.
+    pub baseline: MethodChoice,
+    /// What the view shows.
+    pub view: ViewMode,
+    /// Baseline and accelerated side by side.
+    pub split: bool,
+    /// What the fetch heatmap counts.
+    pub count: CountKind,
+    /// The heatmap's top follows the largest count.
+    pub heatmap_auto: bool,
+    /// The heatmap's top, fetches.
+    pub heatmap_max: u32,
+    /// Linear steps (relief, depthmap).
+    pub linear: u32,
+    /// Binary steps (relief, depthmap).
+    pub binary: u32,
+    /// POM layers at grazing incidence.
+    pub layers: u32,
+    /// Depth-map method on relief's sample grid.
+    pub grid_aligned: bool,
+    /// Depth-map method: nearest polar bin instead of the paper's zenith side.
+    pub polar_nearest: bool,
+    /// Relief depth in uv units.
+    pub depth_scale: f32,
+    /// Read height-map files as depth (white = deep).
+    pub depth_input: bool,
+    /// The bake's parameters.
+    pub bake: BakeSettings,
+    /// Light azimuth, degrees.
+    pub light_azimuth: f32,
+    /// Light elevation, degrees.
+    pub light_elevation: f32,
+    /// Render resolution relative to the view's pixels.
+    pub render_scale: f32,
+    /// Draw every frame (to keep measuring GPU time) instead of on change only.
+    pub continuous: bool,
+}
+
+impl Settings {
+    /// The method `m` with the current parameters.
+    pub fn method_of(&self, m: MethodChoice) -> Method {
+        match m {
+            MethodChoice::Relief => Method::Relief(ReliefParams {
+                linear: self.linear,
+                binary: self.binary,
+            }),
+            MethodChoice::Pom => Method::Pom(PomParams {
+                max_layers: self.layers as f32,
+            }),
+            MethodChoice::Depthmap => Method::DepthMap(DepthMapParams {
+                linear: self.linear,
+                binary: self.binary,
+                grid_aligned: self.grid_aligned,
+                polar_choice: if self.polar_nearest {
+                    PolarChoice::Nearest
+                } else {
+                    PolarChoice::ZenithSide
+                },
+                ..DepthMapParams::default()
+            }),
+        }
+    }
+
+    /// The methods of the sides, left to right.
+    pub fn side_methods(&self) -> Vec<MethodChoice> {
+        if self.split {
+            vec![self.baseline, MethodChoice::Depthmap]
+        } else {
+            vec![self.method]
+        }
+    }
+}
+
+/// How the viewer starts (the command line, or a test).
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// The scene.
+    pub scene: SceneChoice,
+    /// The height map.
+    pub height: HeightSource,
+    /// Read the height-map file as depth.
+    pub depth_input: bool,
+    /// Relief depth in uv units.
+    pub depth_scale: f32,
+    /// Method of the single view.
+    pub method: MethodChoice,
+    /// Baseline of the split view.
+    pub baseline: MethodChoice,
+    /// The view angles, or the scene's default.
+    pub view: Option<(f32, f32)>,
+    /// What the view shows.
+    pub display: ViewMode,
+    /// Split view.
+    pub split: bool,
+    /// Linear steps.
+    pub linear: u32,
+    /// Binary steps.
+    pub binary: u32,
+    /// POM layers.
+    pub layers: u32,
+    /// Grid-aligned depth-map search.
+    pub grid_aligned: bool,
+    /// The bake.
+    pub bake: BakeSettings,
+    /// A bake file to use instead of baking.
+    pub bake_file: Option<PathBuf>,
+    /// Render scale, or the default (1, or 0.5 on a CPU adapter).
+    pub render_scale: Option<f32>,
+    /// A fixed heatmap top instead of the automatic one.
+    pub heatmap_max: Option<u32>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            scene: SceneChoice::Sphere,
+            height: HeightSource::Builtin(Builtin::Pyramids),
+            depth_input: false,
+            depth_scale: 0.1,
+            method: MethodChoice::Depthmap,
+            baseline: MethodChoice::Relief,
+            view: None,
+            display: ViewMode::Shaded,
+            split: false,
+            linear: 32,
+            binary: 6,
+            layers: 16,
+            grid_aligned: false,
+            bake: BakeSettings {
+                azimuth: 32,
+                polar: 16,
+                resolution: 32,
+                oversample: default_oversample(32),
+                bits: BitDepth::Eight,
+            },
+            bake_file: None,
+            render_scale: None,
+            heatmap_max: None,
+        }
+    }
+}
+
+/// The error map of one side, against the exact intersector.
+struct SideErrors {
+    stats: ErrorStats,
+    texture: egui::TextureHandle,
+}
+
+/// The error maps of the sides, for one rendered frame.
+struct ErrorView {
+    frame_gen: u64,
+    sides: Vec<SideErrors>,
+}
+
+/// The result of an error job: per side, the pixels' errors and the frame size.
+type ErrorOutcome = Vec<(Vec<Option<PixelError>>, u32, u32)>;
+
+/// The result of a bake job.
+type BakeOutcome = (Result<DepthMapSet, BakeError>, f64);
+
+/// The depth-map browser's state.
+struct Browser {
+    azimuth_bin: u32,
+    polar_bin: u32,
+    texture: Option<(u64, u32, egui::TextureHandle)>,
+}
+
+/// The viewer.
+pub struct Viewer {
+    gpu: GpuContext,
+    egui: EguiRenderer,
+    renderer: ReliefRenderer,
+    scene: SceneChoice,
+    bounds: (glam::Vec3, glam::Vec3),
+    mesh: MeshBuffers,
+    height: HeightSource,
+    field: Arc<HeightField>,
+    height_tex: HeightTexture,
+    maps: Option<Arc<DepthMapSet>>,
+    maps_gen: u64,
+    maps_tex: DepthMapTexture,
+    maps_from: String,
+    material: ReliefMaterial,
+    /// What the user set.
+    pub settings: Settings,
+    orbit: Orbit,
+    sides: Vec<SideView>,
+    side_stats: Vec<FrameStats>,
+    dirty: bool,
+    frame_gen: u64,
+    bake_job: Option<Job<BakeOutcome>>,
+    bake_pending: bool,
+    error_job: Option<(u64, Job<ErrorOutcome>)>,
+    errors: Option<ErrorView>,
+    browser: Browser,
+    messages: Vec<String>,
+    dialog: Option<Receiver<Option<PathBuf>>>,
+    path_input: String,
+    frames_rendered: u64,
+}
+
+/// The wgpu setup of the viewer's device, for eframe and for the test harness: the primary
+/// backends (Vulkan, Metal, DX12; the GL backend cannot render the ray record), the adapter's
+/// own limits (depth-map arrays need more layers than wgpu's defaults) and timestamp queries
+/// where the adapter has them.
+pub fn wgpu_setup() -> egui_wgpu::WgpuSetup {
+    let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
+    setup.instance_descriptor.backends =
+        wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+    setup.device_descriptor = Arc::new(|adapter: &wgpu::Adapter| {
+        let wanted =
+            wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        let available = adapter.features();
+        let required_features = if available.contains(wgpu::Features::TIMESTAMP_QUERY) {
+            available & wanted
+        } else {
+            wgpu::Features::empty()
+        };
+        wgpu::DeviceDescriptor {
+            label: Some("depthrelief viewer"),
+            required_features,
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }
+    });
+    egui_wgpu::WgpuSetup::CreateNew(setup)
+}
+
+/// The message of a failed GPU start.
+pub const NO_ADAPTER_HINT: &str = "no usable GPU adapter (Vulkan, Metal or DX12 that can render to Rgba32Float); install lavapipe with `apt-get install -y mesa-vulkan-drivers` (Debian/Ubuntu)";
+
+/// Loads the height map of `source`.
+fn load_height(source: &HeightSource, depth_input: bool) -> Result<HeightField> {
+    match source {
+        HeightSource::Builtin(b) => b
+            .try_build(b.default_size())
+            .with_context(|| format!("height map builtin:{}", b.name())),
+        HeightSource::File(path) => {
+            let convention = if depth_input {
+                Convention::Depth
+            } else {
+                Convention::Height
+            };
+            load::load(path, convention).with_context(|| format!("height map {}", path.display()))
+        }
+    }
+}
+
+/// Reads a bake file made for `field` and `depth_scale`, with a hint at what to change.
+fn load_bake(path: &Path, field: &HeightField, depth_scale: f32) -> Result<DepthMapSet> {
+    format::load_for(path, field, depth_scale).map_err(|e| {
+        let hint = match &e {
+            FormatError::Incompatible { source, .. } => match source {
+                BakeError::HeightMismatch { .. } => {
+                    " (not baked for this height map: load that height map first, or re-bake)"
+                        .to_owned()
+                }
+                BakeError::DepthScaleMismatch { baked, .. } => {
+                    format!(" (set the depth scale to {baked} first, or re-bake)")
+                }
+                _ => String::new(),
+            },
+            _ => String::new(),
+        };
+        anyhow::anyhow!("{e}{hint}").context(format!("bake {}", path.display()))
+    })
+}
+
+impl Viewer {
+    /// A viewer drawing on `render_state`'s device (eframe's, or the test harness's).
+    ///
+    /// # Errors
+    /// When the adapter cannot run the renderer, or the height map, scene or bake file of
+    /// `options` cannot be used (each error names the file and the problem).
+    pub fn new(render_state: &egui_wgpu::RenderState, options: Options) -> Result<Self> {
+        let gpu = GpuContext {
+            instance: render_state.instance.clone(),
+            adapter: render_state.adapter.clone(),
+            device: render_state.device.clone(),
+            queue: render_state.queue.clone(),
+        };
+        if !gpu
+            .adapter
+            .get_texture_format_features(wgpu::TextureFormat::Rgba32Float)
+            .allowed_usages
+            .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+        {
+            anyhow::bail!("{NO_ADAPTER_HINT}");
+        }
+        let is_cpu = gpu.adapter_info().device_type == wgpu::DeviceType::Cpu;
+        let renderer = ReliefRenderer::new(&gpu.device).context("relief renderer")?;
+        let field = Arc::new(load_height(&options.height, options.depth_input)?);
+        let mesh_cpu = options.scene.mesh()?;
+        let mesh = MeshBuffers::new(&gpu.device, &mesh_cpu.vertices, &mesh_cpu.indices)
+            .with_context(|| format!("scene {}", options.scene.name()))?;
+        let height_tex = HeightTexture::new(&gpu.device, &gpu.queue, &field)?;
+        let (maps, maps_from, bake) = match &options.bake_file {
+            Some(path) => {
+                let set = load_bake(path, &field, options.depth_scale)?;
+                let s = BakeSettings::of(&set);
+                (Some(Arc::new(set)), path.display().to_string(), s)
+            }
+            None => (None, String::new(), options.bake),
+        };
+        let maps_tex = match &maps {
+            Some(set) => DepthMapTexture::new(&gpu.device, &gpu.queue, set)?,
+            None => DepthMapTexture::dummy(&gpu.device, &gpu.queue)?,
+        };
+        let material = renderer.bind(&gpu.device, &height_tex, &maps_tex)?;
+        let view = options.view.unwrap_or_else(|| options.scene.default_view());
+        let light = shade::default_light();
+        let settings = Settings {
+            method: options.method,
+            baseline: options.baseline,
+            view: options.display,
+            split: options.split,
+            count: CountKind::Height,
+            heatmap_auto: options.heatmap_max.is_none(),
+            heatmap_max: options.heatmap_max.unwrap_or(64),
+            linear: options.linear,
+            binary: options.binary,
+            layers: options.layers,
+            grid_aligned: options.grid_aligned,
+            polar_nearest: false,
+            depth_scale: options.depth_scale,
+            depth_input: options.depth_input,
+            bake,
+            light_azimuth: light.z.atan2(light.x).to_degrees(),
+            light_elevation: light.y.clamp(-1.0, 1.0).asin().to_degrees(),
+            render_scale: options
+                .render_scale
+                .unwrap_or(if is_cpu { 0.5 } else { 1.0 }),
+            continuous: false,
+        };
+        let path_input = match &options.height {
+            HeightSource::File(p) => p.display().to_string(),
+            HeightSource::Builtin(_) => String::new(),
+        };
+        Ok(Self {
+            egui: Arc::clone(&render_state.renderer),
+            renderer,
+            scene: options.scene,
+            bounds: mesh_cpu.bounds(),
+            mesh,
+            height: options.height,
+            field,
+            height_tex,
+            bake_pending: maps.is_none(),
+            maps,
+            maps_gen: 1,
+            maps_tex,
+            maps_from,
+            material,
+            settings,
+            orbit: Orbit::new(view),
+            sides: Vec::new(),
+            side_stats: Vec::new(),
+            dirty: true,
+            frame_gen: 0,
+            bake_job: None,
+            error_job: None,
+            errors: None,
+            browser: Browser {
+                azimuth_bin: 0,
+                polar_bin: 0,
+                texture: None,
+            },
+            messages: Vec::new(),
+            dialog: None,
+            path_input,
+            frames_rendered: 0,
+            gpu,
+        })
+    }
+
+    /// Whether background work (a bake, an error map) is running or waiting to start, or a
+    /// frame is still to be drawn.
+    pub fn busy(&self) -> bool {
+        let error_wanted = self.settings.view == ViewMode::Error
+            && self
+                .errors
+                .as_ref()
+                .is_none_or(|e| e.frame_gen != self.frame_gen);
+        self.bake_job.is_some()
+            || self.bake_pending
+            || self.error_job.is_some()
+            || error_wanted
+            || self.dirty
+            || self.frames_rendered == 0
+    }
+}
+
+/// What the tests (`tests/viewer.rs`) look at; the example itself does not need it.
+#[allow(dead_code)]
+impl Viewer {
+    /// Frames drawn so far (each side's frame counts once).
+    pub fn frames_rendered(&self) -> u64 {
+        self.frames_rendered
+    }
+
+    /// The error messages shown in the window, oldest first.
+    pub fn messages(&self) -> &[String] {
+        &self.messages
+    }
+
+    /// The name of the height map in use (`builtin:NAME` or the path).
+    pub fn height_name(&self) -> String {
+        self.height.name()
+    }
+
+    /// The figures of each side's last frame.
+    pub fn side_stats(&self) -> &[FrameStats] {
+        &self.side_stats
+    }
+
+    /// The colour of each side's last frame (RGBA8, sRGB) and its size.
+    pub fn side_pixels(&self) -> Vec<(u32, u32, Vec<u8>)> {
+        self.sides
+            .iter()
+            .filter_map(|s| s.frame.as_ref())
+            .map(|f| (f.width, f.height, f.color_srgb.clone()))
+            .collect()
+    }
+
+    /// The depth maps in use, if baked or loaded.
+    pub fn depth_maps(&self) -> Option<&DepthMapSet> {
+        self.maps.as_deref()
+    }
+}
+
+impl Viewer {
+    /// Opens a file as the window does for a dropped file or the file dialog: `.gltf` / `.glb`
+    /// become the scene, `.drdm` the depth maps, anything else the height map. A file that
+    /// cannot be used leaves everything as it was and adds an error message.
+    pub fn open(&mut self, path: &Path) {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let result = if SceneChoice::is_gltf_path(path) {
+            self.set_scene(SceneChoice::Gltf(path.to_path_buf()))
+        } else if ext.as_deref() == Some("drdm") {
+            self.load_bake_file(path)
+        } else {
+            self.set_height(
+                HeightSource::File(path.to_path_buf()),
+                self.settings.depth_input,
+            )
+        };
+        if let Err(e) = result {
+            self.report(e);
+        }
+    }
+
+    fn report(&mut self, e: anyhow::Error) {
+        self.messages.push(format!("{e:#}"));
+        while self.messages.len() > 8 {
+            self.messages.remove(0);
+        }
+    }
+
+    fn set_scene(&mut self, scene: SceneChoice) -> Result<()> {
+        let mesh_cpu = scene.mesh()?;
+        let mesh = MeshBuffers::new(&self.gpu.device, &mesh_cpu.vertices, &mesh_cpu.indices)
+            .with_context(|| format!("scene {}", scene.name()))?;
+        self.mesh = mesh;
+        self.bounds = mesh_cpu.bounds();
+        self.orbit = Orbit::new(scene.default_view());
+        self.scene = scene;
+        self.dirty = true;
+        Ok(())
+    }
+
+    fn set_height(&mut self, source: HeightSource, depth_input: bool) -> Result<()> {
+        let field = load_height(&source, depth_input)?;
+        let tex = HeightTexture::new(&self.gpu.device, &self.gpu.queue, &field)
+            .with_context(|| format!("height map {}", source.name()))?;
+        let material = self.renderer.bind(&self.gpu.device, &tex, &self.maps_tex)?;
+        self.field = Arc::new(field);
+        self.height_tex = tex;
+        self.material = material;
+        if let HeightSource::File(p) = &source {
+            self.path_input = p.display().to_string();
+        }
+        self.height = source;
+        self.bake_pending = true;
+        self.dirty = true;
+        Ok(())
+    }
+
+    fn load_bake_file(&mut self, path: &Path) -> Result<()> {
+        let set = load_bake(path, &self.field, self.settings.depth_scale)?;
+        self.install_maps(set, path.display().to_string())?;
+        self.bake_pending = false;
+        self.bake_job = None;
+        Ok(())
+    }
+
+    fn install_maps(&mut self, set: DepthMapSet, from: String) -> Result<()> {
+        let tex = DepthMapTexture::new(&self.gpu.device, &self.gpu.queue, &set)
+            .context("uploading the depth maps")?;
+        let material = self
+            .renderer
+            .bind(&self.gpu.device, &self.height_tex, &tex)?;
+        self.settings.bake = BakeSettings::of(&set);
+        self.maps = Some(Arc::new(set));
+        self.maps_gen += 1;
+        self.maps_tex = tex;
+        self.material = material;
+        self.maps_from = from;
+        self.browser.texture = None;
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// Whether the depth maps in use were baked for the current height map and depth scale.
+    fn maps_current(&self) -> bool {
+        self.maps.as_ref().is_some_and(|m| {
+            m.check_compatible(&self.field, self.settings.depth_scale)
+                .is_ok()
+        })
+    }
+
+    fn start_bake(&mut self, ctx: &egui::Context) {
+        let bake = self.settings.bake.bake(self.settings.depth_scale);
+        if let Err(e) = bake.validate() {
+            self.bake_pending = false;
+            self.report(anyhow::Error::new(e).context("bake settings"));
+            return;
+        }
+        let b = self.settings.bake;
+        let field = Arc::clone(&self.field);
+        let what = format!(
+            "baking {}x{} directions, {}² → {}², {} bits",
+            b.azimuth,
+            b.polar,
+            b.oversample,
+            b.resolution,
+            b.bits.bits()
+        );
+        self.bake_pending = false;
+        self.bake_job = Some(Job::spawn(
+            what,
+            (b.azimuth * b.polar) as usize,
+            ctx,
+            move |progress| {
+                let t = Instant::now();
+                let set = bake.build_with_progress(&field, &|done, _| progress.set(done));
+                (set, t.elapsed().as_secs_f64() * 1e3)
+            },
+        ));
+    }
+
+    fn poll_jobs(&mut self, ctx: &egui::Context) {
+        if let Some(job) = &self.bake_job {
+            match job.poll() {
+                Poll::Running => {}
+                Poll::Done((result, ms)) => {
+                    self.bake_job = None;
+                    match result {
+                        Ok(set)
+                            if set
+                                .check_compatible(&self.field, self.settings.depth_scale)
+                                .is_ok() =>
+                        {
+                            let from = format!("baked here in {:.0} ms", ms);
+                            if let Err(e) = self.install_maps(set, from) {
+                                self.report(e);
+                            }
+                        }
+                        // Baked for a height map or depth scale replaced meanwhile: a new
+                        // bake is pending.
+                        Ok(_) => self.bake_pending = true,
+                        Err(e) => self.report(anyhow::Error::new(e).context("bake")),
+                    }
+                }
+                Poll::Failed => {
+                    self.bake_job = None;
+                    self.report(anyhow::anyhow!("the bake thread failed"));
+                }
+            }
+        }
+        if self.bake_job.is_none() && self.bake_pending {
+            self.start_bake(ctx);
+        }
+        if let Some((gen, job)) = &self.error_job {
+            let gen = *gen;
+            match job.poll() {
+                Poll::Running => {
+                    if gen != self.frame_gen {
+                        self.error_job = None; // stale: dropping it cancels it
+                    }
+                }
+                Poll::Done(outcome) => {
+                    self.error_job = None;
+                    if gen == self.frame_gen {
+                        self.errors = Some(error_view(ctx, gen, outcome));
+                    }
+                }
+                Poll::Failed => {
+                    self.error_job = None;
+                    self.report(anyhow::anyhow!("the error-map thread failed"));
+                    self.settings.view = ViewMode::Shaded;
+                }
+            }
+        }
+        if self.settings.view == ViewMode::Error
+            && self.error_job.is_none()
+            && !self.dirty
+            && self.frames_rendered > 0
+            && self
+                .errors
+                .as_ref()
+                .is_none_or(|e| e.frame_gen != self.frame_gen)
+        {
+            self.start_error_job(ctx);
+        }
+    }
+
+    fn start_error_job(&mut self, ctx: &egui::Context) {
+        let records: Vec<RayRecord> = self
+            .sides
+            .iter()
+            .filter_map(|s| s.frame.as_ref().map(|f| f.to_ray_record()))
+            .collect();
+        if records.len() != self.sides.len() {
+            return;
+        }
+        let total: usize = records.iter().map(|r| r.height as usize).sum();
+        let field = Arc::clone(&self.field);
+        let job = Job::spawn(
+            "error against the exact intersector",
+            total,
+            ctx,
+            move |progress| {
+                records
+                    .iter()
+                    .map(|rec| {
+                        let w = rec.width as usize;
+                        let rows: Vec<Vec<Option<PixelError>>> = (0..rec.height as usize)
+                            .into_par_iter()
+                            .map(|y| {
+                                if progress.cancelled() {
+                                    return vec![None; w];
+                                }
+                                let row = (y * w..(y + 1) * w)
+                                    .map(|i| {
+                                        rec.is_relief(i).then(|| {
+                                            metrics::pixel_error(&field, &rec.ray(i), rec.hit_d[i])
+                                        })
+                                    })
+                                    .collect();
+                                progress.add(1);
+                                row
+                            })
+                            .collect();
+                        (rows.concat(), rec.width, rec.height)
+                    })
+                    .collect()
+            },
+        );
+        self.error_job = Some((self.frame_gen, job));
+    }
+
+    fn take_dropped(&mut self, ctx: &egui::Context) {
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
+        for path in dropped {
+            self.open(&path);
+        }
+        if let Some(rx) = &self.dialog {
+            match rx.try_recv() {
+                Ok(Some(path)) => {
+                    self.dialog = None;
+                    self.open(&path);
+                }
+                Ok(None) => self.dialog = None,
+                Err(mpsc::TryRecvError::Empty) => {}
+                Err(mpsc::TryRecvError::Disconnected) => {
+                    self.dialog = None;
+                    self.report(anyhow::anyhow!("the file dialog failed"));
+                }
+            }
+        }
+    }
+
+    fn open_dialog(&mut self, ctx: &egui::Context) {
+        let (tx, rx) = mpsc::channel();
+        let ctx = ctx.clone();
+        std::thread::spawn(move || {
+            let picked = rfd::FileDialog::new()
+                .set_title("Open a height map, a glTF scene or a bake")
+                .add_filter(
+                    "height maps, glTF, bakes",
+                    &["png", "exr", "gltf", "glb", "drdm"],
+                )
+                .pick_file();
+            let _ = tx.send(picked);
+            ctx.request_repaint();
+        });
+        self.dialog = Some(rx);
+    }
+
+    /// The uniforms of a side seen with `camera`.
+    fn uniforms(
+        &self,
+        camera: &depthrelief::bake::scene::Camera,
+        near: f32,
+        far: f32,
+    ) -> ReliefUniforms {
+        let s = &self.settings;
+        let mut u = ReliefUniforms {
+            depth_scale: s.depth_scale,
+            ..ReliefUniforms::default()
+        };
+        let l = shade::light_direction(s.light_azimuth, s.light_elevation);
+        u.light_dir = [l.x, l.y, l.z, 0.0];
+        // Every method's parameters; the side's own method is applied again when drawn.
+        for m in MethodChoice::ALL {
+            u.set_method(&s.method_of(m));
+        }
+        u.set_addressing(self.field.addressing());
+        if let Some(set) = &self.maps {
+            u.set_depth_maps(set);
+        }
+        set_camera(&mut u, camera, near, far);
+        u.display = match (s.view, s.count) {
+            (ViewMode::Heatmap, CountKind::Height) => Display::HeightFetches,
+            (ViewMode::Heatmap, CountKind::DepthMap) => Display::DepthMapFetches,
+            _ => Display::Shaded,
+        }
+        .code();
+        u.heatmap_max = s.heatmap_max.max(1) as f32;
+        u
+    }
+
+    /// Whether side `k` can be drawn (the depth-map method needs depth maps).
+    fn side_ready(&self, m: MethodChoice) -> bool {
+        m != MethodChoice::Depthmap || self.maps.is_some()
+    }
+
+    fn render(&mut self) -> Result<()> {
+        let methods = self.settings.side_methods();
+        let mut drawn = Vec::new();
+        for (k, &m) in methods.iter().enumerate() {
+            if !self.side_ready(m) {
+                continue;
+            }
+            let (w, h) = self.sides[k].size();
+            let (cam, near, far) = camera::camera(&self.scene, self.bounds, &self.orbit, w, h);
+            let u = self.uniforms(&cam, near, far);
+            let method = self.settings.method_of(m);
+            self.sides[k].render(
+                &self.gpu,
+                &mut self.renderer,
+                &self.material,
+                &self.mesh,
+                &method,
+                &u,
+            )?;
+            drawn.push(k);
+            self.frames_rendered += 1;
+        }
+        self.frame_gen += 1;
+        self.side_stats = self
+            .sides
+            .iter()
+            .map(|s| s.frame.as_ref().map(FrameStats::of).unwrap_or_default())
+            .collect();
+        if self.settings.heatmap_auto && !drawn.is_empty() {
+            let max = self
+                .side_stats
+                .iter()
+                .map(|s| match self.settings.count {
+                    CountKind::Height => s.max_height,
+                    CountKind::DepthMap => s.max_depthmap,
+                })
+                .max()
+                .unwrap_or(1);
+            let top = heatmap::nice_scale_max(max);
+            if top != self.settings.heatmap_max {
+                // Counts do not depend on the display: the next frame has the right scale.
+                self.settings.heatmap_max = top;
+                self.dirty = true;
+            }
+        }
+        Ok(())
+    }
+
+    fn ensure_sides(&mut self, n: usize, w: u32, h: u32) -> Result<()> {
+        while self.sides.len() > n {
+            if let Some(s) = self.sides.pop() {
+                s.free(&self.egui);
+            }
+            self.dirty = true;
+        }
+        for s in &mut self.sides {
+            if s.size() != (w, h) {
+                s.resize(&self.gpu, &self.egui, w, h)?;
+                self.dirty = true;
+            }
+        }
+        while self.sides.len() < n {
+            self.sides.push(SideView::new(&self.gpu, &self.egui, w, h)?);
+            self.dirty = true;
+        }
+        Ok(())
+    }
+
+    /// Draws the whole window.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        self.take_dropped(&ctx);
+        self.poll_jobs(&ctx);
+        let before = self.settings.clone();
+        if !self.messages.is_empty() {
+            egui::Panel::top("messages").show(ui, |ui| self.messages_ui(ui));
+        }
+        egui::Panel::left("settings")
+            .resizable(true)
+            .default_size(260.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.settings_ui(ui, &ctx));
+            });
+        egui::Panel::right("stats")
+            .resizable(true)
+            .default_size(280.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.stats_ui(ui));
+            });
+        self.apply_changes(&before);
+        egui::CentralPanel::default().show(ui, |ui| self.central_ui(ui));
+        if self.settings.continuous {
+            self.dirty = true;
+        }
+        if self.dirty || self.busy() {
+            ctx.request_repaint();
+        }
+    }
+
+    fn apply_changes(&mut self, before: &Settings) {
+        let now = self.settings.clone();
+        if now == *before {
+            return;
+        }
+        self.dirty = true;
+        if now.depth_input != before.depth_input {
+            if let HeightSource::File(_) = self.height {
+                if let Err(e) = self.set_height(self.height.clone(), now.depth_input) {
+                    self.settings.depth_input = before.depth_input;
+                    self.report(e);
+                }
+            }
+        }
+        if now.count != before.count && now.heatmap_auto {
+            self.dirty = true;
+        }
+    }
+
+    fn messages_ui(&mut self, ui: &mut egui::Ui) {
+        let mut dismiss = None;
+        for (k, m) in self.messages.iter().enumerate() {
+            ui.horizontal(|ui| {
+                if ui.small_button("✕").on_hover_text("dismiss").clicked() {
+                    dismiss = Some(k);
+                }
+                ui.label(
+                    RichText::new(format!("error: {m}")).color(Color32::from_rgb(255, 110, 100)),
+                );
+            });
+        }
+        if let Some(k) = dismiss {
+            self.messages.remove(k);
+        }
+    }
+
+    fn settings_ui(&mut self, ui: &mut egui::Ui, ctx: &egui::Context) {
+        ui.heading("Scene");
+        let mut scene = self.scene.clone();
+        egui::ComboBox::from_id_salt("scene")
+            .selected_text(short_name(&scene.name()))
+            .show_ui(ui, |ui| {
+                for s in SceneChoice::BUILTIN {
+                    let name = s.name();
+                    ui.selectable_value(&mut scene, s, name);
+                }
+                if let SceneChoice::Gltf(_) = &self.scene {
+                    let s = self.scene.clone();
+                    let name = short_name(&s.name());
+                    ui.selectable_value(&mut scene, s, name);
+                }
+            });
+        if scene != self.scene {
+            if let Err(e) = self.set_scene(scene) {
+                self.report(e);
+            }
+        }
+        ui.horizontal(|ui| {
+            if ui.button("Reset camera").clicked() {
+                self.orbit = Orbit::new(self.scene.default_view());
+                self.dirty = true;
+            }
+            ui.label(format!(
+                "view {:.0},{:.0} ×{:.2}",
+                self.orbit.azimuth, self.orbit.theta, self.orbit.zoom
+            ));
+        });
+
+        ui.separator();
+        ui.heading("Height map");
+        let mut builtin = match &self.height {
+            HeightSource::Builtin(b) => Some(*b),
+            HeightSource::File(_) => None,
+        };
+        egui::ComboBox::from_id_salt("height")
+            .selected_text(short_name(&self.height.name()))
+            .show_ui(ui, |ui| {
+                for b in Builtin::ALL {
+                    ui.selectable_value(&mut builtin, Some(b), format!("builtin:{}", b.name()));
+                }
+            });
+        if let Some(b) = builtin {
+            if self.height != HeightSource::Builtin(b) {
+                if let Err(e) = self.set_height(HeightSource::Builtin(b), self.settings.depth_input)
+                {
+                    self.report(e);
+                }
+            }
+        }
+        ui.checkbox(
+            &mut self.settings.depth_input,
+            "file is depth (white = deep)",
+        );
+        let ds = ui.add(
+            egui::Slider::new(&mut self.settings.depth_scale, 0.01..=0.5)
+                .logarithmic(true)
+                .text("depth scale"),
+        );
+        if (ds.drag_stopped() || (ds.changed() && !ds.dragged()))
+            && !self.maps_current()
+            && self.bake_job.is_none()
+        {
+            self.bake_pending = true;
+        }
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(self.dialog.is_none(), egui::Button::new("Open file…"))
+                .clicked()
+            {
+                self.open_dialog(ctx);
+            }
+            ui.label("or drop one on the window");
+        });
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::TextEdit::singleline(&mut self.path_input)
+                    .hint_text("path of a PNG, EXR, glTF or .drdm")
+                    .desired_width(170.0),
+            );
+            if ui.button("Load").clicked() && !self.path_input.trim().is_empty() {
+                let path = PathBuf::from(self.path_input.trim());
+                self.open(&path);
+            }
+        });
+
+        ui.separator();
+        ui.heading("Method");
+        if self.settings.split {
+            ui.label("split view: baseline on the left, depthmap on the right");
+            egui::ComboBox::from_label("baseline")
+                .selected_text(self.settings.baseline.name())
+                .show_ui(ui, |ui| {
+                    for m in [MethodChoice::Relief, MethodChoice::Pom] {
+                        ui.selectable_value(&mut self.settings.baseline, m, m.name());
+                    }
+                });
+        } else {
+            ui.horizontal(|ui| {
+                for m in MethodChoice::ALL {
+                    ui.radio_value(&mut self.settings.method, m, m.name());
+                }
+            });
+        }
+        ui.add(egui::Slider::new(&mut self.settings.linear, 1..=256).text("linear steps"));
+        ui.add(egui::Slider::new(&mut self.settings.binary, 0..=16).text("binary steps"));
+        ui.label(RichText::new("(relief and depthmap share them)").weak());
+        ui.add(egui::Slider::new(&mut self.settings.layers, 1..=256).text("POM layers"));
+        ui.checkbox(
+            &mut self.settings.grid_aligned,
+            "depthmap: grid-aligned search",
+        );
+        ui.checkbox(
+            &mut self.settings.polar_nearest,
+            "depthmap: nearest polar bin",
+        );
+
+        ui.separator();
+        ui.heading("Display");
+        for v in [
+            ViewMode::Shaded,
+            ViewMode::Heatmap,
+            ViewMode::Error,
+            ViewMode::DepthMaps,
+        ] {
+            ui.radio_value(&mut self.settings.view, v, v.label());
+        }
+        ui.checkbox(&mut self.settings.split, "Split view (baseline | depthmap)");
+        if self.settings.view == ViewMode::Heatmap {
+            ui.horizontal(|ui| {
+                ui.label("count");
+                ui.radio_value(&mut self.settings.count, CountKind::Height, "height");
+                ui.radio_value(&mut self.settings.count, CountKind::DepthMap, "depth-map");
+            });
+            ui.checkbox(&mut self.settings.heatmap_auto, "automatic scale");
+            ui.add_enabled(
+                !self.settings.heatmap_auto,
+                egui::Slider::new(&mut self.settings.heatmap_max, 1..=512)
+                    .logarithmic(true)
+                    .text("scale top"),
+            );
+        }
+
+        ui.separator();
+        ui.heading("Bake");
+        self.bake_ui(ui, ctx);
+
+        ui.separator();
+        ui.heading("Light");
+        ui.add(
+            egui::Slider::new(&mut self.settings.light_azimuth, -180.0..=180.0).text("azimuth °"),
+        );
+        ui.add(
+            egui::Slider::new(&mut self.settings.light_elevation, 1.0..=90.0).text("elevation °"),
+        );
+        // Shadows and ambient occlusion (issue 5) get their toggles here, next to the light.
+
+        ui.separator();
+        ui.heading("Rendering");
+        ui.add(egui::Slider::new(&mut self.settings.render_scale, 0.25..=1.0).text("render scale"));
+        ui.checkbox(
+            &mut self.settings.continuous,
+            "draw every frame (keeps measuring GPU ms)",
+        );
+        let info = self.gpu.adapter_info();
+        ui.label(RichText::new(format!("{} ({:?})", info.name, info.backend)).weak());
+    }
+
+    fn bake_ui(&mut self, ui: &mut egui::Ui, ctx: &egui::Context) {
+        let b = &mut self.settings.bake;
+        ui.add(egui::Slider::new(&mut b.azimuth, 1..=128).text("azimuth bins"));
+        ui.add(egui::Slider::new(&mut b.polar, 1..=64).text("polar bins"));
+        let before_r = b.resolution;
+        egui::ComboBox::from_label("map side R")
+            .selected_text(b.resolution.to_string())
+            .show_ui(ui, |ui| {
+                for r in [8, 16, 32, 64, 128, 256] {
+                    ui.selectable_value(&mut b.resolution, r, r.to_string());
+                }
+            });
+        if b.resolution != before_r {
+            b.oversample = default_oversample(b.resolution);
+        }
+        let r = b.resolution;
+        egui::ComboBox::from_label("oversample")
+            .selected_text(b.oversample.to_string())
+            .show_ui(ui, |ui| {
+                let mut o = r;
+                while o <= 8192 {
+                    ui.selectable_value(&mut b.oversample, o, o.to_string());
+                    o *= 2;
+                }
+            });
+        ui.horizontal(|ui| {
+            ui.label("bits");
+            ui.radio_value(&mut b.bits, BitDepth::Eight, "8");
+            ui.radio_value(&mut b.bits, BitDepth::Sixteen, "16");
+        });
+        let baked_with = self.maps.as_ref().map(|m| BakeSettings::of(m));
+        let differs = baked_with != Some(self.settings.bake) || !self.maps_current();
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(self.bake_job.is_none(), egui::Button::new("Re-bake"))
+                .clicked()
+            {
+                self.start_bake(ctx);
+            }
+            if differs && self.bake_job.is_none() {
+                ui.label(RichText::new("settings differ from the maps in use").weak());
+            }
+        });
+        if let Some(job) = &self.bake_job {
+            ui.add(egui::ProgressBar::new(job.fraction()).text(job.what.clone()));
+        }
+        if let Some(m) = &self.maps {
+            ui.label(format!(
+                "in use: {}x{} dirs, {}² ({}² oversampled), {} bits, {}; {}",
+                m.directions.azimuth,
+                m.directions.polar,
+                m.resolution,
+                m.oversample,
+                m.bits.bits(),
+                bytes(m.byte_size()),
+                self.maps_from
+            ));
+            if !self.maps_current() {
+                ui.label(
+                    RichText::new(
+                        "these maps were baked for another height map or depth scale: re-bake",
+                    )
+                    .color(Color32::from_rgb(255, 180, 80)),
+                );
+            }
+        }
+    }
+
+    fn stats_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Statistics");
+        let methods = self.settings.side_methods();
+        for (k, m) in methods.iter().enumerate() {
+            let Some(side) = self.sides.get(k) else {
+                continue;
+            };
+            let Some(st) = self.side_stats.get(k).filter(|_| side.frame.is_some()) else {
+                continue;
+            };
+            ui.label(RichText::new(side_title(&self.settings, k, *m)).strong());
+            egui::Grid::new(("stats", k)).num_columns(2).show(ui, |ui| {
+                let (w, h) = side.size();
+                ui.label("frame");
+                ui.label(format!("{w}×{h}, {} relief px", st.relief_pixels));
+                ui.end_row();
+                ui.label("height fetches");
+                ui.label(format!("mean {:.2}, max {}", st.mean_height, st.max_height));
+                ui.end_row();
+                ui.label("depth-map fetches");
+                ui.label(format!(
+                    "mean {:.2}, max {}",
+                    st.mean_depthmap, st.max_depthmap
+                ));
+                ui.end_row();
+                ui.label("GPU ms");
+                ui.label(side.median_ms().map_or_else(
+                    || "–".into(),
+                    |ms| format!("{ms:.2} (median of {}, {})", side.times.len(), side.timing),
+                ));
+                ui.end_row();
+                if let Some(e) = self
+                    .errors
+                    .as_ref()
+                    .filter(|e| e.frame_gen == self.frame_gen)
+                    .and_then(|e| e.sides.get(k))
+                {
+                    ui.label("wrong surface");
+                    ui.label(format!(
+                        "{:.2} % (mean error {:.3} texels)",
+                        100.0 * e.stats.wrong_surface_share,
+                        e.stats.mean_err_texels
+                    ));
+                    ui.end_row();
+                }
+            });
+            ui.add_space(6.0);
+        }
+        ui.label(format!(
+            "depth-map memory: {}",
+            self.maps
+                .as_ref()
+                .map_or_else(|| "none yet".into(), |m| bytes(m.byte_size()))
+        ));
+        ui.separator();
+        let depthmap = self.settings.count == CountKind::DepthMap;
+        ui.label(format!(
+            "{} fetches per pixel (share of relief pixels, %)",
+            if depthmap { "depth-map" } else { "height" }
+        ));
+        let n = self.sides.len();
+        let colours = [
+            Color32::from_rgb(90, 160, 255),
+            Color32::from_rgb(255, 150, 60),
+        ];
+        let charts: Vec<egui_plot::BarChart> = self
+            .sides
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| {
+                let f = s.frame.as_ref()?;
+                let hist = view::histogram(f, depthmap);
+                let total: u64 = hist.iter().sum::<u64>().max(1);
+                let width = 0.8 / n as f64;
+                let offset = (k as f64 - (n as f64 - 1.0) / 2.0) * width;
+                let bars = hist
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &c)| c > 0)
+                    .map(|(v, &c)| {
+                        egui_plot::Bar::new(v as f64 + offset, 100.0 * c as f64 / total as f64)
+                            .width(width)
+                    })
+                    .collect();
+                let name = side_title(&self.settings, k, methods.get(k).copied()?);
+                Some(egui_plot::BarChart::new(name, bars).color(colours[k % 2]))
+            })
+            .collect();
+        egui_plot::Plot::new("histogram")
+            .height(200.0)
+            .legend(egui_plot::Legend::default())
+            .allow_scroll(false)
+            .show(ui, |plot| {
+                for c in charts {
+                    plot.bar_chart(c);
+                }
+            });
+    }
+
+    fn central_ui(&mut self, ui: &mut egui::Ui) {
+        if self.settings.view == ViewMode::DepthMaps {
+            self.browser_ui(ui);
+            return;
+        }
+        let methods = self.settings.side_methods();
+        let n = methods.len();
+        let legend_title = match (self.settings.view, self.settings.count) {
+            (ViewMode::Heatmap, CountKind::Height) => Some(LEGEND_HEIGHT_FETCHES),
+            (ViewMode::Heatmap, CountKind::DepthMap) => Some(LEGEND_DEPTHMAP_FETCHES),
+            (ViewMode::Error, _) => Some(LEGEND_ERROR),
+            _ => None,
+        };
+        let avail = ui.available_size();
+        let gap = 6.0;
+        let legend_h = if legend_title.is_some() { 60.0 } else { 0.0 };
+        let side_w = ((avail.x - gap * (n as f32 - 1.0)) / n as f32).max(32.0);
+        let side_h = (avail.y - legend_h - 32.0).max(32.0);
+        let scale = ui.ctx().pixels_per_point() * self.settings.render_scale;
+        let px = |v: f32| ((v * scale).round() as u32).clamp(16, 4096);
+        if let Err(e) = self.ensure_sides(n, px(side_w), px(side_h)) {
+            self.report(e.context("view targets"));
+            return;
+        }
+        let size = egui::vec2(side_w, side_h);
+        let mut responses = Vec::new();
+        let errors_now = self
+            .errors
+            .as_ref()
+            .filter(|e| e.frame_gen == self.frame_gen && self.settings.view == ViewMode::Error);
+        ui.horizontal_top(|ui| {
+            ui.spacing_mut().item_spacing.x = gap;
+            for (k, &m) in methods.iter().enumerate() {
+                ui.vertical(|ui| {
+                    ui.set_width(side_w);
+                    ui.label(RichText::new(side_title(&self.settings, k, m)).strong());
+                    if !self.side_ready(m) {
+                        let (rect, r) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+                        ui.painter().rect_filled(rect, 0.0, Color32::from_gray(30));
+                        let text = self.bake_job.as_ref().map_or_else(
+                            || "no depth maps".to_owned(),
+                            |j| format!("{} … {:.0} %", j.what, 100.0 * j.fraction()),
+                        );
+                        ui.painter().text(
+                            rect.center(),
+                            egui::Align2::CENTER_CENTER,
+                            text,
+                            egui::FontId::proportional(14.0),
+                            Color32::LIGHT_GRAY,
+                        );
+                        responses.push(r);
+                        return;
+                    }
+                    let id = errors_now
+                        .and_then(|e| e.sides.get(k))
+                        .map_or(self.sides[k].texture_id, |e| e.texture.id());
+                    let r = ui.add(
+                        egui::Image::new(egui::load::SizedTexture::new(id, size))
+                            .sense(egui::Sense::click_and_drag()),
+                    );
+                    if self.settings.view == ViewMode::Error && errors_now.is_none() {
+                        let frac = self.error_job.as_ref().map_or(0.0, |(_, j)| j.fraction());
+                        let bar = egui::Rect::from_center_size(
+                            r.rect.center(),
+                            egui::vec2(side_w * 0.8, 22.0),
+                        );
+                        ui.put(
+                            bar,
+                            egui::ProgressBar::new(frac)
+                                .text(format!("error against exact … {:.0} %", 100.0 * frac)),
+                        );
+                    }
+                    responses.push(r);
+                });
+            }
+        });
+        if let Some(title) = legend_title {
+            let (top, integer) = if self.settings.view == ViewMode::Error {
+                (ERROR_SCALE_TEXELS, false)
+            } else {
+                (self.settings.heatmap_max as f32, true)
+            };
+            legend::legend(ui, title, top, integer, (avail.x * 0.6).clamp(200.0, 600.0));
+        }
+        let range = self.scene.theta_range();
+        for r in &responses {
+            if r.dragged() {
+                let d = r.drag_delta();
+                if d != egui::Vec2::ZERO {
+                    self.orbit.drag(d.x, d.y, range);
+                    self.dirty = true;
+                }
+            }
+            if r.double_clicked() {
+                self.orbit = Orbit::new(self.scene.default_view());
+                self.dirty = true;
+            }
+            if r.hovered() {
+                let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+                if scroll != 0.0 {
+                    self.orbit.wheel(scroll);
+                    self.dirty = true;
+                }
+            }
+        }
+        if self.dirty {
+            self.dirty = false;
+            if let Err(e) = self.render() {
+                self.report(e.context("drawing the view"));
+            }
+        }
+    }
+
+    fn browser_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(set) = self.maps.clone() else {
+            ui.label("no depth maps yet (the bake is running)");
+            return;
+        };
+        let d = set.directions;
+        self.browser.azimuth_bin = self.browser.azimuth_bin.min(d.azimuth - 1);
+        self.browser.polar_bin = self.browser.polar_bin.min(d.polar - 1);
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::Slider::new(&mut self.browser.azimuth_bin, 0..=d.azimuth - 1)
+                    .text("azimuth bin"),
+            );
+            ui.add(
+                egui::Slider::new(&mut self.browser.polar_bin, 0..=d.polar - 1).text("polar bin"),
+            );
+        });
+        let layer = d.layer(self.browser.polar_bin, self.browser.azimuth_bin);
+        let (polar, azimuth) = d.angles(layer);
+        ui.label(format!(
+            "layer {layer} of {}: direction polar {:.1}°, azimuth {:.1}° ({}² texels; white = deep)",
+            d.count(),
+            polar.to_degrees(),
+            azimuth.to_degrees(),
+            set.resolution
+        ));
+        let stale = self
+            .browser
+            .texture
+            .as_ref()
+            .is_none_or(|(g, l, _)| *g != self.maps_gen || *l != layer);
+        if stale {
+            let r = set.resolution;
+            let pixels: Vec<Color32> = (0..r * r)
+                .map(|i| {
+                    let v = set.texel(layer, i % r, i / r);
+                    Color32::from_gray((v.clamp(0.0, 1.0) * 255.0).round() as u8)
+                })
+                .collect();
+            let image = egui::ColorImage::new([r as usize, r as usize], pixels);
+            let tex = ui
+                .ctx()
+                .load_texture("depth map", image, egui::TextureOptions::NEAREST);
+            self.browser.texture = Some((self.maps_gen, layer, tex));
+        }
+        if let Some((_, _, tex)) = &self.browser.texture {
+            let side = ui.available_size().min_elem().max(64.0);
+            ui.image(egui::load::SizedTexture::new(
+                tex.id(),
+                egui::vec2(side, side),
+            ));
+        }
+    }
+}
+
+/// The error maps of an error job's outcome, as textures.
+fn error_view(ctx: &egui::Context, frame_gen: u64, outcome: ErrorOutcome) -> ErrorView {
+    let sides = outcome
+        .into_iter()
+        .enumerate()
+        .map(|(k, (errors, w, h))| {
+            let stats = metrics::summarise(&errors);
+            let pixels: Vec<Color32> = errors
+                .iter()
+                .map(|e| {
+                    let [r, g, b] = match e {
+                        Some(e) => heatmap::heatmap_color(e.texels as f32 / ERROR_SCALE_TEXELS),
+                        None => heatmap::NO_RELIEF_SRGB,
+                    };
+                    Color32::from_rgb(r, g, b)
+                })
+                .collect();
+            let image = egui::ColorImage::new([w as usize, h as usize], pixels);
+            let texture = ctx.load_texture(
+                format!("error map {k}"),
+                image,
+                egui::TextureOptions::LINEAR,
+            );
+            SideErrors { stats, texture }
+        })
+        .collect();
+    ErrorView { frame_gen, sides }
+}
+
+/// The title over side `k` showing method `m`.
+fn side_title(settings: &Settings, k: usize, m: MethodChoice) -> String {
+    if settings.split {
+        if k == 0 {
+            format!("baseline: {}", m.name())
+        } else {
+            format!("accelerated: {}", m.name())
+        }
+    } else {
+        format!("method: {}", m.name())
+    }
+}
+
+/// The last component of a path (or the whole name when it has none).
+fn short_name(name: &str) -> String {
+    Path::new(name)
+        .file_name()
+        .map_or_else(|| name.to_owned(), |f| f.to_string_lossy().into_owned())
+}
+
+/// A byte count in KiB or MiB.
+fn bytes(n: usize) -> String {
+    if n >= 1 << 20 {
+        format!("{:.2} MiB", n as f64 / f64::from(1 << 20))
+    } else {
+        format!("{:.1} KiB", n as f64 / 1024.0)
+    }
+}
