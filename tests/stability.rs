@@ -23,8 +23,10 @@
 
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::exact;
-use depthrelief::bake::methods::depthmap::depthmap_start;
-use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams, Tracer};
+use depthrelief::bake::methods::depthmap::{bracket_start, depthmap_start};
+use depthrelief::bake::methods::{
+    DepthMapParams, Method, PomParams, ReliefParams, StartFilter, Tracer,
+};
 use depthrelief::bake::metrics::pixel_error;
 use depthrelief::bake::scene::{self, SceneKind, SceneParams};
 use depthrelief::bake::{Bake, DepthMapSet, HeightField, ViewRay};
@@ -46,7 +48,22 @@ const FIELDS: [Builtin; 4] = [
 const AZIMUTHS: [f32; 2] = [0.0, 30.0];
 const THETAS: [f32; 3] = [80.0, 85.0, 88.0];
 const GRAZING_SIZE: (u32, u32) = (160, 120);
-const METHOD_NAMES: [&str; 4] = ["relief", "depthmap", "pom", "exact"];
+const METHOD_NAMES: [&str; N_METHODS] = [
+    "relief",
+    "depthmap",
+    "pom",
+    "exact",
+    "dm-grid",
+    "dm-bracket",
+    "dm-safe",
+];
+const N_METHODS: usize = 7;
+const RELIEF: usize = 0;
+const POM: usize = 2;
+const EXACT: usize = 3;
+/// The depth-map variants, in [`METHOD_NAMES`] order: the paper (`depthmap`), the grid-aligned
+/// march, the bracket start, and both (`dm-safe`, the conservative variant).
+const DM_VARIANTS: [usize; 4] = [1, 4, 5, 6];
 
 /// The issue's tolerance: depthmap's wrong-surface share may exceed relief's by this much.
 const ISSUE_TOLERANCE: f64 = 0.005;
@@ -90,8 +107,17 @@ fn fixtures() -> &'static [Fixture] {
     })
 }
 
-/// relief, depthmap, pom, exact (the order of [`METHOD_NAMES`]).
-fn methods() -> [Method; 4] {
+/// The methods in the order of [`METHOD_NAMES`].
+fn methods() -> [Method; N_METHODS] {
+    let dm = |grid_aligned, start_filter| {
+        Method::DepthMap(DepthMapParams {
+            linear: 32,
+            binary: 6,
+            grid_aligned,
+            start_filter,
+            ..DepthMapParams::default()
+        })
+    };
     [
         Method::Relief(ReliefParams {
             linear: 32,
@@ -104,6 +130,9 @@ fn methods() -> [Method; 4] {
         }),
         Method::Pom(PomParams { max_layers: 16.0 }),
         Method::Exact,
+        dm(true, StartFilter::Single),
+        dm(false, StartFilter::Bracket),
+        dm(true, StartFilter::Bracket),
     ]
 }
 
@@ -178,115 +207,127 @@ fn grazing_views_wrong_surface() {
     let cases = grazing_cases();
     let mut table = String::new();
     let mut relief_fails = Vec::new();
-    let mut dm_worse = Vec::new();
-    let mut failures = Vec::new();
-    let mut excess_sum = 0.0;
-    let mut excess_max = f64::NEG_INFINITY;
+    // Per depth-map variant (DM_VARIANTS): excess over relief, summed and worst, and the
+    // cases where it exceeds the issue's tolerance.
+    let mut excess_sum = [0.0f64; DM_VARIANTS.len()];
+    let mut excess_max = [f64::NEG_INFINITY; DM_VARIANTS.len()];
+    let mut worse: Vec<Vec<String>> = vec![Vec::new(); DM_VARIANTS.len()];
+    let mut past_share = [0.0f64; 2];
     writeln!(
         table,
         "\n== 1. grazing views: plane {}x{}, depth scale {DEPTH_SCALE}, maps {FIELD_SIZE}^2; \
-         wrong-surface share vs exact (relief/depthmap 32+6, pom 16 layers; bake 32x16 dirs, \
-         32^2, oversample {OVERSAMPLE}) ==",
+         wrong-surface share (%) vs exact (relief and every depthmap variant 32+6, pom 16 \
+         layers; bake 32x16 dirs, 32^2, oversample {OVERSAMPLE}) ==",
         GRAZING_SIZE.0, GRAZING_SIZE.1
     )
     .unwrap();
-    writeln!(
+    write!(
         table,
-        "{:<10} {:>3} {:>5} {:>6} | {:>8} {:>9} {:>8} | {:>8} | {:>9} {:>9} {:>10} {:>11}",
-        "field",
-        "az",
-        "theta",
-        "pixels",
-        "relief%",
-        "depthmap%",
-        "pom%",
-        "dm-rel pp",
-        "dm-only%",
-        "rel-only%",
-        "dmstart>ex%",
-        "dm-only&>ex%"
+        "{:<10} {:>3} {:>5} {:>6} | {:>7} {:>7}",
+        "field", "az", "theta", "pixels", "relief", "pom"
     )
     .unwrap();
+    for &k in &DM_VARIANTS {
+        write!(table, " {:>10}", METHOD_NAMES[k]).unwrap();
+    }
+    writeln!(table, " | {:>9} {:>9}", "start>ex", "brk>ex").unwrap();
     writeln!(
         table,
-        "(dm-only: wrong for depthmap, right for relief; rel-only: the reverse; dmstart>ex: the \
-         depth-map start d_P (eq. 1) is deeper than the exact hit; dm-only&>ex: dm-only pixels \
-         whose start was past the exact hit, the others started in front and the forward 1/32 \
-         step from d_P skipped the front surface)"
+        "(start>ex, brk>ex: share of pixels whose depth-map start, the paper's single bin and \
+         the bracket minimum, lies past the exact hit)"
     )
     .unwrap();
     for case in cases {
         let fx = case.fixture;
         let pixels = case.rays.iter().flatten().count();
         assert!(pixels > 0);
-        // Per pixel: (relief wrong, depthmap wrong, pom wrong, depthmap start past the exact hit).
-        let flags: Vec<[bool; 4]> = (0..case.rays.len())
+        // Per pixel: wrong surface per method (exact's slot unused), then the two start checks.
+        let flags: Vec<([bool; N_METHODS], [bool; 2])> = (0..case.rays.len())
             .into_par_iter()
             .filter_map(|p| {
                 let ray = case.rays[p]?;
-                let mut f = [false; 4];
-                for (k, flag) in f.iter_mut().take(3).enumerate() {
-                    let hit = case.hits[k][p].expect("a relief pixel has a hit");
-                    *flag = pixel_error(&fx.field, &ray, hit).wrong_surface();
+                let mut f = [false; N_METHODS];
+                for (k, flag) in f.iter_mut().enumerate() {
+                    if k != EXACT {
+                        let hit = case.hits[k][p].expect("a relief pixel has a hit");
+                        *flag = pixel_error(&fx.field, &ray, hit).wrong_surface();
+                    }
                 }
                 let e = exact::first_hit(&fx.field, &ray);
-                f[3] = f64::from(depthmap_start_of(fx, &ray)) > e.d + 1e-6;
-                Some(f)
+                let v = ray.tangent_dir(DEPTH_SCALE);
+                let starts = [
+                    depthmap_start_of(fx, &ray),
+                    bracket_start(&fx.maps, ray.entry, v),
+                ];
+                Some((f, starts.map(|d| f64::from(d) > e.d + 1e-6)))
             })
             .collect();
-        let share = |pred: &dyn Fn(&[bool; 4]) -> bool| {
-            flags.iter().filter(|f| pred(f)).count() as f64 / pixels as f64
-        };
-        let relief = share(&|f| f[0]);
-        let dm = share(&|f| f[1]);
-        let pom = share(&|f| f[2]);
-        let dm_only = share(&|f| f[1] && !f[0]);
-        let relief_only = share(&|f| f[0] && !f[1]);
-        let past = share(&|f| f[3]);
-        let dm_only_past = share(&|f| f[1] && !f[0] && f[3]);
+        let share = |k: usize| flags.iter().filter(|f| f.0[k]).count() as f64 / pixels as f64;
+        let relief = share(RELIEF);
         let name = fx.builtin.name();
         let (az, theta) = (case.az, case.theta);
-        writeln!(
+        write!(
             table,
-            "{:<10} {:>3} {:>5} {:>6} | {:>8.3} {:>9.3} {:>8.3} | {:>+8.3} | {:>9.3} {:>9.3} {:>10.3} {:>11.3}",
+            "{:<10} {:>3} {:>5} {:>6} | {:>7.3} {:>7.3}",
             name,
             az,
             theta,
             pixels,
             100.0 * relief,
-            100.0 * dm,
-            100.0 * pom,
-            100.0 * (dm - relief),
-            100.0 * dm_only,
-            100.0 * relief_only,
-            100.0 * past,
-            100.0 * dm_only_past
+            100.0 * share(POM)
+        )
+        .unwrap();
+        for (i, &k) in DM_VARIANTS.iter().enumerate() {
+            let dm = share(k);
+            write!(table, " {:>10.3}", 100.0 * dm).unwrap();
+            excess_sum[i] += dm - relief;
+            excess_max[i] = excess_max[i].max(dm - relief);
+            if dm > relief + ISSUE_TOLERANCE {
+                worse[i].push(format!(
+                    "{name} az {az} θ {theta}: {:.3} % vs relief {:.3} % (+{:.3} pp)",
+                    100.0 * dm,
+                    100.0 * relief,
+                    100.0 * (dm - relief)
+                ));
+            }
+        }
+        let past = |j: usize| flags.iter().filter(|f| f.1[j]).count() as f64 / pixels as f64;
+        past_share[0] += past(0) / cases.len() as f64;
+        past_share[1] += past(1) / cases.len() as f64;
+        writeln!(
+            table,
+            " | {:>9.3} {:>9.3}",
+            100.0 * past(0),
+            100.0 * past(1)
         )
         .unwrap();
         if relief > 0.01 {
             relief_fails.push(format!("{name} az {az} θ {theta}: {:.3} %", 100.0 * relief));
         }
-        if dm > relief + ISSUE_TOLERANCE {
-            dm_worse.push(format!(
-                "{name} az {az} θ {theta}: depthmap {:.3} % vs relief {:.3} % (+{:.3} pp)",
-                100.0 * dm,
-                100.0 * relief,
-                100.0 * (dm - relief)
-            ));
-        }
-        if dm > relief + MEASURED_EXCESS_BOUND {
-            failures.push(format!("{name} az {az} θ {theta}: {dm} vs {relief}"));
-        }
-        excess_sum += dm - relief;
-        excess_max = excess_max.max(dm - relief);
     }
-    let mean_excess = excess_sum / cases.len() as f64;
+    let n = cases.len() as f64;
+    for (i, &k) in DM_VARIANTS.iter().enumerate() {
+        writeln!(
+            table,
+            "{:<10} - relief over {} cases: mean {:+.3} pp, max {:+.3} pp; worse than relief by \
+             more than {:.1} pp in {} cases",
+            METHOD_NAMES[k],
+            cases.len(),
+            100.0 * excess_sum[i] / n,
+            100.0 * excess_max[i],
+            100.0 * ISSUE_TOLERANCE,
+            worse[i].len()
+        )
+        .unwrap();
+        for w in &worse[i] {
+            writeln!(table, "    {w}").unwrap();
+        }
+    }
     writeln!(
         table,
-        "depthmap - relief over {} cases: mean {:+.3} pp, max {:+.3} pp",
-        cases.len(),
-        100.0 * mean_excess,
-        100.0 * excess_max
+        "start past the exact hit, mean over the cases: single bin {:.3} %, bracket {:.3} %",
+        100.0 * past_share[0],
+        100.0 * past_share[1]
     )
     .unwrap();
     writeln!(
@@ -296,16 +337,6 @@ fn grazing_views_wrong_surface() {
     )
     .unwrap();
     for f in &relief_fails {
-        writeln!(table, "  {f}").unwrap();
-    }
-    writeln!(
-        table,
-        "depthmap worse than relief by more than {:.1} pp in {} cases:",
-        100.0 * ISSUE_TOLERANCE,
-        dm_worse.len()
-    )
-    .unwrap();
-    for f in &dm_worse {
         writeln!(table, "  {f}").unwrap();
     }
     let bakes: Vec<String> = fixtures()
@@ -320,17 +351,26 @@ fn grazing_views_wrong_surface() {
     .unwrap();
     writeln!(table, "test time {:.2} s", t0.elapsed().as_secs_f64()).unwrap();
     eprintln!("{table}");
-
-    // The issue asks for depthmap <= relief + 0.5 pp everywhere; the data does not give it (the
-    // cases are printed above). What holds, and is asserted, is the measured relation.
+    // The paper's variant: the measured relation (the issue's "never worse" does not hold).
+    let paper = 0;
     assert!(
-        failures.is_empty(),
-        "depthmap worse than relief by more than {} pp: {failures:?}",
-        100.0 * MEASURED_EXCESS_BOUND
+        excess_max[paper] <= MEASURED_EXCESS_BOUND,
+        "paper depthmap worse than relief by {} pp",
+        100.0 * excess_max[paper]
     );
     assert!(
-        mean_excess <= MEASURED_MEAN_EXCESS_BOUND,
-        "mean excess {mean_excess}"
+        excess_sum[paper] / n <= MEASURED_MEAN_EXCESS_BOUND,
+        "mean excess {}",
+        excess_sum[paper] / n
+    );
+    // The conservative variant (bracket start, grid-aligned march): never worse than relief by
+    // more than the issue's tolerance.
+    let safe = DM_VARIANTS.len() - 1;
+    assert!(
+        worse[safe].is_empty(),
+        "{} worse than relief: {:?}",
+        METHOD_NAMES[DM_VARIANTS[safe]],
+        worse[safe]
     );
 }
 
@@ -361,7 +401,7 @@ struct Sanity {
 fn every_hit_is_sane() {
     let t0 = Instant::now();
     let cases = grazing_cases();
-    let mut totals = [Sanity::default(); 4];
+    let mut totals = [Sanity::default(); N_METHODS];
     let mut exact_f64_worst = f64::NEG_INFINITY;
     let mut exact_f32_worst = f32::NEG_INFINITY;
     let mut exact_f32_free = 0usize;
@@ -402,7 +442,7 @@ fn every_hit_is_sane() {
                     continue;
                 }
                 let over = fx.field.sample(uv.x, uv.y) - hit_d;
-                if k == 3 {
+                if k == EXACT {
                     exact_f32_worst = exact_f32_worst.max(over);
                     exact_f32_free += usize::from(over > 1e-4);
                     // The exact hit in its own precision.
@@ -497,6 +537,9 @@ const POP_SIZE: (u32, u32) = (64, 48);
 type Frame = (Vec<Option<u32>>, Vec<Vec<Option<DVec2>>>);
 /// A pop is a per-pixel jump this many texels beyond the exact hit's own jump.
 const POP_TEXELS: f64 = 1.0;
+/// How many more pops (percentage points of all frame pairs) the conservative depth-map
+/// variant may have than relief in one sweep.
+const POP_EXCESS_BOUND_PP: f64 = 0.1;
 
 fn sweeps() -> [Sweep; 3] {
     // 0.25° steps, 17 frames, ±2° around a bin boundary; the frame in the middle sits on it.
@@ -549,16 +592,19 @@ fn popping_across_bin_boundaries() {
     )
     .unwrap();
     let n = f64::from(FIELD_SIZE);
+    let mut summary = Vec::new();
     for sweep in sweeps() {
         writeln!(table, "-- sweep {}", sweep.label).unwrap();
         writeln!(
             table,
-            "{:<10} {:>7} {:>7} | {:<8} {:>10} {:>10} {:>11} {:>11}",
+            "{:<10} {:>7} {:>7} | {:<10} {:>10} {:>10} {:>11} {:>11}",
             "field", "pairs", "switch", "method", "max sw", "max other", "pops sw %", "pops oth %"
         )
         .unwrap();
-        // Pooled over the fields: (relief, depthmap) pops on switch pairs and on other pairs.
-        let mut pooled = [[0usize; 2]; 2];
+        // Pooled over the fields, per method: pops on switch pairs and on other pairs, and the
+        // largest excess jump.
+        let mut pooled = [[0usize; 2]; N_METHODS];
+        let mut pooled_max = [0.0f64; N_METHODS];
         let (mut pooled_pairs, mut pooled_switches) = (0usize, 0usize);
         for fx in fixtures() {
             // Per frame: rays, layers, and per method the hit (u, v) in texels.
@@ -597,7 +643,7 @@ fn popping_across_bin_boundaries() {
             let mut stats = [PopStats {
                 all_finite: true,
                 ..PopStats::default()
-            }; 4];
+            }; N_METHODS];
             let (mut pairs, mut switches) = (0usize, 0usize);
             for w in frames.windows(2) {
                 let ((l0, h0), (l1, h1)) = (&w[0], &w[1]);
@@ -608,7 +654,7 @@ fn popping_across_bin_boundaries() {
                     let switch = a != b;
                     pairs += 1;
                     switches += usize::from(switch);
-                    let exact_jump = (h1[3][p].unwrap() - h0[3][p].unwrap()).length();
+                    let exact_jump = (h1[EXACT][p].unwrap() - h0[EXACT][p].unwrap()).length();
                     for (k, s) in stats.iter_mut().enumerate() {
                         let jump = (h1[k][p].unwrap() - h0[k][p].unwrap()).length();
                         let excess = (jump - exact_jump).max(0.0);
@@ -624,10 +670,10 @@ fn popping_across_bin_boundaries() {
                     }
                 }
             }
-            for (k, s) in stats.iter().enumerate().take(3) {
+            for (k, s) in stats.iter().enumerate().filter(|&(k, _)| k != EXACT) {
                 writeln!(
                     table,
-                    "{:<10} {:>7} {:>7} | {:<8} {:>10.2} {:>10.2} {:>11.3} {:>11.3}",
+                    "{:<10} {:>7} {:>7} | {:<10} {:>10.2} {:>10.2} {:>11.3} {:>11.3}",
                     if k == 0 { fx.builtin.name() } else { "" },
                     if k == 0 {
                         pairs.to_string()
@@ -646,23 +692,11 @@ fn popping_across_bin_boundaries() {
                     100.0 * s.pops_other as f64 / (pairs - switches).max(1) as f64
                 )
                 .unwrap();
+                pooled[k][0] += s.pops_switch;
+                pooled[k][1] += s.pops_other;
+                pooled_max[k] = pooled_max[k].max(s.max_switch.max(s.max_other));
             }
-            let (rel, dm) = (stats[0], stats[1]);
-            writeln!(
-                table,
-                "{:<10} {:>7} {:>7} | {:<8} {:>+10.2} {:>+10.2}",
-                "",
-                "",
-                "",
-                "dm-rel",
-                dm.max_switch - rel.max_switch,
-                dm.max_other - rel.max_other
-            )
-            .unwrap();
-            pooled[0][0] += rel.pops_switch;
-            pooled[0][1] += dm.pops_switch;
-            pooled[1][0] += rel.pops_other;
-            pooled[1][1] += dm.pops_other;
+            let rel = stats[RELIEF];
             pooled_pairs += pairs;
             pooled_switches += switches;
             assert!(
@@ -683,17 +717,48 @@ fn popping_across_bin_boundaries() {
         let others = pooled_pairs - pooled_switches;
         writeln!(
             table,
-            "pooled over the fields: pops on switch pairs relief {:.3} % / depthmap {:.3} % \
-             ({:+.3} pp); on other pairs relief {:.3} % / depthmap {:.3} % ({:+.3} pp)",
-            pct(pooled[0][0], pooled_switches),
-            pct(pooled[0][1], pooled_switches),
-            pct(pooled[0][1], pooled_switches) - pct(pooled[0][0], pooled_switches),
-            pct(pooled[1][0], others),
-            pct(pooled[1][1], others),
-            pct(pooled[1][1], others) - pct(pooled[1][0], others)
+            "pooled over the fields ({pooled_pairs} pairs, {pooled_switches} switch pairs): \
+             method, pops on switch pairs %, on other pairs %, on all pairs %, largest excess \
+             jump (texels)"
         )
         .unwrap();
+        for k in (0..N_METHODS).filter(|&k| k != EXACT) {
+            writeln!(
+                table,
+                "  {:<10} {:>8.3} {:>8.3} {:>8.3} {:>8.2}",
+                METHOD_NAMES[k],
+                pct(pooled[k][0], pooled_switches),
+                pct(pooled[k][1], others),
+                pct(pooled[k][0] + pooled[k][1], pooled_pairs),
+                pooled_max[k]
+            )
+            .unwrap();
+        }
+        summary.push((sweep.label, pooled, pooled_pairs));
     }
+    // The conservative variant pops no more than relief itself (measured: +0.024, +0.019 and
+    // +0.021 pp of all pairs in the three sweeps); the paper's single bin does, measurably, in
+    // at least one sweep (measured +0.18 pp and +0.42 pp in the polar sweeps), which shows the
+    // bound tells the two apart.
+    let all = |pooled: &[[usize; 2]; N_METHODS], k: usize, pairs: usize| {
+        100.0 * (pooled[k][0] + pooled[k][1]) as f64 / pairs.max(1) as f64
+    };
+    let safe = DM_VARIANTS[DM_VARIANTS.len() - 1];
+    let mut paper_pops_more = false;
+    for (label, pooled, pairs) in &summary {
+        let relief = all(pooled, RELIEF, *pairs);
+        let excess = all(pooled, safe, *pairs) - relief;
+        assert!(
+            excess <= POP_EXCESS_BOUND_PP,
+            "{label}: {} pops {excess:+.3} pp more than relief",
+            METHOD_NAMES[safe]
+        );
+        paper_pops_more |= all(pooled, DM_VARIANTS[0], *pairs) - relief > POP_EXCESS_BOUND_PP;
+    }
+    assert!(
+        paper_pops_more,
+        "the paper's variant no longer pops more than relief in any sweep"
+    );
     writeln!(table, "test time {:.2} s", t0.elapsed().as_secs_f64()).unwrap();
     eprintln!("{table}");
 }

@@ -387,6 +387,55 @@ impl Bake {
         progress: Progress<'_>,
     ) -> Result<DepthMapSet, BakeError> {
         self.validate()?;
+        let layers = self.float_layers(field, progress);
+        Ok(self.assemble(field, &layers, self.resolution, self.bits))
+    }
+
+    /// Bakes `field` once and returns its maps at every resolution of `resolutions` and every
+    /// bit depth of `bits` (resolution-major: `resolutions[0]` with each of `bits`, then
+    /// `resolutions[1]`, ...). The directions are traced once, at the bake's own resolution,
+    /// which must be the largest; the others are min-downscaled from it (eq. 2 is associative,
+    /// so each set is byte-identical to a separate [`Bake::build`] with the same oversample).
+    /// This is what sweeps over resolutions and [`crate::auto`] use.
+    ///
+    /// # Errors
+    /// [`BakeError::Invalid`] for bad parameters, or a resolution that is not the bake's own
+    /// divided by a power of two.
+    pub fn build_family(
+        &self,
+        field: &HeightField,
+        resolutions: &[u32],
+        bits: &[BitDepth],
+    ) -> Result<Vec<DepthMapSet>, BakeError> {
+        self.validate()?;
+        for &r in resolutions {
+            if r == 0
+                || !self.resolution.is_multiple_of(r)
+                || !(self.resolution / r).is_power_of_two()
+            {
+                return Err(BakeError::Invalid(format!(
+                    "family resolution {r} must be the bake's resolution {} divided by a power \
+                     of two",
+                    self.resolution
+                )));
+            }
+        }
+        let layers = self.float_layers(field, &|_, _| {});
+        let mut out = Vec::with_capacity(resolutions.len() * bits.len());
+        for &r in resolutions {
+            let small: Vec<Vec<f32>> = layers
+                .par_iter()
+                .map(|l| min_downscale(l, self.resolution, r))
+                .collect();
+            for &b in bits {
+                out.push(self.assemble(field, &small, r, b));
+            }
+        }
+        Ok(out)
+    }
+
+    /// Every direction's stored map, before quantisation (`resolution²` values each).
+    fn float_layers(&self, field: &HeightField, progress: Progress<'_>) -> Vec<Vec<f32>> {
         let tracer = MipTracer::new(field);
         let bundles = Bundles::new(
             &tracer,
@@ -395,12 +444,11 @@ impl Bake {
         );
         let dirs = self.directions;
         let n = dirs.count() as usize;
-        let r = self.resolution as usize;
         let done = std::sync::atomic::AtomicUsize::new(0);
         // The zenith ring (j = 0) samples one direction: trace it once.
         let zenith = self.oversampled_layer(&tracer, 0);
         let zenith_small = min_downscale(&zenith, self.oversample, self.resolution);
-        let layers: Vec<Vec<f32>> = (0..n)
+        (0..n)
             .into_par_iter()
             .map(|layer| {
                 let maps = if (layer as u32) < dirs.azimuth {
@@ -412,34 +460,45 @@ impl Bake {
                 progress(k, n);
                 maps
             })
-            .collect();
-        let data = match self.bits {
+            .collect()
+    }
+
+    /// The set of `layers` (each `resolution²` floats), quantised to `bits`.
+    fn assemble(
+        &self,
+        field: &HeightField,
+        layers: &[Vec<f32>],
+        resolution: u32,
+        bits: BitDepth,
+    ) -> DepthMapSet {
+        let data = match bits {
             BitDepth::Eight => DepthData::U8(
                 layers
                     .iter()
-                    .flat_map(|l| l.iter().map(|&d| self.bits.quantise(d) as u8))
+                    .flat_map(|l| l.iter().map(|&d| bits.quantise(d) as u8))
                     .collect(),
             ),
             BitDepth::Sixteen => DepthData::U16(
                 layers
                     .iter()
-                    .flat_map(|l| l.iter().map(|&d| self.bits.quantise(d) as u16))
+                    .flat_map(|l| l.iter().map(|&d| bits.quantise(d) as u16))
                     .collect(),
             ),
         };
-        debug_assert_eq!(data.len(), n * r * r);
-        Ok(DepthMapSet {
-            directions: dirs,
-            resolution: self.resolution,
+        let r = resolution as usize;
+        debug_assert_eq!(data.len(), layers.len() * r * r);
+        DepthMapSet {
+            directions: self.directions,
+            resolution,
             oversample: self.oversample,
             depth_scale: self.depth_scale,
-            bits: self.bits,
+            bits,
             addressing: field.addressing(),
             height_hash: field.content_hash(),
             height_width: field.width(),
             height_height: field.height(),
             data,
-        })
+        }
     }
 
     /// The oversampled first-hit depths of one direction (before downscaling and
@@ -974,6 +1033,32 @@ mod tests {
                 + 0.2 * (t * 5.0 * (u + v)).sin())
             .clamp(0.0, 1.0)
         })
+    }
+
+    #[test]
+    fn family_equals_separate_bakes() {
+        let field = wavy(48, 40);
+        let bake = Bake::new(0.1)
+            .directions(6, 3)
+            .oversample(64)
+            .resolution(16);
+        let bits = [BitDepth::Eight, BitDepth::Sixteen];
+        let family = bake.build_family(&field, &[16, 4, 8], &bits).unwrap();
+        assert_eq!(family.len(), 6);
+        for (i, set) in family.iter().enumerate() {
+            let r = [16, 4, 8][i / 2];
+            let single = bake
+                .clone()
+                .resolution(r)
+                .bits(bits[i % 2])
+                .build(&field)
+                .unwrap();
+            assert_eq!(set.resolution, r);
+            assert_eq!(set.bits, single.bits);
+            assert_eq!(set.data, single.data, "resolution {r}, {:?}", set.bits);
+        }
+        assert!(bake.build_family(&field, &[32], &bits).is_err());
+        assert!(bake.build_family(&field, &[12], &bits).is_err());
     }
 
     #[test]

@@ -149,6 +149,34 @@ impl Directions {
     }
 }
 
+impl Directions {
+    /// The four layers whose directions bracket the tangent-space view direction `v`: polar
+    /// rings `floor(θ / Δθ)` and the next one (clamped to the last ring), azimuth bins
+    /// `floor(φ / Δφ)` and the next one (wrapping), in the order `(j0, k0), (j0, k1), (j1, k0),
+    /// (j1, k1)`. The set is the same for every `v` between two sampled directions and changes
+    /// only where `v` crosses a sampled direction itself. Mirrors `bracket_directions` in the
+    /// WGSL.
+    #[must_use]
+    pub fn bracket(&self, v: Vec3) -> [u32; 4] {
+        let horizontal = (v.x * v.x + v.y * v.y).sqrt();
+        let theta = horizontal.atan2(-v.z);
+        let j0 = ((theta / self.polar_step()).floor().max(0.0) as u32).min(self.polar - 1);
+        let j1 = (j0 + 1).min(self.polar - 1);
+        let mut phi = v.y.atan2(v.x);
+        if phi < 0.0 {
+            phi += TAU;
+        }
+        let k0 = ((phi / self.azimuth_step()).floor().max(0.0) as u32) % self.azimuth;
+        let k1 = (k0 + 1) % self.azimuth;
+        [
+            self.layer(j0, k0),
+            self.layer(j0, k1),
+            self.layer(j1, k0),
+            self.layer(j1, k1),
+        ]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,6 +190,26 @@ mod tests {
         assert!((z - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6);
         let s = d.tangent_dir(d.layer(8, 8)); // θ = 45°, φ = 90°
         assert!((s - Vec3::new(0.0, 0.5f32.sqrt(), -(0.5f32.sqrt()))).length() < 1e-6);
+    }
+
+    #[test]
+    fn bracket_surrounds_the_view() {
+        let d = Directions::new(16, 8);
+        let (dt, dp) = (d.polar_step(), d.azimuth_step());
+        let v = |t: f32, p: f32| Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), -t.cos());
+        let b = d.bracket(v(2.5 * dt, 5.25 * dp));
+        let bins: Vec<(u32, u32)> = b.iter().map(|&l| d.bins(l)).collect();
+        assert_eq!(bins, vec![(2, 5), (2, 6), (3, 5), (3, 6)]);
+        // Wraps in azimuth, clamps at the last ring.
+        let b = d.bracket(v(7.5 * dt, TAU - 0.5 * dp));
+        let bins: Vec<(u32, u32)> = b.iter().map(|&l| d.bins(l)).collect();
+        assert_eq!(bins, vec![(7, 15), (7, 0), (7, 15), (7, 0)]);
+        // The nearest bin of `select` is always one of the four.
+        for i in 0..500 {
+            let (t, p) = (0.0017 * i as f32 * 1.7, 0.0131 * i as f32);
+            let w = v(t.min(1.5), p);
+            assert!(d.bracket(w).contains(&d.select(w)), "{t} {p}");
+        }
     }
 
     #[test]

@@ -34,6 +34,28 @@ fn select_direction(v: vec3<f32>, azimuth: u32, polar: u32, polar_choice: u32) -
     return jj * azimuth + k;
 }
 
+/// Start filters: the one selected direction (the paper), or the shallowest start over the four
+/// bracketing directions. Twin of `StartFilter`.
+const START_SINGLE: u32 = 0u;
+const START_BRACKET: u32 = 1u;
+
+/// The four layers whose directions bracket v: rings floor(theta / dtheta) and the next
+/// (clamped), azimuth bins floor(phi / dphi) and the next (wrapping). Twin of
+/// `Directions::bracket`.
+fn bracket_directions(v: vec3<f32>, azimuth: u32, polar: u32) -> vec4<u32> {
+    let horizontal = sqrt(v.x * v.x + v.y * v.y);
+    let theta = atan2(horizontal, -v.z);
+    let j0 = min(u32(max(floor(theta / (FRAC_PI_2 / f32(polar))), 0.0)), polar - 1u);
+    let j1 = min(j0 + 1u, polar - 1u);
+    var phi = atan2(v.y, v.x);
+    if phi < 0.0 {
+        phi = phi + TAU;
+    }
+    let k0 = u32(max(floor(phi / (TAU / f32(azimuth))), 0.0)) % azimuth;
+    let k1 = (k0 + 1u) % azimuth;
+    return vec4<u32>(j0 * azimuth + k0, j0 * azimuth + k1, j1 * azimuth + k0, j1 * azimuth + k1);
+}
+
 /// The unit direction of a layer, pointing into the relief. Twin of `Directions::tangent_dir`.
 fn direction_of_layer(layer: u32, azimuth: u32, polar: u32) -> vec3<f32> {
     let j = layer / azimuth;
@@ -58,17 +80,37 @@ fn depthmap_start(h: f32, s: vec3<f32>, v: vec3<f32>) -> f32 {
     return clamp(h * dot(s, v) * v.z / s.z, 0.0, 1.0);
 }
 
+/// START_BRACKET: the shallowest eq. 1 start over the four bracketing directions. Twin of
+/// `bracket_start`.
+fn bracket_start(maps: texture_2d_array<u32>, entry: vec2<f32>, v: vec3<f32>, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> f32 {
+    let layers = bracket_directions(v, azimuth, polar);
+    var d = 1.0;
+    for (var i = 0u; i < 4u; i = i + 1u) {
+        let s = direction_of_layer(layers[i], azimuth, polar);
+        d = min(d, depthmap_start(fetch_depth_map(maps, layers[i], entry, max_code, addressing), s, v));
+    }
+    return d;
+}
+
 /// The depth-map method for one ray. Twin of `trace_depthmap`.
 /// grid_aligned: march forward on relief's sample grid (false: from d_P, the paper).
-fn trace_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, grid_aligned: bool, max_code: f32, addressing: u32) -> Trace {
+/// start_filter: START_SINGLE (the paper) or START_BRACKET.
+fn trace_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, grid_aligned: bool, start_filter: u32, max_code: f32, addressing: u32) -> Trace {
     let v = ray_tangent_dir(ray, depth_scale);
-    let layer = select_direction(v, azimuth, polar, polar_choice);
-    let s = direction_of_layer(layer, azimuth, polar);
-    let h = fetch_depth_map(maps, layer, ray.entry, max_code, addressing);
-    let d_start = depthmap_start(h, s, v);
+    var d_start = 0.0;
+    var map_fetches = 1u;
+    if start_filter == START_BRACKET {
+        d_start = bracket_start(maps, ray.entry, v, azimuth, polar, max_code, addressing);
+        map_fetches = 4u;
+    } else {
+        let layer = select_direction(v, azimuth, polar, polar_choice);
+        let s = direction_of_layer(layer, azimuth, polar);
+        let h = fetch_depth_map(maps, layer, ray.entry, max_code, addressing);
+        d_start = depthmap_start(h, s, v);
+    }
     var count = 0u;
     let start_inside = d_start > 0.0 && is_inside(height, ray, d_start, addressing, &count);
     let bracket = search_from(height, ray, d_start, start_inside, linear_steps, grid_aligned, addressing, &count);
     let hit_d = binary_search(height, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
-    return Trace(hit_d, count, 1u);
+    return Trace(hit_d, count, map_fetches);
 }

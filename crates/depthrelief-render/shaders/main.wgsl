@@ -153,7 +153,7 @@ fn run_pom(f: Fragment) -> Trace {
 }
 
 fn run_depthmap(f: Fragment) -> Trace {
-    return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, uniforms.map_max_code, uniforms.addressing);
+    return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, uniforms.start_filter, uniforms.map_max_code, uniforms.addressing);
 }
 
 fn run_reference(f: Fragment) -> Trace {

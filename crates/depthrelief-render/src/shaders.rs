@@ -8,7 +8,7 @@
 //! | `common.wgsl` | `ViewRay`, `Trace`, `bilinear_cell`, `sample_height`, `fetch_height`, `is_inside`, `linear_search`, `search_from`, `binary_search`, `sample_height_gradient`, `ray_tangent_dir`, `view_ray_from_tangent` | `depthrelief_bake::methods::common` |
 //! | `relief.wgsl` | `trace_relief` | `methods::relief` |
 //! | `pom.wgsl` | `trace_pom` | `methods::pom` |
-//! | `depthmap.wgsl` | `select_direction`, `direction_of_layer`, `fetch_depth_map`, `depthmap_start`, `trace_depthmap` | `methods::depthmap`, `directions` |
+//! | `depthmap.wgsl` | `select_direction`, `bracket_directions`, `direction_of_layer`, `fetch_depth_map`, `depthmap_start`, `bracket_start`, `trace_depthmap` | `methods::depthmap`, `directions` |
 //! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade` | `depthrelief_bake::shade` |
 //! | `heatmap.wgsl` | `heatmap_color` (the table is generated from `depthrelief_bake::heatmap::HEATMAP_STOPS`) | `depthrelief_bake::heatmap` |
 //! | `main.wgsl` | the pipeline: `ReliefUniforms`, bindings, `vs_main`, `fs_relief`, `fs_pom`, `fs_depthmap`, `fs_reference` and their `_depth` variants | this crate |
@@ -23,7 +23,7 @@
 //!
 //! ```wgsl
 //! let ray = view_ray_from_tangent(uv, v, depth_scale);
-//! let t = trace_depthmap(height, maps, ray, depth_scale, 32u, 6u, 32u, 16u, 0u, false, 255.0, 0u);
+//! let t = trace_depthmap(height, maps, ray, depth_scale, 32u, 6u, 32u, 16u, 0u, false, 0u, 255.0, 0u);
 //! let parallaxed_uv = ray.entry + ray.slope * t.hit_d;   // shade here
 //! // t.height_fetches, t.depthmap_fetches: the cost
 //! ```

@@ -73,7 +73,8 @@ pub struct ReliefUniforms {
     /// (`DepthMapParams::grid_aligned`), 0: from the projected start (the paper, the default).
     pub grid_aligned: u32,
     /// How the depth-map start is taken from the direction bins
-    /// (`DepthMapParams::start_filter`): 0 the paper's single selected bin.
+    /// (`DepthMapParams::start_filter`, `StartFilter::code`): 0 the paper's single selected bin,
+    /// 1 the shallowest start over the four bracketing bins.
     pub start_filter: u32,
     /// Padding.
     pub _pad1: u32,
@@ -124,6 +125,7 @@ impl ReliefUniforms {
                     PolarChoice::Nearest => 1,
                 };
                 self.grid_aligned = u32::from(p.grid_aligned);
+                self.start_filter = p.start_filter.code();
             }
             Method::Exact => {}
         }

@@ -28,6 +28,40 @@ use crate::height::HeightField;
 use crate::ray::ViewRay;
 use glam::Vec3;
 
+/// Where the depth-map start comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum StartFilter {
+    /// The paper: the one direction [`crate::directions::Directions::select_with`] picks, one
+    /// depth-map fetch.
+    #[default]
+    Single,
+    /// Our conservative variant: the shallowest eq. 1 start over the four directions that
+    /// bracket `V` ([`crate::directions::Directions::bracket`]), four depth-map fetches. The
+    /// start no longer depends on which side of a bin's midpoint `V` lies, and it is in front
+    /// of each bracketing direction's own start, so fewer starts land past the true hit.
+    Bracket,
+}
+
+impl StartFilter {
+    /// The code in the uniform (`ReliefUniforms::start_filter`, `START_*` in `depthmap.wgsl`).
+    #[must_use]
+    pub fn code(self) -> u32 {
+        match self {
+            StartFilter::Single => 0,
+            StartFilter::Bracket => 1,
+        }
+    }
+
+    /// Depth-map fetches per ray.
+    #[must_use]
+    pub fn fetches(self) -> u32 {
+        match self {
+            StartFilter::Single => 1,
+            StartFilter::Bracket => 4,
+        }
+    }
+}
+
 /// Parameters of the depth-map method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct DepthMapParams {
@@ -48,6 +82,8 @@ pub struct DepthMapParams {
     /// per pixel (the lattice no longer starts at the already-fetched `P`). See
     /// [`search_from`].
     pub grid_aligned: bool,
+    /// Where the start comes from (the paper: [`StartFilter::Single`]).
+    pub start_filter: StartFilter,
 }
 
 impl Default for DepthMapParams {
@@ -58,6 +94,7 @@ impl Default for DepthMapParams {
             binary: 6,
             polar_choice: PolarChoice::ZenithSide,
             grid_aligned: false,
+            start_filter: StartFilter::Single,
         }
     }
 }
@@ -96,10 +133,15 @@ pub fn trace_depthmap(
     params: DepthMapParams,
 ) -> Trace {
     let v = ray.tangent_dir(depth_scale);
-    let layer = maps.directions.select_with(v, params.polar_choice);
-    let s = maps.directions.tangent_dir(layer);
-    let h = maps.fetch(layer, ray.entry);
-    let d_start = depthmap_start(h, s, v);
+    let d_start = match params.start_filter {
+        StartFilter::Single => {
+            let layer = maps.directions.select_with(v, params.polar_choice);
+            let s = maps.directions.tangent_dir(layer);
+            let h = maps.fetch(layer, ray.entry);
+            depthmap_start(h, s, v)
+        }
+        StartFilter::Bracket => bracket_start(maps, ray.entry, v),
+    };
     let mut f = Fetcher::new(field, ray);
     let start_inside = d_start > 0.0 && f.is_inside(d_start);
     let (outside, inside) = search_from(
@@ -113,6 +155,17 @@ pub fn trace_depthmap(
     Trace {
         hit_d,
         height_fetches: f.height_fetches,
-        depthmap_fetches: 1,
+        depthmap_fetches: params.start_filter.fetches(),
     }
+}
+
+/// [`StartFilter::Bracket`]: the shallowest eq. 1 start over the four bracketing directions.
+#[must_use]
+pub fn bracket_start(maps: &DepthMapSet, entry: glam::Vec2, v: Vec3) -> f32 {
+    let mut d = 1.0f32;
+    for layer in maps.directions.bracket(v) {
+        let s = maps.directions.tangent_dir(layer);
+        d = d.min(depthmap_start(maps.fetch(layer, entry), s, v));
+    }
+    d
 }

@@ -22,7 +22,7 @@ use crate::ray::ViewRay;
 use thiserror::Error;
 
 pub use common::Trace;
-pub use depthmap::DepthMapParams;
+pub use depthmap::{DepthMapParams, StartFilter};
 pub use pom::PomParams;
 pub use relief::ReliefParams;
 
