@@ -699,7 +699,7 @@ impl Viewer {
         let b = self.settings.bake;
         let field = Arc::clone(&self.field);
         let what = format!(
-            "baking {}x{} directions, {}² → {}², {} bits",
+            "baking {}x{} directions, {}^2 -> {}^2, {} bits",
             b.azimuth,
             b.polar,
             b.oversample,
@@ -1034,7 +1034,7 @@ impl Viewer {
         let mut dismiss = None;
         for (k, m) in self.messages.iter().enumerate() {
             ui.horizontal(|ui| {
-                if ui.small_button("✕").on_hover_text("dismiss").clicked() {
+                if ui.small_button("dismiss").clicked() {
                     dismiss = Some(k);
                 }
                 ui.label(
@@ -1050,7 +1050,7 @@ impl Viewer {
     fn settings_ui(&mut self, ui: &mut egui::Ui, ctx: &egui::Context) {
         ui.heading("Scene");
         let mut scene = self.scene.clone();
-        egui::ComboBox::from_id_salt("scene")
+        egui::ComboBox::from_label("scene")
             .selected_text(short_name(&scene.name()))
             .show_ui(ui, |ui| {
                 for s in SceneChoice::BUILTIN {
@@ -1074,7 +1074,7 @@ impl Viewer {
                 self.dirty = true;
             }
             ui.label(format!(
-                "view {:.0},{:.0} ×{:.2}",
+                "view {:.0},{:.0} x{:.2}",
                 self.orbit.azimuth, self.orbit.theta, self.orbit.zoom
             ));
         });
@@ -1085,7 +1085,7 @@ impl Viewer {
             HeightSource::Builtin(b) => Some(*b),
             HeightSource::File(_) => None,
         };
-        egui::ComboBox::from_id_salt("height")
+        egui::ComboBox::from_label("height map")
             .selected_text(short_name(&self.height.name()))
             .show_ui(ui, |ui| {
                 for b in Builtin::ALL {
@@ -1117,7 +1117,7 @@ impl Viewer {
         }
         ui.horizontal(|ui| {
             if ui
-                .add_enabled(self.dialog.is_none(), egui::Button::new("Open file…"))
+                .add_enabled(self.dialog.is_none(), egui::Button::new("Open file..."))
                 .clicked()
             {
                 self.open_dialog(ctx);
@@ -1200,10 +1200,12 @@ impl Viewer {
         ui.separator();
         ui.heading("Light");
         ui.add(
-            egui::Slider::new(&mut self.settings.light_azimuth, -180.0..=180.0).text("azimuth °"),
+            egui::Slider::new(&mut self.settings.light_azimuth, -180.0..=180.0)
+                .text("azimuth (deg)"),
         );
         ui.add(
-            egui::Slider::new(&mut self.settings.light_elevation, 1.0..=90.0).text("elevation °"),
+            egui::Slider::new(&mut self.settings.light_elevation, 1.0..=90.0)
+                .text("elevation (deg)"),
         );
         // Shadows and ambient occlusion (issue 5) get their toggles here, next to the light.
 
@@ -1266,7 +1268,7 @@ impl Viewer {
         }
         if let Some(m) = &self.maps {
             ui.label(format!(
-                "in use: {}x{} dirs, {}² ({}² oversampled), {} bits, {}; {}",
+                "in use: {}x{} dirs, {}^2 ({}^2 oversampled), {} bits, {}; {}",
                 m.directions.azimuth,
                 m.directions.polar,
                 m.resolution,
@@ -1300,7 +1302,7 @@ impl Viewer {
             egui::Grid::new(("stats", k)).num_columns(2).show(ui, |ui| {
                 let (w, h) = side.size();
                 ui.label("frame");
-                ui.label(format!("{w}×{h}, {} relief px", st.relief_pixels));
+                ui.label(format!("{w}x{h}, {} relief px", st.relief_pixels));
                 ui.end_row();
                 ui.label("height fetches");
                 ui.label(format!("mean {:.2}, max {}", st.mean_height, st.max_height));
@@ -1313,7 +1315,7 @@ impl Viewer {
                 ui.end_row();
                 ui.label("GPU ms");
                 ui.label(side.median_ms().map_or_else(
-                    || "–".into(),
+                    || "-".into(),
                     |ms| format!("{ms:.2} (median of {}, {})", side.times.len(), side.timing),
                 ));
                 ui.end_row();
@@ -1426,7 +1428,7 @@ impl Viewer {
                         ui.painter().rect_filled(rect, 0.0, Color32::from_gray(30));
                         let text = self.bake_job.as_ref().map_or_else(
                             || "no depth maps".to_owned(),
-                            |j| format!("{} … {:.0} %", j.what, 100.0 * j.fraction()),
+                            |j| format!("{} ... {:.0} %", j.what, 100.0 * j.fraction()),
                         );
                         ui.painter().text(
                             rect.center(),
@@ -1454,7 +1456,7 @@ impl Viewer {
                         ui.put(
                             bar,
                             egui::ProgressBar::new(frac)
-                                .text(format!("error against exact … {:.0} %", 100.0 * frac)),
+                                .text(format!("error against exact ... {:.0} %", 100.0 * frac)),
                         );
                     }
                     responses.push(r);
@@ -1518,7 +1520,7 @@ impl Viewer {
         let layer = d.layer(self.browser.polar_bin, self.browser.azimuth_bin);
         let (polar, azimuth) = d.angles(layer);
         ui.label(format!(
-            "layer {layer} of {}: direction polar {:.1}°, azimuth {:.1}° ({}² texels; white = deep)",
+            "layer {layer} of {}: direction polar {:.1} deg, azimuth {:.1} deg ({}^2 texels; white = deep)",
             d.count(),
             polar.to_degrees(),
             azimuth.to_degrees(),

@@ -1,0 +1,307 @@
+//! The egui viewer (`examples/viewer`), driven by egui_kittest on the same device as its
+//! snapshots (lavapipe where there is no GPU): toggling the method changes what is drawn, the
+//! heatmap view shows its legend, and bad files (not an image, a glTF without UVs, a bake of
+//! another height map) show an error in the window and keep what the viewer had.
+//!
+//! No adapter is a failure naming `mesa-vulkan-drivers`, never a silent pass.
+
+#[path = "../examples/viewer/app/mod.rs"]
+#[allow(dead_code)]
+mod app;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use app::{BakeSettings, MethodChoice, Options, ViewMode, Viewer};
+use depthrelief::bake::{builtin::Builtin, format, heatmap, Bake, BitDepth};
+use egui_kittest::kittest::Queryable as _;
+use egui_kittest::Harness;
+
+/// Most harness steps a test waits for the viewer to settle (a guard against a hang, not a
+/// speed limit: each step sleeps a little, so this is minutes).
+const MAX_STEPS: u32 = 20_000;
+
+/// A bake small enough for tests.
+fn small_bake() -> BakeSettings {
+    BakeSettings {
+        azimuth: 8,
+        polar: 4,
+        resolution: 16,
+        oversample: 64,
+        bits: BitDepth::Eight,
+    }
+}
+
+fn options(method: MethodChoice, display: ViewMode) -> Options {
+    Options {
+        method,
+        display,
+        bake: small_bake(),
+        render_scale: Some(0.5),
+        ..Options::default()
+    }
+}
+
+/// The viewer's device, as eframe would open it (same setup), for the harness too.
+fn render_state() -> egui_wgpu::RenderState {
+    let setup = app::wgpu_setup();
+    let instance = pollster::block_on(setup.new_instance());
+    let config = egui_wgpu::WgpuConfiguration {
+        wgpu_setup: setup,
+        ..Default::default()
+    };
+    pollster::block_on(egui_wgpu::RenderState::create(
+        &config,
+        &instance,
+        None,
+        egui_wgpu::RendererOptions::PREDICTABLE,
+    ))
+    .unwrap_or_else(|e| {
+        panic!(
+            "no GPU adapter for the viewer tests ({e}); install lavapipe with \
+             `apt-get install -y mesa-vulkan-drivers` (Debian/Ubuntu)"
+        )
+    })
+}
+
+fn harness(options: Options) -> Harness<'static, Viewer> {
+    let rs = render_state();
+    let viewer = Viewer::new(&rs, options).expect("viewer starts");
+    Harness::builder()
+        .with_size(egui::vec2(1000.0, 640.0))
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, viewer: &mut Viewer| viewer.ui(ui), viewer)
+}
+
+/// Steps until the viewer has drawn and no background work is left.
+fn settle(h: &mut Harness<'_, Viewer>) {
+    for _ in 0..MAX_STEPS {
+        h.step();
+        if !h.state().busy() {
+            h.step();
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("the viewer did not settle after {MAX_STEPS} steps");
+}
+
+/// Pixels that differ by more than 8 in some channel.
+fn differing(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+    assert_eq!(a.dimensions(), b.dimensions());
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| p.0.iter().zip(q.0.iter()).any(|(x, y)| x.abs_diff(*y) > 8))
+        .count()
+}
+
+#[test]
+fn toggling_the_method_changes_what_is_drawn() {
+    let mut h = harness(options(MethodChoice::Relief, ViewMode::Heatmap));
+    settle(&mut h);
+    let before_screen = h.render().expect("harness renders");
+    let before = h.state().side_pixels();
+    let relief = h.state().side_stats()[0].clone();
+    assert_eq!(before.len(), 1, "one side drawn");
+    assert!(relief.relief_pixels > 1000, "the sphere covers the view");
+
+    h.get_by_label("depthmap").click();
+    settle(&mut h);
+    assert_eq!(h.state().settings.method, MethodChoice::Depthmap);
+    let after_screen = h.render().expect("harness renders");
+    let after = h.state().side_pixels();
+    let depthmap = h.state().side_stats()[0].clone();
+
+    // The same pixels show relief, with fewer height fetches and one depth-map fetch each.
+    assert_eq!(relief.relief_pixels, depthmap.relief_pixels);
+    assert_eq!(relief.mean_depthmap, 0.0);
+    assert!(depthmap.mean_depthmap >= 1.0);
+    assert!(
+        depthmap.mean_height < relief.mean_height,
+        "depthmap {} vs relief {} height fetches per pixel",
+        depthmap.mean_height,
+        relief.mean_height
+    );
+    // What is drawn (the frame and the window) changed visibly.
+    let (w, hh, ref a) = before[0];
+    let (w2, hh2, ref b) = after[0];
+    assert_eq!((w, hh), (w2, hh2));
+    let changed = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .filter(|(p, q)| p != q)
+        .count();
+    assert!(
+        changed * 10 > relief.relief_pixels,
+        "only {changed} of {} relief pixels changed",
+        relief.relief_pixels
+    );
+    let on_screen = differing(&before_screen, &after_screen);
+    assert!(
+        on_screen > relief.relief_pixels,
+        "only {on_screen} window pixels changed"
+    );
+}
+
+/// Whether the window shows a pixel within 2 of `rgb` in each channel.
+fn shows_colour(img: &image::RgbaImage, rgb: [u8; 3]) -> bool {
+    img.pixels()
+        .any(|p| (0..3).all(|c| p.0[c].abs_diff(rgb[c]) <= 2))
+}
+
+#[test]
+fn the_heatmap_view_shows_its_legend() {
+    let mut h = harness(options(MethodChoice::Relief, ViewMode::Shaded));
+    settle(&mut h);
+    assert!(h.query_by_label(app::LEGEND_HEIGHT_FETCHES).is_none());
+    let ends = [
+        heatmap::heatmap_color(0.5 / 96.0),
+        heatmap::heatmap_color(95.5 / 96.0),
+    ];
+    let shaded = h.render().expect("harness renders");
+
+    h.get_by_label("Fetch heatmap").click();
+    settle(&mut h);
+    let title = h.get_by_label(app::LEGEND_HEIGHT_FETCHES);
+    let below = title.rect();
+    let img = h.render().expect("harness renders");
+    // The colour bar under the title: both ends of the ramp, which the shaded view lacked.
+    let ppp = 1.0; // the harness's default pixels per point
+    let band = image::imageops::crop_imm(
+        &img,
+        (below.left() * ppp) as u32,
+        (below.bottom() * ppp) as u32,
+        (600.0 * ppp) as u32,
+        (30.0 * ppp) as u32,
+    )
+    .to_image();
+    for rgb in ends {
+        assert!(shows_colour(&band, rgb), "legend bar lacks {rgb:?}");
+        assert!(
+            !shows_colour(&shaded, rgb),
+            "shaded view already had {rgb:?}"
+        );
+    }
+    // The scale's top is on the legend: ticks from 0 to the automatic maximum.
+    let top = h.state().settings.heatmap_max;
+    assert_eq!(
+        top,
+        heatmap::nice_scale_max(h.state().side_stats()[0].max_height)
+    );
+}
+
+/// A dropped file, as the window integration hands it over.
+#[derive(Debug)]
+struct Dropped(PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+fn drop_file(h: &mut Harness<'_, Viewer>, path: &Path) {
+    h.input_mut()
+        .dropped_files
+        .push(Arc::new(Dropped(path.to_path_buf())));
+    h.step();
+    settle(h);
+}
+
+/// A glTF with one triangle and no TEXCOORD_0.
+const GLTF_WITHOUT_UVS: &str = r#"{
+  "asset": {"version": "2.0"},
+  "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],
+  "bufferViews": [{"buffer": 0, "byteLength": 36}],
+  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                 "min": [0, 0, 0], "max": [1, 1, 0]}],
+  "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+  "nodes": [{"mesh": 0}],
+  "scenes": [{"nodes": [0]}],
+  "scene": 0
+}"#;
+
+#[test]
+fn bad_files_show_an_error_and_keep_what_the_viewer_had() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut h = harness(options(MethodChoice::Depthmap, ViewMode::Shaded));
+    settle(&mut h);
+    assert!(h.state().messages().is_empty());
+    let pixels = h.state().side_pixels();
+    let maps = h.state().depth_maps().cloned().expect("baked");
+
+    // Not an image.
+    let not_image = dir.path().join("not_an_image.png");
+    std::fs::write(&not_image, b"this is not a PNG").expect("write");
+    drop_file(&mut h, &not_image);
+    assert_eq!(h.state().messages().len(), 1);
+    assert!(h
+        .query_by_label_contains("not_an_image.png: not a readable image")
+        .is_some());
+    assert_eq!(h.state().height_name(), "builtin:pyramids");
+
+    // A glTF without texture coordinates.
+    let gltf = dir.path().join("no_uvs.gltf");
+    std::fs::write(&gltf, GLTF_WITHOUT_UVS).expect("write");
+    drop_file(&mut h, &gltf);
+    assert_eq!(h.state().messages().len(), 2);
+    assert!(h.query_by_label_contains("no TEXCOORD_0").is_some());
+
+    // A bake of another height map.
+    let other = Builtin::Bumps.build(64);
+    let set = Bake::new(0.1)
+        .directions(4, 2)
+        .resolution(8)
+        .oversample(16)
+        .build(&other)
+        .expect("bake");
+    let bake = dir.path().join("bumps.drdm");
+    format::save(&set, &bake).expect("save");
+    drop_file(&mut h, &bake);
+    assert_eq!(h.state().messages().len(), 3);
+    assert!(h
+        .query_by_label_contains("not baked for this height map")
+        .is_some());
+
+    // Everything as it was: the height map, the depth maps and, once the messages are
+    // dismissed (the view gets its old size back), the very same picture.
+    assert_eq!(h.state().height_name(), "builtin:pyramids");
+    assert!(
+        h.state().depth_maps() == Some(&maps),
+        "the depth maps changed"
+    );
+    for _ in 0..3 {
+        let clicked = match h.query_all_by_label("dismiss").next() {
+            Some(button) => {
+                button.click();
+                true
+            }
+            None => false,
+        };
+        assert!(clicked, "a dismiss button per message");
+        settle(&mut h);
+    }
+    assert!(h.state().messages().is_empty());
+    assert!(h.state().side_pixels() == pixels, "the picture changed");
+
+    // A good file is taken (so the checks above can fail): a height map PNG.
+    let good = dir.path().join("ramp.png");
+    image::GrayImage::from_fn(32, 32, |x, _| image::Luma([(x * 8) as u8]))
+        .save(&good)
+        .expect("write png");
+    drop_file(&mut h, &good);
+    assert!(
+        h.state().messages().is_empty(),
+        "{:?}",
+        h.state().messages()
+    );
+    assert_eq!(h.state().height_name(), good.display().to_string());
+    assert!(
+        h.state().side_pixels() != pixels,
+        "the new height map is not drawn"
+    );
+}
