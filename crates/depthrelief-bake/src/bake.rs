@@ -119,6 +119,14 @@ pub enum BakeError {
         /// Addressing of the field.
         got: &'static str,
     },
+    /// [`Bake::auto`] found no candidate within its error budget.
+    #[error("no candidate bake keeps the depth-map method within {budget} of relief mapping's wrong-surface share (the closest exceeds it by {least})")]
+    NoneWithinBudget {
+        /// The budget, a share in `[0, 1]`.
+        budget: f64,
+        /// The smallest excess among the candidates.
+        least: f64,
+    },
 }
 
 /// The stored texels of a [`DepthMapSet`]: one contiguous array, layer-major, then row, then

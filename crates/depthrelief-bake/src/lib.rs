@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod auto;
 pub mod bake;
 pub mod builtin;
 pub mod directions;

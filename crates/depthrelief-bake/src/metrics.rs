@@ -37,14 +37,25 @@ impl PixelError {
 /// The error of `hit_d` on `ray` against the exact first hit.
 #[must_use]
 pub fn pixel_error(field: &HeightField, ray: &ViewRay, hit_d: f32) -> PixelError {
-    let e = exact::first_hit(field, ray);
-    let dd = f64::from(hit_d) - e.d;
+    pixel_error_from(field, ray, hit_d, exact::first_hit(field, ray).d)
+}
+
+/// As [`pixel_error`], against an exact hit depth `exact_d` found before (for sweeps that hold
+/// one method's rays against the ground truth many times).
+#[must_use]
+pub fn pixel_error_from(
+    field: &HeightField,
+    ray: &ViewRay,
+    hit_d: f32,
+    exact_d: f64,
+) -> PixelError {
+    let dd = f64::from(hit_d) - exact_d;
     let du = ray.slope.x as f64 * dd * f64::from(field.width());
     let dv = ray.slope.y as f64 * dd * f64::from(field.height());
     PixelError {
         texels: (du * du + dv * dv).sqrt(),
         depth: dd.abs(),
-        exact_d: e.d,
+        exact_d,
     }
 }
 
