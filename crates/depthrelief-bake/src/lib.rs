@@ -4,7 +4,9 @@
 //! ([`exact`]), the CPU reference of every relief method with exact fetch counts ([`methods`]),
 //! the depth-map bake of T. Suzuki, "An Accelerated Relief Mapping Using Depth Maps"
 //! ([`bake`], [`directions`]), its file format ([`format`](mod@format)), the per-pixel ray record
-//! ([`record`]) and the error metrics against ground truth ([`metrics`]).
+//! ([`record`]), the error metrics against ground truth ([`metrics`]), and the relief's own
+//! shadows ([`shadow`]) and ambient occlusion ([`ao`]) from the same depth maps (paper 4), and
+//! bakes sized to the scene ([`auto`]).
 //!
 //! ## Conventions (see `docs/method.md`)
 //!
@@ -18,6 +20,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod ao;
 pub mod atomic;
 pub mod auto;
 pub mod bake;
@@ -34,6 +37,7 @@ pub mod ray;
 pub mod record;
 pub mod scene;
 pub mod shade;
+pub mod shadow;
 
 pub use bake::{Bake, BakeError, BitDepth, DepthMapSet};
 pub use directions::Directions;

@@ -2,8 +2,11 @@
 //!
 //! One row per image row, 32-bit float channels named exactly `entry_u`, `entry_v`, `slope_u`,
 //! `slope_v`, `hit_d`, `height_fetches`, `depthmap_fetches`, and, when shadows or ambient
-//! occlusion are on, `light_slope_u`, `light_slope_v`, `lit`, `ao`. `hit_d` is NaN where the
-//! pixel shows no relief surface.
+//! occlusion are on, `light_slope_u`, `light_slope_v`, `lit`, `ao` (`docs/method.md` §6), with
+//! the fetch counts of the shadow ray and of the AO, `shadow_fetches` and `ao_fetches` (both
+//! optional too, counted apart from the view ray's). `hit_d` is NaN where the pixel shows no
+//! relief surface; `light_slope_u`, `light_slope_v` are NaN where the light is below the
+//! macro surface's horizon (no shadow ray: `lit` is 0).
 
 use crate::ray::ViewRay;
 use glam::Vec2;
@@ -50,8 +53,16 @@ pub const CHANNELS: [&str; 7] = [
     "depthmap_fetches",
 ];
 
-/// The names of the optional shadow / AO channels.
-pub const OPTIONAL_CHANNELS: [&str; 4] = ["light_slope_u", "light_slope_v", "lit", "ao"];
+/// The names of the optional shadow / AO channels: the four of `docs/method.md` §6 and the
+/// shadow ray's and the AO's fetch counts.
+pub const OPTIONAL_CHANNELS: [&str; 6] = [
+    "light_slope_u",
+    "light_slope_v",
+    "lit",
+    "ao",
+    "shadow_fetches",
+    "ao_fetches",
+];
 
 /// The ray record of a render: per pixel, row-major, row 0 at the top of the image.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -116,6 +127,28 @@ impl RayRecord {
             Vec2::new(self.entry_u[i], self.entry_v[i]),
             Vec2::new(self.slope_u[i], self.slope_v[i]),
         )
+    }
+
+    /// The optional channel `name`, if present.
+    #[must_use]
+    pub fn optional(&self, name: &str) -> Option<&[f32]> {
+        self.optional
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+
+    /// Sets (adds or replaces) the optional channel `name`.
+    ///
+    /// # Panics
+    /// If `values` does not hold one value per pixel.
+    pub fn set_optional(&mut self, name: &str, values: Vec<f32>) {
+        assert_eq!(values.len(), self.pixels(), "one value per pixel");
+        if let Some(slot) = self.optional.iter_mut().find(|(n, _)| n == name) {
+            slot.1 = values;
+        } else {
+            self.optional.push((name.to_owned(), values));
+        }
     }
 
     /// Sets pixel `i`.

@@ -12,6 +12,9 @@ pub const DEFAULT_LIGHT_AZIMUTH_DEG: f32 = 45.0;
 pub const DEFAULT_LIGHT_ELEVATION_DEG: f32 = 50.0;
 /// Ambient term added to the Lambert term.
 pub const AMBIENT: f32 = 0.12;
+/// Ambient term when ambient occlusion is on, so that the occlusion reads (it scales this
+/// term): `AO_AMBIENT · ao + (1 − AO_AMBIENT) · direct`.
+pub const AO_AMBIENT: f32 = 0.35;
 /// Linear grey of the shallowest relief (depth 0).
 pub const ALBEDO_TOP: f32 = 0.78;
 /// How much darker the deepest relief (depth 1) is than the top, as a share of it.
@@ -63,10 +66,26 @@ pub fn albedo(depth: f32) -> [f32; 3] {
 /// normalised), so no relief is lit from below its own polygon. Linear RGB.
 #[must_use]
 pub fn shade(albedo: [f32; 3], normal_t: Vec3, light_t: Vec3) -> [f32; 3] {
+    shade_with(albedo, normal_t, light_t, 1.0, 1.0, AMBIENT)
+}
+
+/// [`shade`] with a shadow verdict and an ambient accessibility:
+/// `albedo · (ambient · ao + (1 − ambient) · max(0, n·l) · k · lit)`, `lit` 1 (lit) or 0
+/// (shadowed), `ao` in `[0, 1]`, `ambient` [`AMBIENT`] or, with ambient occlusion on,
+/// [`AO_AMBIENT`]. With `lit = ao = 1` and [`AMBIENT`] it is [`shade`]. Twin: `shade_with`.
+#[must_use]
+pub fn shade_with(
+    albedo: [f32; 3],
+    normal_t: Vec3,
+    light_t: Vec3,
+    lit: f32,
+    ao: f32,
+    ambient: f32,
+) -> [f32; 3] {
     let l = light_t.normalize_or_zero();
     let n = normal_t.normalize_or_zero();
     let horizon = (10.0 * l.z).clamp(0.0, 1.0);
-    let k = AMBIENT + (1.0 - AMBIENT) * n.dot(l).max(0.0) * horizon;
+    let k = ambient * ao + (1.0 - ambient) * n.dot(l).max(0.0) * horizon * lit;
     albedo.map(|a| a * k)
 }
 
@@ -119,6 +138,12 @@ mod tests {
         let under = shade(a, Vec3::new(1.0, 0.0, 0.1), Vec3::new(1.0, 0.0, -0.01));
         assert!((under[0] - AMBIENT).abs() < 1e-6);
         assert!(albedo(1.0)[0] < albedo(0.0)[0]);
+        // Shadowed: ambient only; occluded ambient scales down.
+        let dark = shade_with(a, Vec3::Z, Vec3::Z, 0.0, 1.0, AMBIENT);
+        assert!((dark[0] - AMBIENT).abs() < 1e-6);
+        let occluded = shade_with(a, Vec3::Z, Vec3::Z, 0.0, 0.5, AO_AMBIENT);
+        assert!((occluded[0] - 0.5 * AO_AMBIENT).abs() < 1e-6);
+        assert_eq!(shade_with(a, Vec3::Z, Vec3::Z, 1.0, 1.0, AMBIENT), lit);
     }
 
     #[test]
