@@ -305,3 +305,65 @@ fn bad_files_show_an_error_and_keep_what_the_viewer_had() {
         "the new height map is not drawn"
     );
 }
+
+#[test]
+fn the_window_keeps_drawing_while_it_re_bakes_and_then_uses_the_new_maps() {
+    let mut h = harness(options(MethodChoice::Depthmap, ViewMode::Shaded));
+    settle(&mut h);
+    let old = h.state().depth_maps().cloned().expect("baked");
+    let pixels = h.state().side_pixels();
+    h.state_mut().settings.bake = BakeSettings {
+        azimuth: 16,
+        polar: 8,
+        resolution: 32,
+        oversample: 512,
+        bits: BitDepth::Sixteen,
+    };
+    h.get_by_label("Re-bake").click_accesskit();
+    h.step();
+    assert!(h.state().busy(), "the bake runs in the background");
+    // The harness keeps stepping (the window draws) while the bake runs, with its progress.
+    let mut frames_while_baking = 0;
+    for _ in 0..MAX_STEPS {
+        if h.query_by_label_contains("baking 16x8 directions")
+            .is_none()
+        {
+            break;
+        }
+        frames_while_baking += 1;
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(
+        frames_while_baking >= 2,
+        "the window drew {frames_while_baking} frames during the bake"
+    );
+    settle(&mut h);
+    let new = h.state().depth_maps().expect("baked");
+    assert_eq!(
+        (new.directions.azimuth, new.directions.polar, new.resolution),
+        (16, 8, 32)
+    );
+    assert_eq!(new.bits, BitDepth::Sixteen);
+    assert!(*new != old);
+    assert!(
+        h.state().side_pixels() != pixels,
+        "the new maps are not drawn"
+    );
+}
+
+#[test]
+fn the_error_view_measures_against_the_exact_intersector() {
+    let mut h = harness(Options {
+        split: true,
+        ..options(MethodChoice::Depthmap, ViewMode::Shaded)
+    });
+    settle(&mut h);
+    assert!(h.query_by_label(app::LEGEND_ERROR).is_none());
+    assert!(h.query_all_by_label("wrong surface").next().is_none());
+    h.get_by_label("Error vs exact").click();
+    settle(&mut h);
+    assert!(h.query_by_label(app::LEGEND_ERROR).is_some());
+    // One share per side of the split view.
+    assert_eq!(h.query_all_by_label("wrong surface").count(), 2);
+}

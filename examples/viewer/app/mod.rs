@@ -544,17 +544,19 @@ impl Viewer {
     /// Whether background work (a bake, an error map) is running or waiting to start, or a
     /// frame is still to be drawn.
     pub fn busy(&self) -> bool {
-        let error_wanted = self.settings.view == ViewMode::Error
-            && self
-                .errors
-                .as_ref()
-                .is_none_or(|e| e.frame_gen != self.frame_gen);
-        self.bake_job.is_some()
-            || self.bake_pending
-            || self.error_job.is_some()
-            || error_wanted
-            || self.dirty
-            || self.frames_rendered == 0
+        let jobs = self.bake_job.is_some() || self.bake_pending || self.error_job.is_some();
+        let drawing = self.dirty || self.frames_rendered == 0;
+        match self.settings.view {
+            ViewMode::DepthMaps => jobs || self.browser.texture.is_none(),
+            ViewMode::Error => {
+                jobs || drawing
+                    || self
+                        .errors
+                        .as_ref()
+                        .is_none_or(|e| e.frame_gen != self.frame_gen)
+            }
+            ViewMode::Shaded | ViewMode::Heatmap => jobs || drawing,
+        }
     }
 }
 
@@ -1006,7 +1008,8 @@ impl Viewer {
         if self.settings.continuous {
             self.dirty = true;
         }
-        if self.dirty || self.busy() {
+        // The depth-map browser draws no 3D view: nothing to redraw for it.
+        if (self.dirty && self.settings.view != ViewMode::DepthMaps) || self.busy() {
             ctx.request_repaint();
         }
     }
@@ -1404,7 +1407,8 @@ impl Viewer {
         let gap = 6.0;
         let legend_h = if legend_title.is_some() { 60.0 } else { 0.0 };
         let side_w = ((avail.x - gap * (n as f32 - 1.0)) / n as f32).max(32.0);
-        let side_h = (avail.y - legend_h - 32.0).max(32.0);
+        // No taller than wide: the scenes are framed for the smaller side.
+        let side_h = (avail.y - legend_h - 32.0).min(side_w * 1.1).max(32.0);
         let scale = ui.ctx().pixels_per_point() * self.settings.render_scale;
         let px = |v: f32| ((v * scale).round() as u32).clamp(16, 4096);
         if let Err(e) = self.ensure_sides(n, px(side_w), px(side_h)) {
