@@ -302,3 +302,239 @@ fn height_texture_format_follows_the_source() {
         wgpu::TextureFormat::R32Float
     );
 }
+
+/// One frame with shadows and AO on, and its light record (the second pass), read back.
+#[allow(clippy::too_many_arguments)]
+fn render_light(
+    ctx: &GpuContext,
+    field: &HeightField,
+    maps: &DepthMapSet,
+    baked: Option<&depthrelief::bake::ao::BakedAo>,
+    kind: SceneKind,
+    view: (f32, f32),
+    size: (u32, u32),
+    method: &Method,
+    shadows: depthrelief::render::ShadowMode,
+    ao: depthrelief::render::AoMode,
+    toward_light: glam::Vec3,
+) -> HeadlessFrame {
+    use depthrelief::render::AoTexture;
+    let params = SceneParams::new(kind, size.0, size.1)
+        .with_view(view.0, view.1)
+        .with_depth_scale(DEPTH_SCALE);
+    let camera = Camera::new(&params);
+    let mesh = match kind {
+        SceneKind::Plane => Mesh::plane(400.0, 64),
+        SceneKind::Sphere => Mesh::scene_sphere(128, 64),
+    };
+    let mut renderer = ReliefRenderer::new(&ctx.device).unwrap();
+    let height = HeightTexture::new(&ctx.device, &ctx.queue, field).unwrap();
+    let maps_tex = DepthMapTexture::new(&ctx.device, &ctx.queue, maps).unwrap();
+    let ao_tex = match baked {
+        Some(b) => AoTexture::new(&ctx.device, &ctx.queue, b).unwrap(),
+        None => AoTexture::dummy(&ctx.device).unwrap(),
+    };
+    let material = renderer
+        .bind_with_ao(&ctx.device, &height, &maps_tex, &ao_tex)
+        .unwrap();
+    let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices).unwrap();
+    let target = HeadlessTarget::new(ctx, size.0, size.1).unwrap();
+    let mut u = ReliefUniforms {
+        depth_scale: DEPTH_SCALE,
+        ..ReliefUniforms::default()
+    };
+    u.set_light(toward_light);
+    u.set_depth_maps(maps);
+    u.set_addressing(field.addressing());
+    u.set_shadows(shadows, &depthrelief::bake::shadow::ShadowParams::default());
+    u.set_ao(ao, &depthrelief::bake::ao::AoParams::default());
+    set_camera(&mut u, &camera, 0.01, 1600.0);
+    target
+        .render(ctx, &mut renderer, &material, &buffers, method, &u)
+        .unwrap();
+    target
+        .render_light_record(ctx, &mut renderer, &material, &buffers, method, &u)
+        .unwrap();
+    target.read_back(ctx).unwrap()
+}
+
+fn light_passes(s: &depthrelief::bake::metrics::LightReplayStats, shadows: bool, ao: bool) -> bool {
+    (!shadows
+        || (s.shadow_pixels > 0
+            && s.lit_equal_share >= 0.995
+            && s.shadow_counts_equal_share >= 0.99))
+        && (!ao
+            || (s.ao_pixels > 0 && s.ao_within_share >= 0.99 && s.ao_counts_equal_share >= 0.99))
+}
+
+/// The GPU's shadow verdicts and AO against the CPU reference, replayed on the GPU's own
+/// hits and light slopes (the record's channels): `lit` equal on >= 99.5 % of the pixels with
+/// a shadow ray and shadow fetch counts equal on >= 99 %; `ao` within 1e-4 and AO fetch counts
+/// equal on >= 99 %. Depth-map and relief shadows, run-time and baked AO, on the rocks plane
+/// (light at 70°) and the default scene (light at 45°).
+#[test]
+fn gpu_shadows_and_ao_match_the_cpu_reference() {
+    use depthrelief::bake::ao::{AoMethod, AoParams, AoTracer, BakedAo};
+    use depthrelief::bake::metrics::replay_light;
+    use depthrelief::bake::shadow::{ShadowParams, ShadowTracer};
+    use depthrelief::render::{AoMode, ShadowMode};
+    let ctx = context();
+    let method = Method::DepthMap(DepthMapParams::default());
+    let cases: Vec<(&str, HeightField, SceneKind, (f32, f32), f32)> = vec![
+        ("rocks-plane", rocks(), SceneKind::Plane, (0.0, 45.0), 70.0),
+        (
+            "pyramids-sphere",
+            Builtin::Pyramids.build(256),
+            SceneKind::Sphere,
+            (0.0, 0.0),
+            45.0,
+        ),
+    ];
+    for (name, field, kind, view, theta) in cases {
+        let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
+        let baked = BakedAo::from_maps(&field, &maps, &AoParams::default()).unwrap();
+        let light = shade::light_direction(45.0, 90.0 - theta);
+        for (shadows, ao) in [
+            (ShadowMode::DepthMap, AoMode::Runtime),
+            (ShadowMode::Relief, AoMode::Baked),
+        ] {
+            let frame = render_light(
+                &ctx,
+                &field,
+                &maps,
+                Some(&baked),
+                kind,
+                view,
+                (120, 90),
+                &method,
+                shadows,
+                ao,
+                light,
+            );
+            let record = frame.to_ray_record();
+            let st = ShadowTracer::new(
+                &field,
+                DEPTH_SCALE,
+                shadows.method().unwrap(),
+                ShadowParams::default(),
+                Some(&maps),
+            )
+            .unwrap();
+            let at = AoTracer::new(
+                &field,
+                DEPTH_SCALE,
+                ao.method().unwrap(),
+                AoParams::default(),
+                Some(&maps),
+                Some(&baked),
+            )
+            .unwrap();
+            let s = replay_light(&record, Some(&st), Some(&at), 1e-4);
+            eprintln!(
+                "{name} {} / {}: {} px, lit equal {:.3} %, shadow counts equal {:.3} %, ao within 1e-4 {:.3} %, ao counts equal {:.3} %, max ao diff {:.2e}",
+                shadows.name(),
+                ao.name(),
+                s.shadow_pixels,
+                100.0 * s.lit_equal_share,
+                100.0 * s.shadow_counts_equal_share,
+                100.0 * s.ao_within_share,
+                100.0 * s.ao_counts_equal_share,
+                s.max_ao_diff
+            );
+            assert!(s.shadow_pixels > 3000, "{name}: {s:?}");
+            assert!(
+                light_passes(&s, true, true),
+                "{name} {shadows:?} {ao:?}: {s:?}"
+            );
+            // The record's shadow channels are what the metrics read.
+            assert!(record.optional("lit").is_some() && record.optional("ao").is_some());
+        }
+        // Tests of the test: flipped verdicts, another light, and the other AO form fail.
+        let frame = render_light(
+            &ctx,
+            &field,
+            &maps,
+            Some(&baked),
+            kind,
+            view,
+            (120, 90),
+            &method,
+            ShadowMode::DepthMap,
+            AoMode::Runtime,
+            light,
+        );
+        let record = frame.to_ray_record();
+        let st = ShadowTracer::new(
+            &field,
+            DEPTH_SCALE,
+            depthrelief::bake::shadow::ShadowMethod::DepthMap,
+            ShadowParams::default(),
+            Some(&maps),
+        )
+        .unwrap();
+        let baked_tracer = AoTracer::new(
+            &field,
+            DEPTH_SCALE,
+            AoMethod::Baked,
+            AoParams::default(),
+            None,
+            Some(&baked),
+        )
+        .unwrap();
+        let runtime_tracer = AoTracer::new(
+            &field,
+            DEPTH_SCALE,
+            AoMethod::Runtime,
+            AoParams::default(),
+            Some(&maps),
+            None,
+        )
+        .unwrap();
+        assert!(light_passes(
+            &replay_light(&record, Some(&st), Some(&runtime_tracer), 1e-4),
+            true,
+            true
+        ));
+        let mut bad = record.clone();
+        let mut lit = bad.optional("lit").unwrap().to_vec();
+        let relief: Vec<usize> = (0..bad.pixels()).filter(|&i| bad.is_relief(i)).collect();
+        for &i in relief.iter().step_by(50) {
+            lit[i] = 1.0 - lit[i];
+        }
+        bad.set_optional("lit", lit);
+        assert!(
+            !light_passes(&replay_light(&bad, Some(&st), None, 1e-4), true, false),
+            "{name}: flipped verdicts passed"
+        );
+        assert!(
+            !light_passes(
+                &replay_light(&record, None, Some(&baked_tracer), 1e-4),
+                false,
+                true
+            ),
+            "{name}: run-time AO passed as baked"
+        );
+        let other = render_light(
+            &ctx,
+            &field,
+            &maps,
+            None,
+            kind,
+            view,
+            (120, 90),
+            &method,
+            ShadowMode::DepthMap,
+            AoMode::Off,
+            shade::light_direction(135.0, 90.0 - theta),
+        );
+        let mut swapped = record.clone();
+        swapped.set_optional(
+            "lit",
+            other.to_ray_record().optional("lit").unwrap().to_vec(),
+        );
+        assert!(
+            !light_passes(&replay_light(&swapped, Some(&st), None, 1e-4), true, false),
+            "{name}: another light's verdicts passed"
+        );
+    }
+}

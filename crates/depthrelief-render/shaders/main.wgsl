@@ -1,9 +1,9 @@
 // depthrelief: the renderer's pipeline shader (vertex stage, bindings, one fragment entry point
 // per method). The method is chosen per pipeline by its entry point, never by a branch inside
-// the hot loop. Needs common.wgsl, relief.wgsl, pom.wgsl, depthmap.wgsl, shading.wgsl,
-// heatmap.wgsl.
+// the hot loop. Needs common.wgsl, relief.wgsl, pom.wgsl, depthmap.wgsl, shadow.wgsl, ao.wgsl,
+// shading.wgsl, heatmap.wgsl.
 
-/// WGSL twin of `depthrelief_render::ReliefUniforms` (same fields, same order, 160 bytes).
+/// WGSL twin of `depthrelief_render::ReliefUniforms` (same fields, same order, 192 bytes).
 struct ReliefUniforms {
     view_proj: mat4x4<f32>,
     camera_pos: vec4<f32>,
@@ -24,16 +24,28 @@ struct ReliefUniforms {
     start_filter: u32,
     _pad1: u32,
     _pad2: u32,
+    shadow_mode: u32,
+    shadow_steps: u32,
+    shadow_tolerance: f32,
+    ao_mode: u32,
+    ao_rings: u32,
+    ao_azimuth_stride: u32,
+    ao_steps: u32,
+    ao_tolerance: f32,
 }
 
-/// Display modes: shaded, heatmap of height fetches, heatmap of depth-map fetches.
+/// Display modes: shaded, heatmap of height fetches, heatmap of depth-map fetches, heatmap of
+/// the shadow ray's fetches.
 const DISPLAY_SHADED: u32 = 0u;
 const DISPLAY_HEIGHT_FETCHES: u32 = 1u;
 const DISPLAY_DEPTHMAP_FETCHES: u32 = 2u;
+const DISPLAY_SHADOW_FETCHES: u32 = 3u;
 
 @group(0) @binding(0) var<uniform> uniforms: ReliefUniforms;
 @group(0) @binding(1) var height_map: texture_2d<f32>;
 @group(0) @binding(2) var depth_maps: texture_2d_array<u32>;
+/// The baked ambient accessibility over the height field's texels (read only with AO_BAKED).
+@group(0) @binding(3) var ao_map: texture_2d<f32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -103,6 +115,61 @@ fn fragment(in: VertexOut) -> Fragment {
     return f;
 }
 
+/// What the light does at the hit: the light in tangent space, the shadow verdict and the
+/// ambient accessibility, with the fetches they cost. `lit_code` is 1 (lit), 0 (shadowed) or -1
+/// (light below the horizon: shadowed without a test); with shadows off it is 1 and with AO
+/// off `ao` is 1.
+struct Lighting {
+    light_t: vec3<f32>,
+    slope: vec2<f32>,
+    lit_code: f32,
+    lit: f32,
+    ao: f32,
+    shadow_fetches: u32,
+    ao_fetches: u32,
+}
+
+fn lighting(f: Fragment, trace: Trace) -> Lighting {
+    let hit_uv = f.ray.entry + f.ray.slope * trace.hit_d;
+    let l = uniforms.light_dir.xyz;
+    var g: Lighting;
+    g.light_t = vec3<f32>(dot(l, f.t), dot(l, f.b), dot(l, f.n));
+    g.slope = vec2<f32>(0.0);
+    g.lit_code = 1.0;
+    g.lit = 1.0;
+    g.ao = 1.0;
+    g.shadow_fetches = 0u;
+    g.ao_fetches = 0u;
+    if uniforms.shadow_mode != SHADOW_OFF {
+        let ls = light_slope(g.light_t, uniforms.depth_scale);
+        g.slope = ls.slope;
+        if !ls.valid {
+            g.lit = 0.0;
+            g.lit_code = -1.0;
+        } else {
+            var st: ShadowTrace;
+            if uniforms.shadow_mode == SHADOW_DEPTHMAP {
+                st = shadow_depthmap(height_map, depth_maps, hit_uv, trace.hit_d, ls.slope, uniforms.depth_scale, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.map_max_code, uniforms.addressing);
+            } else {
+                st = shadow_relief(height_map, hit_uv, trace.hit_d, ls.slope, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.addressing);
+            }
+            g.lit = select(0.0, 1.0, st.lit);
+            g.lit_code = g.lit;
+            g.shadow_fetches = st.height_fetches + st.depthmap_fetches;
+        }
+    }
+    if uniforms.ao_mode == AO_RUNTIME {
+        let a = ao_runtime(height_map, depth_maps, hit_uv, trace.hit_d, uniforms.depth_scale, uniforms.ao_rings, uniforms.ao_azimuth_stride, uniforms.ao_tolerance, uniforms.ao_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.map_max_code, uniforms.addressing);
+        g.ao = a.ao;
+        g.ao_fetches = a.height_fetches + a.map_fetches;
+    } else if uniforms.ao_mode == AO_BAKED {
+        let a = ao_baked(ao_map, hit_uv, uniforms.addressing);
+        g.ao = a.ao;
+        g.ao_fetches = a.height_fetches + a.map_fetches;
+    }
+    return g;
+}
+
 fn finish(f: Fragment, trace: Trace) -> FragOut {
     var out: FragOut;
     let hit_uv = f.ray.entry + f.ray.slope * trace.hit_d;
@@ -111,17 +178,49 @@ fn finish(f: Fragment, trace: Trace) -> FragOut {
         rgb = srgb_to_linear(heatmap_color(f32(trace.height_fetches) / uniforms.heatmap_max));
     } else if uniforms.display == DISPLAY_DEPTHMAP_FETCHES {
         rgb = srgb_to_linear(heatmap_color(f32(trace.depthmap_fetches) / uniforms.heatmap_max));
+    } else if uniforms.display == DISPLAY_SHADOW_FETCHES {
+        let g = lighting(f, trace);
+        rgb = srgb_to_linear(heatmap_color(f32(g.shadow_fetches) / uniforms.heatmap_max));
     } else {
         let normal = tangent_normal(height_map, hit_uv, uniforms.depth_scale, uniforms.addressing);
-        let l = uniforms.light_dir.xyz;
-        let light_t = vec3<f32>(dot(l, f.t), dot(l, f.b), dot(l, f.n));
-        rgb = shade(albedo(trace.hit_d), normal, light_t);
+        let g = lighting(f, trace);
+        var ambient = AMBIENT;
+        if uniforms.ao_mode != AO_OFF {
+            ambient = AO_AMBIENT;
+        }
+        rgb = shade_with(albedo(trace.hit_d), normal, g.light_t, g.lit, g.ao, ambient);
     }
     out.color = vec4<f32>(rgb, 1.0);
     out.counts = min(trace.height_fetches, 0xffffu) | (min(trace.depthmap_fetches, 0xffffu) << 16u);
     out.ray = vec4<f32>(f.ray.entry, f.ray.slope);
     out.hit_d = trace.hit_d;
     return out;
+}
+
+/// The light record (the optional channels of docs/method.md §6): (light_slope_u,
+/// light_slope_v, lit_code, ao) and the fetches (shadow | ao << 16, each saturated at 65535).
+struct FragLight {
+    @location(0) light: vec4<f32>,
+    @location(1) counts: u32,
+}
+
+/// As FragLight, plus the depth of the relief hit (the colour pass's `_depth` twin).
+struct FragLightDepth {
+    @location(0) light: vec4<f32>,
+    @location(1) counts: u32,
+    @builtin(frag_depth) depth: f32,
+}
+
+fn finish_light(f: Fragment, trace: Trace) -> FragLight {
+    let g = lighting(f, trace);
+    var out: FragLight;
+    out.light = vec4<f32>(g.slope, g.lit_code, g.ao);
+    out.counts = min(g.shadow_fetches, 0xffffu) | (min(g.ao_fetches, 0xffffu) << 16u);
+    return out;
+}
+
+fn light_with_depth(out: FragLight, depth: f32) -> FragLightDepth {
+    return FragLightDepth(out.light, out.counts, depth);
 }
 
 /// The depth of the relief hit: the fragment pushed along the view ray by the hit's distance,
@@ -238,4 +337,84 @@ fn fs_reference_depth(in: VertexOut) -> FragOutDepth {
     }
     let t = run_reference(f);
     return with_depth(finish(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
+fn fs_relief_light(in: VertexOut) -> FragLight {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish_light(f, run_relief(f));
+}
+
+@fragment
+fn fs_pom_light(in: VertexOut) -> FragLight {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish_light(f, run_pom(f));
+}
+
+@fragment
+fn fs_depthmap_light(in: VertexOut) -> FragLight {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish_light(f, run_depthmap(f));
+}
+
+@fragment
+fn fs_reference_light(in: VertexOut) -> FragLight {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish_light(f, run_reference(f));
+}
+
+@fragment
+fn fs_relief_light_depth(in: VertexOut) -> FragLightDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_relief(f);
+    return light_with_depth(finish_light(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
+fn fs_pom_light_depth(in: VertexOut) -> FragLightDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_pom(f);
+    return light_with_depth(finish_light(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
+fn fs_depthmap_light_depth(in: VertexOut) -> FragLightDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_depthmap(f);
+    return light_with_depth(finish_light(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
+fn fs_reference_light_depth(in: VertexOut) -> FragLightDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_reference(f);
+    return light_with_depth(finish_light(f, t), hit_depth(f, in, t, scale));
 }

@@ -2,6 +2,7 @@
 // common.wgsl.
 
 const AMBIENT: f32 = 0.12;
+const AO_AMBIENT: f32 = 0.35;
 const ALBEDO_TOP: f32 = 0.78;
 const ALBEDO_DEPTH_DARKENING: f32 = 0.4;
 
@@ -22,9 +23,15 @@ fn albedo(depth: f32) -> vec3<f32> {
 /// Lambert plus ambient, the direct light faded out toward the macro surface's horizon.
 /// Twin of `shade`. Linear RGB.
 fn shade(albedo_rgb: vec3<f32>, normal_t: vec3<f32>, light_t: vec3<f32>) -> vec3<f32> {
+    return shade_with(albedo_rgb, normal_t, light_t, 1.0, 1.0, AMBIENT);
+}
+
+/// shade with a shadow verdict (lit 1 or 0) and an ambient accessibility ao in [0, 1]:
+/// albedo * (ambient * ao + (1 - ambient) * max(n.l, 0) * horizon * lit). Twin of `shade_with`.
+fn shade_with(albedo_rgb: vec3<f32>, normal_t: vec3<f32>, light_t: vec3<f32>, lit: f32, ao: f32, ambient: f32) -> vec3<f32> {
     let l = normalize(light_t);
     let n = normalize(normal_t);
     let horizon = clamp(10.0 * l.z, 0.0, 1.0);
-    let k = AMBIENT + (1.0 - AMBIENT) * max(dot(n, l), 0.0) * horizon;
+    let k = ambient * ao + (1.0 - ambient) * max(dot(n, l), 0.0) * horizon * lit;
     return albedo_rgb * k;
 }

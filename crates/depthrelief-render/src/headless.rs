@@ -64,7 +64,9 @@ struct Target {
 }
 
 /// The offscreen targets of a headless render: colour (`Rgba8UnormSrgb`), fetch counts
-/// (`R32Uint`), ray (`Rgba32Float`), hit depth (`R32Float`) and a `Depth32Float` depth buffer.
+/// (`R32Uint`), ray (`Rgba32Float`), hit depth (`R32Float`) and a `Depth32Float` depth buffer;
+/// and those of the light-record pass ([`crate::pipeline::LIGHT_FORMATS`], drawn by
+/// [`HeadlessTarget::render_light_record`]).
 #[derive(Debug, Clone)]
 pub struct HeadlessTarget {
     width: u32,
@@ -74,6 +76,10 @@ pub struct HeadlessTarget {
     ray: Target,
     hit_d: Target,
     depth: Target,
+    light: Target,
+    light_counts: Target,
+    /// `(shadows on, ao on)` of the last light-record pass since the last colour render.
+    light_drawn: std::sync::Arc<std::sync::Mutex<Option<(bool, bool)>>>,
     /// What the colour target is cleared to (linear; default [`background_color`]).
     pub clear_color: wgpu::Color,
     /// Whether the pipelines write the relief hit's depth (`frag_depth`, the `_depth` entry
@@ -126,6 +132,7 @@ impl HeadlessTarget {
             Target { texture, view }
         };
         let [counts, ray, hit_d] = crate::pipeline::AOV_FORMATS;
+        let [light, light_counts] = crate::pipeline::LIGHT_FORMATS;
         with_error_scopes(device, || Self {
             width,
             height,
@@ -134,6 +141,9 @@ impl HeadlessTarget {
             ray: make("depthrelief ray", ray),
             hit_d: make("depthrelief hit_d", hit_d),
             depth: make("depthrelief depth", Self::DEPTH_FORMAT),
+            light: make("depthrelief light", light),
+            light_counts: make("depthrelief light counts", light_counts),
+            light_drawn: std::sync::Arc::new(std::sync::Mutex::new(None)),
             clear_color: background_color(),
             frag_depth: false,
         })
@@ -174,8 +184,88 @@ impl HeadlessTarget {
         method: &Method,
         uniforms: &ReliefUniforms,
     ) -> Result<(), GpuError> {
+        self.set_light_drawn(None);
         self.submit(ctx, renderer, material, mesh, method, uniforms, None)
             .map(|_| ())
+    }
+
+    fn set_light_drawn(&self, v: Option<(bool, bool)>) {
+        if let Ok(mut g) = self.light_drawn.lock() {
+            *g = v;
+        }
+    }
+
+    fn light_drawn(&self) -> Option<(bool, bool)> {
+        self.light_drawn.lock().ok().and_then(|g| *g)
+    }
+
+    /// Draws the light-record pass of the same frame (after [`HeadlessTarget::render`] with the
+    /// same arguments): the shadow verdict, light slope, accessibility and their fetches of
+    /// every pixel, into the light targets, for [`HeadlessTarget::read_back`] to return in
+    /// [`HeadlessFrame::light`] and [`HeadlessFrame::light_counts`] and
+    /// [`HeadlessFrame::to_ray_record`] to write as the optional channels. The pass redraws the
+    /// mesh with its own depth buffer cleared (the same fragments win as in the colour pass).
+    /// Which channels the record gets follows `uniforms`' shadow and AO modes.
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when wgpu refuses the pipeline or the commands.
+    pub fn render_light_record(
+        &self,
+        ctx: &GpuContext,
+        renderer: &mut ReliefRenderer,
+        material: &ReliefMaterial,
+        mesh: &MeshBuffers,
+        method: &Method,
+        uniforms: &ReliefUniforms,
+    ) -> Result<(), GpuError> {
+        let device = &ctx.device;
+        let pipeline = renderer.light_pipeline(
+            device,
+            MethodKind::of(method),
+            self.frag_depth,
+            Some(Self::DEPTH_FORMAT),
+        )?;
+        let mut u = *uniforms;
+        u.set_method(method);
+        with_error_scopes(device, || {
+            material.set_uniforms(&ctx.queue, &u);
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("depthrelief light record"),
+            });
+            {
+                let clear = |view| {
+                    Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })
+                };
+                let attachments = [clear(&self.light.view), clear(&self.light_counts.view)];
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("depthrelief light record"),
+                    color_attachments: &attachments,
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &self.depth.view,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                renderer.draw(&mut pass, &pipeline, material, mesh);
+            }
+            ctx.queue.submit([encoder.finish()]);
+        })?;
+        self.set_light_drawn(Some((u.shadow_mode != 0, u.ao_mode != 0)));
+        Ok(())
     }
 
     /// As [`HeadlessTarget::render`], then waits for the device and returns the frame's time:
@@ -194,6 +284,7 @@ impl HeadlessTarget {
         method: &Method,
         uniforms: &ReliefUniforms,
     ) -> Result<FrameTiming, GpuError> {
+        self.set_light_drawn(None);
         let timer = PassTimer::new(&ctx.device, &ctx.queue)?;
         let start = self.submit(
             ctx,
@@ -307,12 +398,17 @@ impl HeadlessTarget {
     pub fn read_back(&self, ctx: &GpuContext) -> Result<HeadlessFrame, GpuError> {
         let device = &ctx.device;
         let (w, h) = (self.width, self.height);
-        let targets: [(&Target, u32); 4] = [
+        let light_drawn = self.light_drawn();
+        let mut targets: Vec<(&Target, u32)> = vec![
             (&self.color, 4),
             (&self.counts, 4),
             (&self.ray, 16),
             (&self.hit_d, 4),
         ];
+        if light_drawn.is_some() {
+            targets.push((&self.light, 16));
+            targets.push((&self.light_counts, 4));
+        }
         let buffers = with_error_scopes(device, || {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("depthrelief read-back"),
@@ -360,17 +456,35 @@ impl HeadlessTarget {
                 .copied()
                 .collect()
         };
-        let [color_bytes, count_bytes, ray_bytes, hit_bytes]: [Vec<u8>; 4] = bytes
-            .try_into()
-            .map_err(|_| GpuError::ReadBack("missing read-back buffer".into()))?;
+        if bytes.len() != targets.len() {
+            return Err(GpuError::ReadBack("missing read-back buffer".into()));
+        }
+        let mut bytes = bytes.into_iter();
+        let mut next = || bytes.next().unwrap_or_default();
+        let (color_bytes, count_bytes, ray_bytes, hit_bytes) = (next(), next(), next(), next());
+        let (light, light_counts): (Vec<[f32; 4]>, Vec<u32>) = if light_drawn.is_some() {
+            let (l, c) = (next(), next());
+            (
+                bytemuck::pod_collect_to_vec(&unpad(&l, 16)),
+                bytemuck::pod_collect_to_vec(&unpad(&c, 4)),
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
         let color_srgb = unpad(&color_bytes, 4);
         let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&unpad(&count_bytes, 4));
         let ray: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&unpad(&ray_bytes, 16));
         let hit_d: Vec<f32> = bytemuck::pod_collect_to_vec(&unpad(&hit_bytes, 4));
         let n = w as usize * h as usize;
-        if color_srgb.len() != 4 * n || counts.len() != n || ray.len() != n || hit_d.len() != n {
+        if color_srgb.len() != 4 * n
+            || counts.len() != n
+            || ray.len() != n
+            || hit_d.len() != n
+            || (light_drawn.is_some() && (light.len() != n || light_counts.len() != n))
+        {
             return Err(GpuError::ReadBack("short read-back buffer".into()));
         }
+        let (shadows_on, ao_on) = light_drawn.unwrap_or((false, false));
         Ok(HeadlessFrame {
             width: w,
             height: h,
@@ -378,6 +492,10 @@ impl HeadlessTarget {
             counts,
             ray,
             hit_d,
+            light,
+            light_counts,
+            shadows_on,
+            ao_on,
         })
     }
 }
@@ -398,6 +516,19 @@ pub struct HeadlessFrame {
     /// The hit depth in `[0, 1]`; [`HeadlessTarget::NO_HIT`] (−1) where no relief covers the
     /// pixel.
     pub hit_d: Vec<f32>,
+    /// The light record, empty unless [`HeadlessTarget::render_light_record`] drew it:
+    /// `(light_slope_u, light_slope_v, lit code, ao)` per pixel, the lit code 1 (lit), 0
+    /// (shadowed) or −1 (light below the horizon, no test; 1 with shadows off), `ao` 1 with AO
+    /// off.
+    pub light: Vec<[f32; 4]>,
+    /// The light record's fetches, `shadow_fetches | ao_fetches << 16` (each saturated at
+    /// 65535); empty as `light`.
+    pub light_counts: Vec<u32>,
+    /// Whether the light record was drawn with shadows on (its `lit` and light slope are
+    /// written to the ray record).
+    pub shadows_on: bool,
+    /// Whether the light record was drawn with AO on (its `ao` is written to the ray record).
+    pub ao_on: bool,
 }
 
 impl HeadlessFrame {
@@ -419,8 +550,40 @@ impl HeadlessFrame {
         self.counts.get(i).map_or(0, |c| c >> 16)
     }
 
+    /// Whether pixel `i` is lit (`None` without a light record with shadows on, or off the
+    /// relief).
+    #[must_use]
+    pub fn lit(&self, i: usize) -> Option<bool> {
+        (self.shadows_on && self.is_relief(i))
+            .then(|| self.light.get(i).map(|l| l[2] > 0.5))
+            .flatten()
+    }
+
+    /// The accessibility of pixel `i` (`None` without a light record with AO on, or off the
+    /// relief).
+    #[must_use]
+    pub fn ao(&self, i: usize) -> Option<f32> {
+        (self.ao_on && self.is_relief(i))
+            .then(|| self.light.get(i).map(|l| l[3]))
+            .flatten()
+    }
+
+    /// Shadow-ray fetches of pixel `i` (0 without a light record).
+    #[must_use]
+    pub fn shadow_fetches(&self, i: usize) -> u32 {
+        self.light_counts.get(i).map_or(0, |c| c & 0xffff)
+    }
+
+    /// AO fetches of pixel `i` (0 without a light record).
+    #[must_use]
+    pub fn ao_fetches(&self, i: usize) -> u32 {
+        self.light_counts.get(i).map_or(0, |c| c >> 16)
+    }
+
     /// The ray record (`docs/method.md` §6): where no relief covers a pixel (`hit_d < 0`),
-    /// `hit_d` is NaN and every other channel 0.
+    /// `hit_d` is NaN and every other channel 0. With a light record, the optional channels:
+    /// with shadows on `light_slope_u`, `light_slope_v` (NaN where the light is below the
+    /// horizon), `lit` and `shadow_fetches`; with AO on `ao` and `ao_fetches`.
     #[must_use]
     pub fn to_ray_record(&self) -> RayRecord {
         let mut record = RayRecord::new(self.width, self.height);
@@ -437,6 +600,34 @@ impl HeadlessFrame {
             record.hit_d[i] = self.hit_d[i];
             record.height_fetches[i] = self.height_fetches(i);
             record.depthmap_fetches[i] = self.depthmap_fetches(i);
+        }
+        let have_light = self.light.len() >= n && self.light_counts.len() >= n;
+        if have_light && self.shadows_on {
+            let px = record.pixels();
+            let (mut su, mut sv, mut lit, mut fetches) =
+                (vec![0.0; px], vec![0.0; px], vec![0.0; px], vec![0.0; px]);
+            for i in (0..n).filter(|&i| self.is_relief(i)) {
+                let [u, v, code, _] = self.light[i];
+                let below = code < -0.5;
+                su[i] = if below { f32::NAN } else { u };
+                sv[i] = if below { f32::NAN } else { v };
+                lit[i] = if code > 0.5 { 1.0 } else { 0.0 };
+                fetches[i] = self.shadow_fetches(i) as f32;
+            }
+            record.set_optional("light_slope_u", su);
+            record.set_optional("light_slope_v", sv);
+            record.set_optional("lit", lit);
+            record.set_optional("shadow_fetches", fetches);
+        }
+        if have_light && self.ao_on {
+            let px = record.pixels();
+            let (mut ao, mut fetches) = (vec![0.0; px], vec![0.0; px]);
+            for i in (0..n).filter(|&i| self.is_relief(i)) {
+                ao[i] = self.light[i][3];
+                fetches[i] = self.ao_fetches(i) as f32;
+            }
+            record.set_optional("ao", ao);
+            record.set_optional("ao_fetches", fetches);
         }
         record
     }

@@ -2,7 +2,9 @@
 //!
 //! The wgpu half of depthrelief: upload a height field and its [`DepthMapSet`], and draw
 //! relief-mapped meshes with relief mapping, parallax occlusion mapping or the paper's
-//! depth-map method, with exact fetch counts per pixel and the per-pixel ray record.
+//! depth-map method, with exact fetch counts per pixel and the per-pixel ray record; the
+//! relief's own shadows ([`ShadowMode`]) and ambient occlusion ([`AoMode`], [`AoTexture`])
+//! from the same depth maps.
 //!
 //! - [`shaders`]: the WGSL (`shaders/*.wgsl`), and [`shaders::RELIEF_LIBRARY_WGSL`], the
 //!   engine-agnostic functions another engine can paste or import without our pipeline.
@@ -24,11 +26,13 @@ pub mod upload;
 pub mod vertex;
 
 pub use mesh::{Mesh, MeshError};
-pub use uniforms::{Display, ReliefUniforms};
+pub use uniforms::{AoMode, Display, ReliefUniforms, ShadowMode};
 pub use vertex::Vertex;
 
 pub use context::{with_error_scopes, GpuContext, GpuError};
 pub use headless::{set_camera, view_proj_for, HeadlessFrame, HeadlessTarget};
-pub use pipeline::{MeshBuffers, MethodKind, ReliefMaterial, ReliefPipelineKey, ReliefRenderer};
+pub use pipeline::{
+    MeshBuffers, MethodKind, ReliefMaterial, ReliefPipelineKey, ReliefRenderer, LIGHT_FORMATS,
+};
 pub use timing::{FrameTiming, PassTimer, TimingSource};
-pub use upload::{check_layers, DepthMapTexture, HeightTexture};
+pub use upload::{check_layers, AoTexture, DepthMapTexture, HeightTexture};

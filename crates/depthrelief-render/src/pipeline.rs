@@ -6,7 +6,7 @@
 use crate::context::{with_error_scopes, GpuError};
 use crate::shaders;
 use crate::uniforms::ReliefUniforms;
-use crate::upload::{DepthMapTexture, HeightTexture};
+use crate::upload::{AoTexture, DepthMapTexture, HeightTexture};
 use crate::vertex::Vertex;
 use depthrelief_bake::methods::{DepthMapParams, Method, PomParams, ReliefParams};
 use std::collections::HashMap;
@@ -79,6 +79,14 @@ pub const AOV_FORMATS: [wgpu::TextureFormat; 3] = [
     wgpu::TextureFormat::R32Uint,
     wgpu::TextureFormat::Rgba32Float,
     wgpu::TextureFormat::R32Float,
+];
+
+/// The targets of the light-record pass (`fs_*_light`), at locations 0 and 1: `(light_slope_u,
+/// light_slope_v, lit code, ao)` and the fetches `shadow | ao << 16` (see
+/// [`crate::HeadlessFrame::light`]). 20 bytes per sample, apart from the colour pass's 32.
+pub const LIGHT_FORMATS: [wgpu::TextureFormat; 2] = [
+    wgpu::TextureFormat::Rgba32Float,
+    wgpu::TextureFormat::R32Uint,
 ];
 
 /// What identifies a cached pipeline.
@@ -213,8 +221,8 @@ impl MeshBuffers {
 }
 
 /// What one relief object binds: its own uniform buffer and the bind group of group 0 (uniforms,
-/// height map, depth maps). Several materials can be drawn in one pass, each with its own
-/// uniforms.
+/// height map, depth maps, baked AO). Several materials can be drawn in one pass, each with its
+/// own uniforms.
 #[derive(Debug, Clone)]
 pub struct ReliefMaterial {
     /// The uniform buffer (`UNIFORM | COPY_DST`, 144 bytes).
@@ -255,6 +263,7 @@ pub struct ReliefRenderer {
     bind_group_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<ReliefPipelineKey, wgpu::RenderPipeline>,
+    light_pipelines: HashMap<(MethodKind, bool, Option<wgpu::TextureFormat>), wgpu::RenderPipeline>,
 }
 
 impl ReliefRenderer {
@@ -292,11 +301,12 @@ impl ReliefRenderer {
             bind_group_layout,
             pipeline_layout,
             pipelines: HashMap::new(),
+            light_pipelines: HashMap::new(),
         })
     }
 
     /// The bind group layout of group 0 (binding 0: [`ReliefUniforms`], 1: height map, 2: depth
-    /// maps).
+    /// maps, 3: baked AO).
     #[must_use]
     pub fn bind_group_layout(&self) -> &wgpu::BindGroupLayout {
         &self.bind_group_layout
@@ -309,7 +319,7 @@ impl ReliefRenderer {
     }
 
     fn layout_descriptor() -> wgpu::BindGroupLayoutDescriptor<'static> {
-        const ENTRIES: [wgpu::BindGroupLayoutEntry; 3] = [
+        const ENTRIES: [wgpu::BindGroupLayoutEntry; 4] = [
             wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -340,6 +350,16 @@ impl ReliefRenderer {
                 },
                 count: None,
             },
+            wgpu::BindGroupLayoutEntry {
+                binding: 3,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
         ];
         wgpu::BindGroupLayoutDescriptor {
             label: Some("depthrelief group 0"),
@@ -349,7 +369,8 @@ impl ReliefRenderer {
 
     /// A material: a new uniform buffer (holding [`ReliefUniforms::default`] until
     /// [`ReliefMaterial::set_uniforms`]) bound with `height` and `maps` (use
-    /// [`DepthMapTexture::dummy`] for methods without depth maps).
+    /// [`DepthMapTexture::dummy`] for methods without depth maps), and no baked AO (an
+    /// [`AoTexture::dummy`]; see [`ReliefRenderer::bind_with_ao`]).
     ///
     /// # Errors
     /// [`GpuError::Wgpu`] when wgpu refuses the bind group.
@@ -358,6 +379,22 @@ impl ReliefRenderer {
         device: &wgpu::Device,
         height: &HeightTexture,
         maps: &DepthMapTexture,
+    ) -> Result<ReliefMaterial, GpuError> {
+        let ao = AoTexture::dummy(device)?;
+        self.bind_with_ao(device, height, maps, &ao)
+    }
+
+    /// As [`ReliefRenderer::bind`], with a baked AO texture at binding 3 (read with
+    /// `AoMode::Baked`).
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when wgpu refuses the bind group.
+    pub fn bind_with_ao(
+        &self,
+        device: &wgpu::Device,
+        height: &HeightTexture,
+        maps: &DepthMapTexture,
+        ao: &AoTexture,
     ) -> Result<ReliefMaterial, GpuError> {
         with_error_scopes(device, || {
             let uniform_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -380,6 +417,10 @@ impl ReliefRenderer {
                     wgpu::BindGroupEntry {
                         binding: 2,
                         resource: wgpu::BindingResource::TextureView(&maps.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::TextureView(&ao.view),
                     },
                 ],
             });
@@ -448,6 +489,78 @@ impl ReliefRenderer {
             })
         })?;
         self.pipelines.insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// The pipeline of the light-record pass of `method` (entry point
+    /// [`shaders::light_fragment_entry`]): targets [`LIGHT_FORMATS`], a depth buffer of
+    /// `depth_format` if given (test `Less`, writes on), `frag_depth` written when `write_depth`.
+    /// Created on first use and cached.
+    ///
+    /// # Errors
+    /// [`GpuError::Invalid`] for `write_depth` without a depth format; [`GpuError::Wgpu`] when
+    /// wgpu refuses the pipeline.
+    pub fn light_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        method: MethodKind,
+        write_depth: bool,
+        depth_format: Option<wgpu::TextureFormat>,
+    ) -> Result<wgpu::RenderPipeline, GpuError> {
+        let key = (method, write_depth, depth_format);
+        if let Some(p) = self.light_pipelines.get(&key) {
+            return Ok(p.clone());
+        }
+        if write_depth && depth_format.is_none() {
+            return Err(GpuError::Invalid(
+                "a pipeline that writes frag_depth needs a depth format".into(),
+            ));
+        }
+        let entry = shaders::light_fragment_entry(&method.default_method(), write_depth);
+        let targets: Vec<Option<wgpu::ColorTargetState>> = LIGHT_FORMATS
+            .iter()
+            .map(|&format| {
+                Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })
+            })
+            .collect();
+        let pipeline = with_error_scopes(device, || {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&self.pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &self.module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    buffers: &[Some(Vertex::layout())],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: depth_format.map(|format| wgpu::DepthStencilState {
+                    format,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: wgpu::StencilState::default(),
+                    bias: wgpu::DepthBiasState::default(),
+                }),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.module,
+                    entry_point: Some(entry),
+                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        })?;
+        self.light_pipelines.insert(key, pipeline.clone());
         Ok(pipeline)
     }
 

@@ -9,13 +9,16 @@
 //! | `relief.wgsl` | `trace_relief` | `methods::relief` |
 //! | `pom.wgsl` | `trace_pom` | `methods::pom` |
 //! | `depthmap.wgsl` | `select_direction`, `bracket_directions`, `direction_of_layer`, `fetch_depth_map`, `depthmap_start`, `bracket_start`, `trace_depthmap` | `methods::depthmap`, `directions` |
-//! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade` | `depthrelief_bake::shade` |
+//! | `shadow.wgsl` | `light_slope`, `shadow_ray`, `shadow_march`, `shadow_relief`, `shadow_depthmap` | `depthrelief_bake::shadow` |
+//! | `ao.wgsl` | `ao_band_ring`, `ao_band_layer`, `layer_slope`, `ao_visible`, `ao_runtime`, `ao_baked` | `depthrelief_bake::ao` |
+//! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade`, `shade_with` | `depthrelief_bake::shade` |
 //! | `heatmap.wgsl` | `heatmap_color` (the table is generated from `depthrelief_bake::heatmap::HEATMAP_STOPS`) | `depthrelief_bake::heatmap` |
-//! | `main.wgsl` | the pipeline: `ReliefUniforms`, bindings, `vs_main`, `fs_relief`, `fs_pom`, `fs_depthmap`, `fs_reference` and their `_depth` variants | this crate |
+//! | `main.wgsl` | the pipeline: `ReliefUniforms`, bindings, `vs_main`, `fs_relief`, `fs_pom`, `fs_depthmap`, `fs_reference` and their `_depth` variants; the light-record entry points `fs_*_light` (and `_light_depth`) | this crate |
 //!
 //! ## Using the methods from another engine
 //!
-//! [`RELIEF_LIBRARY_WGSL`] is `common.wgsl` + `relief.wgsl` + `pom.wgsl` + `depthmap.wgsl`: plain
+//! [`RELIEF_LIBRARY_WGSL`] is `common.wgsl` + `relief.wgsl` + `pom.wgsl` + `depthmap.wgsl` +
+//! `shadow.wgsl` + `ao.wgsl`: plain
 //! functions that bind nothing (textures are parameters) and use no derivatives, so they can be
 //! pasted into any WGSL shader or prepended to one. From the interpolated uv and the unit
 //! tangent-space view vector `v` (`x` along `+u`, `y` along `+v`, `z` out of the surface, so
@@ -40,6 +43,10 @@ pub const RELIEF_WGSL: &str = include_str!("../shaders/relief.wgsl");
 pub const POM_WGSL: &str = include_str!("../shaders/pom.wgsl");
 /// `shaders/depthmap.wgsl`.
 pub const DEPTHMAP_WGSL: &str = include_str!("../shaders/depthmap.wgsl");
+/// `shaders/shadow.wgsl`.
+pub const SHADOW_WGSL: &str = include_str!("../shaders/shadow.wgsl");
+/// `shaders/ao.wgsl`.
+pub const AO_WGSL: &str = include_str!("../shaders/ao.wgsl");
 /// `shaders/shading.wgsl`.
 pub const SHADING_WGSL: &str = include_str!("../shaders/shading.wgsl");
 /// `shaders/heatmap.wgsl` (without its table: see [`heatmap_table_wgsl`]).
@@ -47,8 +54,8 @@ pub const HEATMAP_WGSL: &str = include_str!("../shaders/heatmap.wgsl");
 /// `shaders/main.wgsl`.
 pub const MAIN_WGSL: &str = include_str!("../shaders/main.wgsl");
 
-/// The engine-agnostic relief functions: `common.wgsl`, `relief.wgsl`, `pom.wgsl` and
-/// `depthmap.wgsl`, concatenated. Binds nothing.
+/// The engine-agnostic relief functions: `common.wgsl`, `relief.wgsl`, `pom.wgsl`,
+/// `depthmap.wgsl`, `shadow.wgsl` and `ao.wgsl`, concatenated. Binds nothing.
 pub const RELIEF_LIBRARY_WGSL: &str = concat!(
     include_str!("../shaders/common.wgsl"),
     "\n",
@@ -57,6 +64,10 @@ pub const RELIEF_LIBRARY_WGSL: &str = concat!(
     include_str!("../shaders/pom.wgsl"),
     "\n",
     include_str!("../shaders/depthmap.wgsl"),
+    "\n",
+    include_str!("../shaders/shadow.wgsl"),
+    "\n",
+    include_str!("../shaders/ao.wgsl"),
 );
 
 /// The heatmap table as WGSL constants, generated from the one table
@@ -75,8 +86,8 @@ pub fn heatmap_table_wgsl() -> String {
     )
 }
 
-/// The whole pipeline shader: the library, shading, the heatmap (with its generated table) and
-/// `main.wgsl`.
+/// The whole pipeline shader: the library (shadows and AO included), shading, the heatmap (with
+/// its generated table) and `main.wgsl`.
 #[must_use]
 pub fn pipeline_wgsl() -> String {
     [
@@ -107,5 +118,27 @@ pub fn fragment_entry(
         (Method::Pom(_), true) => "fs_pom_depth",
         (Method::DepthMap(_), true) => "fs_depthmap_depth",
         (Method::Exact, true) => "fs_reference_depth",
+    }
+}
+
+/// The fragment entry point of the light-record pass of a method (`fs_relief_light`, …,
+/// `fs_reference_light`, with `_depth` appended when it writes `frag_depth`): the same trace,
+/// shadow and AO as the colour pass, written to the light targets
+/// ([`crate::pipeline::LIGHT_FORMATS`]) instead.
+#[must_use]
+pub fn light_fragment_entry(
+    method: &depthrelief_bake::methods::Method,
+    write_depth: bool,
+) -> &'static str {
+    use depthrelief_bake::methods::Method;
+    match (method, write_depth) {
+        (Method::Relief(_), false) => "fs_relief_light",
+        (Method::Pom(_), false) => "fs_pom_light",
+        (Method::DepthMap(_), false) => "fs_depthmap_light",
+        (Method::Exact, false) => "fs_reference_light",
+        (Method::Relief(_), true) => "fs_relief_light_depth",
+        (Method::Pom(_), true) => "fs_pom_light_depth",
+        (Method::DepthMap(_), true) => "fs_depthmap_light_depth",
+        (Method::Exact, true) => "fs_reference_light_depth",
     }
 }

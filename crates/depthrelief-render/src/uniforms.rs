@@ -15,6 +15,9 @@ pub enum Display {
     HeightFetches,
     /// A heatmap of depth-map fetches per pixel.
     DepthMapFetches,
+    /// A heatmap of the shadow ray's fetches per pixel (height and depth-map together; 0 where
+    /// shadows are off).
+    ShadowFetches,
 }
 
 impl Display {
@@ -25,12 +28,111 @@ impl Display {
             Display::Shaded => 0,
             Display::HeightFetches => 1,
             Display::DepthMapFetches => 2,
+            Display::ShadowFetches => 3,
+        }
+    }
+}
+
+/// The GPU's shadow test ([`ReliefUniforms::shadow_mode`], `SHADOW_*` in `shadow.wgsl`). The
+/// exact test ([`depthrelief_bake::shadow::ShadowMethod::Exact`]) is CPU only.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ShadowMode {
+    /// No shadows: every hit lit (the renderer as before).
+    #[default]
+    Off,
+    /// The paper's depth-map shadow test ([`depthrelief_bake::shadow::shadow_depthmap`]).
+    DepthMap,
+    /// Relief mapping's shadow march ([`depthrelief_bake::shadow::shadow_relief`]).
+    Relief,
+}
+
+impl ShadowMode {
+    /// Every mode.
+    pub const ALL: [ShadowMode; 3] = [ShadowMode::Off, ShadowMode::DepthMap, ShadowMode::Relief];
+
+    /// The code in [`ReliefUniforms::shadow_mode`].
+    #[must_use]
+    pub fn code(self) -> u32 {
+        match self {
+            ShadowMode::Off => 0,
+            ShadowMode::DepthMap => 1,
+            ShadowMode::Relief => 2,
+        }
+    }
+
+    /// Stable name: `off`, `depthmap`, `relief`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowMode::Off => "off",
+            ShadowMode::DepthMap => "depthmap",
+            ShadowMode::Relief => "relief",
+        }
+    }
+
+    /// The CPU test this mode runs (`None` for off).
+    #[must_use]
+    pub fn method(self) -> Option<depthrelief_bake::shadow::ShadowMethod> {
+        use depthrelief_bake::shadow::ShadowMethod;
+        match self {
+            ShadowMode::Off => None,
+            ShadowMode::DepthMap => Some(ShadowMethod::DepthMap),
+            ShadowMode::Relief => Some(ShadowMethod::Relief),
+        }
+    }
+}
+
+/// The GPU's ambient occlusion ([`ReliefUniforms::ao_mode`], `AO_*` in `ao.wgsl`). The exact
+/// reference ([`depthrelief_bake::ao::AoMethod::Exact`]) is CPU only.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum AoMode {
+    /// No ambient occlusion: accessibility 1, ambient [`depthrelief_bake::shade::AMBIENT`].
+    #[default]
+    Off,
+    /// At run time from a subset of the baked directions ([`depthrelief_bake::ao::ao_runtime`]).
+    Runtime,
+    /// From the baked AO texture (bind one with `ReliefRenderer::bind_with_ao`).
+    Baked,
+}
+
+impl AoMode {
+    /// Every mode.
+    pub const ALL: [AoMode; 3] = [AoMode::Off, AoMode::Runtime, AoMode::Baked];
+
+    /// The code in [`ReliefUniforms::ao_mode`].
+    #[must_use]
+    pub fn code(self) -> u32 {
+        match self {
+            AoMode::Off => 0,
+            AoMode::Runtime => 1,
+            AoMode::Baked => 2,
+        }
+    }
+
+    /// Stable name: `off`, `runtime`, `baked`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            AoMode::Off => "off",
+            AoMode::Runtime => "runtime",
+            AoMode::Baked => "baked",
+        }
+    }
+
+    /// The CPU form this mode runs (`None` for off).
+    #[must_use]
+    pub fn method(self) -> Option<depthrelief_bake::ao::AoMethod> {
+        use depthrelief_bake::ao::AoMethod;
+        match self {
+            AoMode::Off => None,
+            AoMode::Runtime => Some(AoMethod::Runtime),
+            AoMode::Baked => Some(AoMethod::Baked),
         }
     }
 }
 
 /// Every parameter of the relief pipeline, in one uniform buffer. WGSL twin:
-/// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 160 bytes; a test
+/// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 192 bytes; a test
 /// checks the offsets against naga's layout).
 ///
 /// The method itself is not here: it is the pipeline's key (its fragment entry point), so the
@@ -80,6 +182,24 @@ pub struct ReliefUniforms {
     pub _pad1: u32,
     /// Padding.
     pub _pad2: u32,
+    /// [`ShadowMode::code`]: 0 off, 1 depth-map test, 2 relief march.
+    pub shadow_mode: u32,
+    /// Linear steps over the full depth of the shadow marches
+    /// ([`depthrelief_bake::shadow::ShadowParams::linear`]).
+    pub shadow_steps: u32,
+    /// Depth tolerance of the shadow verdict
+    /// ([`depthrelief_bake::shadow::SHADOW_TOLERANCE`]).
+    pub shadow_tolerance: f32,
+    /// [`AoMode::code`]: 0 off, 1 run time, 2 baked.
+    pub ao_mode: u32,
+    /// Bands of the run-time AO subset ([`depthrelief_bake::ao::AoParams::rings`]).
+    pub ao_rings: u32,
+    /// Azimuth stride of the run-time AO subset (a divisor of `dirs_azimuth`).
+    pub ao_azimuth_stride: u32,
+    /// Linear steps of the AO visibility march.
+    pub ao_steps: u32,
+    /// Depth tolerance of the AO visibility test ([`depthrelief_bake::ao::AO_TOLERANCE`]).
+    pub ao_tolerance: f32,
 }
 
 impl Default for ReliefUniforms {
@@ -104,6 +224,14 @@ impl Default for ReliefUniforms {
             start_filter: 0,
             _pad1: 0,
             _pad2: 0,
+            shadow_mode: 0,
+            shadow_steps: depthrelief_bake::shadow::DEFAULT_SHADOW_LINEAR,
+            shadow_tolerance: depthrelief_bake::shadow::SHADOW_TOLERANCE,
+            ao_mode: 0,
+            ao_rings: depthrelief_bake::ao::DEFAULT_AO_RINGS,
+            ao_azimuth_stride: depthrelief_bake::ao::DEFAULT_AO_AZIMUTH_STRIDE,
+            ao_steps: depthrelief_bake::ao::DEFAULT_AO_LINEAR,
+            ao_tolerance: depthrelief_bake::ao::AO_TOLERANCE,
         }
     }
 }
@@ -138,6 +266,53 @@ impl ReliefUniforms {
         self.map_max_code = set.bits.max_code() as f32;
     }
 
+    /// Sets the shadow test and its parameters (`mode` off leaves the parameters as they are).
+    pub fn set_shadows(
+        &mut self,
+        mode: ShadowMode,
+        params: &depthrelief_bake::shadow::ShadowParams,
+    ) {
+        self.shadow_mode = mode.code();
+        self.shadow_steps = params.linear;
+        self.shadow_tolerance = params.tolerance;
+    }
+
+    /// Sets the ambient occlusion and its parameters. With [`AoMode::Runtime`] the subset's
+    /// azimuth stride must divide [`ReliefUniforms::dirs_azimuth`] (checked on the CPU by
+    /// [`depthrelief_bake::ao::AoParams::validate`]); with [`AoMode::Baked`] the material must
+    /// have been bound with an AO texture.
+    pub fn set_ao(&mut self, mode: AoMode, params: &depthrelief_bake::ao::AoParams) {
+        self.ao_mode = mode.code();
+        self.ao_rings = params.rings;
+        self.ao_azimuth_stride = params.azimuth_stride;
+        self.ao_steps = params.linear;
+        self.ao_tolerance = params.tolerance;
+    }
+
+    /// Sets the light: the unit world direction **toward** the light.
+    pub fn set_light(&mut self, toward_light: glam::Vec3) {
+        let l = toward_light.normalize_or_zero();
+        self.light_dir = [l.x, l.y, l.z, 0.0];
+    }
+
+    /// The shadow mode in [`ReliefUniforms::shadow_mode`] (`Off` for an unknown code).
+    #[must_use]
+    pub fn shadows(&self) -> ShadowMode {
+        ShadowMode::ALL
+            .into_iter()
+            .find(|m| m.code() == self.shadow_mode)
+            .unwrap_or_default()
+    }
+
+    /// The AO mode in [`ReliefUniforms::ao_mode`] (`Off` for an unknown code).
+    #[must_use]
+    pub fn ao(&self) -> AoMode {
+        AoMode::ALL
+            .into_iter()
+            .find(|m| m.code() == self.ao_mode)
+            .unwrap_or_default()
+    }
+
     /// Sets the addressing mode.
     pub fn set_addressing(&mut self, addressing: Addressing) {
         self.addressing = match addressing {
@@ -152,7 +327,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn size_is_160_bytes() {
-        assert_eq!(std::mem::size_of::<ReliefUniforms>(), 160);
+    fn size_is_192_bytes() {
+        assert_eq!(std::mem::size_of::<ReliefUniforms>(), 192);
+        assert_eq!(std::mem::size_of::<ReliefUniforms>() % 16, 0);
+    }
+
+    #[test]
+    fn modes_round_trip() {
+        let mut u = ReliefUniforms::default();
+        assert_eq!((u.shadows(), u.ao()), (ShadowMode::Off, AoMode::Off));
+        for m in ShadowMode::ALL {
+            u.set_shadows(m, &depthrelief_bake::shadow::ShadowParams::default());
+            assert_eq!(u.shadows(), m);
+        }
+        for m in AoMode::ALL {
+            u.set_ao(m, &depthrelief_bake::ao::AoParams::default());
+            assert_eq!(u.ao(), m);
+        }
     }
 }

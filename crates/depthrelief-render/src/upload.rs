@@ -2,6 +2,7 @@
 //! of `main.wgsl`.
 
 use crate::context::{with_error_scopes, GpuError};
+use depthrelief_bake::ao::BakedAo;
 use depthrelief_bake::{BitDepth, DepthMapSet, HeightField};
 
 /// Checks that a texture of `width × height` fits a device whose `max_texture_dimension_2d` is
@@ -261,6 +262,91 @@ impl DepthMapTexture {
                 resolution,
                 layers,
                 format,
+            }
+        })
+    }
+}
+
+/// A baked ambient-occlusion texture ([`BakedAo`]): `R32Float`, one accessibility per height
+/// texel, read in the shader with `textureLoad` and sampled bilinearly by hand
+/// (`ao_baked` in `ao.wgsl`, the height field's own sampling), bound at group 0, binding 3.
+#[derive(Debug, Clone)]
+pub struct AoTexture {
+    /// The texture (`TEXTURE_BINDING | COPY_DST`).
+    pub texture: wgpu::Texture,
+    /// Its default 2D view.
+    pub view: wgpu::TextureView,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+}
+
+impl AoTexture {
+    /// The format.
+    pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+
+    /// Uploads `ao`.
+    ///
+    /// # Errors
+    /// [`GpuError::BadSize`] when a side exceeds the device's `max_texture_dimension_2d`;
+    /// [`GpuError::Wgpu`] when wgpu refuses the texture.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, ao: &BakedAo) -> Result<Self, GpuError> {
+        let (width, height) = (ao.width(), ao.height());
+        check_size(width, height, device.limits().max_texture_dimension_2d)?;
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        with_error_scopes(device, || {
+            let texture = create_filled(
+                device,
+                queue,
+                "depthrelief baked ao",
+                size,
+                Self::FORMAT,
+                bytemuck::cast_slice(ao.values()),
+                width * 4,
+            );
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            Self {
+                texture,
+                view,
+                width,
+                height,
+            }
+        })
+    }
+
+    /// A 1 × 1 texture (zero-initialised by wgpu), bound when no AO texture is: the bind group
+    /// layout is the same for every material. Reading it (`AoMode::Baked` without a baked
+    /// texture) gives accessibility 0.
+    ///
+    /// # Errors
+    /// [`GpuError::Wgpu`] when wgpu refuses the texture.
+    pub fn dummy(device: &wgpu::Device) -> Result<Self, GpuError> {
+        with_error_scopes(device, || {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("depthrelief no baked ao"),
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: Self::FORMAT,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            Self {
+                texture,
+                view,
+                width: 1,
+                height: 1,
             }
         })
     }

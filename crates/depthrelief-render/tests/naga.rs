@@ -29,6 +29,26 @@ fn every_shader_file_validates() {
     ] {
         validate(name, &format!("{}\n{src}", shaders::COMMON_WGSL));
     }
+    // The shadow and AO files on what they need: common, depth maps (and shadow for AO).
+    validate(
+        "shadow.wgsl",
+        &format!(
+            "{}\n{}\n{}",
+            shaders::COMMON_WGSL,
+            shaders::DEPTHMAP_WGSL,
+            shaders::SHADOW_WGSL
+        ),
+    );
+    validate(
+        "ao.wgsl",
+        &format!(
+            "{}\n{}\n{}\n{}",
+            shaders::COMMON_WGSL,
+            shaders::DEPTHMAP_WGSL,
+            shaders::SHADOW_WGSL,
+            shaders::AO_WGSL
+        ),
+    );
     validate(
         "heatmap.wgsl",
         &format!(
@@ -49,6 +69,14 @@ fn every_shader_file_validates() {
         "fs_pom_depth",
         "fs_depthmap_depth",
         "fs_reference_depth",
+        "fs_relief_light",
+        "fs_pom_light",
+        "fs_depthmap_light",
+        "fs_reference_light",
+        "fs_relief_light_depth",
+        "fs_pom_light_depth",
+        "fs_depthmap_light_depth",
+        "fs_reference_light_depth",
     ] {
         assert!(
             module.entry_points.iter().any(|e| e.name == entry),
@@ -150,9 +178,35 @@ fn uniform_layout_matches_wgsl() {
             "grid_aligned",
             std::ptr::addr_of!(u.grid_aligned) as usize - base,
         ),
-        ("start_filter", std::ptr::addr_of!(u.start_filter) as usize - base),
+        (
+            "start_filter",
+            std::ptr::addr_of!(u.start_filter) as usize - base,
+        ),
         ("_pad1", std::ptr::addr_of!(u._pad1) as usize - base),
         ("_pad2", std::ptr::addr_of!(u._pad2) as usize - base),
+        (
+            "shadow_mode",
+            std::ptr::addr_of!(u.shadow_mode) as usize - base,
+        ),
+        (
+            "shadow_steps",
+            std::ptr::addr_of!(u.shadow_steps) as usize - base,
+        ),
+        (
+            "shadow_tolerance",
+            std::ptr::addr_of!(u.shadow_tolerance) as usize - base,
+        ),
+        ("ao_mode", std::ptr::addr_of!(u.ao_mode) as usize - base),
+        ("ao_rings", std::ptr::addr_of!(u.ao_rings) as usize - base),
+        (
+            "ao_azimuth_stride",
+            std::ptr::addr_of!(u.ao_azimuth_stride) as usize - base,
+        ),
+        ("ao_steps", std::ptr::addr_of!(u.ao_steps) as usize - base),
+        (
+            "ao_tolerance",
+            std::ptr::addr_of!(u.ao_tolerance) as usize - base,
+        ),
     ];
     assert_eq!(members.len(), rust.len(), "field count");
     for (m, (name, offset)) in members.iter().zip(rust) {
