@@ -32,6 +32,21 @@ use depthrelief::bake::BitDepth;
 /// Frames drawn after everything settled, before the screenshot is taken.
 const SETTLE_FRAMES: u32 = 3;
 
+/// Frames drawn one after the other once the bake is done, so the GPU times on the screenshot
+/// come from frames that did not share the machine with the bake.
+const MEASURE_FRAMES: u32 = 7;
+
+/// Where `--screenshot` is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    /// Waiting for the bake and the first frames.
+    Wait,
+    /// Drawing every frame, `n` so far.
+    Measure(u32),
+    /// Waiting for `n` quiet frames.
+    Settle(u32),
+}
+
 /// `--display`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum DisplayArg {
@@ -89,7 +104,7 @@ fn parse_window(s: &str) -> Result<(f32, f32), String> {
 ///
 /// The flags set how it starts (the same names as `render` where they mean the same); all of
 /// them can be changed in the window. A height map, glTF scene or .drdm bake can also be
-/// dropped on the window or opened with "Open file…".
+/// dropped on the window or opened with "Open file...". See examples/viewer/README.md.
 #[derive(Debug, Parser)]
 #[command(name = "viewer", version)]
 struct Args {
@@ -205,7 +220,7 @@ struct App {
 /// The state of `--screenshot`.
 struct Screenshot {
     path: PathBuf,
-    settled_frames: u32,
+    phase: Phase,
     requested: Option<Receiver<Arc<egui::ColorImage>>>,
     outcome: Arc<Mutex<Option<Result<()>>>>,
 }
@@ -228,12 +243,23 @@ impl eframe::App for App {
             ctx.request_repaint();
             return;
         }
-        if self.viewer.busy() {
-            shot.settled_frames = 0;
-        } else {
-            shot.settled_frames += 1;
-        }
-        if shot.settled_frames > SETTLE_FRAMES {
+        let busy = self.viewer.busy();
+        shot.phase = match shot.phase {
+            Phase::Wait if !busy => {
+                self.viewer.clear_times();
+                self.viewer.settings.continuous = true;
+                Phase::Measure(0)
+            }
+            Phase::Measure(n) if n + 1 >= MEASURE_FRAMES => {
+                self.viewer.settings.continuous = false;
+                Phase::Settle(0)
+            }
+            Phase::Measure(n) => Phase::Measure(n + 1),
+            Phase::Settle(n) if !busy => Phase::Settle(n + 1),
+            Phase::Settle(_) => Phase::Settle(0),
+            p => p,
+        };
+        if shot.phase == Phase::Settle(SETTLE_FRAMES) {
             let (tx, rx) = mpsc::channel();
             let repaint = ctx.clone();
             ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
@@ -343,7 +369,7 @@ fn main() -> Result<()> {
     let shot_path = args.screenshot.clone();
     let screenshot = args.screenshot.map(|path| Screenshot {
         path,
-        settled_frames: 0,
+        phase: Phase::Wait,
         requested: None,
         outcome: Arc::clone(&outcome),
     });

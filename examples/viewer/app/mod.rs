@@ -622,6 +622,13 @@ impl Viewer {
         }
     }
 
+    /// Forgets the frame times measured so far (each side's rolling median starts again).
+    pub fn clear_times(&mut self) {
+        for s in &mut self.sides {
+            s.times.clear();
+        }
+    }
+
     fn report(&mut self, e: anyhow::Error) {
         self.messages.push(format!("{e:#}"));
         while self.messages.len() > 8 {
