@@ -367,3 +367,103 @@ fn the_error_view_measures_against_the_exact_intersector() {
     // One share per side of the split view.
     assert_eq!(h.query_all_by_label("wrong surface").count(), 2);
 }
+
+#[test]
+fn dragging_orbits_the_camera_and_redraws() {
+    let mut h = harness(options(MethodChoice::Relief, ViewMode::Shaded));
+    settle(&mut h);
+    let before = h.state().side_pixels();
+    let frames = h.state().frames_rendered();
+    // The title over the view (the statistics panel, to its right, has one too).
+    let view = h
+        .query_all_by_role_and_label(egui::accesskit::Role::Label, "method: relief")
+        .map(|n| n.rect())
+        .min_by(|a, b| a.left().total_cmp(&b.left()))
+        .expect("the view's title");
+    // The view is just below its title.
+    let start = egui::pos2(view.center().x, view.bottom() + 80.0);
+    h.drag_at(start);
+    h.step();
+    h.hover_at(start + egui::vec2(60.0, 20.0));
+    h.step();
+    h.drop_at(start + egui::vec2(60.0, 20.0));
+    settle(&mut h);
+    assert!(h.state().frames_rendered() > frames, "no new frame");
+    assert!(
+        h.state().side_pixels() != before,
+        "the picture did not turn"
+    );
+}
+
+/// The viewer executable, built like the other examples in this test's profile.
+fn viewer_bin() -> PathBuf {
+    let profile = if cfg!(debug_assertions) {
+        "test"
+    } else {
+        "release"
+    };
+    let out = std::process::Command::new(env!("CARGO"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["build", "--example", "viewer", "--profile", profile])
+        .arg("--message-format=json-render-diagnostics")
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("run cargo build");
+    assert!(
+        out.status.success(),
+        "cargo build --example viewer failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == "viewer")
+        .find_map(|m| m["executable"].as_str().map(PathBuf::from))
+        .expect("cargo reported the viewer executable")
+}
+
+#[test]
+fn bad_input_on_the_command_line_stops_before_a_window_opens() {
+    let bin = viewer_bin();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(&bin)
+            .args(args)
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .env("RUST_BACKTRACE", "0")
+            .output()
+            .expect("run the viewer");
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (code, err) = run(&["--height", "/no/such/height.png"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("/no/such/height.png") && err.contains("cannot read"),
+        "{err}"
+    );
+
+    let gltf = dir.path().join("no_uvs.gltf");
+    std::fs::write(&gltf, GLTF_WITHOUT_UVS).expect("write");
+    let (code, err) = run(&["--scene", gltf.to_str().expect("utf-8 path")]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("no_uvs.gltf") && err.contains("TEXCOORD_0"),
+        "{err}"
+    );
+
+    let (code, err) = run(&["--scene", "plane", "--view", "0,95"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("0..=88"), "{err}");
+
+    let (code, err) = run(&["--display", "fancy"]);
+    assert_eq!(code, Some(2), "{err}");
+
+    // Good flags get as far as the window, which needs a display here.
+    let (code, err) = run(&["--display", "heatmap"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("the window could not run"), "{err}");
+}

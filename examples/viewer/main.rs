@@ -365,6 +365,8 @@ fn main() -> Result<()> {
         heatmap_max: args.heatmap_max,
     };
 
+    app::check_options(&options)?;
+
     let outcome = Arc::new(Mutex::new(None));
     let shot_path = args.screenshot.clone();
     let screenshot = args.screenshot.map(|path| Screenshot {

@@ -434,6 +434,20 @@ fn load_bake(path: &Path, field: &HeightField, depth_scale: f32) -> Result<Depth
     })
 }
 
+/// Checks, on the CPU, what `options` name (the height map, the scene, the bake file), so a
+/// bad file stops the viewer before a window opens.
+///
+/// # Errors
+/// The first file that cannot be used, named with its problem.
+pub fn check_options(options: &Options) -> Result<()> {
+    let field = load_height(&options.height, options.depth_input)?;
+    options.scene.mesh()?;
+    if let Some(path) = &options.bake_file {
+        load_bake(path, &field, options.depth_scale)?;
+    }
+    Ok(())
+}
+
 impl Viewer {
     /// A viewer drawing on `render_state`'s device (eframe's, or the test harness's).
     ///
@@ -545,7 +559,9 @@ impl Viewer {
     /// frame is still to be drawn.
     pub fn busy(&self) -> bool {
         let jobs = self.bake_job.is_some() || self.bake_pending || self.error_job.is_some();
-        let drawing = self.dirty || self.frames_rendered == 0;
+        // Before the first layout there are no sides; after it, `dirty` says whether a frame
+        // is still to be drawn (a side waiting for depth maps waits for the bake job).
+        let drawing = self.dirty || self.sides.is_empty();
         match self.settings.view {
             ViewMode::DepthMaps => jobs || self.browser.texture.is_none(),
             ViewMode::Error => {
@@ -860,7 +876,10 @@ impl Viewer {
                 Err(mpsc::TryRecvError::Empty) => {}
                 Err(mpsc::TryRecvError::Disconnected) => {
                     self.dialog = None;
-                    self.report(anyhow::anyhow!("the file dialog failed"));
+                    self.report(anyhow::anyhow!(
+                        "the file dialog failed (it needs an xdg-desktop-portal); type the path \
+                         in the field below it, or drop the file on the window"
+                    ));
                 }
             }
         }
@@ -1423,6 +1442,7 @@ impl Viewer {
             return;
         }
         let size = egui::vec2(side_w, side_h);
+        let maps_current = self.maps_current();
         let mut responses = Vec::new();
         let errors_now = self
             .errors
@@ -1433,7 +1453,11 @@ impl Viewer {
             for (k, &m) in methods.iter().enumerate() {
                 ui.vertical(|ui| {
                     ui.set_width(side_w);
-                    ui.label(RichText::new(side_title(&self.settings, k, m)).strong());
+                    let mut title = side_title(&self.settings, k, m);
+                    if m == MethodChoice::Depthmap && self.maps.is_some() && !maps_current {
+                        title.push_str(" (previous depth maps until the bake is done)");
+                    }
+                    ui.label(RichText::new(title).strong());
                     if !self.side_ready(m) {
                         let (rect, r) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
                         ui.painter().rect_filled(rect, 0.0, Color32::from_gray(30));
