@@ -361,3 +361,168 @@ fn without_an_adapter_the_main_job_says_what_to_install_and_renders_on_the_cpu()
     assert_eq!(files_in(&out).len(), 5);
     assert_eq!(stats(&out)["renderer"], "cpu");
 }
+
+/// Shadows and AO on the CPU reference: the optional channels in aov.exr, the figures in
+/// stats.json, the exact references' zero error against themselves.
+#[test]
+fn shadows_and_ao_add_channels_and_figures() {
+    for (shadows, ao) in [
+        ("depthmap", "runtime"),
+        ("relief", "baked"),
+        ("exact", "exact"),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("out");
+        let mut args = vec![
+            "--cpu",
+            "--shadows",
+            shadows,
+            "--ao",
+            ao,
+            "--light",
+            "30,60",
+            "--ao-stride",
+            "2",
+        ];
+        args.extend(TINY);
+        let o = run(&out, &args, None);
+        assert!(o.status.success(), "{shadows} {ao}: {}", text(&o.stderr));
+        let s = stats(&out);
+        assert_eq!(s["shadows"], shadows);
+        assert_eq!(s["ao"], ao);
+        assert_eq!(s["light"], serde_json::json!([30.0, 60.0]));
+        for key in [
+            "mean_shadow_fetches",
+            "lit_wrong_share",
+            "shadow_tested_pixels",
+            "mean_ao_fetches",
+            "ao_mean_abs_err",
+            "ao_err_pixels",
+        ] {
+            assert!(s[key].is_number(), "{shadows} {ao}: {key} in {s}");
+        }
+        assert!(s["mean_shadow_fetches"].as_f64().unwrap() > 0.0);
+        let wrong = s["lit_wrong_share"].as_f64().unwrap();
+        let err = s["ao_mean_abs_err"].as_f64().unwrap();
+        if shadows == "exact" {
+            assert_eq!(wrong, 0.0, "the exact test against itself");
+            assert_eq!(err, 0.0, "the exact AO against itself");
+        } else {
+            assert!(wrong < 0.1 && err < 0.2, "{s}");
+        }
+        let rec = RayRecord::read_exr(&out.join("aov.exr")).unwrap();
+        for ch in [
+            "light_slope_u",
+            "light_slope_v",
+            "lit",
+            "ao",
+            "shadow_fetches",
+            "ao_fetches",
+        ] {
+            assert!(rec.optional(ch).is_some(), "{shadows} {ao}: channel {ch}");
+        }
+        let lit = rec.optional("lit").unwrap();
+        assert!(lit.iter().all(|&v| v == 0.0 || v == 1.0));
+        let ao_v = rec.optional("ao").unwrap();
+        assert!(ao_v.iter().all(|&v| (0.0..=1.0).contains(&v)));
+    }
+    // Off: no optional channels, no light figures.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let mut args = vec!["--cpu"];
+    args.extend(TINY);
+    assert!(run(&out, &args, None).status.success());
+    let s = stats(&out);
+    assert_eq!(s["shadows"], "off");
+    assert!(s.get("lit_wrong_share").is_none() && s.get("ao_mean_abs_err").is_none());
+    assert!(RayRecord::read_exr(&out.join("aov.exr"))
+        .unwrap()
+        .optional
+        .is_empty());
+}
+
+/// Shadows darken the colour image: the same view with shadows on is darker on average.
+#[test]
+fn shadows_show_in_the_colour_image() {
+    let mean = |extra: &[&str]| {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("out");
+        let mut args = vec!["--cpu", "--scene", "plane", "--light", "45,70"];
+        args.extend(extra);
+        args.extend(TINY);
+        let o = run(&out, &args, None);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let img = image::open(out.join("color.png")).unwrap().to_rgb8();
+        img.pixels().map(|p| f64::from(p[0])).sum::<f64>() / f64::from(W * H)
+    };
+    let off = mean(&[]);
+    let on = mean(&["--shadows", "depthmap"]);
+    let ao = mean(&["--shadows", "depthmap", "--ao", "runtime"]);
+    assert!(on < off - 3.0, "shadows {on} vs none {off}");
+    assert!(ao != on, "AO changes the image");
+}
+
+#[test]
+fn bad_light_and_ao_flags_fail() {
+    let tmp = tempfile::tempdir().unwrap();
+    for args in [
+        vec!["--light", "0,95"],
+        vec!["--light", "x,10"],
+        vec!["--shadows", "nope"],
+        vec!["--ao", "nope"],
+        vec!["--ao", "runtime", "--ao-stride", "3"],
+    ] {
+        let out = tmp.path().join("out");
+        let mut all = vec!["--cpu"];
+        all.extend(TINY);
+        all.extend(&args);
+        let o = run(&out, &all, None);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
+        assert!(!out.exists(), "{args:?} wrote output");
+    }
+    // The exact references are CPU only: no teapot.
+    let out = tmp.path().join("teapot");
+    let o = run(&out, &["--scene", "teapot", "--shadows", "exact"], None);
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("CPU ground truth"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+/// On the GPU the light record comes back too: the same channels and figures, and
+/// `--shadows exact` falls back to the CPU reference with a note.
+#[test]
+fn gpu_renders_shadows_and_ao() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let mut args = vec!["--shadows", "depthmap", "--ao", "baked", "--ao-stride", "2"];
+    args.extend(TINY);
+    let o = run(&out, &args, None);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = stats(&out);
+    assert_eq!(s["renderer"], "gpu");
+    assert!(s["lit_wrong_share"].as_f64().unwrap() < 0.1, "{s}");
+    assert!(s["ao_mean_abs_err"].as_f64().unwrap() < 0.2, "{s}");
+    assert_eq!(
+        s["mean_ao_fetches"].as_f64().unwrap(),
+        1.0,
+        "baked: one fetch"
+    );
+    let rec = RayRecord::read_exr(&out.join("aov.exr")).unwrap();
+    assert!(rec.optional("lit").is_some() && rec.optional("ao").is_some());
+
+    let out = tmp.path().join("exact");
+    let mut args = vec!["--shadows", "exact"];
+    args.extend(TINY);
+    let o = run(&out, &args, None);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("CPU ground truth"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert_eq!(stats(&out)["renderer"], "cpu");
+}

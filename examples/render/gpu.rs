@@ -5,16 +5,18 @@ use anyhow::{Context, Result};
 use depthrelief::bake::methods::Method;
 use depthrelief::bake::metrics;
 use depthrelief::bake::scene::{Camera, SceneParams};
-use depthrelief::bake::shade;
 use depthrelief::render::{
-    set_camera, DepthMapTexture, GpuContext, HeadlessFrame, HeadlessTarget, HeightTexture, Mesh,
-    MeshBuffers, ReliefMaterial, ReliefRenderer, ReliefUniforms,
+    set_camera, AoMode, AoTexture, DepthMapTexture, GpuContext, HeadlessFrame, HeadlessTarget,
+    HeightTexture, Mesh, MeshBuffers, ReliefMaterial, ReliefRenderer, ReliefUniforms, ShadowMode,
 };
 use glam::DVec3;
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 
-use crate::{method_of, outputs, Args, GpuInfo, Outputs, Prepared, RunInfo, SceneChoice};
+use crate::{
+    ao_params, light_world, method_of, outputs, shadow_params, AoArg, Args, GpuInfo, Outputs,
+    Prepared, RunInfo, SceneChoice, ShadowArg,
+};
 
 /// Half extent of the plane mesh in uv units: beyond what the plane camera sees at 88°.
 const PLANE_HALF_EXTENT: f32 = 400.0;
@@ -99,15 +101,31 @@ fn setup<'a>(
         Some(set) => DepthMapTexture::new(&ctx.device, &ctx.queue, set)?,
         None => DepthMapTexture::dummy(&ctx.device, &ctx.queue)?,
     };
-    let material = renderer.bind(&ctx.device, &height, &maps)?;
+    let ao_texture = match &prep.baked_ao {
+        Some(ao) => AoTexture::new(&ctx.device, &ctx.queue, ao)?,
+        None => AoTexture::dummy(&ctx.device)?,
+    };
+    let material = renderer.bind_with_ao(&ctx.device, &height, &maps, &ao_texture)?;
     let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
     let target = HeadlessTarget::new(ctx, w, h)?;
     let mut uniforms = ReliefUniforms {
         depth_scale: args.depth_scale,
         ..ReliefUniforms::default()
     };
-    let l = shade::default_light();
-    uniforms.light_dir = [l.x, l.y, l.z, 0.0];
+    uniforms.set_light(light_world(args));
+    let shadows = match args.shadows {
+        ShadowArg::Depthmap => ShadowMode::DepthMap,
+        ShadowArg::Relief => ShadowMode::Relief,
+        // Exact renders on the CPU (main checks); off otherwise.
+        ShadowArg::Off | ShadowArg::Exact => ShadowMode::Off,
+    };
+    let ao = match args.ao {
+        AoArg::Runtime => AoMode::Runtime,
+        AoArg::Baked => AoMode::Baked,
+        AoArg::Off | AoArg::Exact => AoMode::Off,
+    };
+    uniforms.set_shadows(shadows, &shadow_params(args));
+    uniforms.set_ao(ao, &ao_params(args));
     uniforms.set_method(&method_of(args, crate::MethodArg::Relief));
     uniforms.set_method(&method_of(args, crate::MethodArg::Pom));
     uniforms.set_method(&method_of(args, crate::MethodArg::Depthmap));
@@ -157,6 +175,16 @@ impl Gpu<'_> {
             method,
             &self.uniforms,
         )?;
+        if self.uniforms.shadow_mode != 0 || self.uniforms.ao_mode != 0 {
+            self.target.render_light_record(
+                self.ctx,
+                &mut self.renderer,
+                &self.material,
+                &self.mesh,
+                method,
+                &self.uniforms,
+            )?;
+        }
         Ok(self.target.read_back(self.ctx)?)
     }
 

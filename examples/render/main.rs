@@ -36,6 +36,7 @@ use args::{
     HeightSource,
 };
 use clap::{CommandFactory, Parser, ValueEnum};
+use depthrelief::bake::ao::{AoMethod, AoParams, AoTracer, BakedAo};
 use depthrelief::bake::{
     atomic::write_bytes_atomic,
     format::{self, FormatError},
@@ -44,7 +45,9 @@ use depthrelief::bake::{
     metrics,
     record::RayRecord,
     scene::{self, PixelRay, SceneKind, SceneParams},
-    shade, Bake, BakeError, BitDepth, DepthMapSet, HeightField,
+    shade,
+    shadow::{light_slope, ShadowMethod, ShadowParams, ShadowTracer},
+    Bake, BakeError, BitDepth, DepthMapSet, HeightField,
 };
 use image::{DynamicImage, ImageBuffer, ImageFormat, Luma, Rgb, RgbImage};
 use rayon::prelude::*;
@@ -52,6 +55,8 @@ use serde::Serialize;
 
 /// Largest image side accepted by `--size`.
 const MAX_SIDE: u32 = 8192;
+/// Relief pixels (an even subsample) whose AO is checked against the exact reference.
+const AO_ERR_PIXELS: usize = 4096;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum MethodArg {
@@ -63,6 +68,55 @@ enum MethodArg {
     Depthmap,
     /// The exact ground-truth intersector (CPU only: renders on the CPU reference).
     Exact,
+}
+
+/// `--shadows`: the relief's self-shadows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ShadowArg {
+    /// No shadows.
+    Off,
+    /// The paper's depth-map shadow test (depth-map start on the light ray, march to the hit).
+    Depthmap,
+    /// Relief mapping's shadow march from the light ray's entry (Policarpo et al.).
+    Relief,
+    /// The exact shadow test (CPU only: renders on the CPU reference).
+    Exact,
+}
+
+impl ShadowArg {
+    fn method(self) -> Option<ShadowMethod> {
+        match self {
+            ShadowArg::Off => None,
+            ShadowArg::Depthmap => Some(ShadowMethod::DepthMap),
+            ShadowArg::Relief => Some(ShadowMethod::Relief),
+            ShadowArg::Exact => Some(ShadowMethod::Exact),
+        }
+    }
+}
+
+/// `--ao`: ambient occlusion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum AoArg {
+    /// No ambient occlusion.
+    Off,
+    /// At run time from a subset of the baked directions (--ao-rings, --ao-stride).
+    Runtime,
+    /// From the AO texture baked from the depth maps (one fetch per pixel).
+    Baked,
+    /// The exact reference, many exact rays per pixel (CPU only: renders on the CPU reference;
+    /// slow).
+    Exact,
+}
+
+impl AoArg {
+    fn method(self) -> Option<AoMethod> {
+        match self {
+            AoArg::Off => None,
+            AoArg::Runtime => Some(AoMethod::Runtime),
+            AoArg::Baked => Some(AoMethod::Baked),
+            AoArg::Exact => Some(AoMethod::Exact),
+        }
+    }
 }
 
 /// `--scene`: an analytic scene (CPU and GPU) or a mesh (GPU only).
@@ -237,6 +291,33 @@ struct Args {
     #[arg(long, value_name = "FILE", conflicts_with_all = ["dirs", "maps", "oversample", "bits"])]
     bake: Option<PathBuf>,
 
+    /// The relief's self-shadows: the paper's depth-map test, relief mapping's march, the exact
+    /// test (CPU only), or off.
+    #[arg(long, value_enum, default_value_t = ShadowArg::Off)]
+    shadows: ShadowArg,
+
+    /// Ambient occlusion: at run time from a subset of the baked directions, from the texture
+    /// baked from the depth maps, the exact reference (CPU only, slow), or off.
+    #[arg(long, value_enum, default_value_t = AoArg::Off)]
+    ao: AoArg,
+
+    /// The directional light: azimuth around +Y from +X toward +Z (on the plane, from +u
+    /// toward +v) and polar angle THETA from +Y (the plane's normal), degrees, 0..=90.
+    #[arg(long, value_name = "AZ,THETA", default_value = "45,40", value_parser = parse_light, allow_hyphen_values = true)]
+    light: View,
+
+    /// Linear steps over the full depth of the shadow marches (both tests use the same step).
+    #[arg(long, value_name = "N", default_value_t = depthrelief::bake::shadow::DEFAULT_SHADOW_LINEAR, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    shadow_linear: u32,
+
+    /// Run-time AO: bands of equal cosine weight (each on one baked polar ring).
+    #[arg(long, value_name = "N", default_value_t = depthrelief::bake::ao::DEFAULT_AO_RINGS, value_parser = clap::value_parser!(u32).range(1..=64))]
+    ao_rings: u32,
+
+    /// Run-time AO: every N-th baked azimuth (N divides the azimuth count of --dirs).
+    #[arg(long, value_name = "N", default_value_t = depthrelief::bake::ao::DEFAULT_AO_AZIMUTH_STRIDE, value_parser = clap::value_parser!(u32).range(1..=65536))]
+    ao_stride: u32,
+
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     out: PathBuf,
@@ -275,6 +356,14 @@ fn parse_view(s: &str) -> Result<View, String> {
     })
 }
 
+fn parse_light(s: &str) -> Result<View, String> {
+    let v = parse_view(s)?;
+    if !(0.0..=90.0).contains(&v.theta) {
+        return Err(format!("THETA must lie in 0..=90, got {}", v.theta));
+    }
+    Ok(v)
+}
+
 /// The figures written to `stats.json`.
 #[derive(Debug, Serialize)]
 struct Stats {
@@ -306,6 +395,41 @@ struct Stats {
     p99_err_texels: f64,
     wrong_surface_share: f64,
     wall_ms: f64,
+    shadows: &'static str,
+    ao: &'static str,
+    light: [f32; 2],
+    /// Relief pixels' mean shadow-ray fetches (height and depth-map; 0 where the light is
+    /// below the horizon), apart from the view ray's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mean_shadow_fetches: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shadow_linear: Option<u32>,
+    /// Relief pixels with a shadow ray (the light above the horizon): `lit_wrong_share`'s base.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shadow_tested_pixels: Option<usize>,
+    /// Share of `shadow_tested_pixels` whose lit/shadow verdict differs from the exact test's,
+    /// recomputed from aov.exr's channels.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lit_wrong_share: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lit_missed_shadow_share: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lit_share: Option<f64>,
+    /// Relief pixels' mean AO fetches (depth-map and height fetches at run time, 1 baked).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mean_ao_fetches: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ao_subset: Option<String>,
+    /// Mean |ao - exact ao| over `ao_err_pixels` relief pixels (an even subsample), 256 exact
+    /// rays each.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ao_mean_abs_err: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ao_err_pixels: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mean_ao: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ao_bake_ms: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     adapter: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -349,15 +473,18 @@ fn main() -> Result<()> {
             )
             .exit();
     }
-    let methods_needing_maps = match args.compare {
-        Some((a, b)) => a == MethodArg::Depthmap || b == MethodArg::Depthmap,
-        None => args.method == MethodArg::Depthmap,
-    };
+    let light_needs_maps =
+        args.shadows == ShadowArg::Depthmap || matches!(args.ao, AoArg::Runtime | AoArg::Baked);
+    let methods_needing_maps = light_needs_maps
+        || match args.compare {
+            Some((a, b)) => a == MethodArg::Depthmap || b == MethodArg::Depthmap,
+            None => args.method == MethodArg::Depthmap,
+        };
     if args.bake.is_some() && !methods_needing_maps {
         Args::command()
             .error(
                 clap::error::ErrorKind::ArgumentConflict,
-                "--bake is only used by --method depthmap",
+                "--bake is only used by --method depthmap, --shadows depthmap and --ao runtime|baked",
             )
             .exit();
     }
@@ -382,8 +509,47 @@ fn main() -> Result<()> {
                 .exit();
         }
     }
+    if args.compare.is_some() && (args.shadows == ShadowArg::Exact || args.ao == AoArg::Exact) {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                "--compare: --shadows exact and --ao exact are CPU ground truth, not GPU modes",
+            )
+            .exit();
+    }
+    // The exact references are CPU only: `--shadows exact` and `--ao exact` render on the CPU
+    // reference, like `--method exact`.
+    let light_exact = args.shadows == ShadowArg::Exact || args.ao == AoArg::Exact;
+    if light_exact && args.compare.is_none() && !args.cpu && args.scene.analytic().is_none() {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                format!(
+                    "--shadows exact and --ao exact are the CPU ground truth: they render the analytic plane and sphere only, not {}",
+                    args.scene.name()
+                ),
+            )
+            .exit();
+    }
+    if light_exact && args.compare.is_none() && !args.cpu && args.method != MethodArg::Exact {
+        eprintln!(
+            "note: --shadows exact / --ao exact are the CPU ground truth; rendering on the CPU reference"
+        );
+    }
+    if args.ao == AoArg::Runtime && !args.dirs.azimuth.is_multiple_of(args.ao_stride) {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ValueValidation,
+                format!(
+                    "--ao-stride {} must divide the azimuth count {} of --dirs",
+                    args.ao_stride, args.dirs.azimuth
+                ),
+            )
+            .exit();
+    }
     // The exact intersector is CPU only: `--method exact` renders on the CPU reference.
-    let exact_on_cpu = args.method == MethodArg::Exact && args.compare.is_none() && !args.cpu;
+    let exact_on_cpu =
+        (args.method == MethodArg::Exact || light_exact) && args.compare.is_none() && !args.cpu;
     if exact_on_cpu && args.scene.analytic().is_none() {
         Args::command()
             .error(
@@ -502,6 +668,9 @@ struct Prepared {
     maps: Option<DepthMapSet>,
     bake_ms: f64,
     oversample: u32,
+    /// The baked AO texture (`--ao baked`).
+    baked_ao: Option<BakedAo>,
+    ao_bake_ms: f64,
 }
 
 fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prepared> {
@@ -539,12 +708,88 @@ fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prepared> {
     } else {
         None
     };
+    let mut ao_bake_ms = 0.0;
+    let baked_ao = match (&maps, args.ao) {
+        (Some(set), AoArg::Baked) => {
+            eprintln!(
+                "baking the AO texture ({}x{} texels, every baked direction) ...",
+                field.width(),
+                field.height()
+            );
+            let t = Instant::now();
+            let ao = BakedAo::from_maps(&field, set, &ao_params(args)).context("--ao baked")?;
+            ao_bake_ms = t.elapsed().as_secs_f64() * 1e3;
+            Some(ao)
+        }
+        _ => None,
+    };
     Ok(Prepared {
         field,
         maps,
         bake_ms,
         oversample,
+        baked_ao,
+        ao_bake_ms,
     })
+}
+
+/// The AO parameters of the flags.
+fn ao_params(args: &Args) -> AoParams {
+    AoParams {
+        rings: args.ao_rings,
+        azimuth_stride: args.ao_stride,
+        ..AoParams::default()
+    }
+}
+
+/// The shadow parameters of the flags.
+fn shadow_params(args: &Args) -> ShadowParams {
+    ShadowParams {
+        linear: args.shadow_linear,
+        ..ShadowParams::default()
+    }
+}
+
+/// The unit world direction toward the light of `--light AZ,THETA`.
+fn light_world(args: &Args) -> glam::Vec3 {
+    shade::light_direction(args.light.azimuth, 90.0 - args.light.theta)
+}
+
+/// The CPU shadow test and AO form of the flags.
+fn light_tracers<'a>(
+    args: &Args,
+    prep: &'a Prepared,
+) -> Result<(Option<ShadowTracer<'a>>, Option<AoTracer<'a>>)> {
+    let shadow = args
+        .shadows
+        .method()
+        .map(|m| {
+            ShadowTracer::new(
+                &prep.field,
+                args.depth_scale,
+                m,
+                shadow_params(args),
+                prep.maps.as_ref(),
+            )
+        })
+        .transpose()
+        .context("--shadows")?;
+    let ao = args
+        .ao
+        .method()
+        .map(|m| {
+            AoTracer::new(
+                &prep.field,
+                args.depth_scale,
+                m,
+                ao_params(args),
+                prep.maps.as_ref(),
+                prep.baked_ao.as_ref(),
+            )
+        })
+        .transpose()
+        .context("--ao")?;
+    Ok((shadow, ao))
 }
 
 /// Reads the depth maps of `--bake FILE`, refusing a bake made for another height map, depth
@@ -630,6 +875,31 @@ fn render_cpu(args: &Args, kind: SceneKind, view: (f32, f32), prep: &Prepared) -
         .collect();
     let wall_ms = t.elapsed().as_secs_f64() * 1e3;
 
+    // Shadows and AO at the hits (not timed: the exact references are slow).
+    let light = light_world(args);
+    let (shadow, ao) = light_tracers(args, prep)?;
+    if args.ao == AoArg::Exact {
+        eprintln!("note: --ao exact traces 256 exact rays per pixel; this takes a while");
+    }
+    let lights: Vec<Option<PixelLight>> = rays
+        .par_iter()
+        .zip(traces.par_iter())
+        .enumerate()
+        .map(|(i, (p, tr))| {
+            let (p, tr) = (p.as_ref()?, tr.as_ref()?);
+            let ls = light_slope(p.to_tangent(light), args.depth_scale);
+            let s = shadow.as_ref().map(|t| t.test(&p.ray, tr.hit_d, ls));
+            let a = ao
+                .as_ref()
+                .map(|t| t.eval(p.ray.uv_at(tr.hit_d), tr.hit_d, i as u64));
+            Some(PixelLight {
+                slope: ls,
+                shadow: s,
+                ao: a,
+            })
+        })
+        .collect();
+
     // Ray record.
     let (w, h) = (args.size.width, args.size.height);
     let mut record = RayRecord::new(w, h);
@@ -638,14 +908,24 @@ fn render_cpu(args: &Args, kind: SceneKind, view: (f32, f32), prep: &Prepared) -
             record.set(i, &p.ray, tr.hit_d, tr.height_fetches, tr.depthmap_fetches);
         }
     }
+    add_light_channels(&mut record, &lights, shadow.is_some(), ao.is_some());
 
     // Shaded image.
-    let light = shade::default_light();
+    let ambient = if ao.is_some() {
+        shade::AO_AMBIENT
+    } else {
+        shade::AMBIENT
+    };
     let colours: Vec<[u8; 3]> = rays
         .par_iter()
         .zip(traces.par_iter())
-        .map(|(p, tr)| match (p, tr) {
-            (Some(p), Some(tr)) => shade_pixel(field, args.depth_scale, light, p, tr),
+        .zip(lights.par_iter())
+        .map(|((p, tr), l)| match (p, tr, l) {
+            (Some(p), Some(tr), Some(l)) => {
+                let lit = l.shadow.map_or(1.0, |s| if s.lit { 1.0 } else { 0.0 });
+                let a = l.ao.map_or(1.0, |a| a.ao);
+                shade_pixel(field, args.depth_scale, light, p, tr, lit, a, ambient)
+            }
             _ => shade::BACKGROUND_SRGB,
         })
         .collect();
@@ -659,6 +939,61 @@ fn render_cpu(args: &Args, kind: SceneKind, view: (f32, f32), prep: &Prepared) -
         gpu: None,
     };
     outputs(args, prep, &method, record, color, info)
+}
+
+/// What the light does at one relief pixel on the CPU.
+struct PixelLight {
+    slope: Option<glam::Vec2>,
+    shadow: Option<depthrelief::bake::shadow::ShadowTrace>,
+    ao: Option<depthrelief::bake::ao::AoTrace>,
+}
+
+/// The optional channels of the record from the CPU's light at each pixel.
+fn add_light_channels(
+    record: &mut RayRecord,
+    lights: &[Option<PixelLight>],
+    shadows: bool,
+    ao: bool,
+) {
+    let n = record.pixels();
+    if shadows {
+        let (mut su, mut sv, mut lit, mut f) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for (i, l) in lights.iter().enumerate() {
+            if let Some(l) = l {
+                let s = l.slope.unwrap_or(glam::Vec2::NAN);
+                su[i] = s.x;
+                sv[i] = s.y;
+                let t = l.shadow.unwrap_or_default();
+                lit[i] = if t.lit { 1.0 } else { 0.0 };
+                f[i] = t.fetches() as f32;
+            }
+        }
+        record.set_optional("light_slope_u", su);
+        record.set_optional("light_slope_v", sv);
+        record.set_optional("lit", lit);
+        record.set_optional("shadow_fetches", f);
+    }
+    if ao {
+        let (mut a, mut f) = (vec![0.0; n], vec![0.0; n]);
+        for (i, l) in lights.iter().enumerate() {
+            if let Some(t) = l.as_ref().and_then(|l| l.ao) {
+                a[i] = t.ao;
+                f[i] = t.fetches() as f32;
+            }
+        }
+        record.set_optional("ao", a);
+        record.set_optional("ao_fetches", f);
+    }
+}
+
+/// Mean of an optional channel over the relief pixels of a record.
+fn mean_channel(record: &RayRecord, name: &str) -> Option<f64> {
+    let v = record.optional(name)?;
+    let (sum, n) = (0..record.pixels())
+        .filter(|&i| record.is_relief(i))
+        .fold((0f64, 0u64), |(s, n), i| (s + f64::from(v[i]), n + 1));
+    Some(if n == 0 { 0.0 } else { sum / n as f64 })
 }
 
 /// Mean of a per-pixel count over the relief pixels of a record.
@@ -714,6 +1049,17 @@ fn outputs(
         &["height fetches / pixel", "fetches / px", "fetches"],
     );
     let gpu_times = info.gpu.as_ref().map(|g| frame_stats(&g.ms));
+    let shadow_stats =
+        metrics::compare_shadows_to_exact(field, &record, shadow_params(args).tolerance);
+    let ap = ao_params(args);
+    let ao_stats = metrics::compare_ao_to_exact(
+        field,
+        &record,
+        args.depth_scale,
+        ap.tolerance,
+        ap.exact_rays_per_side,
+        AO_ERR_PIXELS,
+    );
     let stats = Stats {
         method: method.name(),
         renderer: info.renderer,
@@ -750,6 +1096,27 @@ fn outputs(
         p99_err_texels: errors.p99_err_texels,
         wrong_surface_share: errors.wrong_surface_share,
         wall_ms: info.wall_ms,
+        shadows: args.shadows.method().map_or("off", ShadowMethod::name),
+        ao: args.ao.method().map_or("off", AoMethod::name),
+        light: [args.light.azimuth, args.light.theta],
+        mean_shadow_fetches: mean_channel(&record, "shadow_fetches"),
+        shadow_linear: shadow_stats.map(|_| args.shadow_linear),
+        shadow_tested_pixels: shadow_stats.map(|s| s.tested_pixels),
+        lit_wrong_share: shadow_stats.map(|s| s.lit_wrong_share),
+        lit_missed_shadow_share: shadow_stats.map(|s| s.missed_shadow_share),
+        lit_share: mean_channel(&record, "lit"),
+        mean_ao_fetches: mean_channel(&record, "ao_fetches"),
+        ao_subset: (args.ao == AoArg::Runtime).then(|| {
+            format!(
+                "{} bands x {} azimuths",
+                args.ao_rings,
+                args.dirs.azimuth / args.ao_stride.max(1)
+            )
+        }),
+        ao_mean_abs_err: ao_stats.map(|s| s.mean_abs_err),
+        ao_err_pixels: ao_stats.map(|s| s.pixels),
+        mean_ao: mean_channel(&record, "ao"),
+        ao_bake_ms: prep.baked_ao.as_ref().map(|_| prep.ao_bake_ms),
         adapter: info.gpu.as_ref().map(|g| g.adapter.clone()),
         backend: info.gpu.as_ref().map(|g| g.backend.clone()),
         timing: info.gpu.as_ref().map(|g| g.timing),
@@ -769,18 +1136,22 @@ fn outputs(
 }
 
 /// The shaded colour of a relief pixel: normal and albedo at the hit, the light in the
-/// pixel's tangent space.
+/// pixel's tangent space, the shadow verdict `lit` and the accessibility `ao`.
+#[allow(clippy::too_many_arguments)]
 fn shade_pixel(
     field: &HeightField,
     depth_scale: f32,
     light_world: glam::Vec3,
     p: &PixelRay,
     tr: &Trace,
+    lit: f32,
+    ao: f32,
+    ambient: f32,
 ) -> [u8; 3] {
     let uv = p.ray.uv_at(tr.hit_d);
     let n = shade::tangent_normal(field, uv, depth_scale);
     let l = p.to_tangent(light_world);
-    shade::shade(shade::albedo(tr.hit_d), n, l).map(shade::linear_to_srgb8)
+    shade::shade_with(shade::albedo(tr.hit_d), n, l, lit, ao, ambient).map(shade::linear_to_srgb8)
 }
 
 /// The traced field as a 16-bit grey image in the depth convention: `round(depth · 65535)`.
