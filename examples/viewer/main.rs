@@ -235,6 +235,12 @@ impl eframe::App for App {
         if let Some(rx) = &shot.requested {
             if let Ok(image) = rx.try_recv() {
                 let result = save_png(&shot.path, &image);
+                if result.is_ok() {
+                    for line in self.viewer.summary() {
+                        println!("viewer: {line}");
+                    }
+                    println!("viewer: screenshot -> {}", shot.path.display());
+                }
                 if let Ok(mut o) = shot.outcome.lock() {
                     *o = Some(result);
                 }

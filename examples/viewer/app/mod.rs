@@ -638,6 +638,32 @@ impl Viewer {
         }
     }
 
+    /// One line per side: the method, the frame size and the figures of its last frame.
+    pub fn summary(&self) -> Vec<String> {
+        let methods = self.settings.side_methods();
+        self.sides
+            .iter()
+            .zip(&self.side_stats)
+            .zip(methods)
+            .filter(|((side, _), _)| side.frame.is_some())
+            .map(|((side, st), m)| {
+                let (w, h) = side.size();
+                let ms = side.median_ms().map_or_else(
+                    || "-".to_owned(),
+                    |ms| format!("{ms:.2} ms ({} frames, {})", side.times.len(), side.timing),
+                );
+                format!(
+                    "{}: {w}x{h}, {} relief px, height fetches mean {:.2} max {}, depth-map fetches mean {:.2}, GPU {ms}",
+                    m.name(),
+                    st.relief_pixels,
+                    st.mean_height,
+                    st.max_height,
+                    st.mean_depthmap
+                )
+            })
+            .collect()
+    }
+
     /// Forgets the frame times measured so far (each side's rolling median starts again).
     pub fn clear_times(&mut self) {
         for s in &mut self.sides {
