@@ -363,6 +363,7 @@ pub struct Viewer {
     browser: Browser,
     messages: Vec<String>,
     dialog: Option<Receiver<Option<PathBuf>>>,
+    dialog_opened: Option<Instant>,
     path_input: String,
     frames_rendered: u64,
 }
@@ -549,6 +550,7 @@ impl Viewer {
             },
             messages: Vec::new(),
             dialog: None,
+            dialog_opened: None,
             path_input,
             frames_rendered: 0,
             gpu,
@@ -898,7 +900,21 @@ impl Viewer {
                     self.dialog = None;
                     self.open(&path);
                 }
-                Ok(None) => self.dialog = None,
+                Ok(None) => {
+                    self.dialog = None;
+                    // Nobody cancels a dialog that fast: there was none (rfd's portal backend
+                    // answers "nothing picked" at once where no xdg-desktop-portal runs).
+                    if self
+                        .dialog_opened
+                        .is_some_and(|t| t.elapsed().as_secs_f64() < 0.5)
+                    {
+                        self.report(anyhow::anyhow!(
+                            "no file dialog could be shown (it needs an xdg-desktop-portal); \
+                             type the path in the field below the button, or drop the file on \
+                             the window"
+                        ));
+                    }
+                }
                 Err(mpsc::TryRecvError::Empty) => {}
                 Err(mpsc::TryRecvError::Disconnected) => {
                     self.dialog = None;
@@ -914,6 +930,7 @@ impl Viewer {
     fn open_dialog(&mut self, ctx: &egui::Context) {
         let (tx, rx) = mpsc::channel();
         let ctx = ctx.clone();
+        self.dialog_opened = Some(Instant::now());
         std::thread::spawn(move || {
             let picked = rfd::FileDialog::new()
                 .set_title("Open a height map, a glTF scene or a bake")
