@@ -380,7 +380,9 @@ fn gpu_shadows_and_ao_match_the_cpu_reference() {
     use depthrelief::render::{AoMode, ShadowMode};
     let ctx = context();
     let method = Method::DepthMap(DepthMapParams::default());
-    let cases: Vec<(&str, HeightField, SceneKind, (f32, f32), f32)> = vec![
+    // (name, field, scene, view, light theta)
+    type Case = (&'static str, HeightField, SceneKind, (f32, f32), f32);
+    let cases: Vec<Case> = vec![
         ("rocks-plane", rocks(), SceneKind::Plane, (0.0, 45.0), 70.0),
         (
             "pyramids-sphere",
