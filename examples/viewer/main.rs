@@ -28,6 +28,7 @@ use app::{BakeSettings, MethodChoice, Options, ViewMode, Viewer};
 use clap::{CommandFactory, Parser};
 use depthrelief::bake::atomic::write_bytes_atomic;
 use depthrelief::bake::BitDepth;
+use depthrelief::render::uniforms::{AoMode, ShadowMode};
 
 /// Frames drawn after everything settled, before the screenshot is taken.
 const SETTLE_FRAMES: u32 = 3;
@@ -193,6 +194,19 @@ struct Args {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65535))]
     heatmap_max: Option<u32>,
 
+    /// The relief's self-shadows: the paper's depth-map test, relief mapping's march, or off.
+    #[arg(long, value_name = "off|depthmap|relief", default_value = "off", value_parser = parse_shadows)]
+    shadows: ShadowMode,
+
+    /// Ambient occlusion: at run time from a subset of the baked directions, or off.
+    #[arg(long, value_name = "off|runtime", default_value = "off", value_parser = parse_ao)]
+    ao: AoMode,
+
+    /// The directional light: azimuth around +Y from +X toward +Z and polar angle THETA from
+    /// +Y, degrees, 0..=90 (as `render --light`).
+    #[arg(long, value_name = "AZ,THETA", default_value = "45,40", value_parser = parse_light, allow_hyphen_values = true)]
+    light: (f32, f32),
+
     /// Window size in points.
     #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = parse_window)]
     window: (f32, f32),
@@ -201,6 +215,28 @@ struct Args {
     /// the window to this PNG (written atomically) and exit.
     #[arg(long, value_name = "PATH")]
     screenshot: Option<PathBuf>,
+}
+
+fn parse_shadows(s: &str) -> Result<ShadowMode, String> {
+    ShadowMode::ALL
+        .into_iter()
+        .find(|m| m.name() == s)
+        .ok_or_else(|| "expected off, depthmap or relief".into())
+}
+
+fn parse_ao(s: &str) -> Result<AoMode, String> {
+    [AoMode::Off, AoMode::Runtime]
+        .into_iter()
+        .find(|m| m.name() == s)
+        .ok_or_else(|| "expected off or runtime".into())
+}
+
+fn parse_light(s: &str) -> Result<(f32, f32), String> {
+    let (az, theta) = parse_view(s)?;
+    if !(0.0..=90.0).contains(&theta) {
+        return Err(format!("THETA must lie in 0..=90, got {theta}"));
+    }
+    Ok((az, theta))
 }
 
 fn parse_render_scale(s: &str) -> Result<f32, String> {
@@ -369,6 +405,9 @@ fn main() -> Result<()> {
         bake_file: args.bake,
         render_scale: args.render_scale,
         heatmap_max: args.heatmap_max,
+        light: args.light,
+        shadows: args.shadows,
+        ao: args.ao,
     };
 
     app::check_options(&options)?;

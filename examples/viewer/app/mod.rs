@@ -35,8 +35,8 @@ use depthrelief::bake::{
     shade, Bake, BakeError, BitDepth, DepthMapSet, HeightField,
 };
 use depthrelief::render::{
-    set_camera, DepthMapTexture, Display, GpuContext, HeightTexture, MeshBuffers, ReliefMaterial,
-    ReliefRenderer, ReliefUniforms,
+    set_camera, uniforms::AoMode, uniforms::ShadowMode, DepthMapTexture, Display, GpuContext,
+    HeightTexture, MeshBuffers, ReliefMaterial, ReliefRenderer, ReliefUniforms,
 };
 use egui::{Color32, RichText};
 use jobs::{Job, Poll};
@@ -198,6 +198,11 @@ pub struct Settings {
     pub light_azimuth: f32,
     /// Light elevation, degrees.
     pub light_elevation: f32,
+    /// Self-shadowing of the relief (issue 5's shadow tests).
+    pub shadows: ShadowMode,
+    /// Ambient occlusion: off or at run time from the depth maps (the baked AO texture is not
+    /// bound by the viewer).
+    pub ao: AoMode,
     /// Render resolution relative to the view's pixels.
     pub render_scale: f32,
     /// Draw every frame (to keep measuring GPU time) instead of on change only.
@@ -276,6 +281,12 @@ pub struct Options {
     pub render_scale: Option<f32>,
     /// A fixed heatmap top instead of the automatic one.
     pub heatmap_max: Option<u32>,
+    /// The light: azimuth and polar angle from +Y, degrees (as `render --light`).
+    pub light: (f32, f32),
+    /// Self-shadowing.
+    pub shadows: ShadowMode,
+    /// Ambient occlusion (off or run-time).
+    pub ao: AoMode,
 }
 
 impl Default for Options {
@@ -304,6 +315,12 @@ impl Default for Options {
             bake_file: None,
             render_scale: None,
             heatmap_max: None,
+            light: (
+                shade::DEFAULT_LIGHT_AZIMUTH_DEG,
+                90.0 - shade::DEFAULT_LIGHT_ELEVATION_DEG,
+            ),
+            shadows: ShadowMode::Off,
+            ao: AoMode::Off,
         }
     }
 }
@@ -491,7 +508,6 @@ impl Viewer {
         };
         let material = renderer.bind(&gpu.device, &height_tex, &maps_tex)?;
         let view = options.view.unwrap_or_else(|| options.scene.default_view());
-        let light = shade::default_light();
         let settings = Settings {
             method: options.method,
             baseline: options.baseline,
@@ -508,8 +524,10 @@ impl Viewer {
             depth_scale: options.depth_scale,
             depth_input: options.depth_input,
             bake,
-            light_azimuth: light.z.atan2(light.x).to_degrees(),
-            light_elevation: light.y.clamp(-1.0, 1.0).asin().to_degrees(),
+            light_azimuth: options.light.0,
+            light_elevation: 90.0 - options.light.1,
+            shadows: options.shadows,
+            ao: options.ao,
             render_scale: options
                 .render_scale
                 .unwrap_or(if is_cpu { 0.5 } else { 1.0 }),
@@ -966,6 +984,21 @@ impl Viewer {
         u.set_addressing(self.field.addressing());
         if let Some(set) = &self.maps {
             u.set_depth_maps(set);
+            // The depth-map shadow test and run-time AO read the depth maps; without maps
+            // (before the first bake) they stay off.
+            u.set_shadows(
+                s.shadows,
+                &depthrelief::bake::shadow::ShadowParams::default(),
+            );
+            let ao = depthrelief::bake::ao::AoParams::default();
+            if s.ao == AoMode::Runtime && ao.validate(set.directions).is_ok() {
+                u.set_ao(AoMode::Runtime, &ao);
+            }
+        } else if s.shadows == ShadowMode::Relief {
+            u.set_shadows(
+                s.shadows,
+                &depthrelief::bake::shadow::ShadowParams::default(),
+            );
         }
         set_camera(&mut u, camera, near, far);
         u.display = match (s.view, s.count) {
@@ -1279,7 +1312,35 @@ impl Viewer {
             egui::Slider::new(&mut self.settings.light_elevation, 1.0..=90.0)
                 .text("elevation (deg)"),
         );
-        // Shadows and ambient occlusion (issue 5) get their toggles here, next to the light.
+        egui::ComboBox::from_label("shadows")
+            .selected_text(self.settings.shadows.name())
+            .show_ui(ui, |ui| {
+                for m in ShadowMode::ALL {
+                    ui.selectable_value(&mut self.settings.shadows, m, m.name());
+                }
+            });
+        egui::ComboBox::from_label("ambient occlusion")
+            .selected_text(self.settings.ao.name())
+            .show_ui(ui, |ui| {
+                for m in [AoMode::Off, AoMode::Runtime] {
+                    ui.selectable_value(&mut self.settings.ao, m, m.name());
+                }
+            });
+        if self.settings.ao == AoMode::Runtime {
+            let ok = self.maps.as_ref().is_some_and(|m| {
+                depthrelief::bake::ao::AoParams::default()
+                    .validate(m.directions)
+                    .is_ok()
+            });
+            if !ok {
+                ui.label(
+                    RichText::new(
+                        "run-time AO needs depth maps whose azimuth bins its subset divides",
+                    )
+                    .color(Color32::from_rgb(255, 180, 80)),
+                );
+            }
+        }
 
         ui.separator();
         ui.heading("Rendering");
