@@ -21,6 +21,7 @@ use args::{
     default_oversample, parse_bits, parse_depth_scale, parse_dirs, parse_height, Dirs, HeightSource,
 };
 use clap::Parser;
+use depthrelief::bake::auto::AutoBudget;
 use depthrelief::bake::{format, Addressing, Bake, BitDepth};
 
 /// Progress updates on a terminal (`\r`-rewritten line) and in a log (one line each).
@@ -69,9 +70,27 @@ struct Args {
     #[arg(long)]
     clamp: bool,
 
+    /// Choose the directions, resolution and bits with `Bake::auto`: the smallest set whose
+    /// wrong-surface share stays within 0.5 pp of relief mapping's at 32 + 6 steps in every
+    /// sampled view angle up to --theta-max, among those within 5 % of the fewest fetches
+    /// (prints what it chose and why).
+    #[arg(long, conflicts_with_all = ["dirs", "maps", "oversample", "bits"])]
+    auto: bool,
+
+    /// With --auto: the largest view angle from the normal the scene presents, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = 80.0, requires = "auto", value_parser = parse_theta_max)]
+    theta_max: f32,
+
     /// The DRDM file to write (replaced atomically if it exists).
     #[arg(long, value_name = "FILE.drdm")]
     out: PathBuf,
+}
+
+fn parse_theta_max(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(t) if (0.0..=89.0).contains(&t) => Ok(t),
+        _ => Err(format!("'{s}' is not an angle in 0..=89")),
+    }
 }
 
 /// Reports bake progress on stderr at most `updates` times, in increasing order, whatever order
@@ -161,12 +180,24 @@ fn main() -> Result<()> {
         .load(args.depth_input)?
         .with_addressing(addressing);
 
-    let total = args.dirs.azimuth as usize * args.dirs.polar as usize;
-    let progress = ProgressLine::new(total);
     let t = Instant::now();
-    let set = bake
-        .build_with_progress(&field, &|done, total| progress.report(done, total))
-        .context("depth maps (--dirs, --maps, --oversample)")?;
+    let set = if args.auto {
+        let budget = AutoBudget::default().with_theta_range(0.0, args.theta_max);
+        eprintln!(
+            "choosing a bake: {} candidates over {} view angles up to {}° ...",
+            budget.directions.len() * budget.resolutions.len() * budget.bits.len(),
+            budget.theta_deg.len(),
+            args.theta_max
+        );
+        let choice = Bake::auto(&field, args.depth_scale, &budget).context("--auto")?;
+        eprintln!("{}", choice.reason);
+        choice.set
+    } else {
+        let total = args.dirs.azimuth as usize * args.dirs.polar as usize;
+        let progress = ProgressLine::new(total);
+        bake.build_with_progress(&field, &|done, total| progress.report(done, total))
+            .context("depth maps (--dirs, --maps, --oversample)")?
+    };
     let bake_ms = t.elapsed().as_secs_f64() * 1e3;
 
     format::save(&set, &args.out).with_context(|| format!("--out {}", args.out.display()))?;

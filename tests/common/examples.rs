@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 
-/// The `bake` and `render` executables, located through `cargo build --example …` in the
+/// The `bake`, `render` and `tradeoff` executables, located through `cargo build --example …` in the
 /// profile this test was built with: `cargo test` has already built the examples there, so
 /// this is a no-op instead of a second full build.
 pub fn example_bins() -> &'static HashMap<String, PathBuf> {
@@ -19,6 +19,7 @@ pub fn example_bins() -> &'static HashMap<String, PathBuf> {
         let out = Command::new(env!("CARGO"))
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .args(["build", "--example", "bake", "--example", "render"])
+            .args(["--example", "tradeoff"])
             .args([
                 "--profile",
                 profile,
@@ -29,7 +30,7 @@ pub fn example_bins() -> &'static HashMap<String, PathBuf> {
             .expect("run cargo build");
         assert!(
             out.status.success(),
-            "cargo build --example bake --example render failed:\n{}",
+            "cargo build --example bake --example render --example tradeoff failed:\n{}",
             String::from_utf8_lossy(&out.stderr)
         );
         let bins: HashMap<String, PathBuf> = String::from_utf8_lossy(&out.stdout)
@@ -42,7 +43,7 @@ pub fn example_bins() -> &'static HashMap<String, PathBuf> {
                 Some((name, PathBuf::from(exe)))
             })
             .collect();
-        for name in ["bake", "render"] {
+        for name in ["bake", "render", "tradeoff"] {
             assert!(
                 bins.contains_key(name),
                 "cargo reported no {name} executable"

@@ -1,0 +1,277 @@
+//! `tradeoff.svg` and `tradeoff.png` (plotters; text in the PNG drawn with the bundled DejaVu
+//! Sans through the pure-Rust ab_glyph backend, so no system font library is needed).
+//!
+//! Three panels, every point one setting of one method, its figures averaged over the views
+//! of the run (every scene × θ): wrong-surface share (log) against mean fetches, against GPU
+//! ms, and, for the depth-map points, against their memory. Each method's Pareto front (no
+//! other setting of that method is both cheaper and more accurate) is drawn as a line.
+
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+
+use crate::report::SERIES;
+use crate::Row;
+
+const SIZE: (u32, u32) = (1800, 620);
+/// Shares below this are drawn at it (a log axis has no zero).
+const FLOOR: f64 = 1e-4;
+
+/// One setting, averaged over the views.
+struct Point {
+    fetches: f64,
+    gpu_ms: Option<f64>,
+    memory: f64,
+    wrong: f64,
+}
+
+/// Per series, per setting: the means over every view of the run.
+fn averaged(rows: &[Row]) -> BTreeMap<&'static str, Vec<Point>> {
+    let mut acc: BTreeMap<(&'static str, &str), Vec<&Row>> = BTreeMap::new();
+    for r in rows {
+        acc.entry((r.method, r.params.as_str()))
+            .or_default()
+            .push(r);
+    }
+    let mut out: BTreeMap<&'static str, Vec<Point>> = BTreeMap::new();
+    for ((series, _), rs) in acc {
+        let n = rs.len() as f64;
+        let mean = |f: &dyn Fn(&Row) -> f64| rs.iter().map(|r| f(r)).sum::<f64>() / n;
+        let gpu = rs
+            .iter()
+            .map(|r| r.gpu_ms)
+            .collect::<Option<Vec<f64>>>()
+            .map(|v| v.iter().sum::<f64>() / n);
+        out.entry(series).or_default().push(Point {
+            fetches: mean(&|r| r.mean_fetches),
+            gpu_ms: gpu,
+            memory: mean(&|r| r.memory_bytes as f64),
+            wrong: mean(&|r| r.wrong_surface_share).max(FLOOR),
+        });
+    }
+    out
+}
+
+/// The Pareto front of `(x, y)` points, both to be minimised, sorted by `x`.
+fn pareto(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut front: Vec<(f64, f64)> = Vec::new();
+    for p in pts {
+        if front.last().is_none_or(|l| p.1 < l.1) {
+            front.push(p);
+        }
+    }
+    front
+}
+
+fn colour(series: &str) -> RGBColor {
+    match series {
+        "relief" => RGBColor(0x1f, 0x77, 0xb4),
+        "pom" => RGBColor(0x7f, 0x7f, 0x7f),
+        "depthmap" => RGBColor(0xd6, 0x27, 0x28),
+        _ => RGBColor(0x2c, 0xa0, 0x2c),
+    }
+}
+
+type Pick = fn(&Point) -> Option<f64>;
+
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    data: &BTreeMap<&'static str, Vec<Point>>,
+    title: &str,
+    x_desc: &str,
+    pick: Pick,
+    log_x: bool,
+    only: Option<&str>,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("chart: {e:?}");
+    let series: Vec<(&str, Vec<(f64, f64)>)> = SERIES
+        .iter()
+        .filter(|s| only.is_none_or(|o| o == **s))
+        .filter_map(|s| {
+            let pts: Vec<(f64, f64)> = data
+                .get(s)?
+                .iter()
+                .filter_map(|p| Some((pick(p)?, p.wrong)))
+                .filter(|p| p.0 > 0.0 && p.0.is_finite())
+                .collect();
+            (!pts.is_empty()).then_some((*s, pts))
+        })
+        .collect();
+    let all: Vec<(f64, f64)> = series.iter().flat_map(|s| s.1.iter().copied()).collect();
+    if all.is_empty() {
+        area.titled(&format!("{title}: no data"), ("sans-serif", 20))
+            .map_err(err)?;
+        return Ok(());
+    }
+    let (x0, x1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let y1 = all.iter().map(|p| p.1).fold(FLOOR, f64::max);
+    let (xa, xb) = if log_x {
+        (x0 / 1.3, x1 * 1.3)
+    } else {
+        (0.0, x1 * 1.05)
+    };
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70);
+    let y_range = (FLOOR * 0.8..(y1 * 1.5).clamp(FLOOR * 10.0, 1.0)).log_scale();
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc("wrong-surface share (log)")
+                .y_label_formatter(&|y| format!("{:.2}%", 100.0 * y))
+                .draw()
+                .map_err(err)?;
+            for (s, pts) in &series {
+                let c = colour(s);
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.mix(0.45).filled())))
+                    .map_err(err)?
+                    .label(*s)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+                let front = pareto(pts.clone());
+                chart
+                    .draw_series(LineSeries::new(front.clone(), c.stroke_width(2)))
+                    .map_err(err)?;
+                chart
+                    .draw_series(front.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                    .map_err(err)?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .draw()
+                .map_err(err)?;
+        }};
+    }
+    if log_x {
+        draw!(builder
+            .build_cartesian_2d((xa..xb).log_scale(), y_range)
+            .map_err(err)?);
+    } else {
+        draw!(builder.build_cartesian_2d(xa..xb, y_range).map_err(err)?);
+    }
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[Row]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("chart: {e:?}");
+    root.fill(&WHITE).map_err(err)?;
+    let views = {
+        let mut v: Vec<(&str, f32)> = rows.iter().map(|r| (r.scene, r.theta)).collect();
+        v.sort_by(|a, b| a.0.cmp(b.0).then(a.1.total_cmp(&b.1)));
+        v.dedup();
+        v.len()
+    };
+    let (top, body) = root.split_vertically(36);
+    top.draw(&Text::new(
+        format!(
+            "depthrelief: speed against accuracy, each point one setting averaged over {views} \
+             views (scene × θ); lines: each method's Pareto front"
+        ),
+        (12, 8),
+        ("sans-serif", 18),
+    ))
+    .map_err(err)?;
+    let panels = body.split_evenly((1, 3));
+    let data = averaged(rows);
+    panel(
+        &panels[0],
+        &data,
+        "against mean fetches",
+        "mean fetches per relief pixel (height + depth map)",
+        |p| Some(p.fetches),
+        false,
+        None,
+    )?;
+    panel(
+        &panels[1],
+        &data,
+        "against GPU time",
+        "GPU ms per frame (median)",
+        |p| p.gpu_ms,
+        false,
+        None,
+    )?;
+    panel(
+        &panels[2],
+        &data,
+        "depth maps: against memory",
+        "depth-map bytes (log)",
+        |p| Some(p.memory),
+        true,
+        Some("depthmap"),
+    )?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Registers the bundled font: plotters measures text with it for both backends.
+fn register_font() -> Result<()> {
+    static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+    // Registering twice is harmless (the map entry is replaced).
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| anyhow!("the bundled font assets/fonts/DejaVuSans.ttf is not a font"))
+}
+
+pub fn svg(rows: &[Row]) -> Result<String> {
+    register_font()?;
+    let mut buf = String::new();
+    draw(
+        SVGBackend::with_string(&mut buf, SIZE).into_drawing_area(),
+        rows,
+    )?;
+    Ok(buf)
+}
+
+pub fn png(rows: &[Row]) -> Result<Vec<u8>> {
+    register_font()?;
+    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    draw(
+        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
+        rows,
+    )?;
+    let img = image::RgbImage::from_raw(SIZE.0, SIZE.1, rgb)
+        .ok_or_else(|| anyhow!("chart buffer size"))?;
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|e| anyhow!("encoding tradeoff.png: {e}"))?;
+    Ok(out.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pareto;
+
+    #[test]
+    fn pareto_keeps_the_non_dominated() {
+        let f = pareto(vec![
+            (3.0, 0.1),
+            (1.0, 0.5),
+            (2.0, 0.6),
+            (4.0, 0.01),
+            (5.0, 0.02),
+        ]);
+        assert_eq!(f, vec![(1.0, 0.5), (3.0, 0.1), (4.0, 0.01)]);
+    }
+}

@@ -1,0 +1,130 @@
+//! GPU timing of the sweep's points: one scene and view at a time, every point drawn in turn,
+//! round after round (alternated, so a slow spell of the machine hits every point alike), the
+//! median of each point's rounds.
+
+use anyhow::{Context, Result};
+use depthrelief::bake::methods::Method;
+use depthrelief::bake::scene::{Camera, SceneKind, SceneParams};
+use depthrelief::bake::{shade, DepthMapSet, HeightField};
+use depthrelief::render::{
+    set_camera, DepthMapTexture, GpuContext, HeadlessTarget, HeightTexture, Mesh, MeshBuffers,
+    ReliefMaterial, ReliefRenderer, ReliefUniforms,
+};
+
+/// Half extent of the plane mesh in uv units (as `render` draws it).
+const PLANE_HALF_EXTENT: f32 = 400.0;
+
+/// One scene's GPU resources: the height texture and one material per depth-map set.
+pub struct GpuScene<'a> {
+    ctx: &'a GpuContext,
+    renderer: ReliefRenderer,
+    /// Index 0: no depth maps (relief, POM); index `1 + i`: set `i`.
+    materials: Vec<ReliefMaterial>,
+    mesh: MeshBuffers,
+    kind: SceneKind,
+    base: ReliefUniforms,
+}
+
+impl<'a> GpuScene<'a> {
+    pub fn new(
+        ctx: &'a GpuContext,
+        kind: SceneKind,
+        field: &HeightField,
+        sets: &[&DepthMapSet],
+        depth_scale: f32,
+    ) -> Result<Self> {
+        let renderer = ReliefRenderer::new(&ctx.device)?;
+        let height = HeightTexture::new(&ctx.device, &ctx.queue, field)?;
+        let mut materials = vec![renderer.bind(
+            &ctx.device,
+            &height,
+            &DepthMapTexture::dummy(&ctx.device, &ctx.queue)?,
+        )?];
+        for set in sets {
+            let maps = DepthMapTexture::new(&ctx.device, &ctx.queue, set)
+                .context("uploading depth maps")?;
+            materials.push(renderer.bind(&ctx.device, &height, &maps)?);
+        }
+        let mesh = match kind {
+            SceneKind::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
+            SceneKind::Sphere => Mesh::scene_sphere(128, 64),
+        };
+        let mesh = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
+        let mut base = ReliefUniforms {
+            depth_scale,
+            ..ReliefUniforms::default()
+        };
+        let l = shade::default_light();
+        base.light_dir = [l.x, l.y, l.z, 0.0];
+        base.set_addressing(field.addressing());
+        Ok(Self {
+            ctx,
+            renderer,
+            materials,
+            mesh,
+            kind,
+            base,
+        })
+    }
+
+    /// Median GPU milliseconds of each point (`(method, set index)`) at one view: a warm-up
+    /// frame each, then `frames` rounds over all points. `tick` is called after every frame.
+    pub fn time_points(
+        &mut self,
+        size: (u32, u32),
+        view: (f32, f32),
+        depth_scale: f32,
+        points: &[(Method, Option<(usize, &DepthMapSet)>)],
+        frames: u32,
+        tick: &dyn Fn(),
+    ) -> Result<Vec<f64>> {
+        let params = SceneParams::new(self.kind, size.0, size.1)
+            .with_view(view.0, view.1)
+            .with_depth_scale(depth_scale);
+        params.validate().context("scene")?;
+        let camera = Camera::new(&params);
+        let target = HeadlessTarget::new(self.ctx, size.0, size.1)?;
+        let uniforms: Vec<ReliefUniforms> = points
+            .iter()
+            .map(|(m, set)| {
+                let mut u = self.base;
+                set_camera(&mut u, &camera, 0.01, 4.0 * PLANE_HALF_EXTENT);
+                u.set_method(m);
+                if let Some((_, s)) = set {
+                    u.set_depth_maps(s);
+                }
+                u
+            })
+            .collect();
+        let mut ms = vec![Vec::with_capacity(frames as usize); points.len()];
+        for round in 0..=frames {
+            for (i, (m, set)) in points.iter().enumerate() {
+                let material = &self.materials[set.map_or(0, |(k, _)| k + 1)];
+                let t = target.render_timed(
+                    self.ctx,
+                    &mut self.renderer,
+                    material,
+                    &self.mesh,
+                    m,
+                    &uniforms[i],
+                )?;
+                if round > 0 {
+                    ms[i].push(t.ms);
+                }
+                tick();
+            }
+        }
+        Ok(ms.iter().map(|v| median(v)).collect())
+    }
+}
+
+/// The median (mean of the middle two for an even count; NaN for none).
+pub fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}

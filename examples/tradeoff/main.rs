@@ -1,0 +1,400 @@
+//! `tradeoff`: speed against accuracy for every method of depthrelief.
+//!
+//! Sweeps relief mapping, POM and the depth-map method over their settings on three scenes at
+//! five view angles, measures each point (fetches and error on the CPU reference against the
+//! exact intersector, GPU milliseconds on the headless wgpu device, bake time and memory), and
+//! writes `tradeoff.csv`, the charts `tradeoff.svg` / `tradeoff.png` and `report.md`.
+//! See `examples/tradeoff/README.md`.
+
+#[path = "../common/args.rs"]
+#[allow(dead_code)]
+mod args;
+mod chart;
+mod gpu;
+mod report;
+mod sweep;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use depthrelief::bake::auto::{AutoBudget, AutoChoice};
+use depthrelief::bake::methods::{Method, Tracer};
+use depthrelief::bake::metrics::{pixel_error_from, summarise};
+use depthrelief::bake::scene::{self, SceneParams};
+use depthrelief::bake::{exact, Bake, BitDepth, DepthMapSet, ViewRay};
+use depthrelief::render::{GpuContext, GpuError};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use sweep::{BakeSpec, Grid, PointSpec};
+
+/// Sweeps every method over its settings on the default scene, the rocks and Bevy's cube at
+/// θ = 0°, 45°, 70°, 80°, 85°, and writes tradeoff.csv, tradeoff.svg, tradeoff.png and
+/// report.md into --out. Fetch counts and errors come from the CPU reference (exact,
+/// machine-independent; the GPU's counts equal them, tests/gpu_replay.rs); GPU milliseconds
+/// from timestamp queries on the headless wgpu device (lavapipe without a GPU), the median of
+/// --frames rounds in which every point of a view is drawn in turn.
+#[derive(Debug, Parser)]
+#[command(name = "tradeoff", version)]
+struct Args {
+    /// Output folder (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out/tradeoff")]
+    out: PathBuf,
+
+    /// A reduced sweep that still covers every method, scene and view (a few minutes on two
+    /// cores).
+    #[arg(long)]
+    quick: bool,
+
+    /// Image size per view, pixels (default 256x256, --quick 192x192).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+
+    /// Timed GPU rounds per view (default 5, --quick 3).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
+    frames: Option<u32>,
+
+    /// Skip the GPU timing (the gpu_ms column stays empty).
+    #[arg(long)]
+    no_gpu: bool,
+
+    /// Skip `Bake::auto` (the report's "bakes sized to the scene" section).
+    #[arg(long)]
+    no_auto: bool,
+
+    /// Relief depth in uv units, every scene.
+    #[arg(long, value_name = "S", default_value = "0.1", value_parser = args::parse_depth_scale)]
+    depth_scale: f32,
+
+    /// Only these scenes (default, rocks, bevy-cube), comma-separated.
+    #[arg(long, value_name = "A,B", value_delimiter = ',')]
+    scenes: Option<Vec<String>>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = args::parse_pair(s, 'x', "WxH, e.g. 256x256")?;
+    let n = |x: &str| match x.parse::<u32>() {
+        Ok(v) if (1..=4096).contains(&v) => Ok(v),
+        _ => Err(format!("'{x}' is not a side of 1..=4096")),
+    };
+    Ok((n(w)?, n(h)?))
+}
+
+/// One row of `tradeoff.csv`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub scene: &'static str,
+    pub height_map: &'static str,
+    pub theta: f32,
+    pub method: &'static str,
+    pub params: String,
+    pub linear: Option<u32>,
+    pub binary: Option<u32>,
+    pub layers: Option<u32>,
+    pub dirs: Option<String>,
+    pub maps: Option<u32>,
+    pub bits: Option<u32>,
+    pub relief_pixels: usize,
+    pub mean_height_fetches: f64,
+    pub mean_depthmap_fetches: f64,
+    pub mean_fetches: f64,
+    pub gpu_ms: Option<f64>,
+    pub memory_bytes: usize,
+    pub bake_ms: Option<f64>,
+    /// How many sets of the sweep came out of that bake (its siblings share `bake_ms`).
+    pub bake_sets: Option<usize>,
+    pub mean_err_texels: f64,
+    pub p99_err_texels: f64,
+    pub wrong_surface_share: f64,
+}
+
+/// What the report needs besides the rows.
+pub struct RunInfo {
+    pub quick: bool,
+    pub size: (u32, u32),
+    pub frames: u32,
+    pub depth_scale: f32,
+    pub adapter: Option<String>,
+    pub seconds: f64,
+    /// Seconds baking, tracing on the CPU, timing on the GPU.
+    pub phases: [f64; 3],
+    pub auto: Vec<(&'static str, Result<AutoChoice, String>, f64)>,
+    pub command: String,
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let t0 = Instant::now();
+    let grid = if args.quick {
+        Grid::quick()
+    } else {
+        Grid::full()
+    };
+    let frames = args.frames.unwrap_or(if args.quick { 3 } else { 5 });
+    let size = args
+        .size
+        .unwrap_or(if args.quick { (192, 192) } else { (256, 256) });
+    let mut scenes = sweep::scenes();
+    if let Some(only) = &args.scenes {
+        for name in only {
+            anyhow::ensure!(
+                scenes.iter().any(|s| s.name == name),
+                "--scenes: '{name}' is not a scene (default, rocks, bevy-cube)"
+            );
+        }
+        scenes.retain(|s| only.iter().any(|n| n == s.name));
+    }
+    let points = grid.points();
+    let bakes = Grid::bakes_needed(&points);
+
+    let ctx = if args.no_gpu {
+        None
+    } else {
+        match GpuContext::new_headless() {
+            Ok(ctx) => Some(ctx),
+            Err(e @ GpuError::NoAdapter) => {
+                eprintln!("warning: {e}; the gpu_ms column stays empty");
+                None
+            }
+            Err(e) => return Err(e).context("opening the GPU"),
+        }
+    };
+    let adapter = ctx.as_ref().map(|c| {
+        let a = c.adapter_info();
+        format!("{} ({:?})", a.name, a.backend)
+    });
+
+    // Progress: bakes, CPU points and GPU frames.
+    let views = sweep::THETAS.len() as u64;
+    let per_view = points.len() as u64 * (1 + u64::from(ctx.is_some()) * u64::from(frames + 1));
+    let total = scenes.len() as u64 * (bakes.len() as u64 + views * per_view);
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}")
+            .context("progress style")?
+            .progress_chars("=> "),
+    );
+
+    let mut rows = Vec::new();
+    let mut auto = Vec::new();
+    // Seconds spent baking, tracing on the CPU (with the exact ground truth), on the GPU.
+    let mut phases = [0.0f64; 3];
+    for spec in &scenes {
+        let field = spec.load()?;
+        // The bakes: one per direction grid, traced at the largest resolution the points
+        // need; the smaller resolutions and both bit depths are derived from it
+        // (`Bake::build_family`, byte-identical to their own bakes). Each set's `bake_ms` is
+        // the time of the bake that produced it, shared with its siblings (`bake_sets`).
+        let mut sets: Vec<(BakeSpec, DepthMapSet, f64, usize)> = Vec::new();
+        let tb = Instant::now();
+        let mut grids: Vec<(u32, u32)> = Vec::new();
+        for b in &bakes {
+            if !grids.contains(&(b.azimuth, b.polar)) {
+                grids.push((b.azimuth, b.polar));
+            }
+        }
+        for &(azimuth, polar) in &grids {
+            let members: Vec<BakeSpec> = bakes
+                .iter()
+                .copied()
+                .filter(|b| (b.azimuth, b.polar) == (azimuth, polar))
+                .collect();
+            let top = members.iter().map(|b| b.resolution).max().unwrap_or(32);
+            let mut resolutions: Vec<u32> = members.iter().map(|b| b.resolution).collect();
+            resolutions.sort_unstable();
+            resolutions.dedup();
+            let mut bits: Vec<BitDepth> = members.iter().map(|b| b.bits).collect();
+            bits.dedup();
+            bits.sort_by_key(|b| b.bits());
+            bits.dedup();
+            bar.set_message(format!("{}: baking {azimuth}x{polar} at {top}²", spec.name));
+            let t = Instant::now();
+            let family = Bake::new(args.depth_scale)
+                .directions(azimuth, polar)
+                .resolution(top)
+                .oversample(args::default_oversample(top))
+                .build_family(&field, &resolutions, &bits)
+                .with_context(|| format!("{}: bake {azimuth}x{polar} at {top}²", spec.name))?;
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            for set in family {
+                let spec_of = BakeSpec {
+                    azimuth,
+                    polar,
+                    resolution: set.resolution,
+                    bits: set.bits,
+                };
+                if members.contains(&spec_of) {
+                    sets.push((spec_of, set, ms, members.len()));
+                }
+            }
+            bar.inc(members.len() as u64);
+        }
+        phases[0] += tb.elapsed().as_secs_f64();
+        let set_of = |p: &PointSpec| {
+            p.bake.map(|b| {
+                sets.iter()
+                    .position(|s| s.0 == b)
+                    .expect("every bake is made")
+            })
+        };
+        let mut gpu = match &ctx {
+            Some(ctx) => {
+                let refs: Vec<&DepthMapSet> = sets.iter().map(|s| &s.1).collect();
+                Some(gpu::GpuScene::new(
+                    ctx,
+                    spec.kind,
+                    &field,
+                    &refs,
+                    args.depth_scale,
+                )?)
+            }
+            None => None,
+        };
+        for &theta in &sweep::THETAS {
+            bar.set_message(format!("{} θ {theta}: CPU", spec.name));
+            let tc = Instant::now();
+            let params = SceneParams::new(spec.kind, size.0, size.1)
+                .with_view(0.0, theta)
+                .with_depth_scale(args.depth_scale);
+            let rays: Vec<ViewRay> = scene::pixel_rays(&params)
+                .context("scene")?
+                .into_iter()
+                .flatten()
+                .map(|p| p.ray)
+                .collect();
+            let exact_d: Vec<f64> = rays
+                .par_iter()
+                .map(|r| exact::first_hit(&field, r).d)
+                .collect();
+            let mut view_rows = Vec::with_capacity(points.len());
+            for p in &points {
+                let set = set_of(p);
+                let maps = set.map(|i| &sets[i].1);
+                let tracer = Tracer::new(&field, args.depth_scale, p.method, maps)?;
+                let per: Vec<(u32, u32, _)> = rays
+                    .par_iter()
+                    .zip(exact_d.par_iter())
+                    .map(|(r, &e)| {
+                        let t = tracer.trace(r);
+                        (
+                            t.height_fetches,
+                            t.depthmap_fetches,
+                            Some(pixel_error_from(&field, r, t.hit_d, e)),
+                        )
+                    })
+                    .collect();
+                let n = per.len().max(1) as f64;
+                let hf = per.iter().map(|x| u64::from(x.0)).sum::<u64>() as f64 / n;
+                let df = per.iter().map(|x| u64::from(x.1)).sum::<u64>() as f64 / n;
+                let errors: Vec<_> = per.iter().map(|x| x.2).collect();
+                let e = summarise(&errors);
+                let (linear, binary, layers) = match p.method {
+                    Method::Relief(r) => (Some(r.linear), Some(r.binary), None),
+                    Method::DepthMap(d) => (Some(d.linear), Some(d.binary), None),
+                    Method::Pom(q) => (None, None, Some(q.max_layers as u32)),
+                    Method::Exact => (None, None, None),
+                };
+                view_rows.push(Row {
+                    scene: spec.name,
+                    height_map: spec.height_map,
+                    theta,
+                    method: p.series,
+                    params: p.params(),
+                    linear,
+                    binary,
+                    layers,
+                    dirs: p.bake.map(|b| format!("{}x{}", b.azimuth, b.polar)),
+                    maps: p.bake.map(|b| b.resolution),
+                    bits: p.bake.map(|b| b.bits.bits()),
+                    relief_pixels: rays.len(),
+                    mean_height_fetches: hf,
+                    mean_depthmap_fetches: df,
+                    mean_fetches: hf + df,
+                    gpu_ms: None,
+                    memory_bytes: maps.map_or(0, DepthMapSet::byte_size),
+                    bake_ms: set.map(|i| sets[i].2),
+                    bake_sets: set.map(|i| sets[i].3),
+                    mean_err_texels: e.mean_err_texels,
+                    p99_err_texels: e.p99_err_texels,
+                    wrong_surface_share: e.wrong_surface_share,
+                });
+                bar.inc(1);
+            }
+            phases[1] += tc.elapsed().as_secs_f64();
+            if let Some(g) = gpu.as_mut() {
+                bar.set_message(format!("{} θ {theta}: GPU", spec.name));
+                let tg = Instant::now();
+                let pts: Vec<(Method, Option<(usize, &DepthMapSet)>)> = points
+                    .iter()
+                    .map(|p| (p.method, set_of(p).map(|i| (i, &sets[i].1))))
+                    .collect();
+                let ms =
+                    g.time_points(size, (0.0, theta), args.depth_scale, &pts, frames, &|| {
+                        bar.inc(1)
+                    })?;
+                for (row, ms) in view_rows.iter_mut().zip(ms) {
+                    row.gpu_ms = Some(ms);
+                }
+                phases[2] += tg.elapsed().as_secs_f64();
+            }
+            rows.extend(view_rows);
+        }
+        if !args.no_auto {
+            bar.set_message(format!("{}: Bake::auto", spec.name));
+            let budget = if args.quick {
+                AutoBudget::quick()
+            } else {
+                AutoBudget::default()
+            };
+            let budget = match spec.kind {
+                // A plane is seen from 0° to grazing; the sphere shows every incidence.
+                depthrelief::bake::scene::SceneKind::Plane => budget.with_theta_range(0.0, 85.0),
+                depthrelief::bake::scene::SceneKind::Sphere => budget,
+            };
+            let t = Instant::now();
+            let choice = Bake::auto(&field, args.depth_scale, &budget).map_err(|e| format!("{e}"));
+            auto.push((spec.name, choice, t.elapsed().as_secs_f64()));
+        }
+    }
+    bar.finish_and_clear();
+
+    let info = RunInfo {
+        quick: args.quick,
+        size,
+        frames,
+        depth_scale: args.depth_scale,
+        adapter,
+        seconds: t0.elapsed().as_secs_f64(),
+        phases,
+        auto,
+        command: std::env::args().skip(1).collect::<Vec<_>>().join(" "),
+    };
+    let csv = report::csv(&rows)?;
+    let svg = chart::svg(&rows)?;
+    let png = chart::png(&rows)?;
+    let md = report::markdown(&rows, &info);
+    depthrelief::bake::atomic::write_set_atomic(
+        &args.out,
+        &[
+            ("tradeoff.csv", csv.as_bytes()),
+            ("tradeoff.svg", svg.as_bytes()),
+            ("tradeoff.png", &png),
+            ("report.md", md.as_bytes()),
+        ],
+    )
+    .with_context(|| format!("--out {}", args.out.display()))?;
+    let auto_s: f64 = info.auto.iter().map(|a| a.2).sum();
+    eprintln!(
+        "bakes {:.1} s, CPU traces {:.1} s, GPU {:.1} s, Bake::auto {auto_s:.1} s",
+        phases[0], phases[1], phases[2]
+    );
+    eprintln!(
+        "{} points in {:.1} s; wrote tradeoff.csv, tradeoff.svg, tradeoff.png, report.md to {}",
+        rows.len(),
+        info.seconds,
+        args.out.display()
+    );
+    Ok(())
+}
