@@ -661,19 +661,31 @@ impl Viewer {
     /// One line per side: the method, the frame size and the figures of its last frame.
     pub fn summary(&self) -> Vec<String> {
         let methods = self.settings.side_methods();
+        let errors = self
+            .errors
+            .as_ref()
+            .filter(|e| e.frame_gen == self.frame_gen);
         self.sides
             .iter()
             .zip(&self.side_stats)
             .zip(methods)
-            .filter(|((side, _), _)| side.frame.is_some())
-            .map(|((side, st), m)| {
+            .enumerate()
+            .filter(|(_, ((side, _), _))| side.frame.is_some())
+            .map(|(k, ((side, st), m))| {
+                let wrong = errors.and_then(|e| e.sides.get(k)).map_or_else(String::new, |e| {
+                    format!(
+                        ", wrong surface {:.2} % (mean error {:.3} texels)",
+                        100.0 * e.stats.wrong_surface_share,
+                        e.stats.mean_err_texels
+                    )
+                });
                 let (w, h) = side.size();
                 let ms = side.median_ms().map_or_else(
                     || "-".to_owned(),
                     |ms| format!("{ms:.2} ms ({} frames, {})", side.times.len(), side.timing),
                 );
                 format!(
-                    "{}: {w}x{h}, {} relief px, height fetches mean {:.2} max {}, depth-map fetches mean {:.2}, GPU {ms}",
+                    "{}: {w}x{h}, {} relief px, height fetches mean {:.2} max {}, depth-map fetches mean {:.2}, GPU {ms}{wrong}",
                     m.name(),
                     st.relief_pixels,
                     st.mean_height,
@@ -1016,7 +1028,9 @@ impl Viewer {
         m != MethodChoice::Depthmap || self.maps.is_some()
     }
 
-    fn render(&mut self) -> Result<()> {
+    /// Draws every side; `changed`: something but the wish for new timings asked for it (a new
+    /// frame generation, so error maps of the old one are stale).
+    fn render(&mut self, changed: bool) -> Result<()> {
         let methods = self.settings.side_methods();
         let mut drawn = Vec::new();
         for (k, &m) in methods.iter().enumerate() {
@@ -1038,7 +1052,9 @@ impl Viewer {
             drawn.push(k);
             self.frames_rendered += 1;
         }
-        self.frame_gen += 1;
+        if changed {
+            self.frame_gen += 1;
+        }
         self.side_stats = self
             .sides
             .iter()
@@ -1107,11 +1123,9 @@ impl Viewer {
             });
         self.apply_changes(&before);
         egui::CentralPanel::default().show(ui, |ui| self.central_ui(ui));
-        if self.settings.continuous {
-            self.dirty = true;
-        }
         // The depth-map browser draws no 3D view: nothing to redraw for it.
-        if (self.dirty && self.settings.view != ViewMode::DepthMaps) || self.busy() {
+        let drawing = self.dirty || self.settings.continuous;
+        if (drawing && self.settings.view != ViewMode::DepthMaps) || self.busy() {
             ctx.request_repaint();
         }
     }
@@ -1631,9 +1645,11 @@ impl Viewer {
                 }
             }
         }
-        if self.dirty {
-            self.dirty = false;
-            if let Err(e) = self.render() {
+        // With "draw every frame" the same view is drawn again for its timings: the frame's
+        // content (and an error map of it) stays valid.
+        if self.dirty || self.settings.continuous {
+            let changed = std::mem::take(&mut self.dirty);
+            if let Err(e) = self.render(changed) {
                 self.report(e.context("drawing the view"));
             }
         }
