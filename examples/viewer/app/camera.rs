@@ -81,9 +81,7 @@ impl SceneChoice {
             SceneChoice::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
             SceneChoice::Sphere => Mesh::scene_sphere(128, 64),
             SceneChoice::Teapot => Mesh::teapot(24),
-            SceneChoice::Gltf(path) => {
-                Mesh::from_gltf(path).with_context(|| format!("scene {}", path.display()))?
-            }
+            SceneChoice::Gltf(path) => Mesh::from_gltf(path).context("scene")?,
         })
     }
 }

@@ -427,7 +427,7 @@ fn load_height(source: &HeightSource, depth_input: bool) -> Result<HeightField> 
             } else {
                 Convention::Height
             };
-            load::load(path, convention).with_context(|| format!("height map {}", path.display()))
+            load::load(path, convention).context("height map")
         }
     }
 }
