@@ -12,14 +12,31 @@
 //! about 28 s, so the default is kept.
 //!
 //! What the data says about the issue's claim "the accelerated method is never worse than
-//! relief at equal linear step": it does not hold at grazing angles. Depthmap's wrong-surface
-//! share exceeds relief's by more than 0.5 pp in 11 of the 24 cases (max +2.51 pp: pyramids,
-//! az 0°, θ 85°; mean over the cases +0.645 pp). At oversample 256 it is 10 cases, max +3.15 pp
-//! (same case), mean +0.668 pp. Most of those extra failures start in front of the true hit:
-//! the forward 1/32 step from the depth-map start, which sits just in front of a surface,
-//! skips a thin front feature that relief's lattice from depth 0 happened to sample. The
-//! asserted relation is the measured one ([`MEASURED_EXCESS_BOUND`],
+//! relief at equal linear step": for the paper's method it does not hold at grazing angles.
+//! Depthmap's wrong-surface share exceeds relief's by more than 0.5 pp in 11 of the 24 cases
+//! (max +2.51 pp: pyramids, az 0°, θ 85°; mean over the cases +0.645 pp). Most of those extra
+//! failures start in front of the true hit: the forward 1/32 step from the depth-map start,
+//! which sits just in front of a surface, skips a thin front feature that relief's lattice from
+//! depth 0 happened to sample; the rest start past the true hit (1.64 % of pixels on average:
+//! eq. 1 is not conservative, and the nearest bin is chosen by a midpoint). The asserted
+//! relation for the paper's method is the measured one ([`MEASURED_EXCESS_BOUND`],
 //! [`MEASURED_MEAN_EXCESS_BOUND`]).
+//!
+//! Both causes have a fix, measured here as variants of the depth-map method (same 32 + 6
+//! steps, same bake):
+//!
+//! | variant | mean excess over relief | worst | cases > +0.5 pp |
+//! | --- | --- | --- | --- |
+//! | `depthmap` (the paper) | +0.645 pp | +2.510 pp | 11 |
+//! | `dm-grid` (grid-aligned march) | +0.13 pp | +2.10 pp | |
+//! | `dm-bracket` (start: shallowest of the four bracketing directions) | +0.247 pp | +1.719 pp | 5 |
+//! | `dm-safe` (both) | −0.006 pp | +0.083 pp | 0 |
+//!
+//! The bracket start lies past the exact hit on 0.141 % of pixels instead of 1.638 %, and with
+//! the grid-aligned march a start in front of the hit finds exactly relief's hit. `dm-safe` is
+//! asserted never worse than relief by more than the issue's 0.5 pp. In the popping sweeps
+//! (test 3) it pops as often as relief itself (+0.02 pp of frame pairs in each sweep), while the
+//! paper's variant pops measurably more in the polar sweeps (+0.18 and +0.42 pp).
 
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::exact;

@@ -105,7 +105,7 @@ fn quick_sweep_covers_every_method_scene_and_view() {
         assert!(svg.contains(m), "the chart's legend has no {m}");
     }
     let png = image::open(out.join("tradeoff.png")).unwrap().to_rgb8();
-    assert_eq!(png.dimensions(), (1800, 620));
+    assert_eq!(png.dimensions(), (1800, 36 + 3 * 560));
     // Not blank: many colours, the methods' among them (relief's blue, the depth maps' red).
     let colours: HashSet<[u8; 3]> = png.pixels().map(|p| p.0).collect();
     assert!(colours.len() > 50, "{} colours", colours.len());

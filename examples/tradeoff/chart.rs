@@ -1,9 +1,9 @@
 //! `tradeoff.svg` and `tradeoff.png` (plotters; text in the PNG drawn with the bundled DejaVu
 //! Sans through the pure-Rust ab_glyph backend, so no system font library is needed).
 //!
-//! Three panels, every point one setting of one method, its figures averaged over the views
-//! of the run (every scene × θ): wrong-surface share (log) against mean fetches, against GPU
-//! ms, and, for the depth-map points, against their memory. Each method's Pareto front (no
+//! One row of three panels per scene, every point one setting of one method, its figures
+//! averaged over the scene's view angles: wrong-surface share (log) against mean fetches,
+//! against GPU ms, and, for the depth-map points, against their memory. Each method's Pareto front (no
 //! other setting of that method is both cheaper and more accurate) is drawn as a line.
 
 use anyhow::{anyhow, Result};
@@ -14,9 +14,23 @@ use std::collections::BTreeMap;
 use crate::report::SERIES;
 use crate::Row;
 
-const SIZE: (u32, u32) = (1800, 620);
+/// Width, and height of the title and of one scene's row of panels.
+const WIDTH: u32 = 1800;
+const TITLE: u32 = 36;
+const ROW: u32 = 560;
 /// Shares below this are drawn at it (a log axis has no zero).
 const FLOOR: f64 = 1e-4;
+
+/// Bytes for an axis: B, KiB or MiB.
+fn bytes_label(x: f64) -> String {
+    if x >= f64::from(1u32 << 20) {
+        format!("{:.0} MiB", x / f64::from(1u32 << 20))
+    } else if x >= 1024.0 {
+        format!("{:.0} KiB", x / 1024.0)
+    } else {
+        format!("{x:.0} B")
+    }
+}
 
 /// One setting, averaged over the views.
 struct Point {
@@ -113,6 +127,7 @@ where
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.0), b.max(p.0))
         });
+    let y0 = all.iter().map(|p| p.1).fold(1.0, f64::min).max(FLOOR);
     let y1 = all.iter().map(|p| p.1).fold(FLOOR, f64::max);
     let (xa, xb) = if log_x {
         (x0 / 1.3, x1 * 1.3)
@@ -125,7 +140,13 @@ where
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70);
-    let y_range = (FLOOR * 0.8..(y1 * 1.5).clamp(FLOOR * 10.0, 1.0)).log_scale();
+    // At least a decade tall, at most up to 100 %.
+    let top = if y1 * 1.5 < y0 * 10.0 {
+        y0 * 10.0
+    } else {
+        y1 * 1.5
+    };
+    let y_range = (y0 / 1.5..top.min(1.0)).log_scale();
     macro_rules! draw {
         ($chart:expr) => {{
             let mut chart = $chart;
@@ -134,6 +155,13 @@ where
                 .x_desc(x_desc)
                 .y_desc("wrong-surface share (log)")
                 .y_label_formatter(&|y| format!("{:.2}%", 100.0 * y))
+                .x_label_formatter(&|x| {
+                    if log_x {
+                        bytes_label(*x)
+                    } else {
+                        format!("{x:.0}")
+                    }
+                })
                 .draw()
                 .map_err(err)?;
             for (s, pts) in &series {
@@ -171,57 +199,77 @@ where
     Ok(())
 }
 
+/// The scenes in row order.
+fn scenes(rows: &[Row]) -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for r in rows {
+        if !out.contains(&r.scene) {
+            out.push(r.scene);
+        }
+    }
+    out
+}
+
+fn size(rows: &[Row]) -> (u32, u32) {
+    (WIDTH, TITLE + ROW * scenes(rows).len().max(1) as u32)
+}
+
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[Row]) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("chart: {e:?}");
     root.fill(&WHITE).map_err(err)?;
-    let views = {
-        let mut v: Vec<(&str, f32)> = rows.iter().map(|r| (r.scene, r.theta)).collect();
-        v.sort_by(|a, b| a.0.cmp(b.0).then(a.1.total_cmp(&b.1)));
-        v.dedup();
-        v.len()
-    };
-    let (top, body) = root.split_vertically(36);
+    let (top, body) = root.split_vertically(TITLE);
     top.draw(&Text::new(
-        format!(
-            "depthrelief: speed against accuracy, each point one setting averaged over {views} \
-             views (scene × θ); lines: each method's Pareto front"
-        ),
+        "depthrelief: speed against accuracy. Each point is one setting, its figures averaged \
+         over the scene's view angles; lines: each method's Pareto front"
+            .to_owned(),
         (12, 8),
         ("sans-serif", 18),
     ))
     .map_err(err)?;
-    let panels = body.split_evenly((1, 3));
-    let data = averaged(rows);
-    panel(
-        &panels[0],
-        &data,
-        "against mean fetches",
-        "mean fetches per relief pixel (height + depth map)",
-        |p| Some(p.fetches),
-        false,
-        None,
-    )?;
-    panel(
-        &panels[1],
-        &data,
-        "against GPU time",
-        "GPU ms per frame (median)",
-        |p| p.gpu_ms,
-        false,
-        None,
-    )?;
-    panel(
-        &panels[2],
-        &data,
-        "depth maps: against memory",
-        "depth-map bytes (log)",
-        |p| Some(p.memory),
-        true,
-        Some("depthmap"),
-    )?;
+    let names = scenes(rows);
+    let bands = body.split_evenly((names.len().max(1), 1));
+    for (scene, band) in names.iter().zip(&bands) {
+        let own: Vec<Row> = rows.iter().filter(|r| r.scene == *scene).cloned().collect();
+        let thetas: Vec<String> = {
+            let mut t: Vec<f32> = own.iter().map(|r| r.theta).collect();
+            t.sort_by(f32::total_cmp);
+            t.dedup();
+            t.iter().map(|x| format!("{x}")).collect()
+        };
+        let data = averaged(&own);
+        let panels = band.split_evenly((1, 3));
+        let label = format!("{scene} (θ {})", thetas.join(", "));
+        panel(
+            &panels[0],
+            &data,
+            &format!("{label}: against mean fetches"),
+            "mean fetches per relief pixel (height + depth map)",
+            |p| Some(p.fetches),
+            false,
+            None,
+        )?;
+        panel(
+            &panels[1],
+            &data,
+            &format!("{scene}: against GPU time"),
+            "GPU ms per frame (median)",
+            |p| p.gpu_ms,
+            false,
+            None,
+        )?;
+        panel(
+            &panels[2],
+            &data,
+            &format!("{scene}: depth maps against memory"),
+            "depth-map bytes (log)",
+            |p| Some(p.memory),
+            true,
+            Some("depthmap"),
+        )?;
+    }
     root.present().map_err(err)?;
     Ok(())
 }
@@ -238,7 +286,7 @@ pub fn svg(rows: &[Row]) -> Result<String> {
     register_font()?;
     let mut buf = String::new();
     draw(
-        SVGBackend::with_string(&mut buf, SIZE).into_drawing_area(),
+        SVGBackend::with_string(&mut buf, size(rows)).into_drawing_area(),
         rows,
     )?;
     Ok(buf)
@@ -246,13 +294,13 @@ pub fn svg(rows: &[Row]) -> Result<String> {
 
 pub fn png(rows: &[Row]) -> Result<Vec<u8>> {
     register_font()?;
-    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    let (w, h) = size(rows);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
     draw(
-        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
+        BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(),
         rows,
     )?;
-    let img = image::RgbImage::from_raw(SIZE.0, SIZE.1, rgb)
-        .ok_or_else(|| anyhow!("chart buffer size"))?;
+    let img = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| anyhow!("chart buffer size"))?;
     let mut out = std::io::Cursor::new(Vec::new());
     img.write_to(&mut out, image::ImageFormat::Png)
         .map_err(|e| anyhow!("encoding tradeoff.png: {e}"))?;

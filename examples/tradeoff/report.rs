@@ -285,7 +285,7 @@ pub fn markdown(rows: &[Row], info: &RunInfo) -> String {
     // The paper's 192 KB.
     let k192: Vec<&Row> = rows
         .iter()
-        .filter(|r| r.method == "depthmap" && r.linear == Some(32))
+        .filter(|r| r.method == "depthmap" && r.linear == Some(32) && r.binary == Some(6))
         .filter(|r| r.memory_bytes == 192 * 1024 || r.params.contains("dirs=32x16 maps=32 bits=8"))
         .collect();
     if !k192.is_empty() {
