@@ -14,6 +14,7 @@ use std::sync::Arc;
 
 use app::{BakeSettings, MethodChoice, Options, ViewMode, Viewer};
 use depthrelief::bake::{builtin::Builtin, format, heatmap, Bake, BitDepth};
+use depthrelief::render::uniforms::{AoMode, ShadowMode};
 use egui_kittest::kittest::Queryable as _;
 use egui_kittest::Harness;
 
@@ -466,4 +467,211 @@ fn bad_input_on_the_command_line_stops_before_a_window_opens() {
     let (code, err) = run(&["--display", "heatmap"]);
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("the window could not run"), "{err}");
+}
+
+/// Picks `item` in the combo box labelled `combo` (by accessibility actions: the settings
+/// panel scrolls), one step each.
+fn choose(h: &mut Harness<'_, Viewer>, combo: &str, item: &str) {
+    for _ in 0..4 {
+        h.get_by_role_and_label(egui::accesskit::Role::ComboBox, combo)
+            .click_accesskit();
+        // The popup opens on the next frame.
+        h.step();
+        h.step();
+        if let Some(b) = h.query_by_role_and_label(egui::accesskit::Role::Button, item) {
+            b.click_accesskit();
+            h.step();
+            return;
+        }
+    }
+    panic!("the {combo} menu has no {item}");
+}
+
+/// Relief pixels of a side whose colour is the heatmap colour of its shadow-ray fetches on
+/// the scale `0..=top` (within 3 per channel), and the relief pixels.
+fn pixels_showing_shadow_fetches(
+    (w, h, rgba): &(u32, u32, Vec<u8>),
+    fetches: &[Option<u32>],
+    top: u32,
+) -> (usize, usize) {
+    assert_eq!(fetches.len(), (*w * *h) as usize);
+    let mut relief = 0;
+    let mut matching = 0;
+    for (i, f) in fetches.iter().enumerate() {
+        let Some(f) = f else { continue };
+        relief += 1;
+        let want = heatmap::heatmap_color(*f as f32 / top as f32);
+        let got = &rgba[4 * i..4 * i + 3];
+        if (0..3).all(|c| got[c].abs_diff(want[c]) <= 3) {
+            matching += 1;
+        }
+    }
+    (matching, relief)
+}
+
+#[test]
+fn the_shadow_fetch_heatmap_shows_its_legend_and_the_shadow_rays_counts() {
+    let mut h = harness(Options {
+        shadows: ShadowMode::DepthMap,
+        ..options(MethodChoice::Depthmap, ViewMode::Heatmap)
+    });
+    settle(&mut h);
+    assert!(h.query_by_label(app::LEGEND_HEIGHT_FETCHES).is_some());
+    assert!(h.query_by_label(app::LEGEND_SHADOW_FETCHES).is_none());
+    let height_view = h.state().side_pixels();
+    let stats = h.state().side_stats()[0].clone();
+    let (mean, max) = stats
+        .shadow
+        .expect("shadows are on: the light record was read");
+    assert!(
+        mean > 1.0 && max > 2,
+        "shadow fetches mean {mean}, max {max}"
+    );
+    // The statistics panel has the shadow ray's figures.
+    assert!(h.query_by_label("shadow fetches").is_some());
+    // The row shows the figures of the frame drawn before the panel (a step behind).
+    let mut shown = false;
+    for _ in 0..10 {
+        h.step();
+        if let Some((mean, max)) = h.state().side_stats()[0].shadow {
+            if h.query_by_label(&format!("mean {mean:.2}, max {max}"))
+                .is_some()
+            {
+                shown = true;
+                break;
+            }
+        }
+    }
+    assert!(shown, "the statistics lack the shadow fetches of the frame");
+
+    h.get_by_label("shadow").click();
+    settle(&mut h);
+    assert!(h.query_by_label(app::LEGEND_SHADOW_FETCHES).is_some());
+    assert!(h.query_by_label(app::LEGEND_HEIGHT_FETCHES).is_none());
+    let top = h.state().settings.heatmap_max;
+    assert_eq!(
+        top,
+        heatmap::nice_scale_max(max),
+        "the scale follows the shadow fetches"
+    );
+    let shadow_view = h.state().side_pixels();
+    let fetches = h.state().side_shadow_fetches();
+    // The counts vary over the view, so the colours below say something.
+    let distinct: std::collections::BTreeSet<u32> = fetches[0].iter().flatten().copied().collect();
+    assert!(distinct.len() >= 3, "shadow fetches {distinct:?}");
+
+    // It differs from the height-fetch heatmap ...
+    let (_, _, ref a) = height_view[0];
+    let (_, _, ref b) = shadow_view[0];
+    let changed = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .filter(|(p, q)| p != q)
+        .count();
+    assert!(
+        changed * 10 > stats.relief_pixels,
+        "only {changed} of {} relief pixels changed",
+        stats.relief_pixels
+    );
+    // ... and each relief pixel shows its own shadow-ray count, which the height heatmap does
+    // not (so this check can fail).
+    let (matching, relief) = pixels_showing_shadow_fetches(&shadow_view[0], &fetches[0], top);
+    assert!(
+        matching * 100 >= relief * 99,
+        "{matching} of {relief} pixels show their shadow fetches"
+    );
+    let (matching, relief) = pixels_showing_shadow_fetches(&height_view[0], &fetches[0], top);
+    assert!(
+        matching * 2 < relief,
+        "the height heatmap already shows the shadow fetches at {matching} of {relief} pixels"
+    );
+
+    // Shadows off: no shadow ray, no shadow figures, and a word why the heatmap is flat.
+    choose(&mut h, "shadows", "off");
+    settle(&mut h);
+    assert_eq!(h.state().settings.shadows, ShadowMode::Off);
+    assert!(h.state().side_stats()[0].shadow.is_none());
+    assert!(h.query_by_label("shadow fetches").is_none());
+    assert!(h.query_by_label_contains("shadows are off").is_some());
+}
+
+#[test]
+fn baked_ao_is_computed_in_the_background_and_then_changes_the_picture() {
+    let mut h = harness(options(MethodChoice::Depthmap, ViewMode::Shaded));
+    settle(&mut h);
+    let no_ao = h.state().side_pixels();
+    assert!(h.state().side_stats()[0].mean_ao.is_none());
+    // Run-time AO, for comparison.
+    choose(&mut h, "ambient occlusion", "runtime");
+    settle(&mut h);
+    assert_eq!(h.state().settings.ao, AoMode::Runtime);
+    let runtime = h.state().side_stats()[0].mean_ao.expect("AO on");
+
+    choose(&mut h, "ambient occlusion", "baked");
+    assert_eq!(h.state().settings.ao, AoMode::Baked);
+    h.step();
+    assert!(
+        h.state().busy(),
+        "the baked AO is computed in the background"
+    );
+    // The window keeps drawing while the job runs, with its bar, and draws without AO
+    // meanwhile (the dummy texture would read as full occlusion).
+    let mut frames_while_computing = 0;
+    for _ in 0..MAX_STEPS {
+        if h.query_by_label_contains(app::BAKED_AO_JOB).is_none() {
+            break;
+        }
+        frames_while_computing += 1;
+        assert!(!h.state().baked_ao_current());
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(
+        frames_while_computing >= 2,
+        "the window drew {frames_while_computing} frames while the baked AO was computed"
+    );
+    settle(&mut h);
+    assert!(h.state().baked_ao_current());
+    assert!(h
+        .query_by_label_contains("baked AO: 256x256 texels")
+        .is_some());
+    let baked_view = h.state().side_pixels();
+    let stats = h.state().side_stats()[0].clone();
+    let baked = stats.mean_ao.expect("AO on");
+    eprintln!(
+        "baked AO: {frames_while_computing} frames drawn while computing; mean AO baked {baked:.4}, run-time {runtime:.4}"
+    );
+    // Some occlusion (not off's 1, not the dummy's 0), close to the run-time form's.
+    assert!(baked > 0.3 && baked < 0.99, "mean baked AO {baked}");
+    assert!(
+        (baked - runtime).abs() < 0.1,
+        "mean baked AO {baked}, run-time {runtime}"
+    );
+    let (_, _, ref a) = no_ao[0];
+    let (_, _, ref b) = baked_view[0];
+    let changed = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .filter(|(p, q)| p != q)
+        .count();
+    assert!(
+        changed * 4 > stats.relief_pixels,
+        "only {changed} of {} relief pixels changed",
+        stats.relief_pixels
+    );
+
+    // New depth maps: the baked AO is computed again from them.
+    let gen = h.state().maps_generation();
+    h.state_mut().settings.bake = BakeSettings {
+        azimuth: 16,
+        ..small_bake()
+    };
+    h.get_by_label("Re-bake").click_accesskit();
+    settle(&mut h);
+    assert!(h.state().maps_generation() > gen);
+    assert_eq!(
+        h.state().baked_ao_generation(),
+        Some(h.state().maps_generation())
+    );
+    assert!(h.state().side_pixels() != baked_view);
 }

@@ -198,8 +198,10 @@ struct Args {
     #[arg(long, value_name = "off|depthmap|relief", default_value = "off", value_parser = parse_shadows)]
     shadows: ShadowMode,
 
-    /// Ambient occlusion: at run time from a subset of the baked directions, or off.
-    #[arg(long, value_name = "off|runtime", default_value = "off", value_parser = parse_ao)]
+    /// Ambient occlusion: at run time from a subset of the baked directions, from the texture
+    /// baked from the depth maps (computed in the background; drawn without AO until it is
+    /// done), or off.
+    #[arg(long, value_name = "off|runtime|baked", default_value = "off", value_parser = parse_ao)]
     ao: AoMode,
 
     /// The directional light: azimuth around +Y from +X toward +Z and polar angle THETA from
@@ -225,10 +227,10 @@ fn parse_shadows(s: &str) -> Result<ShadowMode, String> {
 }
 
 fn parse_ao(s: &str) -> Result<AoMode, String> {
-    [AoMode::Off, AoMode::Runtime]
+    AoMode::ALL
         .into_iter()
         .find(|m| m.name() == s)
-        .ok_or_else(|| "expected off or runtime".into())
+        .ok_or_else(|| "expected off, runtime or baked".into())
 }
 
 fn parse_light(s: &str) -> Result<(f32, f32), String> {

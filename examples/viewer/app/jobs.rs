@@ -6,6 +6,7 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, TryRecvError};
 use std::sync::Arc;
+use std::time::Instant;
 
 /// What a job's closure sees: where to count its progress and whether it was cancelled.
 #[derive(Clone)]
@@ -52,10 +53,12 @@ pub struct Job<T> {
     total: usize,
     cancel: Arc<AtomicBool>,
     rx: Receiver<T>,
+    started: Instant,
 }
 
 impl<T: Send + 'static> Job<T> {
-    /// Starts `work` on a new thread; `total` units of progress make 100 %.
+    /// Starts `work` on a new thread; `total` units of progress make 100 % (0: the work
+    /// cannot count its progress, see [`Job::counted`]).
     pub fn spawn(
         what: impl Into<String>,
         total: usize,
@@ -79,15 +82,26 @@ impl<T: Send + 'static> Job<T> {
         Self {
             what: what.into(),
             done,
-            total: total.max(1),
+            total,
             cancel,
             rx,
+            started: Instant::now(),
         }
     }
 
-    /// Share done, in `[0, 1]`.
+    /// Share done, in `[0, 1]` (0 for a job that does not count its progress).
     pub fn fraction(&self) -> f32 {
-        (self.done.load(Ordering::Relaxed) as f32 / self.total as f32).clamp(0.0, 1.0)
+        (self.done.load(Ordering::Relaxed) as f32 / self.total.max(1) as f32).clamp(0.0, 1.0)
+    }
+
+    /// Whether the job counts its progress (else only its running time can be shown).
+    pub fn counted(&self) -> bool {
+        self.total > 0
+    }
+
+    /// Seconds since the job started.
+    pub fn elapsed_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
     }
 
     /// The result, if the job has finished.

@@ -24,6 +24,7 @@ use anyhow::{Context as _, Result};
 use args::{default_oversample, HeightSource};
 use camera::{Orbit, SceneChoice};
 use depthrelief::bake::{
+    ao::{AoParams, BakedAo},
     builtin::Builtin,
     directions::PolarChoice,
     format::{self, FormatError},
@@ -35,8 +36,8 @@ use depthrelief::bake::{
     shade, Bake, BakeError, BitDepth, DepthMapSet, HeightField,
 };
 use depthrelief::render::{
-    set_camera, uniforms::AoMode, uniforms::ShadowMode, DepthMapTexture, Display, GpuContext,
-    HeightTexture, MeshBuffers, ReliefMaterial, ReliefRenderer, ReliefUniforms,
+    set_camera, uniforms::AoMode, uniforms::ShadowMode, AoTexture, DepthMapTexture, Display,
+    GpuContext, HeightTexture, MeshBuffers, ReliefMaterial, ReliefRenderer, ReliefUniforms,
 };
 use egui::{Color32, RichText};
 use jobs::{Job, Poll};
@@ -50,6 +51,10 @@ pub const ERROR_SCALE_TEXELS: f32 = 4.0;
 pub const LEGEND_HEIGHT_FETCHES: &str = "height fetches / pixel";
 /// The title of the fetch heatmap's legend (depth-map fetches).
 pub const LEGEND_DEPTHMAP_FETCHES: &str = "depth-map fetches / pixel";
+/// The title of the fetch heatmap's legend (the shadow ray's fetches).
+pub const LEGEND_SHADOW_FETCHES: &str = "shadow-ray fetches / pixel";
+/// The start of the baked AO job's progress text.
+pub const BAKED_AO_JOB: &str = "computing baked AO";
 /// The title of the error heatmap's legend.
 pub const LEGEND_ERROR: &str = "distance from the exact hit, texels";
 
@@ -122,6 +127,41 @@ pub enum CountKind {
     Height,
     /// Depth-map fetches.
     DepthMap,
+    /// The shadow ray's fetches (height and depth-map together, from the light record; 0
+    /// with shadows off).
+    Shadow,
+}
+
+impl CountKind {
+    /// Every kind, in menu order.
+    pub const ALL: [CountKind; 3] = [CountKind::Height, CountKind::DepthMap, CountKind::Shadow];
+
+    /// The radio button's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            CountKind::Height => "height",
+            CountKind::DepthMap => "depth-map",
+            CountKind::Shadow => "shadow",
+        }
+    }
+
+    /// The title of its legend.
+    pub fn legend(self) -> &'static str {
+        match self {
+            CountKind::Height => LEGEND_HEIGHT_FETCHES,
+            CountKind::DepthMap => LEGEND_DEPTHMAP_FETCHES,
+            CountKind::Shadow => LEGEND_SHADOW_FETCHES,
+        }
+    }
+
+    /// The display of the renderer that draws it.
+    pub fn display(self) -> Display {
+        match self {
+            CountKind::Height => Display::HeightFetches,
+            CountKind::DepthMap => Display::DepthMapFetches,
+            CountKind::Shadow => Display::ShadowFetches,
+        }
+    }
 }
 
 /// The bake's parameters.
@@ -200,8 +240,8 @@ pub struct Settings {
     pub light_elevation: f32,
     /// Self-shadowing of the relief (issue 5's shadow tests).
     pub shadows: ShadowMode,
-    /// Ambient occlusion: off or at run time from the depth maps (the baked AO texture is not
-    /// bound by the viewer).
+    /// Ambient occlusion: off, at run time from the depth maps, or the AO texture baked from
+    /// them (computed in the background whenever the depth maps change).
     pub ao: AoMode,
     /// Render resolution relative to the view's pixels.
     pub render_scale: f32,
@@ -285,7 +325,7 @@ pub struct Options {
     pub light: (f32, f32),
     /// Self-shadowing.
     pub shadows: ShadowMode,
-    /// Ambient occlusion (off or run-time).
+    /// Ambient occlusion (off, run-time or baked).
     pub ao: AoMode,
 }
 
@@ -343,6 +383,19 @@ type ErrorOutcome = Vec<(Vec<Option<PixelError>>, u32, u32)>;
 /// The result of a bake job.
 type BakeOutcome = (Result<DepthMapSet, BakeError>, f64);
 
+/// The result of a baked-AO job: the texture's values and the milliseconds it took.
+type AoOutcome = (Result<BakedAo, BakeError>, f64);
+
+/// The baked AO texture in use.
+struct BakedAoInfo {
+    /// The depth maps (`Viewer::maps_gen`) it was computed from.
+    maps_gen: u64,
+    /// Its size, texels.
+    size: (u32, u32),
+    /// How long it took, milliseconds.
+    ms: f64,
+}
+
 /// The depth-map browser's state.
 struct Browser {
     azimuth_bin: u32,
@@ -365,6 +418,15 @@ pub struct Viewer {
     maps_gen: u64,
     maps_tex: DepthMapTexture,
     maps_from: String,
+    /// The baked AO texture bound in `material` (a dummy until the first baked AO is done).
+    ao_tex: AoTexture,
+    /// What `ao_tex` holds, once a baked AO is done.
+    baked_ao: Option<BakedAoInfo>,
+    /// The depth maps the last baked-AO job finished for (done or failed), so a failure is
+    /// not retried for the same maps.
+    ao_done_gen: u64,
+    /// The running baked-AO job and the depth maps it works from.
+    ao_job: Option<(u64, Job<AoOutcome>)>,
     material: ReliefMaterial,
     /// What the user set.
     pub settings: Settings,
@@ -506,7 +568,8 @@ impl Viewer {
             Some(set) => DepthMapTexture::new(&gpu.device, &gpu.queue, set)?,
             None => DepthMapTexture::dummy(&gpu.device, &gpu.queue)?,
         };
-        let material = renderer.bind(&gpu.device, &height_tex, &maps_tex)?;
+        let ao_tex = AoTexture::dummy(&gpu.device)?;
+        let material = renderer.bind_with_ao(&gpu.device, &height_tex, &maps_tex, &ao_tex)?;
         let view = options.view.unwrap_or_else(|| options.scene.default_view());
         let settings = Settings {
             method: options.method,
@@ -551,6 +614,10 @@ impl Viewer {
             maps_gen: 1,
             maps_tex,
             maps_from,
+            ao_tex,
+            baked_ao: None,
+            ao_done_gen: 0,
+            ao_job: None,
             material,
             settings,
             orbit: Orbit::new(view),
@@ -578,7 +645,11 @@ impl Viewer {
     /// Whether background work (a bake, an error map) is running or waiting to start, or a
     /// frame is still to be drawn.
     pub fn busy(&self) -> bool {
-        let jobs = self.bake_job.is_some() || self.bake_pending || self.error_job.is_some();
+        let jobs = self.bake_job.is_some()
+            || self.bake_pending
+            || self.error_job.is_some()
+            || self.ao_job.is_some()
+            || self.ao_wanted();
         // Before the first layout there are no sides; after it, `dirty` says whether a frame
         // is still to be drawn (a side waiting for depth maps waits for the bake job).
         let drawing = self.dirty || self.sides.is_empty();
@@ -632,6 +703,36 @@ impl Viewer {
     pub fn depth_maps(&self) -> Option<&DepthMapSet> {
         self.maps.as_deref()
     }
+
+    /// The shadow-ray fetches of each side's last frame, per pixel (`None` off the relief).
+    pub fn side_shadow_fetches(&self) -> Vec<Vec<Option<u32>>> {
+        self.sides
+            .iter()
+            .filter_map(|s| s.frame.as_ref())
+            .map(|f| {
+                (0..f.hit_d.len())
+                    .map(|i| f.is_relief(i).then(|| f.shadow_fetches(i)))
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Whether the baked AO texture in use was computed from the depth maps in use (and so
+    /// is drawn with `AoMode::Baked`).
+    pub fn baked_ao_current(&self) -> bool {
+        self.baked_ao_ready()
+    }
+
+    /// How many times the depth maps were replaced (each replacement asks for a new baked
+    /// AO).
+    pub fn maps_generation(&self) -> u64 {
+        self.maps_gen
+    }
+
+    /// The depth maps the baked AO texture in use was computed from, if any.
+    pub fn baked_ao_generation(&self) -> Option<u64> {
+        self.baked_ao.as_ref().map(|b| b.maps_gen)
+    }
 }
 
 impl Viewer {
@@ -684,8 +785,14 @@ impl Viewer {
                     || "-".to_owned(),
                     |ms| format!("{ms:.2} ms ({} frames, {})", side.times.len(), side.timing),
                 );
+                let shadow = st.shadow.map_or_else(String::new, |(mean, max)| {
+                    format!(", shadow fetches mean {mean:.2} max {max}")
+                });
+                let ao = st
+                    .mean_ao
+                    .map_or_else(String::new, |a| format!(", mean AO {a:.3}"));
                 format!(
-                    "{}: {w}x{h}, {} relief px, height fetches mean {:.2} max {}, depth-map fetches mean {:.2}, GPU {ms}{wrong}",
+                    "{}: {w}x{h}, {} relief px, height fetches mean {:.2} max {}, depth-map fetches mean {:.2}{shadow}{ao}, GPU {ms}{wrong}",
                     m.name(),
                     st.relief_pixels,
                     st.mean_height,
@@ -726,7 +833,9 @@ impl Viewer {
         let field = load_height(&source, depth_input)?;
         let tex = HeightTexture::new(&self.gpu.device, &self.gpu.queue, &field)
             .with_context(|| format!("height map {}", source.name()))?;
-        let material = self.renderer.bind(&self.gpu.device, &tex, &self.maps_tex)?;
+        let material =
+            self.renderer
+                .bind_with_ao(&self.gpu.device, &tex, &self.maps_tex, &self.ao_tex)?;
         self.field = Arc::new(field);
         self.height_tex = tex;
         self.material = material;
@@ -750,9 +859,9 @@ impl Viewer {
     fn install_maps(&mut self, set: DepthMapSet, from: String) -> Result<()> {
         let tex = DepthMapTexture::new(&self.gpu.device, &self.gpu.queue, &set)
             .context("uploading the depth maps")?;
-        let material = self
-            .renderer
-            .bind(&self.gpu.device, &self.height_tex, &tex)?;
+        let material =
+            self.renderer
+                .bind_with_ao(&self.gpu.device, &self.height_tex, &tex, &self.ao_tex)?;
         self.settings.bake = BakeSettings::of(&set);
         self.maps = Some(Arc::new(set));
         self.maps_gen += 1;
@@ -802,6 +911,98 @@ impl Viewer {
         ));
     }
 
+    /// Whether the baked AO texture in use was computed from the depth maps in use, and those
+    /// fit the height map and depth scale in use: only then is it drawn (else AO is off until
+    /// the job for the new maps is done).
+    fn baked_ao_ready(&self) -> bool {
+        self.baked_ao
+            .as_ref()
+            .is_some_and(|b| b.maps_gen == self.maps_gen)
+            && self.maps_current()
+    }
+
+    /// Whether baked AO is chosen and a job should compute it for the depth maps in use (they
+    /// must fit the height map and depth scale: new maps are on their way otherwise).
+    fn ao_wanted(&self) -> bool {
+        self.settings.ao == AoMode::Baked
+            && self.maps.is_some()
+            && self.maps_current()
+            && self.ao_done_gen != self.maps_gen
+    }
+
+    /// Starts the baked-AO job for the depth maps in use.
+    fn start_ao_job(&mut self, ctx: &egui::Context) {
+        let Some(maps) = self.maps.clone() else {
+            return;
+        };
+        let field = Arc::clone(&self.field);
+        let what = format!(
+            "{BAKED_AO_JOB}: {}x{} texels, {} directions",
+            field.width(),
+            field.height(),
+            depthrelief::bake::ao::AoDirections::all(maps.directions).len()
+        );
+        // `BakedAo::from_maps` counts no progress: the bar shows the time it has run.
+        let job = Job::spawn(what, 0, ctx, move |_| {
+            let t = Instant::now();
+            let ao = BakedAo::from_maps(&field, &maps, &AoParams::default());
+            (ao, t.elapsed().as_secs_f64() * 1e3)
+        });
+        self.ao_job = Some((self.maps_gen, job));
+    }
+
+    /// Takes a finished baked-AO job: uploads its texture and binds it, if it was computed from
+    /// the depth maps still in use; otherwise a job for the new maps starts.
+    fn poll_ao_job(&mut self, ctx: &egui::Context) {
+        if let Some((gen, job)) = &self.ao_job {
+            let gen = *gen;
+            match job.poll() {
+                // A job of replaced maps runs on (it cannot be stopped half way); its result is
+                // dropped and the next job starts when it is done.
+                Poll::Running => {}
+                Poll::Done((result, ms)) => {
+                    self.ao_job = None;
+                    if gen == self.maps_gen && self.maps_current() {
+                        self.ao_done_gen = gen;
+                        match result {
+                            Ok(ao) => {
+                                if let Err(e) = self.install_ao(&ao, gen, ms) {
+                                    self.report(e);
+                                }
+                            }
+                            Err(e) => self.report(anyhow::Error::new(e).context("baked AO")),
+                        }
+                    }
+                }
+                Poll::Failed => {
+                    self.ao_job = None;
+                    self.ao_done_gen = gen;
+                    self.report(anyhow::anyhow!("the baked-AO thread failed"));
+                }
+            }
+        }
+        if self.ao_job.is_none() && self.ao_wanted() {
+            self.start_ao_job(ctx);
+        }
+    }
+
+    fn install_ao(&mut self, ao: &BakedAo, gen: u64, ms: f64) -> Result<()> {
+        let tex = AoTexture::new(&self.gpu.device, &self.gpu.queue, ao)
+            .context("uploading the baked AO")?;
+        let material =
+            self.renderer
+                .bind_with_ao(&self.gpu.device, &self.height_tex, &self.maps_tex, &tex)?;
+        self.ao_tex = tex;
+        self.material = material;
+        self.baked_ao = Some(BakedAoInfo {
+            maps_gen: gen,
+            size: (ao.width(), ao.height()),
+            ms,
+        });
+        self.dirty = true;
+        Ok(())
+    }
+
     fn poll_jobs(&mut self, ctx: &egui::Context) {
         if let Some(job) = &self.bake_job {
             match job.poll() {
@@ -834,6 +1035,7 @@ impl Viewer {
         if self.bake_job.is_none() && self.bake_pending {
             self.start_bake(ctx);
         }
+        self.poll_ao_job(ctx);
         if let Some((gen, job)) = &self.error_job {
             let gen = *gen;
             match job.poll() {
@@ -1002,9 +1204,14 @@ impl Viewer {
                 s.shadows,
                 &depthrelief::bake::shadow::ShadowParams::default(),
             );
-            let ao = depthrelief::bake::ao::AoParams::default();
-            if s.ao == AoMode::Runtime && ao.validate(set.directions).is_ok() {
-                u.set_ao(AoMode::Runtime, &ao);
+            let ao = AoParams::default();
+            match s.ao {
+                AoMode::Runtime if ao.validate(set.directions).is_ok() => {
+                    u.set_ao(AoMode::Runtime, &ao);
+                }
+                // Only the texture of the maps in use (a dummy reads as full occlusion).
+                AoMode::Baked if self.baked_ao_ready() => u.set_ao(AoMode::Baked, &ao),
+                _ => {}
             }
         } else if s.shadows == ShadowMode::Relief {
             u.set_shadows(
@@ -1013,9 +1220,8 @@ impl Viewer {
             );
         }
         set_camera(&mut u, camera, near, far);
-        u.display = match (s.view, s.count) {
-            (ViewMode::Heatmap, CountKind::Height) => Display::HeightFetches,
-            (ViewMode::Heatmap, CountKind::DepthMap) => Display::DepthMapFetches,
+        u.display = match s.view {
+            ViewMode::Heatmap => s.count.display(),
             _ => Display::Shaded,
         }
         .code();
@@ -1064,10 +1270,7 @@ impl Viewer {
             let max = self
                 .side_stats
                 .iter()
-                .map(|s| match self.settings.count {
-                    CountKind::Height => s.max_height,
-                    CountKind::DepthMap => s.max_depthmap,
-                })
+                .map(|s| s.max_of(self.settings.count))
                 .max()
                 .unwrap_or(1);
             let top = heatmap::nice_scale_max(max);
@@ -1300,9 +1503,17 @@ impl Viewer {
         if self.settings.view == ViewMode::Heatmap {
             ui.horizontal(|ui| {
                 ui.label("count");
-                ui.radio_value(&mut self.settings.count, CountKind::Height, "height");
-                ui.radio_value(&mut self.settings.count, CountKind::DepthMap, "depth-map");
+                for k in CountKind::ALL {
+                    ui.radio_value(&mut self.settings.count, k, k.label());
+                }
             });
+            if self.settings.count == CountKind::Shadow && self.settings.shadows == ShadowMode::Off
+            {
+                ui.label(
+                    RichText::new("shadows are off: no shadow ray, 0 fetches (see Light)")
+                        .color(Color32::from_rgb(255, 180, 80)),
+                );
+            }
             ui.checkbox(&mut self.settings.heatmap_auto, "automatic scale");
             ui.add_enabled(
                 !self.settings.heatmap_auto,
@@ -1336,10 +1547,13 @@ impl Viewer {
         egui::ComboBox::from_label("ambient occlusion")
             .selected_text(self.settings.ao.name())
             .show_ui(ui, |ui| {
-                for m in [AoMode::Off, AoMode::Runtime] {
+                for m in AoMode::ALL {
                     ui.selectable_value(&mut self.settings.ao, m, m.name());
                 }
             });
+        if self.settings.ao == AoMode::Baked {
+            self.baked_ao_ui(ui);
+        }
         if self.settings.ao == AoMode::Runtime {
             let ok = self.maps.as_ref().is_some_and(|m| {
                 depthrelief::bake::ao::AoParams::default()
@@ -1365,6 +1579,38 @@ impl Viewer {
         );
         let info = self.gpu.adapter_info();
         ui.label(RichText::new(format!("{} ({:?})", info.name, info.backend)).weak());
+    }
+
+    /// The state of the baked AO under its menu: the job's bar, or what is in use.
+    fn baked_ao_ui(&self, ui: &mut egui::Ui) {
+        if let Some((_, job)) = &self.ao_job {
+            let text = if job.counted() {
+                format!("{} ... {:.0} %", job.what, 100.0 * job.fraction())
+            } else {
+                format!("{} ... {:.1} s", job.what, job.elapsed_s())
+            };
+            ui.add(
+                egui::ProgressBar::new(job.fraction())
+                    .animate(!job.counted())
+                    .text(text),
+            );
+            ui.label(RichText::new("drawn without AO until it is done").weak());
+        } else if let Some(b) = self.baked_ao.as_ref().filter(|_| self.baked_ao_ready()) {
+            ui.label(format!(
+                "baked AO: {}x{} texels, computed here in {:.0} ms",
+                b.size.0, b.size.1, b.ms
+            ));
+        } else if self.maps.is_none() || !self.maps_current() {
+            ui.label(
+                RichText::new("baked AO waits for the depth maps (drawn without AO)")
+                    .color(Color32::from_rgb(255, 180, 80)),
+            );
+        } else {
+            ui.label(
+                RichText::new("no baked AO for these depth maps (see the error above)")
+                    .color(Color32::from_rgb(255, 180, 80)),
+            );
+        }
     }
 
     fn bake_ui(&mut self, ui: &mut egui::Ui, ctx: &egui::Context) {
@@ -1460,6 +1706,16 @@ impl Viewer {
                     st.mean_depthmap, st.max_depthmap
                 ));
                 ui.end_row();
+                if let Some((mean, max)) = st.shadow {
+                    ui.label("shadow fetches");
+                    ui.label(format!("mean {mean:.2}, max {max}"));
+                    ui.end_row();
+                }
+                if let Some(a) = st.mean_ao {
+                    ui.label("mean AO");
+                    ui.label(format!("{a:.3} (accessibility)"));
+                    ui.end_row();
+                }
                 ui.label("GPU ms");
                 ui.label(side.median_ms().map_or_else(
                     || "-".into(),
@@ -1490,10 +1746,10 @@ impl Viewer {
                 .map_or_else(|| "none yet".into(), |m| bytes(m.byte_size()))
         ));
         ui.separator();
-        let depthmap = self.settings.count == CountKind::DepthMap;
+        let kind = self.settings.count;
         ui.label(format!(
             "{} fetches per pixel (share of relief pixels, %)",
-            if depthmap { "depth-map" } else { "height" }
+            kind.label()
         ));
         let n = self.sides.len();
         let colours = [
@@ -1506,7 +1762,7 @@ impl Viewer {
             .enumerate()
             .filter_map(|(k, s)| {
                 let f = s.frame.as_ref()?;
-                let hist = view::histogram(f, depthmap);
+                let hist = view::histogram(f, kind);
                 let total: u64 = hist.iter().sum::<u64>().max(1);
                 let width = 0.8 / n as f64;
                 let offset = (k as f64 - (n as f64 - 1.0) / 2.0) * width;
@@ -1541,10 +1797,9 @@ impl Viewer {
         }
         let methods = self.settings.side_methods();
         let n = methods.len();
-        let legend_title = match (self.settings.view, self.settings.count) {
-            (ViewMode::Heatmap, CountKind::Height) => Some(LEGEND_HEIGHT_FETCHES),
-            (ViewMode::Heatmap, CountKind::DepthMap) => Some(LEGEND_DEPTHMAP_FETCHES),
-            (ViewMode::Error, _) => Some(LEGEND_ERROR),
+        let legend_title = match self.settings.view {
+            ViewMode::Heatmap => Some(self.settings.count.legend()),
+            ViewMode::Error => Some(LEGEND_ERROR),
             _ => None,
         };
         let avail = ui.available_size();
@@ -1574,6 +1829,12 @@ impl Viewer {
                     let mut title = side_title(&self.settings, k, m);
                     if m == MethodChoice::Depthmap && self.maps.is_some() && !maps_current {
                         title.push_str(" (previous depth maps until the bake is done)");
+                    }
+                    if self.settings.ao == AoMode::Baked
+                        && self.settings.view == ViewMode::Shaded
+                        && !self.baked_ao_ready()
+                    {
+                        title.push_str(" (no AO until the baked AO is done)");
                     }
                     ui.label(RichText::new(title).strong());
                     if !self.side_ready(m) {

@@ -4,6 +4,7 @@
 
 use std::collections::VecDeque;
 
+use super::CountKind;
 use anyhow::Result;
 use depthrelief::bake::methods::Method;
 use depthrelief::render::{
@@ -86,8 +87,8 @@ impl SideView {
         Ok(())
     }
 
-    /// Draws one timed frame of `mesh` with `method`, copies its colour to the egui texture
-    /// and reads the frame back.
+    /// Draws one timed frame of `mesh` with `method` (and, with shadows or AO on, its light
+    /// record), copies its colour to the egui texture and reads the frame back.
     pub fn render(
         &mut self,
         gpu: &GpuContext,
@@ -100,6 +101,13 @@ impl SideView {
         let timing = self
             .target
             .render_timed(gpu, renderer, material, mesh, method, uniforms)?;
+        // The shadow ray's and AO's fetches (and the verdicts) come from the light-record pass
+        // of the same frame; it is drawn after the timed pass, so the GPU ms stay the colour
+        // pass's.
+        if uniforms.shadow_mode != 0 || uniforms.ao_mode != 0 {
+            self.target
+                .render_light_record(gpu, renderer, material, mesh, method, uniforms)?;
+        }
         self.timing = timing.source.name();
         self.times.push_back(timing.ms);
         while self.times.len() > TIMES_KEPT {
@@ -182,6 +190,12 @@ pub struct FrameStats {
     pub mean_depthmap: f64,
     /// Largest depth-map fetches of a pixel.
     pub max_depthmap: u32,
+    /// Mean and largest shadow-ray fetches per relief pixel, where the frame was drawn with
+    /// shadows on (from its light record).
+    pub shadow: Option<(f64, u32)>,
+    /// Mean accessibility (1 − occlusion) over the relief pixels, where the frame was drawn
+    /// with AO on (from its light record).
+    pub mean_ao: Option<f64>,
 }
 
 impl FrameStats {
@@ -189,41 +203,61 @@ impl FrameStats {
     pub fn of(frame: &HeadlessFrame) -> Self {
         let n = frame.hit_d.len();
         let (mut count, mut sum_h, mut sum_d, mut max_h, mut max_d) = (0usize, 0u64, 0u64, 0, 0);
+        let (mut sum_s, mut max_s, mut sum_ao) = (0u64, 0u32, 0f64);
         for i in (0..n).filter(|&i| frame.is_relief(i)) {
             let (h, d) = (frame.height_fetches(i), frame.depthmap_fetches(i));
+            let s = frame.shadow_fetches(i);
             count += 1;
             sum_h += u64::from(h);
             sum_d += u64::from(d);
+            sum_s += u64::from(s);
             max_h = max_h.max(h);
             max_d = max_d.max(d);
+            max_s = max_s.max(s);
+            sum_ao += f64::from(frame.ao(i).unwrap_or(1.0));
         }
-        let mean = |s: u64| {
+        let mean = |s: f64| {
             if count == 0 {
                 0.0
             } else {
-                s as f64 / count as f64
+                s / count as f64
             }
         };
         Self {
             relief_pixels: count,
-            mean_height: mean(sum_h),
+            mean_height: mean(sum_h as f64),
             max_height: max_h,
-            mean_depthmap: mean(sum_d),
+            mean_depthmap: mean(sum_d as f64),
             max_depthmap: max_d,
+            shadow: frame.shadows_on.then(|| (mean(sum_s as f64), max_s)),
+            mean_ao: frame.ao_on.then(|| mean(sum_ao)),
+        }
+    }
+
+    /// The largest count of `kind` (0 for shadow fetches of a frame without shadows).
+    pub fn max_of(&self, kind: CountKind) -> u32 {
+        match kind {
+            CountKind::Height => self.max_height,
+            CountKind::DepthMap => self.max_depthmap,
+            CountKind::Shadow => self.shadow.map_or(0, |(_, m)| m),
         }
     }
 }
 
-/// Relief pixels of `frame` per count: `hist[k]` pixels had `k` fetches of the kind chosen
-/// (`depthmap`: depth-map fetches, else height fetches).
-pub fn histogram(frame: &HeadlessFrame, depthmap: bool) -> Vec<u64> {
+/// The fetches of `kind` of pixel `i` of `frame`.
+pub fn fetches(frame: &HeadlessFrame, kind: CountKind, i: usize) -> u32 {
+    match kind {
+        CountKind::Height => frame.height_fetches(i),
+        CountKind::DepthMap => frame.depthmap_fetches(i),
+        CountKind::Shadow => frame.shadow_fetches(i),
+    }
+}
+
+/// Relief pixels of `frame` per count: `hist[k]` pixels had `k` fetches of `kind`.
+pub fn histogram(frame: &HeadlessFrame, kind: CountKind) -> Vec<u64> {
     let mut hist: Vec<u64> = Vec::new();
     for i in (0..frame.hit_d.len()).filter(|&i| frame.is_relief(i)) {
-        let k = if depthmap {
-            frame.depthmap_fetches(i)
-        } else {
-            frame.height_fetches(i)
-        } as usize;
+        let k = fetches(frame, kind, i) as usize;
         if hist.len() <= k {
             hist.resize(k + 1, 0);
         }
