@@ -462,6 +462,16 @@ fn bad_input_on_the_command_line_stops_before_a_window_opens() {
 
     let (code, err) = run(&["--display", "fancy"]);
     assert_eq!(code, Some(2), "{err}");
+    // The exact AO is the CPU reference, not a viewer mode; an unknown count is refused.
+    let (code, err) = run(&["--ao", "exact"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("off, runtime or baked"), "{err}");
+    let (code, err) = run(&["--count", "ao"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("height, depthmap or shadow"), "{err}");
+    let (code, err) = run(&["--ao", "baked", "--shadows", "relief", "--count", "shadow"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("the window could not run"), "{err}");
 
     // Good flags get as far as the window, which needs a display here.
     let (code, err) = run(&["--display", "heatmap"]);
@@ -623,6 +633,10 @@ fn baked_ao_is_computed_in_the_background_and_then_changes_the_picture() {
         }
         frames_while_computing += 1;
         assert!(!h.state().baked_ao_current());
+        assert!(
+            h.state().side_pixels() == no_ao,
+            "drawn with AO before the baked AO was done"
+        );
         h.step();
         std::thread::sleep(std::time::Duration::from_millis(10));
     }

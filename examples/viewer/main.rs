@@ -24,7 +24,7 @@ use app::args::{
     HeightSource,
 };
 use app::camera::{parse_scene, SceneChoice};
-use app::{BakeSettings, MethodChoice, Options, ViewMode, Viewer};
+use app::{BakeSettings, CountKind, MethodChoice, Options, ViewMode, Viewer};
 use clap::{CommandFactory, Parser};
 use depthrelief::bake::atomic::write_bytes_atomic;
 use depthrelief::bake::BitDepth;
@@ -193,6 +193,11 @@ struct Args {
     /// Fixed top of the fetch heatmap's scale (default: follows the largest count).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65535))]
     heatmap_max: Option<u32>,
+
+    /// What the fetch heatmap counts: height fetches, depth-map fetches or the shadow ray's
+    /// fetches (with --shadows depthmap or relief).
+    #[arg(long, value_name = "height|depthmap|shadow", default_value = "height", value_parser = CountKind::parse)]
+    count: CountKind,
 
     /// The relief's self-shadows: the paper's depth-map test, relief mapping's march, or off.
     #[arg(long, value_name = "off|depthmap|relief", default_value = "off", value_parser = parse_shadows)]
@@ -407,6 +412,7 @@ fn main() -> Result<()> {
         bake_file: args.bake,
         render_scale: args.render_scale,
         heatmap_max: args.heatmap_max,
+        count: args.count,
         light: args.light,
         shadows: args.shadows,
         ao: args.ao,

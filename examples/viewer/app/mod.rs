@@ -136,6 +136,16 @@ impl CountKind {
     /// Every kind, in menu order.
     pub const ALL: [CountKind; 3] = [CountKind::Height, CountKind::DepthMap, CountKind::Shadow];
 
+    /// The kind named `s` (`height`, `depthmap` or `shadow`, as `--count`).
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "height" => Ok(CountKind::Height),
+            "depthmap" => Ok(CountKind::DepthMap),
+            "shadow" => Ok(CountKind::Shadow),
+            _ => Err("expected height, depthmap or shadow".into()),
+        }
+    }
+
     /// The radio button's label.
     pub fn label(self) -> &'static str {
         match self {
@@ -321,6 +331,8 @@ pub struct Options {
     pub render_scale: Option<f32>,
     /// A fixed heatmap top instead of the automatic one.
     pub heatmap_max: Option<u32>,
+    /// What the fetch heatmap counts.
+    pub count: CountKind,
     /// The light: azimuth and polar angle from +Y, degrees (as `render --light`).
     pub light: (f32, f32),
     /// Self-shadowing.
@@ -355,6 +367,7 @@ impl Default for Options {
             bake_file: None,
             render_scale: None,
             heatmap_max: None,
+            count: CountKind::Height,
             light: (
                 shade::DEFAULT_LIGHT_AZIMUTH_DEG,
                 90.0 - shade::DEFAULT_LIGHT_ELEVATION_DEG,
@@ -576,7 +589,7 @@ impl Viewer {
             baseline: options.baseline,
             view: options.display,
             split: options.split,
-            count: CountKind::Height,
+            count: options.count,
             heatmap_auto: options.heatmap_max.is_none(),
             heatmap_max: options.heatmap_max.unwrap_or(64),
             linear: options.linear,
@@ -766,7 +779,7 @@ impl Viewer {
             .errors
             .as_ref()
             .filter(|e| e.frame_gen == self.frame_gen);
-        self.sides
+        let mut lines: Vec<String> = self.sides
             .iter()
             .zip(&self.side_stats)
             .zip(methods)
@@ -800,7 +813,18 @@ impl Viewer {
                     st.mean_depthmap
                 )
             })
-            .collect()
+            .collect();
+        if let Some(b) = self
+            .baked_ao
+            .as_ref()
+            .filter(|_| self.settings.ao == AoMode::Baked && self.baked_ao_ready())
+        {
+            lines.push(format!(
+                "baked AO: {}x{} texels, computed in the viewer in {:.0} ms",
+                b.size.0, b.size.1, b.ms
+            ));
+        }
+        lines
     }
 
     /// Forgets the frame times measured so far (each side's rolling median starts again).
