@@ -607,7 +607,15 @@ fn the_shadow_fetch_heatmap_shows_its_legend_and_the_shadow_rays_counts() {
 
 #[test]
 fn baked_ao_is_computed_in_the_background_and_then_changes_the_picture() {
-    let mut h = harness(options(MethodChoice::Depthmap, ViewMode::Shaded));
+    // Directions enough that the job spans frames even on a fast machine.
+    let mut h = harness(Options {
+        bake: BakeSettings {
+            azimuth: 16,
+            polar: 8,
+            ..small_bake()
+        },
+        ..options(MethodChoice::Depthmap, ViewMode::Shaded)
+    });
     settle(&mut h);
     let no_ao = h.state().side_pixels();
     assert!(h.state().side_stats()[0].mean_ao.is_none());
@@ -676,10 +684,7 @@ fn baked_ao_is_computed_in_the_background_and_then_changes_the_picture() {
 
     // New depth maps: the baked AO is computed again from them.
     let gen = h.state().maps_generation();
-    h.state_mut().settings.bake = BakeSettings {
-        azimuth: 16,
-        ..small_bake()
-    };
+    h.state_mut().settings.bake = small_bake();
     h.get_by_label("Re-bake").click_accesskit();
     settle(&mut h);
     assert!(h.state().maps_generation() > gen);
