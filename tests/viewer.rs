@@ -635,11 +635,16 @@ fn baked_ao_is_computed_in_the_background_and_then_changes_the_picture() {
     // The window keeps drawing while the job runs, with its bar, and draws without AO
     // meanwhile (the dummy texture would read as full occlusion).
     let mut frames_while_computing = 0;
+    let mut frames_while_at_work = 0;
     for _ in 0..MAX_STEPS {
         if h.query_by_label_contains(app::BAKED_AO_JOB).is_none() {
             break;
         }
         frames_while_computing += 1;
+        // Drawn while the job's thread still works (not only while its result waits).
+        if h.state().baked_ao_job_running() {
+            frames_while_at_work += 1;
+        }
         assert!(!h.state().baked_ao_current());
         assert!(
             h.state().side_pixels() == no_ao,
@@ -649,8 +654,9 @@ fn baked_ao_is_computed_in_the_background_and_then_changes_the_picture() {
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
     assert!(
-        frames_while_computing >= 2,
-        "the window drew {frames_while_computing} frames while the baked AO was computed"
+        frames_while_computing >= 3 && frames_while_at_work >= 3,
+        "the window drew {frames_while_computing} frames with the job's bar, \
+         {frames_while_at_work} while its thread worked"
     );
     settle(&mut h);
     assert!(h.state().baked_ao_current());
@@ -661,7 +667,7 @@ fn baked_ao_is_computed_in_the_background_and_then_changes_the_picture() {
     let stats = h.state().side_stats()[0].clone();
     let baked = stats.mean_ao.expect("AO on");
     eprintln!(
-        "baked AO: {frames_while_computing} frames drawn while computing; mean AO baked {baked:.4}, run-time {runtime:.4}"
+        "baked AO: {frames_while_at_work} frames drawn while computing; mean AO baked {baked:.4}, run-time {runtime:.4}"
     );
     // Some occlusion (not off's 1, not the dummy's 0), close to the run-time form's.
     assert!(baked > 0.3 && baked < 0.99, "mean baked AO {baked}");

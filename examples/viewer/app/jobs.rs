@@ -1,7 +1,7 @@
-//! Background work: the bake and the error map against the exact intersector run on their own
-//! threads (the bake and the exact intersector use rayon's pool inside), report their progress
-//! through atomics and hand their result back through a channel, so the window never waits
-//! for them.
+//! Background work: the bake, the baked AO texture and the error map against the exact
+//! intersector run on their own threads (each uses rayon's pool inside), report their progress
+//! through atomics (the baked AO counts none: its running time is shown instead) and hand
+//! their result back through a channel, so the window never waits for them.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, TryRecvError};
@@ -54,6 +54,7 @@ pub struct Job<T> {
     cancel: Arc<AtomicBool>,
     rx: Receiver<T>,
     started: Instant,
+    finished: Arc<AtomicBool>,
 }
 
 impl<T: Send + 'static> Job<T> {
@@ -68,6 +69,8 @@ impl<T: Send + 'static> Job<T> {
         let done = Arc::new(AtomicUsize::new(0));
         let cancel = Arc::new(AtomicBool::new(false));
         let (tx, rx) = mpsc::channel();
+        let finished = Arc::new(AtomicBool::new(false));
+        let finished_thread = Arc::clone(&finished);
         let progress = Progress {
             done: Arc::clone(&done),
             cancel: Arc::clone(&cancel),
@@ -75,6 +78,7 @@ impl<T: Send + 'static> Job<T> {
         };
         std::thread::spawn(move || {
             let value = work(&progress);
+            finished_thread.store(true, Ordering::Relaxed);
             // The viewer may have dropped the job (cancelled): nobody to tell then.
             let _ = tx.send(value);
             progress.ctx.request_repaint();
@@ -86,6 +90,7 @@ impl<T: Send + 'static> Job<T> {
             cancel,
             rx,
             started: Instant::now(),
+            finished,
         }
     }
 
@@ -97,6 +102,12 @@ impl<T: Send + 'static> Job<T> {
     /// Whether the job counts its progress (else only its running time can be shown).
     pub fn counted(&self) -> bool {
         self.total > 0
+    }
+
+    /// Whether the work is still going on (its thread has not returned yet; a job whose
+    /// result waits to be polled is not running).
+    pub fn running(&self) -> bool {
+        !self.finished.load(Ordering::Relaxed)
     }
 
     /// Seconds since the job started.

@@ -4,8 +4,8 @@
 //! [`Viewer::ui`] draws the whole window: settings on the left, statistics on the right, the
 //! 3D view (one side, or baseline and accelerated side by side with the same camera) in the
 //! middle. The relief is drawn on the device egui draws with (eframe's or the harness's) into
-//! a [`view::SideView`] whose colour egui shows as a texture; bakes and error maps run in
-//! [`jobs`] on their own threads, so the window never waits for them.
+//! a [`view::SideView`] whose colour egui shows as a texture; bakes, the baked AO and error
+//! maps run in [`jobs`] on their own threads, so the window never waits for them.
 
 #[path = "../../common/args.rs"]
 #[allow(dead_code)]
@@ -734,6 +734,11 @@ impl Viewer {
     /// is drawn with `AoMode::Baked`).
     pub fn baked_ao_current(&self) -> bool {
         self.baked_ao_ready()
+    }
+
+    /// Whether a baked-AO job is at work (its thread has not returned yet).
+    pub fn baked_ao_job_running(&self) -> bool {
+        self.ao_job.as_ref().is_some_and(|(_, j)| j.running())
     }
 
     /// How many times the depth maps were replaced (each replacement asks for a new baked
