@@ -424,3 +424,43 @@ fn a_failed_bake_leaves_an_existing_file_alone() {
     assert_eq!(std::fs::read(&path).unwrap(), before, "file untouched");
     assert_eq!(files_in(tmp.path()), ["keep.drdm"]);
 }
+
+#[test]
+fn bake_auto_writes_the_chosen_set_and_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("auto.drdm");
+    let o = run(
+        "bake",
+        &[
+            "--height",
+            "builtin:bumps",
+            "--auto",
+            "--auto-quick",
+            "--out",
+            s(&out),
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("chose ") && err.contains("within budget"),
+        "{err}"
+    );
+    let set = format::load(&out).unwrap();
+    // What it chose is exactly Bake::auto's choice, byte for byte.
+    let field = Builtin::Bumps.build(256);
+    let budget = depthrelief::bake::auto::AutoBudget::quick().with_theta_range(0.0, 80.0);
+    let choice = Bake::auto(&field, 0.1, &budget).unwrap();
+    assert_eq!(set.data, choice.set.data);
+    assert_eq!(set.directions, choice.set.directions);
+    assert!(
+        err.contains(&format!("{} bytes", choice.set.byte_size())),
+        "{err}"
+    );
+    // --auto chooses the parameters itself.
+    let bad = dir.path().join("bad.drdm");
+    let o = run("bake", &["--auto", "--dirs", "8x4", "--out", s(&bad)]);
+    assert!(!o.status.success());
+    assert!(text(&o.stderr).contains("--dirs"), "{}", text(&o.stderr));
+    assert!(!bad.exists());
+}

@@ -77,6 +77,11 @@ struct Args {
     #[arg(long, conflicts_with_all = ["dirs", "maps", "oversample", "bits"])]
     auto: bool,
 
+    /// With --auto: search the reduced candidate set (directions up to 32x16, maps up to 64²;
+    /// `AutoBudget::quick`), about a quarter of the time.
+    #[arg(long, requires = "auto")]
+    auto_quick: bool,
+
     /// With --auto: the largest view angle from the normal the scene presents, degrees.
     #[arg(long, value_name = "DEG", default_value_t = 80.0, requires = "auto", value_parser = parse_theta_max)]
     theta_max: f32,
@@ -182,7 +187,12 @@ fn main() -> Result<()> {
 
     let t = Instant::now();
     let set = if args.auto {
-        let budget = AutoBudget::default().with_theta_range(0.0, args.theta_max);
+        let budget = if args.auto_quick {
+            AutoBudget::quick()
+        } else {
+            AutoBudget::default()
+        }
+        .with_theta_range(0.0, args.theta_max);
         eprintln!(
             "choosing a bake: {} candidates over {} view angles up to {}° ...",
             budget.directions.len() * budget.resolutions.len() * budget.bits.len(),

@@ -41,7 +41,7 @@ use depthrelief::bake::{
     atomic::write_bytes_atomic,
     format::{self, FormatError},
     heatmap,
-    methods::{DepthMapParams, Method, PomParams, ReliefParams, Trace, Tracer},
+    methods::{DepthMapParams, Method, PomParams, ReliefParams, StartFilter, Trace, Tracer},
     metrics,
     record::RayRecord,
     scene::{self, PixelRay, SceneKind, SceneParams},
@@ -280,6 +280,13 @@ struct Args {
     #[arg(long)]
     grid_aligned: bool,
 
+    /// Depth-map method: where the start comes from: `single`, the one selected direction
+    /// (the paper), or `bracket`, the shallowest start over the four directions around the
+    /// view (4 depth-map fetches). `--start bracket --grid-aligned` is the conservative
+    /// variant: never worse than relief at equal steps (tests/stability.rs).
+    #[arg(long, value_name = "single|bracket", default_value = "single", value_parser = parse_start)]
+    start: StartFilter,
+
     /// Bits per stored depth-map texel.
     #[arg(long, value_name = "8|16", default_value = "8", value_parser = parse_bits)]
     bits: BitDepth,
@@ -321,6 +328,14 @@ struct Args {
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     out: PathBuf,
+}
+
+fn parse_start(s: &str) -> Result<StartFilter, String> {
+    match s {
+        "single" => Ok(StartFilter::Single),
+        "bracket" => Ok(StartFilter::Bracket),
+        _ => Err("expected single or bracket".to_owned()),
+    }
 }
 
 fn parse_size(s: &str) -> Result<Size, String> {
@@ -374,6 +389,7 @@ struct Stats {
     binary: u32,
     layers: u32,
     grid_aligned: bool,
+    start: &'static str,
     dirs: String,
     maps: u32,
     oversample: u32,
@@ -833,6 +849,7 @@ fn method_of(args: &Args, method: MethodArg) -> Method {
             linear: args.linear,
             binary: args.binary,
             grid_aligned: args.grid_aligned,
+            start_filter: args.start,
             ..DepthMapParams::default()
         }),
         MethodArg::Exact => Method::Exact,
@@ -1068,6 +1085,10 @@ fn outputs(
         binary: args.binary,
         layers: args.layers,
         grid_aligned: args.grid_aligned,
+        start: match args.start {
+            StartFilter::Single => "single",
+            StartFilter::Bracket => "bracket",
+        },
         dirs: maps.as_ref().map_or_else(
             || format!("{}x{}", args.dirs.azimuth, args.dirs.polar),
             |m| format!("{}x{}", m.directions.azimuth, m.directions.polar),

@@ -193,7 +193,7 @@ impl Grid {
                 bits,
             })
             .collect(),
-            depthmap_steps: vec![(8, 6), (16, 3), (16, 6), (32, 3), (32, 4), (64, 6)],
+            depthmap_steps: vec![(8, 6), (16, 3), (16, 6), (32, 3), (32, 4), (32, 6), (64, 6)],
             safe_linear: vec![16, 32, 64, 128],
             paper_192k_dirs: vec![(16, 12)],
         }
