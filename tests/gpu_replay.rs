@@ -11,7 +11,9 @@ mod common;
 use common::snapshot::{self, Tolerance};
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::load::{load, Convention};
-use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams, Tracer};
+use depthrelief::bake::methods::{
+    DepthMapParams, Method, PomParams, ReliefParams, StartFilter, Tracer,
+};
 use depthrelief::bake::metrics::{replay, ReplayStats};
 use depthrelief::bake::record::RayRecord;
 use depthrelief::bake::scene::{Camera, SceneKind, SceneParams};
@@ -77,11 +79,17 @@ fn render(
     target.read_back(ctx).unwrap()
 }
 
-fn methods() -> [Method; 3] {
+fn methods() -> [Method; 4] {
     [
         Method::Relief(ReliefParams::default()),
         Method::Pom(PomParams::default()),
         Method::DepthMap(DepthMapParams::default()),
+        // The conservative variant: bracket start (4 depth-map fetches), grid-aligned march.
+        Method::DepthMap(DepthMapParams {
+            start_filter: StartFilter::Bracket,
+            grid_aligned: true,
+            ..DepthMapParams::default()
+        }),
     ]
 }
 

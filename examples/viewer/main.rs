@@ -164,6 +164,11 @@ struct Args {
     #[arg(long)]
     grid_aligned: bool,
 
+    /// Depth-map method: the start from the one selected direction (`single`, the paper) or
+    /// the shallowest over the four around the view (`bracket`), as in `render`.
+    #[arg(long, value_name = "single|bracket", default_value = "single", value_parser = parse_start)]
+    start: String,
+
     /// Depth-map sampling directions: azimuth x polar bins.
     #[arg(long, value_name = "AxP", default_value = "32x16", value_parser = parse_dirs)]
     dirs: Dirs,
@@ -408,6 +413,7 @@ fn main() -> Result<()> {
         binary: args.binary,
         layers: args.layers,
         grid_aligned: args.grid_aligned,
+        bracket_start: args.start == "bracket",
         bake,
         bake_file: args.bake,
         render_scale: args.render_scale,
@@ -478,5 +484,12 @@ fn main() -> Result<()> {
             path.display()
         ),
         (None, None) => Ok(()),
+    }
+}
+
+fn parse_start(s: &str) -> Result<String, String> {
+    match s {
+        "single" | "bracket" => Ok(s.to_owned()),
+        _ => Err("expected single or bracket".to_owned()),
     }
 }

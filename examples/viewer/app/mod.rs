@@ -30,7 +30,7 @@ use depthrelief::bake::{
     format::{self, FormatError},
     heatmap,
     load::{self, Convention},
-    methods::{DepthMapParams, Method, PomParams, ReliefParams},
+    methods::{DepthMapParams, Method, PomParams, ReliefParams, StartFilter},
     metrics::{self, ErrorStats, PixelError},
     record::RayRecord,
     shade, Bake, BakeError, BitDepth, DepthMapSet, HeightField,
@@ -238,6 +238,9 @@ pub struct Settings {
     pub grid_aligned: bool,
     /// Depth-map method: nearest polar bin instead of the paper's zenith side.
     pub polar_nearest: bool,
+    /// Depth-map method: the bracket start (shallowest over the four directions around the
+    /// view) instead of the paper's single bin.
+    pub bracket_start: bool,
     /// Relief depth in uv units.
     pub depth_scale: f32,
     /// Read height-map files as depth (white = deep).
@@ -274,12 +277,16 @@ impl Settings {
                 linear: self.linear,
                 binary: self.binary,
                 grid_aligned: self.grid_aligned,
+                start_filter: if self.bracket_start {
+                    StartFilter::Bracket
+                } else {
+                    StartFilter::Single
+                },
                 polar_choice: if self.polar_nearest {
                     PolarChoice::Nearest
                 } else {
                     PolarChoice::ZenithSide
                 },
-                ..DepthMapParams::default()
             }),
         }
     }
@@ -323,6 +330,8 @@ pub struct Options {
     pub layers: u32,
     /// Grid-aligned depth-map search.
     pub grid_aligned: bool,
+    /// The bracket start of the depth-map method.
+    pub bracket_start: bool,
     /// The bake.
     pub bake: BakeSettings,
     /// A bake file to use instead of baking.
@@ -357,6 +366,7 @@ impl Default for Options {
             binary: 6,
             layers: 16,
             grid_aligned: false,
+            bracket_start: false,
             bake: BakeSettings {
                 azimuth: 32,
                 polar: 16,
@@ -597,6 +607,7 @@ impl Viewer {
             layers: options.layers,
             grid_aligned: options.grid_aligned,
             polar_nearest: false,
+            bracket_start: options.bracket_start,
             depth_scale: options.depth_scale,
             depth_input: options.depth_input,
             bake,
@@ -1516,6 +1527,14 @@ impl Viewer {
         ui.checkbox(
             &mut self.settings.polar_nearest,
             "depthmap: nearest polar bin",
+        );
+        ui.checkbox(
+            &mut self.settings.bracket_start,
+            "depthmap: bracket start (4 map fetches)",
+        )
+        .on_hover_text(
+            "The shallowest start over the four directions around the view; with the \
+             grid-aligned search, never worse than relief (tests/stability.rs)",
         );
 
         ui.separator();
