@@ -11,7 +11,9 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::load::{load, Convention};
-use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams, Tracer};
+use depthrelief::bake::methods::{
+    DepthMapParams, Method, PomParams, ReliefParams, StartFilter, Tracer,
+};
 use depthrelief::bake::scene::{pixel_rays, SceneKind, SceneParams};
 use depthrelief::bake::{Bake, HeightField, ViewRay};
 use std::hint::black_box;
@@ -31,15 +33,28 @@ fn rays_of(params: &SceneParams) -> Vec<ViewRay> {
         .collect()
 }
 
-fn methods() -> [Method; 4] {
+/// The methods with their bench names: relief, POM, the paper's depth-map method, our
+/// conservative variant (bracket start, grid-aligned march) and the exact intersector.
+fn methods() -> [(&'static str, Method); 5] {
     [
-        Method::Relief(ReliefParams {
-            linear: 32,
-            binary: 6,
-        }),
-        Method::Pom(PomParams { max_layers: 16.0 }),
-        Method::DepthMap(DepthMapParams::default()),
-        Method::Exact,
+        (
+            "relief",
+            Method::Relief(ReliefParams {
+                linear: 32,
+                binary: 6,
+            }),
+        ),
+        ("pom", Method::Pom(PomParams { max_layers: 16.0 })),
+        ("depthmap", Method::DepthMap(DepthMapParams::default())),
+        (
+            "depthmap-safe",
+            Method::DepthMap(DepthMapParams {
+                start_filter: StartFilter::Bracket,
+                grid_aligned: true,
+                ..DepthMapParams::default()
+            }),
+        ),
+        ("exact", Method::Exact),
     ]
 }
 
@@ -68,10 +83,10 @@ fn cpu_trace(c: &mut Criterion) {
         let rays = rays_of(params);
         let maps = Bake::new(DEPTH_SCALE).build(field).expect("valid bake");
         group.throughput(Throughput::Elements(rays.len() as u64));
-        for method in methods() {
+        for (name, method) in methods() {
             let tracer =
                 Tracer::new(field, DEPTH_SCALE, method, Some(&maps)).expect("valid method");
-            group.bench_with_input(BenchmarkId::new(method.name(), scene), &rays, |b, rays| {
+            group.bench_with_input(BenchmarkId::new(name, scene), &rays, |b, rays| {
                 b.iter(|| {
                     for ray in rays {
                         black_box(tracer.trace(black_box(ray)));

@@ -14,7 +14,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
 use depthrelief::bake::builtin::Builtin;
-use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams};
+use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams, StartFilter};
 use depthrelief::bake::scene::{Camera, SceneKind, SceneParams};
 use depthrelief::bake::{shade, Bake};
 use depthrelief::render::{
@@ -29,15 +29,28 @@ const SIZE: u32 = 512;
 const NEAR: f32 = 0.01;
 const FAR: f32 = 1600.0;
 
-fn methods() -> [Method; 4] {
+/// The methods with their bench names: relief, POM, the paper's depth-map method, our
+/// conservative variant (bracket start, grid-aligned march) and the exact intersector.
+fn methods() -> [(&'static str, Method); 5] {
     [
-        Method::Relief(ReliefParams {
-            linear: 32,
-            binary: 6,
-        }),
-        Method::Pom(PomParams { max_layers: 16.0 }),
-        Method::DepthMap(DepthMapParams::default()),
-        Method::Exact,
+        (
+            "relief",
+            Method::Relief(ReliefParams {
+                linear: 32,
+                binary: 6,
+            }),
+        ),
+        ("pom", Method::Pom(PomParams { max_layers: 16.0 })),
+        ("depthmap", Method::DepthMap(DepthMapParams::default())),
+        (
+            "depthmap-safe",
+            Method::DepthMap(DepthMapParams {
+                start_filter: StartFilter::Bracket,
+                grid_aligned: true,
+                ..DepthMapParams::default()
+            }),
+        ),
+        ("exact", Method::Exact),
     ]
 }
 
@@ -73,7 +86,9 @@ fn gpu_frame(c: &mut Criterion) {
     // One frame of each method first: builds the pipelines, surfaces errors before timing, and
     // says where the times come from.
     let mut source = "";
-    for method in methods() {
+    for (_, method) in methods() {
+        let mut uniforms = uniforms;
+        uniforms.set_method(&method);
         let t = target
             .render_timed(&ctx, &mut renderer, &material, &buffers, &method, &uniforms)
             .unwrap_or_else(|e| fail(e));
@@ -90,29 +105,21 @@ fn gpu_frame(c: &mut Criterion) {
     group.sampling_mode(SamplingMode::Flat);
     group.warm_up_time(Duration::from_millis(500));
     group.measurement_time(Duration::from_secs(4));
-    for method in methods() {
-        group.bench_function(
-            BenchmarkId::new(method.name(), "sphere-pyramids-512"),
-            |b| {
-                b.iter_custom(|iters| {
-                    let mut gpu = Duration::ZERO;
-                    for _ in 0..iters {
-                        let t = target
-                            .render_timed(
-                                &ctx,
-                                &mut renderer,
-                                &material,
-                                &buffers,
-                                &method,
-                                &uniforms,
-                            )
-                            .unwrap_or_else(|e| fail(e));
-                        gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
-                    }
-                    gpu
-                });
-            },
-        );
+    for (name, method) in methods() {
+        let mut uniforms = uniforms;
+        uniforms.set_method(&method);
+        group.bench_function(BenchmarkId::new(name, "sphere-pyramids-512"), |b| {
+            b.iter_custom(|iters| {
+                let mut gpu = Duration::ZERO;
+                for _ in 0..iters {
+                    let t = target
+                        .render_timed(&ctx, &mut renderer, &material, &buffers, &method, &uniforms)
+                        .unwrap_or_else(|e| fail(e));
+                    gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
+                }
+                gpu
+            });
+        });
     }
     group.finish();
 }
