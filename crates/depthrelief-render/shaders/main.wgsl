@@ -129,6 +129,11 @@ struct Lighting {
     ao_fetches: u32,
 }
 
+/// Whether the pipeline carries the shadow and AO code (`ReliefPipelineKey::lighting`). With
+/// it off the compiler drops that code from the colour pass: on lavapipe the unused branches
+/// alone cost about 110 ms of a 512² frame (register pressure), as much as the relief search.
+override LIGHTING: bool = true;
+
 fn lighting(f: Fragment, trace: Trace) -> Lighting {
     let hit_uv = f.ray.entry + f.ray.slope * trace.hit_d;
     let l = uniforms.light_dir.xyz;
@@ -140,6 +145,9 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
     g.ao = 1.0;
     g.shadow_fetches = 0u;
     g.ao_fetches = 0u;
+    if !LIGHTING {
+        return g;
+    }
     if uniforms.shadow_mode != SHADOW_OFF {
         let ls = light_slope(g.light_t, uniforms.depth_scale);
         g.slope = ls.slope;
@@ -251,8 +259,17 @@ fn run_pom(f: Fragment) -> Trace {
     return trace_pom(height_map, f.ray, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing);
 }
 
+/// Whether the pipeline carries the bracket start (`ReliefPipelineKey::bracket_start`); off,
+/// `uniforms.start_filter` is ignored and the paper's single bin is compiled alone (the unused
+/// branch costs about 20 ms of a 512² lavapipe frame).
+override BRACKET_START: bool = true;
+
 fn run_depthmap(f: Fragment) -> Trace {
-    return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, uniforms.start_filter, uniforms.map_max_code, uniforms.addressing);
+    var start_filter = uniforms.start_filter;
+    if !BRACKET_START {
+        start_filter = START_SINGLE;
+    }
+    return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, start_filter, uniforms.map_max_code, uniforms.addressing);
 }
 
 fn run_reference(f: Fragment) -> Trace {

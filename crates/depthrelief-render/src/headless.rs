@@ -7,7 +7,7 @@ use crate::pipeline::{MeshBuffers, MethodKind, ReliefMaterial, ReliefPipelineKey
 use crate::timing::{FrameTiming, PassTimer, TimingSource};
 use crate::uniforms::ReliefUniforms;
 use crate::upload::check_size;
-use depthrelief_bake::methods::Method;
+use depthrelief_bake::methods::{Method, StartFilter};
 use depthrelief_bake::record::RayRecord;
 use depthrelief_bake::scene::Camera;
 use std::time::Instant;
@@ -328,6 +328,11 @@ impl HeadlessTarget {
             device,
             ReliefPipelineKey {
                 write_depth: self.frag_depth,
+                lighting: uniforms.needs_lighting(),
+                bracket_start: matches!(
+                    method,
+                    Method::DepthMap(p) if p.start_filter == StartFilter::Bracket
+                ),
                 ..ReliefPipelineKey::headless(MethodKind::of(method))
             },
         )?;

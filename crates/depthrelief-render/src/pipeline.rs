@@ -106,6 +106,18 @@ pub struct ReliefPipelineKey {
     /// ([`AOV_FORMATS`]: counts, ray, hit depth). Off for an engine pass with a single colour
     /// target: the shader's other outputs are then discarded.
     pub aovs: bool,
+    /// Whether the colour pass carries the shadow and AO code (the WGSL override `LIGHTING`).
+    /// Needed when [`ReliefUniforms`](crate::ReliefUniforms) turns shadows or AO on
+    /// ([`ReliefUniforms::needs_lighting`](crate::ReliefUniforms::needs_lighting)); off, the
+    /// compiler drops that code, which makes the pass markedly cheaper on some drivers (about
+    /// 110 ms of a 512² lavapipe frame). On in [`ReliefPipelineKey::headless`] and
+    /// [`ReliefPipelineKey::color_only`]; `HeadlessTarget` sets it from its uniforms.
+    pub lighting: bool,
+    /// Whether the depth-map pipeline carries the bracket start (the WGSL override
+    /// `BRACKET_START`, `StartFilter::Bracket`); off, `ReliefUniforms::start_filter` is
+    /// ignored and only the paper's single bin is compiled (about 20 ms of a 512² lavapipe
+    /// frame). On in the constructors; `HeadlessTarget` sets it from the method.
+    pub bracket_start: bool,
 }
 
 impl ReliefPipelineKey {
@@ -120,6 +132,8 @@ impl ReliefPipelineKey {
             color_format: wgpu::TextureFormat::Rgba8UnormSrgb,
             depth_format: Some(wgpu::TextureFormat::Depth32Float),
             aovs: true,
+            lighting: true,
+            bracket_start: true,
         }
     }
 
@@ -137,6 +151,8 @@ impl ReliefPipelineKey {
             color_format,
             depth_format,
             aovs: false,
+            lighting: true,
+            bracket_start: true,
         }
     }
 
@@ -481,7 +497,13 @@ impl ReliefRenderer {
                 fragment: Some(wgpu::FragmentState {
                     module: &self.module,
                     entry_point: Some(key.method.fragment_entry(key.write_depth)),
-                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &[
+                            ("LIGHTING", f64::from(u8::from(key.lighting))),
+                            ("BRACKET_START", f64::from(u8::from(key.bracket_start))),
+                        ],
+                        ..Default::default()
+                    },
                     targets: &targets,
                 }),
                 multiview_mask: None,

@@ -237,6 +237,15 @@ impl Default for ReliefUniforms {
 }
 
 impl ReliefUniforms {
+    /// Whether shadows or AO are on, so the colour pass needs the lighting code
+    /// ([`ReliefPipelineKey::lighting`](crate::ReliefPipelineKey::lighting)).
+    #[must_use]
+    pub fn needs_lighting(&self) -> bool {
+        self.shadow_mode != 0 || self.ao_mode != 0
+    }
+}
+
+impl ReliefUniforms {
     /// Sets the parameters of `method` (the others keep their values).
     pub fn set_method(&mut self, method: &Method) {
         match method {
