@@ -178,6 +178,27 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
     return g;
 }
 
+/// The shaded colour of the hit (or, with the lighting code, the shadow-fetch heatmap when the
+/// display asks for it).
+fn shaded(f: Fragment, trace: Trace, hit_uv: vec2<f32>) -> vec3<f32> {
+    let normal = tangent_normal(height_map, hit_uv, uniforms.depth_scale, uniforms.addressing);
+    if LIGHTING {
+        let g = lighting(f, trace);
+        if uniforms.display == DISPLAY_SHADOW_FETCHES {
+            return srgb_to_linear(heatmap_color(f32(g.shadow_fetches) / uniforms.heatmap_max));
+        }
+        var ambient = AMBIENT;
+        if uniforms.ao_mode != AO_OFF {
+            ambient = AO_AMBIENT;
+        }
+        return shade_with(albedo(trace.hit_d), normal, g.light_t, g.lit, g.ao, ambient);
+    }
+    // Unshadowed and without AO, with none of that code compiled.
+    let l = uniforms.light_dir.xyz;
+    let light_t = vec3<f32>(dot(l, f.t), dot(l, f.b), dot(l, f.n));
+    return shade(albedo(trace.hit_d), normal, light_t);
+}
+
 fn finish(f: Fragment, trace: Trace) -> FragOut {
     var out: FragOut;
     let hit_uv = f.ray.entry + f.ray.slope * trace.hit_d;
@@ -186,17 +207,8 @@ fn finish(f: Fragment, trace: Trace) -> FragOut {
         rgb = srgb_to_linear(heatmap_color(f32(trace.height_fetches) / uniforms.heatmap_max));
     } else if uniforms.display == DISPLAY_DEPTHMAP_FETCHES {
         rgb = srgb_to_linear(heatmap_color(f32(trace.depthmap_fetches) / uniforms.heatmap_max));
-    } else if uniforms.display == DISPLAY_SHADOW_FETCHES {
-        let g = lighting(f, trace);
-        rgb = srgb_to_linear(heatmap_color(f32(g.shadow_fetches) / uniforms.heatmap_max));
     } else {
-        let normal = tangent_normal(height_map, hit_uv, uniforms.depth_scale, uniforms.addressing);
-        let g = lighting(f, trace);
-        var ambient = AMBIENT;
-        if uniforms.ao_mode != AO_OFF {
-            ambient = AO_AMBIENT;
-        }
-        rgb = shade_with(albedo(trace.hit_d), normal, g.light_t, g.lit, g.ao, ambient);
+        rgb = shaded(f, trace, hit_uv);
     }
     out.color = vec4<f32>(rgb, 1.0);
     out.counts = min(trace.height_fetches, 0xffffu) | (min(trace.depthmap_fetches, 0xffffu) << 16u);

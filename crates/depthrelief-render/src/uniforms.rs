@@ -237,11 +237,12 @@ impl Default for ReliefUniforms {
 }
 
 impl ReliefUniforms {
-    /// Whether shadows or AO are on, so the colour pass needs the lighting code
+    /// Whether shadows or AO are on, or the display is the shadow-fetch heatmap, so the colour
+    /// pass needs the lighting code
     /// ([`ReliefPipelineKey::lighting`](crate::ReliefPipelineKey::lighting)).
     #[must_use]
     pub fn needs_lighting(&self) -> bool {
-        self.shadow_mode != 0 || self.ao_mode != 0
+        self.shadow_mode != 0 || self.ao_mode != 0 || self.display == Display::ShadowFetches.code()
     }
 }
 
