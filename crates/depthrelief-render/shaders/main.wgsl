@@ -131,7 +131,7 @@ struct Lighting {
 
 /// Whether the pipeline carries the shadow and AO code (`ReliefPipelineKey::lighting`). With
 /// it off the compiler drops that code from the colour pass: on lavapipe the unused branches
-/// alone cost about 110 ms of a 512² frame (register pressure), as much as the relief search.
+/// alone cost about 130 ms of a 512² frame (register pressure), half of the relief frame.
 override LIGHTING: bool = true;
 
 fn lighting(f: Fragment, trace: Trace) -> Lighting {

@@ -110,7 +110,7 @@ pub struct ReliefPipelineKey {
     /// Needed when [`ReliefUniforms`](crate::ReliefUniforms) turns shadows or AO on
     /// ([`ReliefUniforms::needs_lighting`](crate::ReliefUniforms::needs_lighting)); off, the
     /// compiler drops that code, which makes the pass markedly cheaper on some drivers (about
-    /// 110 ms of a 512² lavapipe frame). On in [`ReliefPipelineKey::headless`] and
+    /// 130 ms of a 512² lavapipe frame). On in [`ReliefPipelineKey::headless`] and
     /// [`ReliefPipelineKey::color_only`]; `HeadlessTarget` sets it from its uniforms.
     pub lighting: bool,
     /// Whether the depth-map pipeline carries the bracket start (the WGSL override
