@@ -11,14 +11,16 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::load::{load, Convention};
-use depthrelief::bake::methods::{
-    DepthMapParams, Method, PomParams, ReliefParams, StartFilter, Tracer,
-};
+use depthrelief::bake::methods::Tracer;
 use depthrelief::bake::scene::{pixel_rays, SceneKind, SceneParams};
 use depthrelief::bake::{Bake, HeightField, ViewRay};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
+
+#[path = "common/methods.rs"]
+mod methods;
+use methods::methods;
 
 const DEPTH_SCALE: f32 = 0.1;
 const SIZE: u32 = 256;
@@ -31,31 +33,6 @@ fn rays_of(params: &SceneParams) -> Vec<ViewRay> {
         .flatten()
         .map(|p| p.ray)
         .collect()
-}
-
-/// The methods with their bench names: relief, POM, the paper's depth-map method, our
-/// conservative variant (bracket start, grid-aligned march) and the exact intersector.
-fn methods() -> [(&'static str, Method); 5] {
-    [
-        (
-            "relief",
-            Method::Relief(ReliefParams {
-                linear: 32,
-                binary: 6,
-            }),
-        ),
-        ("pom", Method::Pom(PomParams { max_layers: 16.0 })),
-        ("depthmap", Method::DepthMap(DepthMapParams::default())),
-        (
-            "depthmap-safe",
-            Method::DepthMap(DepthMapParams {
-                start_filter: StartFilter::Bracket,
-                grid_aligned: true,
-                ..DepthMapParams::default()
-            }),
-        ),
-        ("exact", Method::Exact),
-    ]
 }
 
 fn cpu_trace(c: &mut Criterion) {

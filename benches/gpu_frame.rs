@@ -14,7 +14,6 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
 use depthrelief::bake::builtin::Builtin;
-use depthrelief::bake::methods::{DepthMapParams, Method, PomParams, ReliefParams, StartFilter};
 use depthrelief::bake::scene::{Camera, SceneKind, SceneParams};
 use depthrelief::bake::{shade, Bake};
 use depthrelief::render::{
@@ -23,36 +22,15 @@ use depthrelief::render::{
 };
 use std::time::Duration;
 
+#[path = "common/methods.rs"]
+mod methods;
+use methods::methods;
+
 const DEPTH_SCALE: f32 = 0.1;
 const SIZE: u32 = 512;
 /// Near and far planes of the analytic scenes (as `examples/render`).
 const NEAR: f32 = 0.01;
 const FAR: f32 = 1600.0;
-
-/// The methods with their bench names: relief, POM, the paper's depth-map method, our
-/// conservative variant (bracket start, grid-aligned march) and the exact intersector.
-fn methods() -> [(&'static str, Method); 5] {
-    [
-        (
-            "relief",
-            Method::Relief(ReliefParams {
-                linear: 32,
-                binary: 6,
-            }),
-        ),
-        ("pom", Method::Pom(PomParams { max_layers: 16.0 })),
-        ("depthmap", Method::DepthMap(DepthMapParams::default())),
-        (
-            "depthmap-safe",
-            Method::DepthMap(DepthMapParams {
-                start_filter: StartFilter::Bracket,
-                grid_aligned: true,
-                ..DepthMapParams::default()
-            }),
-        ),
-        ("exact", Method::Exact),
-    ]
-}
 
 fn gpu_frame(c: &mut Criterion) {
     let ctx = GpuContext::new_headless().unwrap_or_else(|e| panic!("gpu_frame: {e}"));
