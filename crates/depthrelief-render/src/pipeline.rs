@@ -469,47 +469,17 @@ impl ReliefRenderer {
             ));
         }
         let targets = key.targets();
-        let pipeline = with_error_scopes(device, || {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(key.method.fragment_entry(key.write_depth)),
-                layout: Some(&self.pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &self.module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: wgpu::PipelineCompilationOptions::default(),
-                    buffers: &[Some(Vertex::layout())],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    // Both faces: the fragment discards where the view is behind the tangent
-                    // plane, whatever the mesh's winding.
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: key.depth_format.map(|format| wgpu::DepthStencilState {
-                    format,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: wgpu::StencilState::default(),
-                    bias: wgpu::DepthBiasState::default(),
-                }),
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &self.module,
-                    entry_point: Some(key.method.fragment_entry(key.write_depth)),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[
-                            ("LIGHTING", f64::from(u8::from(key.lighting))),
-                            ("BRACKET_START", f64::from(u8::from(key.bracket_start))),
-                        ],
-                        ..Default::default()
-                    },
-                    targets: &targets,
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        })?;
+        let constants = [
+            ("LIGHTING", f64::from(u8::from(key.lighting))),
+            ("BRACKET_START", f64::from(u8::from(key.bracket_start))),
+        ];
+        let pipeline = self.create(
+            device,
+            key.method.fragment_entry(key.write_depth),
+            &targets,
+            key.depth_format,
+            &constants,
+        )?;
         self.pipelines.insert(key, pipeline.clone());
         Ok(pipeline)
     }
@@ -549,7 +519,24 @@ impl ReliefRenderer {
                 })
             })
             .collect();
-        let pipeline = with_error_scopes(device, || {
+        // The light record always carries the lighting code (the overrides' defaults).
+        let pipeline = self.create(device, entry, &targets, depth_format, &[])?;
+        self.light_pipelines.insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// A pipeline of the shader module: vertex stage `vs_main`, fragment `entry` with the override
+    /// `constants`, both faces, depth test `Less` with writes where `depth_format` is given;
+    /// created inside error scopes.
+    fn create(
+        &self,
+        device: &wgpu::Device,
+        entry: &str,
+        targets: &[Option<wgpu::ColorTargetState>],
+        depth_format: Option<wgpu::TextureFormat>,
+        constants: &[(&str, f64)],
+    ) -> Result<wgpu::RenderPipeline, GpuError> {
+        with_error_scopes(device, || {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&self.pipeline_layout),
@@ -561,6 +548,8 @@ impl ReliefRenderer {
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
+                    // Both faces: the fragment discards where the view is behind the tangent
+                    // plane, whatever the mesh's winding.
                     cull_mode: None,
                     ..Default::default()
                 },
@@ -575,15 +564,16 @@ impl ReliefRenderer {
                 fragment: Some(wgpu::FragmentState {
                     module: &self.module,
                     entry_point: Some(entry),
-                    compilation_options: wgpu::PipelineCompilationOptions::default(),
-                    targets: &targets,
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants,
+                        ..Default::default()
+                    },
+                    targets,
                 }),
                 multiview_mask: None,
                 cache: None,
             })
-        })?;
-        self.light_pipelines.insert(key, pipeline.clone());
-        Ok(pipeline)
+        })
     }
 
     /// Records one draw of `mesh` with `pipeline` and `material` into the caller's render pass
