@@ -7,41 +7,25 @@
 //! The `ao` values are compared from a ray record (`metrics::compare_ao_to_exact` traces the
 //! exact rays at the record's own hits).
 
+mod common;
+
+use common::{light_scenes, rocks};
+
 use depthrelief::bake::ao::{
     ao_exact, AoDirections, AoMethod, AoParams, AoTracer, BakedAo, AO_TOLERANCE,
 };
-use depthrelief::bake::builtin::Builtin;
-use depthrelief::bake::load::{load, Convention};
 use depthrelief::bake::methods::{DepthMapParams, Method, Tracer};
 use depthrelief::bake::metrics::{compare_ao_to_exact, AoStats};
 use depthrelief::bake::record::RayRecord;
 use depthrelief::bake::scene::{pixel_rays, SceneKind, SceneParams};
 use depthrelief::bake::{Bake, DepthMapSet, HeightField};
 use rayon::prelude::*;
-use std::path::Path;
 
 const DEPTH_SCALE: f32 = 0.1;
 /// Image side of the measured renders.
 const SIDE: u32 = 96;
 /// Relief pixels compared against the exact reference per record.
 const MAX_PIXELS: usize = 3000;
-
-fn rocks() -> HeightField {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gray_rocks_disp_512.png");
-    load(&p, Convention::Height).expect("assets/gray_rocks_disp_512.png")
-}
-
-fn scenes() -> Vec<(&'static str, HeightField, SceneKind, (f32, f32))> {
-    vec![
-        ("rocks-plane", rocks(), SceneKind::Plane, (0.0, 45.0)),
-        (
-            "pyramids-sphere",
-            Builtin::Pyramids.build(256),
-            SceneKind::Sphere,
-            (0.0, 0.0),
-        ),
-    ]
-}
 
 /// A record of depth-map view rays with the `ao` channel from `ao` (a function of the hit), and
 /// the mean AO fetches.
@@ -107,7 +91,7 @@ fn against_exact(field: &HeightField, rec: &RayRecord) -> AoStats {
 fn runtime_and_baked_ao_meet_the_floor() {
     let params = AoParams::default();
     let mut failures = Vec::new();
-    for (name, field, kind, view) in scenes() {
+    for (name, field, kind, view) in light_scenes() {
         let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
         let runtime = AoTracer::new(
             &field,

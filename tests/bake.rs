@@ -1,17 +1,14 @@
 //! The bake against the exact intersector, eq. 2, quantisation, and determinism.
 
+mod common;
+
+use common::rocks;
+
 use depthrelief::bake::bake::min_downscale;
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::exact::first_hit_from;
 use depthrelief::bake::format;
-use depthrelief::bake::load::{load, Convention};
 use depthrelief::bake::{Addressing, Bake, BitDepth, HeightField};
-use std::path::Path;
-
-fn rocks() -> HeightField {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gray_rocks_disp_512.png");
-    load(&p, Convention::Height).expect("assets/gray_rocks_disp_512.png")
-}
 
 /// Share of `got` within 1/256 of `want`, and whether every value, quantised, is never deeper
 /// than `want` and at most one step shallower.

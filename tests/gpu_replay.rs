@@ -8,9 +8,10 @@
 
 mod common;
 
+use common::rocks;
+
 use common::snapshot::{self, Tolerance};
 use depthrelief::bake::builtin::Builtin;
-use depthrelief::bake::load::{load, Convention};
 use depthrelief::bake::methods::{
     DepthMapParams, Method, PomParams, ReliefParams, StartFilter, Tracer,
 };
@@ -29,11 +30,6 @@ const DEPTH_SCALE: f32 = 0.1;
 
 fn context() -> GpuContext {
     GpuContext::new_headless().unwrap_or_else(|e| panic!("GPU test: {e}"))
-}
-
-fn rocks() -> HeightField {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gray_rocks_disp_512.png");
-    load(&p, Convention::Height).expect("assets/gray_rocks_disp_512.png")
 }
 
 /// One frame of an analytic scene on the GPU.

@@ -10,8 +10,11 @@
 //! `metrics::compare_shadows_to_exact`, which recomputes the exact verdict from the record's
 //! own channels.
 
+mod common;
+
+use common::{light_scenes, rocks};
+
 use depthrelief::bake::builtin::Builtin;
-use depthrelief::bake::load::{load, Convention};
 use depthrelief::bake::methods::{DepthMapParams, Method, Tracer};
 use depthrelief::bake::metrics::{compare_shadows_to_exact, ShadowStats};
 use depthrelief::bake::record::RayRecord;
@@ -23,30 +26,10 @@ use depthrelief::bake::shadow::{
 use depthrelief::bake::{shade, Bake, DepthMapSet, HeightField};
 use glam::Vec2;
 use rayon::prelude::*;
-use std::path::Path;
 
 const DEPTH_SCALE: f32 = 0.1;
 /// Image side of the measured renders.
 const SIDE: u32 = 200;
-
-fn rocks() -> HeightField {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gray_rocks_disp_512.png");
-    load(&p, Convention::Height).expect("assets/gray_rocks_disp_512.png")
-}
-
-/// The acceptance scenes: the rocks plane at the plane's default view (0, 45) and the default
-/// scene of `render` (pyramids on the sphere, view 0, 0).
-fn scenes() -> Vec<(&'static str, HeightField, SceneKind, (f32, f32))> {
-    vec![
-        ("rocks-plane", rocks(), SceneKind::Plane, (0.0, 45.0)),
-        (
-            "pyramids-sphere",
-            Builtin::Pyramids.build(256),
-            SceneKind::Sphere,
-            (0.0, 0.0),
-        ),
-    ]
-}
 
 /// The world light of `--light AZ,THETA`: azimuth AZ around +Y, THETA from +Y (the plane's
 /// normal).
@@ -158,7 +141,7 @@ fn measure(
 #[test]
 fn depthmap_shadows_meet_the_acceptance_floor() {
     let mut failures = Vec::new();
-    for (name, field, kind, view) in scenes() {
+    for (name, field, kind, view) in light_scenes() {
         let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
         for theta in [45.0, 70.0] {
             let f = measure(
