@@ -85,6 +85,10 @@ fn setup<'a>(
         None => AoTexture::dummy(&ctx.device)?,
     };
     let pyramid = PyramidTexture::new(&ctx.device, &ctx.queue, &prep.pyramid)?;
+    let safe_starts = match &prep.starts {
+        Some((s, _)) => DepthMapTexture::new(&ctx.device, &ctx.queue, &s.maps)?,
+        None => DepthMapTexture::dummy(&ctx.device, &ctx.queue)?,
+    };
     // One material per cone map of the run (a --compare of cone and relaxed-cone reads both),
     // or one with no cone texture.
     let mut cone_textures = Vec::new();
@@ -107,6 +111,7 @@ fn setup<'a>(
                 ao: &ao_texture,
                 pyramid: &pyramid,
                 cones,
+                safe_starts: &safe_starts,
             },
         )?;
         materials.push((*kind, material));
@@ -135,10 +140,14 @@ fn setup<'a>(
     uniforms.set_method(&method_of(args, crate::MethodArg::Pom));
     uniforms.set_method(&method_of(args, crate::MethodArg::Depthmap));
     uniforms.set_method(&method_of(args, crate::MethodArg::Maxmip));
+    uniforms.set_method(&method_of(args, crate::MethodArg::DepthmapExact));
     uniforms.set_method(&method_of(args, crate::MethodArg::Cone));
     uniforms.set_addressing(prep.field.addressing());
     if let Some(set) = &prep.maps {
         uniforms.set_depth_maps(set);
+    }
+    if let Some((starts, _)) = &prep.starts {
+        uniforms.set_safe_starts(starts);
     }
     set_camera(&mut uniforms, &camera, near, far);
     Ok(Gpu {

@@ -37,14 +37,16 @@ use args::{
 };
 use clap::{CommandFactory, Parser, ValueEnum};
 use depthrelief::bake::ao::{AoMethod, AoParams, AoTracer, BakedAo};
-use depthrelief::bake::baked::{BakedFileError, ConeGenerator, ConeKind, ConeMap, MinPyramid};
+use depthrelief::bake::baked::{
+    BakedFileError, ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts,
+};
 use depthrelief::bake::{
     atomic::write_bytes_atomic,
     format::{self, FormatError},
     heatmap,
     methods::{
-        ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed, ReliefParams,
-        StartFilter, Trace, Tracer,
+        ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams,
+        Precomputed, ReliefParams, StartFilter, Trace, Tracer,
     },
     metrics,
     record::RayRecord,
@@ -70,6 +72,10 @@ enum MethodArg {
     Pom,
     /// The paper's method: depth-map start, then linear and binary search.
     Depthmap,
+    /// Ours beyond the paper: a safe start per direction cell and entry block (baked like the
+    /// depth maps: --dirs, --maps, --bits), then the min-pyramid walk with the exact leaf solve:
+    /// exact, fewer fetches than maxmip.
+    DepthmapExact,
     /// Maximum-mipmap tracing (Tevs et al. 2008) through the min pyramid, with the exact leaf
     /// solve: exact.
     Maxmip,
@@ -283,8 +289,8 @@ struct Args {
     #[arg(long, value_name = "N", default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=4096))]
     layers: u32,
 
-    /// Maximum-mipmap tracing: the most iterations (fetches) per ray; a ray that reaches it
-    /// stops where it is (in front of the true hit).
+    /// Maximum-mipmap tracing and depthmap-exact: the most iterations (fetches) per ray; a ray
+    /// that reaches it stops where it is (in front of the true hit).
     #[arg(long, value_name = "N", default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..=65536))]
     max_iterations: u32,
 
@@ -751,8 +757,11 @@ struct Prepared {
     maps: Option<DepthMapSet>,
     bake_ms: f64,
     oversample: u32,
-    /// The min pyramid of the cells (`--method maxmip`; built for every run, a few ms).
+    /// The min pyramid of the cells (`--method maxmip`, `depthmap-exact`; built for every run,
+    /// a few ms).
     pyramid: MinPyramid,
+    /// The safe starts (`--method depthmap-exact`) with their bake time, ms.
+    starts: Option<(SafeStarts, f64)>,
     /// Its build time, ms.
     pyramid_ms: f64,
     /// The cone maps the methods of the run read (one per kind), with their build time, ms.
@@ -768,6 +777,7 @@ impl Prepared {
         Precomputed {
             maps: self.maps.as_ref(),
             pyramid: Some(&self.pyramid),
+            starts: self.starts.as_ref().map(|s| &s.0),
             cones: self.cone_map(method).map(|c| &c.0),
         }
     }
@@ -866,6 +876,31 @@ fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prepared> {
         None => MinPyramid::build(&field),
     };
     let pyramid_ms = t.elapsed().as_secs_f64() * 1e3;
+    let run_methods: Vec<MethodArg> = match args.compare {
+        Some((a, b)) => vec![a, b],
+        None => vec![args.method],
+    };
+    let starts = if run_methods.contains(&MethodArg::DepthmapExact) {
+        eprintln!(
+            "baking the safe starts: {}x{} direction cells, {}² blocks, {} bits ...",
+            args.dirs.azimuth,
+            args.dirs.polar,
+            args.maps,
+            args.bits.bits()
+        );
+        let t = Instant::now();
+        let s = SafeStarts::build(
+            &field,
+            args.depth_scale,
+            depthrelief::bake::Directions::new(args.dirs.azimuth, args.dirs.polar),
+            args.maps,
+            args.bits,
+        )
+        .context("safe starts (--dirs, --maps, --bits)")?;
+        Some((s, t.elapsed().as_secs_f64() * 1e3))
+    } else {
+        None
+    };
     let mut cones = Vec::new();
     for kind in cone_kinds(args) {
         if let Some(c) = loaded_cones.take_if(|c| c.kind() == kind) {
@@ -901,6 +936,7 @@ fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prepared> {
         oversample,
         pyramid,
         pyramid_ms,
+        starts,
         cones,
         baked_ao,
         ao_bake_ms,
@@ -1017,6 +1053,9 @@ fn method_of(args: &Args, method: MethodArg) -> Method {
             grid_aligned: args.grid_aligned,
             start_filter: args.start,
             ..DepthMapParams::default()
+        }),
+        MethodArg::DepthmapExact => Method::DepthMapExact(DepthMapExactParams {
+            max_iterations: args.max_iterations,
         }),
         MethodArg::Maxmip => Method::MaxMip(MaxMipParams {
             max_iterations: args.max_iterations,
@@ -1283,6 +1322,9 @@ fn outputs(
         method_data_bytes: match method {
             Method::DepthMap(_) => maps.as_ref().map_or(0, DepthMapSet::byte_size),
             Method::MaxMip(_) => prep.pyramid.byte_size(),
+            Method::DepthMapExact(_) => {
+                prep.pyramid.byte_size() + prep.starts.as_ref().map_or(0, |s| s.0.byte_size())
+            }
             Method::Cone(_) | Method::RelaxedCone(_) => {
                 prep.cone_map(method).map_or(0, |c| c.0.byte_size())
             }
@@ -1291,6 +1333,7 @@ fn outputs(
         method_data_ms: match method {
             Method::DepthMap(_) => prep.bake_ms,
             Method::MaxMip(_) => prep.pyramid_ms,
+            Method::DepthMapExact(_) => prep.pyramid_ms + prep.starts.as_ref().map_or(0.0, |s| s.1),
             Method::Cone(_) | Method::RelaxedCone(_) => prep.cone_map(method).map_or(0.0, |c| c.1),
             _ => 0.0,
         },
@@ -1305,6 +1348,7 @@ fn outputs(
         cone_generator: prep.cone_map(method).map(|c| c.0.generator().name()),
         max_iterations: match method {
             Method::MaxMip(p) => Some(p.max_iterations),
+            Method::DepthMapExact(p) => Some(p.max_iterations),
             _ => None,
         },
         bake_file: args

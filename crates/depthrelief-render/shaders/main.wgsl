@@ -1,6 +1,6 @@
 // depthrelief: the renderer's pipeline shader (vertex stage, bindings, one fragment entry point
 // per method). The method is chosen per pipeline by its entry point, never by a branch inside
-// the hot loop. Needs common.wgsl, relief.wgsl, pom.wgsl, depthmap.wgsl, maxmip.wgsl, cone.wgsl, shadow.wgsl, ao.wgsl,
+// the hot loop. Needs common.wgsl, relief.wgsl, pom.wgsl, depthmap.wgsl, maxmip.wgsl, depthmap_exact.wgsl, cone.wgsl, shadow.wgsl, ao.wgsl,
 // shading.wgsl, heatmap.wgsl.
 
 /// WGSL twin of `depthrelief_render::ReliefUniforms` (same fields, same order, 208 bytes).
@@ -33,7 +33,7 @@ struct ReliefUniforms {
     ao_steps: u32,
     ao_tolerance: f32,
     cone_min_step: u32,
-    _pad1: u32,
+    safe_max_code: f32,
     _pad2: u32,
     _pad3: u32,
 }
@@ -54,6 +54,8 @@ const DISPLAY_SHADOW_FETCHES: u32 = 3u;
 @group(0) @binding(4) var pyramid: texture_2d<f32>;
 /// The cone texture (cone, relaxed-cone): Rg32Float, depth and cone ratio per texel.
 @group(0) @binding(5) var cone_map: texture_2d<f32>;
+/// The safe starts (depthmap-exact): one layer per direction cell, laid out as the depth maps.
+@group(0) @binding(6) var safe_starts: texture_2d_array<u32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -296,6 +298,10 @@ fn run_maxmip(f: Fragment) -> Trace {
     return trace_maxmip(height_map, pyramid, f.ray, uniforms.max_iterations, uniforms.addressing);
 }
 
+fn run_depthmap_exact(f: Fragment) -> Trace {
+    return trace_depthmap_exact(height_map, pyramid, safe_starts, f.ray, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
+}
+
 fn run_cone(f: Fragment) -> Trace {
     return trace_cone(height_map, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
 }
@@ -342,6 +348,15 @@ fn fs_maxmip(in: VertexOut) -> FragOut {
         discard;
     }
     return finish(f, run_maxmip(f));
+}
+
+@fragment
+fn fs_depthmap_exact(in: VertexOut) -> FragOut {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish(f, run_depthmap_exact(f));
 }
 
 @fragment
@@ -416,6 +431,17 @@ fn fs_maxmip_depth(in: VertexOut) -> FragOutDepth {
 }
 
 @fragment
+fn fs_depthmap_exact_depth(in: VertexOut) -> FragOutDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_depthmap_exact(f);
+    return with_depth(finish(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
 fn fs_cone_depth(in: VertexOut) -> FragOutDepth {
     let scale = world_per_uv(in);
     let f = fragment(in);
@@ -482,6 +508,15 @@ fn fs_maxmip_light(in: VertexOut) -> FragLight {
         discard;
     }
     return finish_light(f, run_maxmip(f));
+}
+
+@fragment
+fn fs_depthmap_exact_light(in: VertexOut) -> FragLight {
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    return finish_light(f, run_depthmap_exact(f));
 }
 
 @fragment
@@ -552,6 +587,17 @@ fn fs_maxmip_light_depth(in: VertexOut) -> FragLightDepth {
         discard;
     }
     let t = run_maxmip(f);
+    return light_with_depth(finish_light(f, t), hit_depth(f, in, t, scale));
+}
+
+@fragment
+fn fs_depthmap_exact_light_depth(in: VertexOut) -> FragLightDepth {
+    let scale = world_per_uv(in);
+    let f = fragment(in);
+    if !f.valid {
+        discard;
+    }
+    let t = run_depthmap_exact(f);
     return light_with_depth(finish_light(f, t), hit_depth(f, in, t, scale));
 }
 

@@ -212,9 +212,28 @@ fn trace_maxmip(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
     return trace_maxmip_from(height, pyramid, ray, 0.0, level, max_iterations, addressing);
 }
 
+/// Climbing rules after a block is left (twin of `Climb`): Tevs et al.'s coarsest newly entered
+/// level (maxmip), or one level up only from a block with room to spare (depthmap-exact).
+const CLIMB_COARSEST: u32 = 0u;
+const CLIMB_ROOMY: u32 = 1u;
+
+/// The level to resume at after leaving a block of left_level. Twin of `resume_level`.
+fn resume_level(rule: u32, coarsest: u32, left_level: u32, roomy: bool) -> u32 {
+    if rule == CLIMB_ROOMY {
+        return min(coarsest, left_level + select(0u, 1u, roomy));
+    }
+    return coarsest;
+}
+
 /// As trace_maxmip, from d_start, known to be in front of the first hit, the walk starting at
-/// start_level (clamped to the top). Twin of `trace_maxmip_from`.
+/// start_level (clamped to the top), with Tevs et al.'s climbing. Twin of `trace_maxmip_from`.
 fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, start_level: u32, max_iterations: u32, addressing: u32) -> Trace {
+    return walk_pyramid(height, pyramid, ray, d_start, start_level, CLIMB_COARSEST, max_iterations, addressing);
+}
+
+/// The pyramid walk with the climbing rule climb: at most max_iterations fetches. Twin of
+/// `walk_pyramid`.
+fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, start_level: u32, climb: u32, max_iterations: u32, addressing: u32) -> Trace {
     let size = vec2<i32>(textureDimensions(height));
     let wrap = addressing == ADDRESS_WRAP;
     let x0 = ray.entry.x * f32(size.x) - 0.5;
@@ -229,7 +248,9 @@ fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: Vie
     var leaf_fetches = 0u;
     var node_fetches = 0u;
     var hit_d = -1.0;
-    var climb = false;
+    var left = false;
+    var left_level = 0u;
+    var roomy = false;
     var left_x = CellPos(0, 0);
     var left_y = CellPos(0, 0);
     for (var it = 0u; it < max_iterations; it = it + 1u) {
@@ -237,9 +258,10 @@ fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: Vie
         let y = y0 + sy * d;
         let px = locate_cell(x, sx, size.x, wrap);
         let py = locate_cell(y, sy, size.y, wrap);
-        if climb {
-            level = max(climb_level(left_x, px, top), climb_level(left_y, py, top));
-            climb = false;
+        if left {
+            let coarsest = max(climb_level(left_x, px, top), climb_level(left_y, py, top));
+            level = resume_level(climb, coarsest, left_level, roomy);
+            left = false;
         }
         let bx = px.cell >> level;
         let by = py.cell >> level;
@@ -258,8 +280,11 @@ fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: Vie
                 hit_d = 1.0;
                 break;
             }
+            let m = min(min(cell.h.x, cell.h.y), min(cell.h.z, cell.h.w));
+            roomy = m - d_exit >= d_exit - d;
+            left_level = 0u;
             d = d_exit;
-            climb = true;
+            left = true;
             left_x = px;
             left_y = py;
         } else {
@@ -270,8 +295,10 @@ fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: Vie
                     hit_d = 1.0;
                     break;
                 }
+                roomy = m - d_exit >= d_exit - d;
+                left_level = level;
                 d = d_exit;
-                climb = true;
+                left = true;
                 left_x = px;
                 left_y = py;
             } else {

@@ -9,7 +9,7 @@ use crate::uniforms::ReliefUniforms;
 use crate::upload::{AoTexture, ConeTexture, DepthMapTexture, HeightTexture, PyramidTexture};
 use crate::vertex::Vertex;
 use depthrelief_bake::methods::{
-    ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams,
+    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams,
 };
 use std::collections::HashMap;
 use wgpu::util::DeviceExt as _;
@@ -27,6 +27,9 @@ pub enum MethodKind {
     Pom,
     /// The paper's depth-map method (`fs_depthmap`).
     DepthMap,
+    /// Ours: the safe start, then the pyramid walk with the exact leaf solve
+    /// (`fs_depthmap_exact`).
+    DepthMapExact,
     /// Maximum-mipmap tracing through the min pyramid (`fs_maxmip`).
     MaxMip,
     /// Conservative cone stepping (`fs_cone`).
@@ -40,10 +43,11 @@ pub enum MethodKind {
 
 impl MethodKind {
     /// Every kind.
-    pub const ALL: [MethodKind; 7] = [
+    pub const ALL: [MethodKind; 8] = [
         MethodKind::Relief,
         MethodKind::Pom,
         MethodKind::DepthMap,
+        MethodKind::DepthMapExact,
         MethodKind::MaxMip,
         MethodKind::Cone,
         MethodKind::RelaxedCone,
@@ -57,6 +61,7 @@ impl MethodKind {
             Method::Relief(_) => MethodKind::Relief,
             Method::Pom(_) => MethodKind::Pom,
             Method::DepthMap(_) => MethodKind::DepthMap,
+            Method::DepthMapExact(_) => MethodKind::DepthMapExact,
             Method::MaxMip(_) => MethodKind::MaxMip,
             Method::Cone(_) => MethodKind::Cone,
             Method::RelaxedCone(_) => MethodKind::RelaxedCone,
@@ -71,6 +76,7 @@ impl MethodKind {
             MethodKind::Relief => Method::Relief(ReliefParams::default()),
             MethodKind::Pom => Method::Pom(PomParams::default()),
             MethodKind::DepthMap => Method::DepthMap(DepthMapParams::default()),
+            MethodKind::DepthMapExact => Method::DepthMapExact(DepthMapExactParams::default()),
             MethodKind::MaxMip => Method::MaxMip(MaxMipParams::default()),
             MethodKind::Cone => Method::Cone(ConeParams::default()),
             MethodKind::RelaxedCone => Method::RelaxedCone(ConeParams::default()),
@@ -207,6 +213,10 @@ pub struct MaterialTextures<'a> {
     pub pyramid: &'a PyramidTexture,
     /// Binding 5: the cone texture ([`ConeTexture::dummy`] when none).
     pub cones: &'a ConeTexture,
+    /// Binding 6: the safe starts of `depthmap-exact`, uploaded as depth maps
+    /// ([`DepthMapTexture::new`] of [`depthrelief_bake::baked::SafeStarts::maps`];
+    /// [`DepthMapTexture::dummy`] when none).
+    pub safe_starts: &'a DepthMapTexture,
 }
 
 /// A relief mesh on the GPU: vertex and index buffers.
@@ -367,7 +377,7 @@ impl ReliefRenderer {
     }
 
     fn layout_descriptor() -> wgpu::BindGroupLayoutDescriptor<'static> {
-        const ENTRIES: [wgpu::BindGroupLayoutEntry; 6] = [
+        const ENTRIES: [wgpu::BindGroupLayoutEntry; 7] = [
             wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -428,6 +438,16 @@ impl ReliefRenderer {
                 },
                 count: None,
             },
+            wgpu::BindGroupLayoutEntry {
+                binding: 6,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Uint,
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+                count: None,
+            },
         ];
         wgpu::BindGroupLayoutDescriptor {
             label: Some("depthrelief group 0"),
@@ -474,6 +494,7 @@ impl ReliefRenderer {
                 ao,
                 pyramid: &pyramid,
                 cones: &cones,
+                safe_starts: maps,
             },
         )
     }
@@ -494,6 +515,7 @@ impl ReliefRenderer {
             ao,
             pyramid,
             cones,
+            safe_starts,
         } = textures;
         with_error_scopes(device, || {
             let uniform_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -528,6 +550,10 @@ impl ReliefRenderer {
                     wgpu::BindGroupEntry {
                         binding: 5,
                         resource: wgpu::BindingResource::TextureView(&cones.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: wgpu::BindingResource::TextureView(&safe_starts.view),
                     },
                 ],
             });

@@ -10,6 +10,7 @@
 //! | `pom.wgsl` | `trace_pom` | `methods::pom` |
 //! | `depthmap.wgsl` | `select_direction`, `bracket_directions`, `direction_of_layer`, `fetch_depth_map`, `depthmap_start`, `bracket_start`, `trace_depthmap` | `methods::depthmap`, `directions` |
 //! | `maxmip.wgsl` | `cell_count`, `locate_cell`, `cell_extent`, `cell_corners`, `solve_cell`, `maxmip_start_level`, `axis_exit`, `fetch_pyramid`, `fetch_cell`, `trace_maxmip` | `methods::maxmip`, `baked::pyramid` |
+//! | `depthmap_exact.wgsl` | `exact_start_level`, `safe_cell`, `fetch_safe_start`, `trace_depthmap_exact` (and in `maxmip.wgsl`: `resume_level`, `walk_pyramid`) | `methods::depthmap_exact`, `baked::safe_start` |
 //! | `cone.wgsl` | `sample_cone`, `cone_speed`, `cone_step`, `border_step`, `cone_min_step`, `ConeMarch`, `cone_march`, `cone_finish`, `trace_cone`, `trace_relaxed_cone` | `methods::cone` |
 //! | `shadow.wgsl` | `light_slope`, `shadow_ray`, `shadow_march`, `shadow_relief`, `shadow_depthmap` | `depthrelief_bake::shadow` |
 //! | `ao.wgsl` | `ao_band_ring`, `ao_band_layer`, `layer_slope`, `ao_visible`, `ao_runtime`, `ao_baked` | `depthrelief_bake::ao` |
@@ -20,7 +21,7 @@
 //! ## Using the methods from another engine
 //!
 //! [`RELIEF_LIBRARY_WGSL`] is `common.wgsl` + `relief.wgsl` + `pom.wgsl` + `depthmap.wgsl` +
-//! `maxmip.wgsl` + `cone.wgsl` + `shadow.wgsl` + `ao.wgsl`: plain
+//! `maxmip.wgsl` + `depthmap_exact.wgsl` + `cone.wgsl` + `shadow.wgsl` + `ao.wgsl`: plain
 //! functions that bind nothing (textures are parameters) and use no derivatives, so they can be
 //! pasted into any WGSL shader or prepended to one. From the interpolated uv and the unit
 //! tangent-space view vector `v` (`x` along `+u`, `y` along `+v`, `z` out of the surface, so
@@ -47,6 +48,8 @@ pub const POM_WGSL: &str = include_str!("../shaders/pom.wgsl");
 pub const DEPTHMAP_WGSL: &str = include_str!("../shaders/depthmap.wgsl");
 /// `shaders/maxmip.wgsl`.
 pub const MAXMIP_WGSL: &str = include_str!("../shaders/maxmip.wgsl");
+/// `shaders/depthmap_exact.wgsl`.
+pub const DEPTHMAP_EXACT_WGSL: &str = include_str!("../shaders/depthmap_exact.wgsl");
 /// `shaders/cone.wgsl`.
 pub const CONE_WGSL: &str = include_str!("../shaders/cone.wgsl");
 /// `shaders/shadow.wgsl`.
@@ -61,7 +64,8 @@ pub const HEATMAP_WGSL: &str = include_str!("../shaders/heatmap.wgsl");
 pub const MAIN_WGSL: &str = include_str!("../shaders/main.wgsl");
 
 /// The engine-agnostic relief functions: `common.wgsl`, `relief.wgsl`, `pom.wgsl`,
-/// `depthmap.wgsl`, `maxmip.wgsl`, `cone.wgsl`, `shadow.wgsl` and `ao.wgsl`, concatenated. Binds nothing.
+/// `depthmap.wgsl`, `maxmip.wgsl`, `depthmap_exact.wgsl`, `cone.wgsl`, `shadow.wgsl` and `ao.wgsl`,
+/// concatenated. Binds nothing.
 pub const RELIEF_LIBRARY_WGSL: &str = concat!(
     include_str!("../shaders/common.wgsl"),
     "\n",
@@ -72,6 +76,8 @@ pub const RELIEF_LIBRARY_WGSL: &str = concat!(
     include_str!("../shaders/depthmap.wgsl"),
     "\n",
     include_str!("../shaders/maxmip.wgsl"),
+    "\n",
+    include_str!("../shaders/depthmap_exact.wgsl"),
     "\n",
     include_str!("../shaders/cone.wgsl"),
     "\n",
@@ -123,6 +129,7 @@ pub fn fragment_entry(
         (Method::Relief(_), false) => "fs_relief",
         (Method::Pom(_), false) => "fs_pom",
         (Method::DepthMap(_), false) => "fs_depthmap",
+        (Method::DepthMapExact(_), false) => "fs_depthmap_exact",
         (Method::MaxMip(_), false) => "fs_maxmip",
         (Method::Cone(_), false) => "fs_cone",
         (Method::RelaxedCone(_), false) => "fs_relaxed_cone",
@@ -130,6 +137,7 @@ pub fn fragment_entry(
         (Method::Relief(_), true) => "fs_relief_depth",
         (Method::Pom(_), true) => "fs_pom_depth",
         (Method::DepthMap(_), true) => "fs_depthmap_depth",
+        (Method::DepthMapExact(_), true) => "fs_depthmap_exact_depth",
         (Method::MaxMip(_), true) => "fs_maxmip_depth",
         (Method::Cone(_), true) => "fs_cone_depth",
         (Method::RelaxedCone(_), true) => "fs_relaxed_cone_depth",
@@ -151,6 +159,7 @@ pub fn light_fragment_entry(
         (Method::Relief(_), false) => "fs_relief_light",
         (Method::Pom(_), false) => "fs_pom_light",
         (Method::DepthMap(_), false) => "fs_depthmap_light",
+        (Method::DepthMapExact(_), false) => "fs_depthmap_exact_light",
         (Method::MaxMip(_), false) => "fs_maxmip_light",
         (Method::Cone(_), false) => "fs_cone_light",
         (Method::RelaxedCone(_), false) => "fs_relaxed_cone_light",
@@ -158,6 +167,7 @@ pub fn light_fragment_entry(
         (Method::Relief(_), true) => "fs_relief_light_depth",
         (Method::Pom(_), true) => "fs_pom_light_depth",
         (Method::DepthMap(_), true) => "fs_depthmap_light_depth",
+        (Method::DepthMapExact(_), true) => "fs_depthmap_exact_light_depth",
         (Method::MaxMip(_), true) => "fs_maxmip_light_depth",
         (Method::Cone(_), true) => "fs_cone_light_depth",
         (Method::RelaxedCone(_), true) => "fs_relaxed_cone_light_depth",

@@ -202,8 +202,8 @@ pub struct ReliefUniforms {
     pub ao_tolerance: f32,
     /// 1: the cone methods take Bán et al.'s minimum step (`ConeParams::min_step`), 0: not.
     pub cone_min_step: u32,
-    /// Padding.
-    pub _pad1: u32,
+    /// `max_code` of the safe starts' bit depth (`depthmap-exact`, binding 6).
+    pub safe_max_code: f32,
     /// Padding.
     pub _pad2: u32,
     /// Padding.
@@ -241,7 +241,7 @@ impl Default for ReliefUniforms {
             ao_steps: depthrelief_bake::ao::DEFAULT_AO_LINEAR,
             ao_tolerance: depthrelief_bake::ao::AO_TOLERANCE,
             cone_min_step: 1,
-            _pad1: 0,
+            safe_max_code: 255.0,
             _pad2: 0,
             _pad3: 0,
         }
@@ -278,6 +278,7 @@ impl ReliefUniforms {
                 self.start_filter = p.start_filter.code();
             }
             Method::MaxMip(p) => self.max_iterations = p.max_iterations,
+            Method::DepthMapExact(p) => self.max_iterations = p.max_iterations,
             Method::Cone(p) | Method::RelaxedCone(p) => {
                 self.cone_steps = p.max_steps;
                 self.binary_steps = p.binary;
@@ -292,6 +293,14 @@ impl ReliefUniforms {
         self.dirs_azimuth = set.directions.azimuth;
         self.dirs_polar = set.directions.polar;
         self.map_max_code = set.bits.max_code() as f32;
+    }
+
+    /// Sets the layout of the safe starts (`depthmap-exact`): their cells are the depth maps'
+    /// directions, so this also sets those.
+    pub fn set_safe_starts(&mut self, starts: &depthrelief_bake::baked::SafeStarts) {
+        self.dirs_azimuth = starts.maps.directions.azimuth;
+        self.dirs_polar = starts.maps.directions.polar;
+        self.safe_max_code = starts.maps.bits.max_code() as f32;
     }
 
     /// Sets the shadow test and its parameters (`mode` off leaves the parameters as they are).

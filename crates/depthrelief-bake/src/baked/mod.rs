@@ -3,8 +3,9 @@
 //! | data | module | built by | read by |
 //! | --- | --- | --- | --- |
 //! | depth maps (the paper) | [`crate::bake`] ([`DepthMapSet`]) | [`Bake`] | `depthmap`, shadows, AO |
-//! | min pyramid of the cells | [`pyramid`] ([`MinPyramid`]) | [`MinPyramid::build`] | `maxmip`; the cone generators |
+//! | min pyramid of the cells | [`pyramid`] ([`MinPyramid`]) | [`MinPyramid::build`] | `maxmip`, `depthmap-exact`; the cone generators |
 //! | cone maps (conservative, relaxed) | [`cone_map`] ([`ConeMap`]) | [`ConeMap::build`] | `cone`, `relaxed-cone` |
+//! | safe starts per direction cell | [`safe_start`] ([`SafeStarts`]) | [`SafeStarts::build`] | `depthmap-exact` |
 //!
 //! All are deterministic (byte-identical whatever the thread count), record the hash of the
 //! height field they were built from, and are refused by a [`crate::methods::Tracer`] given
@@ -25,11 +26,13 @@
 pub mod cone_map;
 pub mod file;
 pub mod pyramid;
+pub mod safe_start;
 
 pub use crate::bake::{Bake, DepthMapSet};
 pub use cone_map::{ConeGenerator, ConeKind, ConeMap};
 pub use file::BakedFileError;
 pub use pyramid::{CellAxis, MinPyramid};
+pub use safe_start::SafeStarts;
 
 use thiserror::Error;
 

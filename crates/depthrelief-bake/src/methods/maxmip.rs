@@ -207,9 +207,48 @@ pub fn trace_maxmip(
     trace_maxmip_from(field, pyramid, ray, 0.0, level, params)
 }
 
+/// How the walk resumes after the ray leaves a block (or a leaf cell) without a hit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Climb {
+    /// Tevs et al.: the coarsest level whose block the ray has newly entered
+    /// ([`climb_level`]). `maxmip`'s rule.
+    #[default]
+    Coarsest,
+    /// One level up from the block left, and only when that block had room to spare (its
+    /// shallowest depth at least as far below the ray's exit as the ray travelled through it);
+    /// otherwise the same level. Never above [`climb_level`]. Near the surface the coarse blocks
+    /// the first rule climbs to hold the surface and are descended again at once; this rule
+    /// stays low there and climbs where the ray has room. `depthmap-exact`'s rule.
+    Roomy,
+}
+
+impl Climb {
+    /// The code in the WGSL (`CLIMB_COARSEST` 0, `CLIMB_ROOMY` 1).
+    #[must_use]
+    pub fn code(self) -> u32 {
+        match self {
+            Climb::Coarsest => 0,
+            Climb::Roomy => 1,
+        }
+    }
+}
+
+/// The level to resume at under `rule` after leaving a block of level `left_level`: `coarsest`
+/// is [`climb_level`]'s answer, `roomy` whether the block's shallowest depth `m` was at least as
+/// far below the ray's exit `d_exit` as the ray travelled through it (`m − d_exit >= d_exit −
+/// d`). WGSL twin: `resume_level`.
+#[inline]
+#[must_use]
+pub fn resume_level(rule: Climb, coarsest: u32, left_level: u32, roomy: bool) -> u32 {
+    match rule {
+        Climb::Coarsest => coarsest,
+        Climb::Roomy => coarsest.min(left_level + u32::from(roomy)),
+    }
+}
+
 /// As [`trace_maxmip`], from depth `d_start`, which the caller knows to be in front of the first
 /// hit (the segment `[0, d_start]` free), starting the walk at `start_level` (clamped to the
-/// top). WGSL twin: `trace_maxmip_from`.
+/// top), with Tevs et al.'s climbing. WGSL twin: `trace_maxmip_from`.
 #[must_use]
 pub fn trace_maxmip_from(
     field: &HeightField,
@@ -218,6 +257,29 @@ pub fn trace_maxmip_from(
     d_start: f32,
     start_level: u32,
     params: MaxMipParams,
+) -> Trace {
+    walk_pyramid(
+        field,
+        pyramid,
+        ray,
+        d_start,
+        start_level,
+        Climb::Coarsest,
+        params.max_iterations,
+    )
+}
+
+/// The pyramid walk of [`trace_maxmip_from`] with the climbing rule `climb`: at most
+/// `max_iterations` fetches, each one iteration. WGSL twin: `walk_pyramid`.
+#[must_use]
+pub fn walk_pyramid(
+    field: &HeightField,
+    pyramid: &MinPyramid,
+    ray: &ViewRay,
+    d_start: f32,
+    start_level: u32,
+    climb: Climb,
+    max_iterations: u32,
 ) -> Trace {
     let (ax, ay) = pyramid.axes();
     let w = field.width() as f32;
@@ -234,16 +296,19 @@ pub fn trace_maxmip_from(
     let mut leaf_fetches = 0u32;
     let mut node_fetches = 0u32;
     let mut hit_d = -1.0f32;
-    // The cells the ray left a block from, when it did: the walk then climbs to the coarsest
-    // level whose block it has newly entered.
+    // The cells the ray left a block from, when it did, the block's level and whether it had
+    // room: the walk then resumes at the level `resume_level` gives.
     let mut left: Option<(CellPos, CellPos)> = None;
-    for _ in 0..params.max_iterations {
+    let mut left_level = 0u32;
+    let mut roomy = false;
+    for _ in 0..max_iterations {
         let x = x0 + sx * d;
         let y = y0 + sy * d;
         let px = ax.locate(x, sx);
         let py = ay.locate(y, sy);
         if let Some((ox, oy)) = left.take() {
-            level = climb_level(ox, px, top).max(climb_level(oy, py, top));
+            let coarsest = climb_level(ox, px, top).max(climb_level(oy, py, top));
+            level = resume_level(climb, coarsest, left_level, roomy);
         }
         let bx = px.cell >> level;
         let by = py.cell >> level;
@@ -265,6 +330,9 @@ pub fn trace_maxmip_from(
                 hit_d = 1.0;
                 break;
             }
+            let m = corners[0].min(corners[1]).min(corners[2]).min(corners[3]);
+            roomy = m - d_exit >= d_exit - d;
+            left_level = 0;
             d = d_exit;
             left = Some((px, py));
         } else {
@@ -275,6 +343,8 @@ pub fn trace_maxmip_from(
                     hit_d = 1.0;
                     break;
                 }
+                roomy = m - d_exit >= d_exit - d;
+                left_level = level;
                 d = d_exit;
                 left = Some((px, py));
             } else {

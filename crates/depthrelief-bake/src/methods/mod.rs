@@ -3,7 +3,8 @@
 //!
 //! Each file here has a WGSL twin in `shaders/` with the same function names, so a reader can
 //! hold them side by side: [`relief`] (`relief.wgsl`), [`pom`] (`pom.wgsl`), [`depthmap`]
-//! (`depthmap.wgsl`), [`maxmip`] (`maxmip.wgsl`), [`cone`] (`cone.wgsl`, both cone methods);
+//! (`depthmap.wgsl`), [`depthmap_exact`] (`depthmap_exact.wgsl`), [`maxmip`] (`maxmip.wgsl`),
+//! [`cone`] (`cone.wgsl`, both cone methods);
 //! [`common`] holds the searches they share (`common.wgsl`).
 //!
 //! Arithmetic is `f32`, as on the GPU. One height fetch is one bilinear sample of the height
@@ -14,12 +15,13 @@
 pub mod common;
 pub mod cone;
 pub mod depthmap;
+pub mod depthmap_exact;
 pub mod maxmip;
 pub mod pom;
 pub mod relief;
 
 use crate::bake::{BakeError, DepthMapSet};
-use crate::baked::{BakedError, ConeKind, ConeMap, MinPyramid};
+use crate::baked::{BakedError, ConeKind, ConeMap, MinPyramid, SafeStarts};
 use crate::exact;
 use crate::height::HeightField;
 use crate::ray::ViewRay;
@@ -28,6 +30,7 @@ use thiserror::Error;
 pub use common::Trace;
 pub use cone::ConeParams;
 pub use depthmap::{DepthMapParams, StartFilter};
+pub use depthmap_exact::DepthMapExactParams;
 pub use maxmip::MaxMipParams;
 pub use pom::PomParams;
 pub use relief::ReliefParams;
@@ -41,6 +44,10 @@ pub enum Method {
     Pom(PomParams),
     /// The paper's method: depth-map start, then linear and binary search.
     DepthMap(DepthMapParams),
+    /// Ours, beyond the paper: a safe start from the depth-map bake's direction cells
+    /// ([`SafeStarts`]), then the min-pyramid walk with the exact leaf solve: exact at every
+    /// view.
+    DepthMapExact(DepthMapExactParams),
     /// Maximum-mipmap tracing (Tevs et al. 2008) through the min pyramid, with the exact leaf
     /// solve: exact, no per-direction data.
     MaxMip(MaxMipParams),
@@ -57,13 +64,15 @@ pub enum Method {
 }
 
 impl Method {
-    /// Stable name: `relief`, `pom`, `depthmap`, `maxmip`, `cone`, `relaxed-cone` or `exact`.
+    /// Stable name: `relief`, `pom`, `depthmap`, `depthmap-exact`, `maxmip`, `cone`,
+    /// `relaxed-cone` or `exact`.
     #[must_use]
     pub fn name(&self) -> &'static str {
         match self {
             Method::Relief(_) => "relief",
             Method::Pom(_) => "pom",
             Method::DepthMap(_) => "depthmap",
+            Method::DepthMapExact(_) => "depthmap-exact",
             Method::MaxMip(_) => "maxmip",
             Method::Cone(_) => "cone",
             Method::RelaxedCone(_) => "relaxed-cone",
@@ -80,7 +89,13 @@ impl Method {
     /// Whether the method needs a [`MinPyramid`].
     #[must_use]
     pub fn needs_pyramid(&self) -> bool {
-        matches!(self, Method::MaxMip(_))
+        matches!(self, Method::MaxMip(_) | Method::DepthMapExact(_))
+    }
+
+    /// Whether the method needs [`SafeStarts`].
+    #[must_use]
+    pub fn needs_safe_starts(&self) -> bool {
+        matches!(self, Method::DepthMapExact(_))
     }
 
     /// Whether the method needs a [`ConeMap`] (of the kind [`Method::cone_kind`] says).
@@ -106,8 +121,10 @@ impl Method {
 pub struct Precomputed<'a> {
     /// The depth maps ([`Method::DepthMap`]).
     pub maps: Option<&'a DepthMapSet>,
-    /// The min pyramid ([`Method::MaxMip`]).
+    /// The min pyramid ([`Method::MaxMip`], [`Method::DepthMapExact`]).
     pub pyramid: Option<&'a MinPyramid>,
+    /// The safe starts ([`Method::DepthMapExact`]).
+    pub starts: Option<&'a SafeStarts>,
     /// The cone map ([`Method::Cone`]: conservative, [`Method::RelaxedCone`]: relaxed).
     pub cones: Option<&'a ConeMap>,
 }
@@ -121,6 +138,9 @@ pub enum MethodError {
     /// The method needs a min pyramid and none was given.
     #[error("method {0} needs a min pyramid")]
     MissingPyramid(&'static str),
+    /// The method needs safe starts and none were given.
+    #[error("method {0} needs safe starts")]
+    MissingSafeStarts(&'static str),
     /// The method needs a cone map and none was given.
     #[error("method {0} needs a cone map")]
     MissingConeMap(&'static str),
@@ -181,7 +201,8 @@ impl<'a> Tracer<'a> {
     /// Binds `method` to `field` at `depth_scale` with every piece of baked data it may need.
     ///
     /// # Errors
-    /// As [`Tracer::new`], a missing or incompatible pyramid for [`Method::MaxMip`], and a
+    /// As [`Tracer::new`], a missing or incompatible pyramid for [`Method::MaxMip`], missing or
+    /// incompatible pyramid or safe starts for [`Method::DepthMapExact`], and a
     /// missing, incompatible or wrong-kind cone map for [`Method::Cone`] (conservative) and
     /// [`Method::RelaxedCone`] (relaxed).
     pub fn with_precomputed(
@@ -202,6 +223,17 @@ impl<'a> Tracer<'a> {
                 p.validate()?;
                 let m = data.maps.ok_or(MethodError::MissingDepthMaps("depthmap"))?;
                 m.check_compatible(field, depth_scale)?;
+            }
+            Method::DepthMapExact(p) => {
+                p.validate()?;
+                let m = data
+                    .pyramid
+                    .ok_or(MethodError::MissingPyramid("depthmap-exact"))?;
+                m.check_compatible(field)?;
+                let s = data
+                    .starts
+                    .ok_or(MethodError::MissingSafeStarts("depthmap-exact"))?;
+                s.check_compatible(field, depth_scale)?;
             }
             Method::MaxMip(p) => {
                 p.validate()?;
@@ -247,6 +279,14 @@ impl<'a> Tracer<'a> {
             Method::DepthMap(p) => depthmap::trace_depthmap(
                 self.field,
                 self.data.maps.expect("checked in Tracer::new"),
+                ray,
+                self.depth_scale,
+                p,
+            ),
+            Method::DepthMapExact(p) => depthmap_exact::trace_depthmap_exact(
+                self.field,
+                self.data.pyramid.expect("checked in Tracer::new"),
+                self.data.starts.expect("checked in Tracer::new"),
                 ray,
                 self.depth_scale,
                 p,
