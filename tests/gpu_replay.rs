@@ -11,16 +11,16 @@ mod common;
 use common::rocks;
 
 use common::snapshot::{self, Tolerance};
-use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid};
+use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::methods::{
-    ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed, ReliefParams,
-    StartFilter, Tracer,
+    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed,
+    ReliefParams, StartFilter, Tracer,
 };
 use depthrelief::bake::metrics::{compare_to_exact, replay, ReplayStats};
 use depthrelief::bake::record::RayRecord;
 use depthrelief::bake::scene::{Camera, SceneKind, SceneParams};
-use depthrelief::bake::{shade, Bake, DepthMapSet, HeightField};
+use depthrelief::bake::{shade, Bake, BitDepth, DepthMapSet, Directions, HeightField};
 use depthrelief::render::{
     set_camera, AoTexture, ConeTexture, DepthMapTexture, Display, GpuContext, HeadlessFrame,
     HeadlessTarget, HeightTexture, MaterialTextures, Mesh, MeshBuffers, PyramidTexture,
@@ -68,6 +68,8 @@ fn render(
         None => ConeTexture::dummy(&ctx.device).unwrap(),
     };
     let ao = AoTexture::dummy(&ctx.device).unwrap();
+    let starts = safe_starts_of(field);
+    let starts_tex = DepthMapTexture::new(&ctx.device, &ctx.queue, &starts.maps).unwrap();
     let material = renderer
         .bind_textures(
             &ctx.device,
@@ -77,6 +79,7 @@ fn render(
                 ao: &ao,
                 pyramid: &pyramid,
                 cones: &cones,
+                safe_starts: &starts_tex,
             },
         )
         .unwrap();
@@ -91,12 +94,36 @@ fn render(
     let l = shade::default_light();
     u.light_dir = [l.x, l.y, l.z, 0.0];
     u.set_depth_maps(maps);
+    u.set_safe_starts(&starts);
     u.set_addressing(field.addressing());
     set_camera(&mut u, &camera, 0.01, 1600.0);
     target
         .render(ctx, &mut renderer, &material, &buffers, method, &u)
         .unwrap();
     target.read_back(ctx).unwrap()
+}
+
+/// The safe starts of a field (32 x 16 cells, 32² blocks, 8 bits), built once per test binary.
+fn safe_starts_of(field: &HeightField) -> Arc<SafeStarts> {
+    type Cache = Mutex<HashMap<u64, Arc<SafeStarts>>>;
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+    let key = field.content_hash();
+    if let Some(s) = cache.lock().unwrap().get(&key) {
+        return Arc::clone(s);
+    }
+    let s = Arc::new(
+        SafeStarts::build(
+            field,
+            DEPTH_SCALE,
+            Directions::new(32, 16),
+            32,
+            BitDepth::Eight,
+        )
+        .unwrap(),
+    );
+    cache.lock().unwrap().insert(key, Arc::clone(&s));
+    s
 }
 
 /// The cone map of a kind for a field, built once per test binary (exact generator).
@@ -113,8 +140,9 @@ fn cone_map_of(field: &HeightField, kind: ConeKind) -> Arc<ConeMap> {
     map
 }
 
-fn methods() -> [Method; 8] {
+fn methods() -> [Method; 9] {
     [
+        Method::DepthMapExact(DepthMapExactParams::default()),
         Method::MaxMip(MaxMipParams::default()),
         Method::Cone(ConeParams::default()),
         Method::Cone(ConeParams {
@@ -142,9 +170,11 @@ fn agreement(
 ) -> ReplayStats {
     let pyramid = MinPyramid::build(field);
     let cones = method.cone_kind().map(|kind| cone_map_of(field, kind));
+    let starts = safe_starts_of(field);
     let data = Precomputed {
         maps: Some(maps),
         pyramid: Some(&pyramid),
+        starts: Some(&starts),
         cones: cones.as_deref(),
     };
     let tracer = Tracer::with_precomputed(field, DEPTH_SCALE, method, data).unwrap();
@@ -199,23 +229,32 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
             assert!(passes(&s), "{name} {}: {s:?}", method.name());
             if matches!(
                 method,
-                Method::MaxMip(_) | Method::Cone(_) | Method::RelaxedCone(_)
+                Method::MaxMip(_)
+                    | Method::DepthMapExact(_)
+                    | Method::Cone(_)
+                    | Method::RelaxedCone(_)
             ) {
-                // The new methods are held to 99.9 % (issue 10).
+                // The new methods are held to 99.9 % (issues 10 and 11).
                 assert!(
                     s.hit_within_share >= 0.999 && s.counts_equal_share >= 0.999,
                     "{name} {}: {s:?}",
                     method.name()
                 );
             }
-            if let Method::MaxMip(_) = method {
-                // maxmip is exact on the GPU too: its own hits against the exact intersector.
+            if matches!(method, Method::MaxMip(_) | Method::DepthMapExact(_)) {
+                // maxmip and depthmap-exact are exact on the GPU too: their own hits against
+                // the exact intersector.
                 let e = compare_to_exact(&field, &record);
                 eprintln!(
-                    "{name} maxmip on the GPU: wrong surface {:.4} %",
+                    "{name} {} on the GPU: wrong surface {:.4} %",
+                    method.name(),
                     e.wrong_surface_share * 100.0
                 );
-                assert!(e.wrong_surface_share <= 0.001, "{name} maxmip: {e:?}");
+                assert!(
+                    e.wrong_surface_share <= 0.001,
+                    "{name} {}: {e:?}",
+                    method.name()
+                );
             }
         }
     }
@@ -228,6 +267,7 @@ fn the_comparison_fails_on_a_perturbed_record() {
     let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
     for method in [
         Method::DepthMap(DepthMapParams::default()),
+        Method::DepthMapExact(DepthMapExactParams::default()),
         Method::MaxMip(MaxMipParams::default()),
         Method::Cone(ConeParams::default()),
         Method::RelaxedCone(ConeParams::default()),

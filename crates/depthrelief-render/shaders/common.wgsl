@@ -29,10 +29,22 @@ struct Trace {
 const ADDRESS_WRAP: u32 = 0u;
 const ADDRESS_CLAMP: u32 = 1u;
 
+/// i mod n in 0..n (the Euclidean remainder, `i32::rem_euclid`), without an integer division:
+/// SIMD CPU drivers such as lavapipe run integer division lane by lane, and this runs once per
+/// texel read. The quotient from an f32 division is off by at most one for |i| < 2^24 and is
+/// corrected, so the result is exact there.
+fn wrap_index(i: i32, n: i32) -> i32 {
+    let q = i32(floor(f32(i) / f32(n)));
+    var r = i - q * n;
+    r = select(r, r + n, r < 0);
+    r = select(r, r - n, r >= n);
+    return r;
+}
+
 /// A texel index (any integer) mapped into 0..n.
 fn address(i: i32, n: i32, addressing: u32) -> i32 {
     if addressing == ADDRESS_WRAP {
-        return ((i % n) + n) % n;
+        return wrap_index(i, n);
     }
     return clamp(i, 0, n - 1);
 }

@@ -45,7 +45,7 @@ fn locate_cell(x: f32, dir: f32, n: i32, wrap: bool) -> CellPos {
     }
     let fi = i32(f);
     if wrap {
-        let cell = ((fi % n) + n) % n;
+        let cell = wrap_index(fi, n);
         return CellPos(cell, fi - cell);
     }
     return CellPos(clamp(fi + 1, 0, n), 0);
@@ -79,7 +79,7 @@ struct CellCorners {
 /// Twin of `CellAxis::corners`.
 fn cell_corners(pos: CellPos, n: i32, wrap: bool) -> CellCorners {
     if wrap {
-        return CellCorners(pos.cell, (pos.cell + 1) % n, true, f32(pos.base + pos.cell));
+        return CellCorners(pos.cell, select(pos.cell + 1, 0, pos.cell + 1 >= n), true, f32(pos.base + pos.cell));
     }
     let c = pos.cell;
     return CellCorners(clamp(c - 1, 0, n - 1), clamp(c, 0, n - 1), c >= 1 && c < n, f32(c - 1));
