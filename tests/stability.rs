@@ -38,17 +38,18 @@
 //! (test 3) it pops as often as relief itself (+0.02 pp of frame pairs in each sweep), while the
 //! paper's variant pops measurably more in the polar sweeps (+0.18 and +0.42 pp).
 
-use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid};
+use depthrelief::bake::baked::pyramid::CELL_SNAP;
+use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::exact;
 use depthrelief::bake::methods::depthmap::{bracket_start, depthmap_start};
 use depthrelief::bake::methods::{
-    ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed, ReliefParams,
-    StartFilter, Tracer,
+    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed,
+    ReliefParams, StartFilter, Tracer,
 };
 use depthrelief::bake::metrics::pixel_error;
 use depthrelief::bake::scene::{self, SceneKind, SceneParams};
-use depthrelief::bake::{Bake, DepthMapSet, HeightField, ViewRay};
+use depthrelief::bake::{Bake, BitDepth, DepthMapSet, Directions, HeightField, ViewRay};
 use glam::DVec2;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -75,11 +76,14 @@ const METHOD_NAMES: [&str; N_METHODS] = [
     "dm-grid",
     "dm-bracket",
     "dm-safe",
+    "dm-exact",
 ];
-const N_METHODS: usize = 7;
+const N_METHODS: usize = 8;
 const RELIEF: usize = 0;
 const POM: usize = 2;
 const EXACT: usize = 3;
+/// `depthmap-exact` (issue 11).
+const DM_EXACT: usize = 7;
 /// The depth-map variants, in [`METHOD_NAMES`] order: the paper (`depthmap`), the grid-aligned
 /// march, the bracket start, and both (`dm-safe`, the conservative variant).
 const DM_VARIANTS: [usize; 4] = [1, 4, 5, 6];
@@ -98,6 +102,9 @@ struct Fixture {
     field: HeightField,
     maps: DepthMapSet,
     bake_s: f64,
+    pyramid: MinPyramid,
+    /// The safe starts of `depthmap-exact`: 32 x 16 cells, 32² blocks, 8 bits.
+    starts: SafeStarts,
 }
 
 /// The four fields and their bakes, built once for all tests.
@@ -115,11 +122,23 @@ fn fixtures() -> &'static [Fixture] {
                     .oversample(OVERSAMPLE)
                     .build(&field)
                     .unwrap();
+                let bake_s = t.elapsed().as_secs_f64();
+                let pyramid = MinPyramid::build(&field);
+                let starts = SafeStarts::build(
+                    &field,
+                    DEPTH_SCALE,
+                    Directions::new(32, 16),
+                    32,
+                    BitDepth::Eight,
+                )
+                .unwrap();
                 Fixture {
                     builtin,
                     field,
                     maps,
-                    bake_s: t.elapsed().as_secs_f64(),
+                    bake_s,
+                    pyramid,
+                    starts,
                 }
             })
             .collect()
@@ -152,6 +171,7 @@ fn methods() -> [Method; N_METHODS] {
         dm(true, StartFilter::Single),
         dm(false, StartFilter::Bracket),
         dm(true, StartFilter::Bracket),
+        Method::DepthMapExact(DepthMapExactParams::default()),
     ]
 }
 
@@ -168,7 +188,13 @@ fn plane_rays(size: (u32, u32), az: f32, theta: f32) -> Vec<Option<ViewRay>> {
 }
 
 fn trace_all(fx: &Fixture, method: Method, rays: &[Option<ViewRay>]) -> Vec<Option<f32>> {
-    let tracer = Tracer::new(&fx.field, DEPTH_SCALE, method, Some(&fx.maps)).unwrap();
+    let data = Precomputed {
+        maps: Some(&fx.maps),
+        pyramid: Some(&fx.pyramid),
+        starts: Some(&fx.starts),
+        cones: None,
+    };
+    let tracer = Tracer::with_precomputed(&fx.field, DEPTH_SCALE, method, data).unwrap();
     rays.par_iter()
         .map(|r| r.map(|r| tracer.trace(&r).hit_d))
         .collect()
@@ -534,7 +560,18 @@ fn every_hit_is_sane() {
         assert_eq!(t.nan, 0, "{name}: NaN hits");
         assert_eq!(t.out_of_range, 0, "{name}: hit_d outside [0, 1]");
         assert_eq!(t.uv_not_finite, 0, "{name}: non-finite hit uv");
-        if name != "pom" {
+        if k == DM_EXACT {
+            // The pyramid walk counts a border within CELL_SNAP (1/256 texel) as crossed and
+            // solves the cell's patch that far past its edge: at a wall one texel wide (depth
+            // gradient up to 1 per texel) the hit is up to 1/256 above the neighbouring patch.
+            // Measured: 0.92 % of pixels over 1e-4, at most 3.86e-3. Not a hole (those are
+            // H - d of order 0.1 to 1).
+            assert!(
+                t.worst_free <= CELL_SNAP + 1e-4,
+                "{name}: a hit {} in free space",
+                t.worst_free
+            );
+        } else if name != "pom" {
             assert_eq!(t.in_free_space, 0, "{name}: back-surface holes");
         }
     }
@@ -559,6 +596,10 @@ const POP_TEXELS: f64 = 1.0;
 /// How many more pops (percentage points of all frame pairs) the conservative depth-map
 /// variant may have than relief in one sweep.
 const POP_EXCESS_BOUND_PP: f64 = 0.1;
+
+/// Pops (% of all pairs) `depthmap-exact` may have in one sweep: an exact method's hit moves as
+/// the exact hit does; what is left is `f32` rounding at grazing tangencies.
+const DM_EXACT_POP_BOUND_PP: f64 = 0.01;
 
 fn sweeps() -> [Sweep; 3] {
     // 0.25° steps, 17 frames, ±2° around a bin boundary; the frame in the middle sits on it.
@@ -778,14 +819,24 @@ fn popping_across_bin_boundaries() {
         paper_pops_more,
         "the paper's variant no longer pops more than relief in any sweep"
     );
+    // depthmap-exact is exact: it pops as the exact hit moves, whatever cell the view is in.
+    for (label, pooled, pairs) in &summary {
+        let pops = all(pooled, DM_EXACT, *pairs);
+        assert!(
+            pops <= DM_EXACT_POP_BOUND_PP,
+            "{label}: depthmap-exact pops on {pops:.3} % of pairs"
+        );
+    }
     writeln!(table, "test time {:.2} s", t0.elapsed().as_secs_f64()).unwrap();
     eprintln!("{table}");
 }
 
 /// Test 4: the peers of issue 10 on the same grazing cases, asserting what each guarantees and
 /// printing the rest beside relief's and the paper's:
-/// - `maxmip` is exact: wrong-surface share <= 0.1 % against the exact intersector in every
-///   case, no ray reaching the iteration cap;
+/// - `maxmip` and `depthmap-exact` (issue 11) are exact: wrong-surface share <= 0.1 % against
+///   the exact intersector in every case, no ray reaching the iteration cap (measured: at most
+///   0.010 %, spikes 88° az 30°, for both; `depthmap-exact` spends fewer fetches than `maxmip` in
+///   all 24 cases, 12.5 to 99.7 against 17.2 to 120.5);
 /// - conservative cone stepping without the minimum step (Dummer's) never places a hit past the
 ///   true first hit (beyond `f32` rounding, [`PAST_TOLERANCE`]);
 /// - with Bán et al.'s minimum step, and relaxed cones, a hit can land past the true first one
@@ -793,7 +844,7 @@ fn popping_across_bin_boundaries() {
 #[test]
 fn peer_methods_keep_their_guarantees() {
     let names = [
-        "relief", "depthmap", "maxmip", "cone", "cone-dum", "relaxed",
+        "relief", "depthmap", "dm-exact", "maxmip", "cone", "cone-dum", "relaxed",
     ];
     let cone = |min_step| ConeParams {
         max_steps: 15,
@@ -806,6 +857,7 @@ fn peer_methods_keep_their_guarantees() {
             binary: 6,
         }),
         Method::DepthMap(DepthMapParams::default()),
+        Method::DepthMapExact(DepthMapExactParams::default()),
         Method::MaxMip(MaxMipParams::default()),
         Method::Cone(cone(true)),
         Method::Cone(cone(false)),
@@ -827,9 +879,9 @@ fn peer_methods_keep_their_guarantees() {
     }
     writeln!(table).unwrap();
     let mut failures = Vec::new();
-    let mut worst_past = [0.0f64; 6];
+    let mut worst_past = [0.0f64; 7];
     for fx in fixtures() {
-        let pyramid = MinPyramid::build(&fx.field);
+        let pyramid = &fx.pyramid;
         let conservative = ConeMap::build(&fx.field, ConeKind::Conservative, ConeGenerator::Exact);
         let relaxed = ConeMap::build(&fx.field, ConeKind::Relaxed, ConeGenerator::Exact);
         let tracers: Vec<Tracer<'_>> = peers
@@ -842,7 +894,8 @@ fn peer_methods_keep_their_guarantees() {
                 };
                 let data = Precomputed {
                     maps: Some(&fx.maps),
-                    pyramid: Some(&pyramid),
+                    pyramid: Some(pyramid),
+                    starts: Some(&fx.starts),
                     cones,
                 };
                 Tracer::with_precomputed(&fx.field, DEPTH_SCALE, m, data).unwrap()
@@ -882,7 +935,10 @@ fn peer_methods_keep_their_guarantees() {
                     .unwrap();
                     let case = format!("{name} az {az} θ {theta}: {}", names[k]);
                     match peers[k] {
-                        Method::MaxMip(p) if wrong > 0.001 || most >= p.max_iterations => {
+                        Method::MaxMip(MaxMipParams { max_iterations })
+                        | Method::DepthMapExact(DepthMapExactParams { max_iterations })
+                            if wrong > 0.001 || most >= max_iterations =>
+                        {
                             failures.push(format!(
                                 "{case} wrong {:.3} %, most fetches {most}",
                                 100.0 * wrong
