@@ -57,6 +57,8 @@ fn gpu_frame(c: &mut Criterion) {
     let pyramid_tex =
         PyramidTexture::new(&ctx.device, &ctx.queue, &baked.pyramid).unwrap_or_else(|e| fail(e));
     let ao_tex = AoTexture::dummy(&ctx.device).unwrap_or_else(|e| fail(e));
+    let starts_tex = DepthMapTexture::new(&ctx.device, &ctx.queue, &baked.starts.maps)
+        .unwrap_or_else(|e| fail(e));
     let cone_tex = |map| ConeTexture::new(&ctx.device, &ctx.queue, map, &field);
     let cones_tex = cone_tex(&baked.cones).unwrap_or_else(|e| fail(e));
     let relaxed_tex = cone_tex(&baked.relaxed_cones).unwrap_or_else(|e| fail(e));
@@ -70,6 +72,7 @@ fn gpu_frame(c: &mut Criterion) {
                     ao: &ao_tex,
                     pyramid: &pyramid_tex,
                     cones,
+                    safe_starts: &starts_tex,
                 },
             )
             .unwrap_or_else(|e| fail(e))
@@ -93,6 +96,7 @@ fn gpu_frame(c: &mut Criterion) {
     let l = shade::default_light();
     uniforms.light_dir = [l.x, l.y, l.z, 0.0];
     uniforms.set_depth_maps(&baked.maps);
+    uniforms.set_safe_starts(&baked.starts);
     uniforms.set_addressing(field.addressing());
     set_camera(&mut uniforms, &Camera::new(&params), NEAR, FAR);
 

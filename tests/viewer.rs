@@ -874,6 +874,31 @@ fn maxmip_on_either_side_is_exact_counts_pyramid_blocks_and_follows_the_height_m
 }
 
 #[test]
+fn depthmap_exact_bakes_its_starts_and_stays_exact_with_fewer_fetches() {
+    let run = |method| {
+        let mut h = harness(options(method, ViewMode::Error));
+        settle(&mut h);
+        let st = h.state().side_stats()[0].clone();
+        (h, st.mean_height + st.mean_depthmap)
+    };
+    let (mut h, ours) = run(MethodChoice::DepthmapExact);
+    // The starts were baked in a job on the depth maps' grid and are bound.
+    assert!(h.state().starts_current(), "no safe starts bound");
+    assert!(
+        h.query_by_label_contains("safe starts:").is_some(),
+        "no safe-start line"
+    );
+    let wrong = wrong_shares(&mut h)[0];
+    let (_, theirs) = run(MethodChoice::Maxmip);
+    eprintln!(
+        "depthmap-exact: {:.4} % wrong, {ours:.2} fetches; maxmip {theirs:.2}",
+        100.0 * wrong
+    );
+    assert!(wrong <= 0.001, "depthmap-exact wrong surface {wrong}");
+    assert!(ours < theirs, "{ours} fetches, maxmip {theirs}");
+}
+
+#[test]
 fn maxmip_s_iteration_cap_stops_rays_in_front_of_the_hit() {
     let capped = |max_iterations| {
         let mut h = harness(Options {
@@ -926,6 +951,7 @@ fn replay_sides(
             let data = Precomputed {
                 maps: None,
                 pyramid: None,
+                starts: None,
                 cones: Some(map),
             };
             let tracer = Tracer::with_precomputed(field, depth_scale, method, data)

@@ -1,19 +1,20 @@
 //! The methods the `cpu_trace` and `gpu_frame` benches time, and the baked data they read
 //! (included by each with `#[path]`).
 
-use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid};
+use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
 use depthrelief::bake::methods::{
-    ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed, ReliefParams,
-    StartFilter,
+    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed,
+    ReliefParams, StartFilter,
 };
-use depthrelief::bake::{Bake, DepthMapSet, HeightField};
+use depthrelief::bake::{Bake, BitDepth, DepthMapSet, Directions, HeightField};
 
 /// The methods with their bench names: relief, POM, the paper's depth-map method, our
-/// conservative variant (bracket start, grid-aligned march), maximum-mipmap tracing (its default
+/// conservative variant (bracket start, grid-aligned march), ours beyond the paper
+/// (`depthmap-exact`: safe start, exact pyramid walk), maximum-mipmap tracing (its default
 /// cap, 4096, never reached here), conservative cone stepping and relaxed cone stepping (both
 /// at their defaults: 15 cone steps, 6 binary, the minimum step; relaxed cones from the exact
 /// generator) and the exact intersector.
-pub fn methods() -> [(&'static str, Method); 8] {
+pub fn methods() -> [(&'static str, Method); 9] {
     [
         (
             "relief",
@@ -32,6 +33,10 @@ pub fn methods() -> [(&'static str, Method); 8] {
                 ..DepthMapParams::default()
             }),
         ),
+        (
+            "depthmap-exact",
+            Method::DepthMapExact(DepthMapExactParams::default()),
+        ),
         ("maxmip", Method::MaxMip(MaxMipParams::default())),
         ("cone", Method::Cone(ConeParams::default())),
         ("relaxed-cone", Method::RelaxedCone(ConeParams::default())),
@@ -43,8 +48,10 @@ pub fn methods() -> [(&'static str, Method); 8] {
 pub struct Baked {
     /// The default bake: 32 × 16 directions stored at 32², 8 bits.
     pub maps: DepthMapSet,
-    /// The min pyramid of the cells (`maxmip`).
+    /// The min pyramid of the cells (`maxmip`, `depthmap-exact`).
     pub pyramid: MinPyramid,
+    /// The safe starts of `depthmap-exact`: 32 × 16 cells at 32², 8 bits.
+    pub starts: SafeStarts,
     /// The conservative cone map (`cone`).
     pub cones: ConeMap,
     /// The relaxed cone map, exact generator (`relaxed-cone`).
@@ -57,6 +64,14 @@ impl Baked {
         Self {
             maps: Bake::new(depth_scale).build(field).expect("valid bake"),
             pyramid: MinPyramid::build(field),
+            starts: SafeStarts::build(
+                field,
+                depth_scale,
+                Directions::new(32, 16),
+                32,
+                BitDepth::Eight,
+            )
+            .expect("valid safe starts"),
             cones: ConeMap::build(field, ConeKind::Conservative, ConeGenerator::Exact),
             relaxed_cones: ConeMap::build(field, ConeKind::Relaxed, ConeGenerator::Exact),
         }
@@ -76,6 +91,7 @@ impl Baked {
         Precomputed {
             maps: Some(&self.maps),
             pyramid: Some(&self.pyramid),
+            starts: Some(&self.starts),
             cones: self.cone_map(method),
         }
     }

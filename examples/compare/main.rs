@@ -19,16 +19,17 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Parser;
 use depthrelief::bake::atomic::write_set_atomic;
-use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid};
+use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::exact;
 use depthrelief::bake::load::{self, Convention};
 use depthrelief::bake::methods::{
-    ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed, ReliefParams, Tracer,
+    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed,
+    ReliefParams, Tracer,
 };
 use depthrelief::bake::metrics::pixel_error_from;
 use depthrelief::bake::scene::{self, Camera, SceneKind, SceneParams};
-use depthrelief::bake::{shade, Bake, DepthMapSet, HeightField, ViewRay};
+use depthrelief::bake::{shade, Bake, BitDepth, DepthMapSet, Directions, HeightField, ViewRay};
 use depthrelief::render::{
     set_camera, AoTexture, ConeTexture, DepthMapTexture, GpuContext, HeadlessTarget, HeightTexture,
     MaterialTextures, Mesh, MeshBuffers, PyramidTexture, ReliefMaterial, ReliefRenderer,
@@ -118,6 +119,8 @@ struct Baked {
     maps_cost: (usize, f64),
     pyramid: MinPyramid,
     pyramid_cost: (usize, f64),
+    starts: SafeStarts,
+    starts_cost: (usize, f64),
     conservative: ConeMap,
     conservative_cost: (usize, f64),
     relaxed: ConeMap,
@@ -133,6 +136,16 @@ impl Baked {
         let pyramid = MinPyramid::build(field);
         let pyramid_cost = (pyramid.byte_size(), ms(t));
         let t = Instant::now();
+        let starts = SafeStarts::build(
+            field,
+            DEPTH_SCALE,
+            Directions::new(32, 16),
+            32,
+            BitDepth::Eight,
+        )
+        .context("safe starts")?;
+        let starts_cost = (starts.byte_size(), ms(t));
+        let t = Instant::now();
         let conservative = ConeMap::build(field, ConeKind::Conservative, ConeGenerator::Exact);
         let conservative_cost = (conservative.byte_size(), ms(t));
         let t = Instant::now();
@@ -143,6 +156,8 @@ impl Baked {
             maps_cost,
             pyramid,
             pyramid_cost,
+            starts,
+            starts_cost,
             conservative,
             conservative_cost,
             relaxed,
@@ -154,6 +169,7 @@ impl Baked {
         Precomputed {
             maps: Some(&self.maps),
             pyramid: Some(&self.pyramid),
+            starts: Some(&self.starts),
             cones: match method.cone_kind() {
                 Some(ConeKind::Conservative) => Some(&self.conservative),
                 Some(ConeKind::Relaxed) => Some(&self.relaxed),
@@ -167,6 +183,11 @@ impl Baked {
         match method {
             Method::DepthMap(_) => self.maps_cost,
             Method::MaxMip(_) => self.pyramid_cost,
+            // The safe starts and the pyramid both.
+            Method::DepthMapExact(_) => (
+                self.starts_cost.0 + self.pyramid_cost.0,
+                self.starts_cost.1 + self.pyramid_cost.1,
+            ),
             Method::Cone(_) => self.conservative_cost,
             Method::RelaxedCone(_) => self.relaxed_cost,
             _ => (0, 0.0),
@@ -219,6 +240,16 @@ fn methods() -> Vec<(&'static str, Method, Vec<Method>)> {
             ladder.iter().map(|&n| depthmap(n)).collect(),
         ),
         (
+            "depthmap-exact",
+            Method::DepthMapExact(DepthMapExactParams::default()),
+            [16u32, 32, 64, 128, 256, 4096]
+                .iter()
+                .map(|&max_iterations| {
+                    Method::DepthMapExact(DepthMapExactParams { max_iterations })
+                })
+                .collect(),
+        ),
+        (
             "maxmip",
             Method::MaxMip(MaxMipParams::default()),
             [16u32, 32, 64, 128, 256, 4096]
@@ -252,6 +283,7 @@ fn setting(method: &Method) -> String {
         Method::Pom(p) => format!("{} layers", p.max_layers),
         Method::DepthMap(p) => format!("{}+{}, 32x16 @ 32²", p.linear, p.binary),
         Method::MaxMip(p) => format!("cap {}", p.max_iterations),
+        Method::DepthMapExact(p) => format!("cap {}, 32x16 @ 32²", p.max_iterations),
         Method::Cone(p) | Method::RelaxedCone(p) => format!("{}+{}", p.max_steps, p.binary),
         Method::Exact => String::new(),
     }
@@ -351,6 +383,7 @@ impl<'a> GpuScene<'a> {
         let maps = DepthMapTexture::new(&ctx.device, &ctx.queue, &baked.maps)?;
         let ao = AoTexture::dummy(&ctx.device)?;
         let pyramid = PyramidTexture::new(&ctx.device, &ctx.queue, &baked.pyramid)?;
+        let starts = DepthMapTexture::new(&ctx.device, &ctx.queue, &baked.starts.maps)?;
         let cones = [
             (
                 Some(ConeKind::Conservative),
@@ -371,6 +404,7 @@ impl<'a> GpuScene<'a> {
                     ao: &ao,
                     pyramid: &pyramid,
                     cones,
+                    safe_starts: &starts,
                 },
             )?;
             materials.push((*kind, m));
@@ -407,6 +441,8 @@ impl<'a> GpuScene<'a> {
         u.light_dir = [l.x, l.y, l.z, 0.0];
         u.set_addressing(field.addressing());
         u.set_depth_maps(&baked.maps);
+        // The same 32 x 16 grid as the depth maps: sets only the starts' code range beside.
+        u.set_safe_starts(&baked.starts);
         let near_far = match params.kind {
             SceneKind::Plane => (0.01, 4.0 * PLANE_HALF_EXTENT),
             SceneKind::Sphere => (0.01, 4.0 * PLANE_HALF_EXTENT),

@@ -126,6 +126,7 @@ fn setup<'a>(
     let shadows = match args.shadows {
         ShadowArg::Depthmap => ShadowMode::DepthMap,
         ShadowArg::Relief => ShadowMode::Relief,
+        ShadowArg::DepthmapExact => ShadowMode::DepthMapExact,
         // Exact renders on the CPU (main checks); off otherwise.
         ShadowArg::Off | ShadowArg::Exact => ShadowMode::Off,
     };

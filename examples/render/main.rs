@@ -97,6 +97,9 @@ enum ShadowArg {
     Depthmap,
     /// Relief mapping's shadow march from the light ray's entry (Policarpo et al.).
     Relief,
+    /// Ours: the light ray's safe start, then the exact pyramid walk to the hit (the exact
+    /// test's verdicts, on the GPU).
+    DepthmapExact,
     /// The exact shadow test (CPU only: renders on the CPU reference).
     Exact,
 }
@@ -107,6 +110,7 @@ impl ShadowArg {
             ShadowArg::Off => None,
             ShadowArg::Depthmap => Some(ShadowMethod::DepthMap),
             ShadowArg::Relief => Some(ShadowMethod::Relief),
+            ShadowArg::DepthmapExact => Some(ShadowMethod::DepthMapExact),
             ShadowArg::Exact => Some(ShadowMethod::Exact),
         }
     }
@@ -880,7 +884,9 @@ fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prepared> {
         Some((a, b)) => vec![a, b],
         None => vec![args.method],
     };
-    let starts = if run_methods.contains(&MethodArg::DepthmapExact) {
+    let starts = if run_methods.contains(&MethodArg::DepthmapExact)
+        || args.shadows == ShadowArg::DepthmapExact
+    {
         eprintln!(
             "baking the safe starts: {}x{} direction cells, {}² blocks, {} bits ...",
             args.dirs.azimuth,
@@ -974,12 +980,17 @@ fn light_tracers<'a>(
         .shadows
         .method()
         .map(|m| {
-            ShadowTracer::new(
+            ShadowTracer::with_precomputed(
                 &prep.field,
                 args.depth_scale,
                 m,
                 shadow_params(args),
-                prep.maps.as_ref(),
+                Precomputed {
+                    maps: prep.maps.as_ref(),
+                    pyramid: Some(&prep.pyramid),
+                    starts: prep.starts.as_ref().map(|s| &s.0),
+                    cones: None,
+                },
             )
         })
         .transpose()

@@ -88,6 +88,7 @@ fn colour(series: &str) -> RGBColor {
         "depthmap" => RGBColor(0xd6, 0x27, 0x28),
         "depthmap-safe" => RGBColor(0x2c, 0xa0, 0x2c),
         "maxmip" => RGBColor(0x94, 0x67, 0xbd),
+        "depthmap-exact" => RGBColor(0xe3, 0x77, 0xc2),
         "cone" => RGBColor(0xff, 0x7f, 0x0e),
         "cone-dummer" => RGBColor(0x8c, 0x56, 0x4b),
         "relaxed-cone" => RGBColor(0x17, 0xbe, 0xcf),

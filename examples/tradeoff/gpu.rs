@@ -24,7 +24,8 @@ const PLANE_HALF_EXTENT: f32 = 400.0;
 pub struct GpuScene<'a> {
     ctx: &'a GpuContext,
     renderer: ReliefRenderer,
-    /// Index 0: no depth maps and no cone map (relief, POM, maxmip); index `1 + i`: depth-map
+    /// Index 0: no depth maps and no cone map (relief, POM, maxmip, depthmap-exact; the safe
+    /// starts are bound to every material); index `1 + i`: depth-map
     /// set `i`; index `1 + sets + k`: cone map `k` ([`GpuScene::material_of`]).
     materials: Vec<ReliefMaterial>,
     mesh: MeshBuffers,
@@ -47,6 +48,8 @@ impl<'a> GpuScene<'a> {
         let pyramid = PyramidTexture::new(&ctx.device, &ctx.queue, &baked.pyramid)
             .context("uploading the min pyramid")?;
         let no_maps = DepthMapTexture::dummy(&ctx.device, &ctx.queue)?;
+        let starts = DepthMapTexture::new(&ctx.device, &ctx.queue, &baked.starts.maps)
+            .context("uploading the safe starts")?;
         let no_cones = ConeTexture::dummy(&ctx.device)?;
         let mut maps = vec![no_maps.clone()];
         for (_, set, _, _) in &baked.sets {
@@ -77,6 +80,7 @@ impl<'a> GpuScene<'a> {
                         ao: &ao,
                         pyramid: &pyramid,
                         cones,
+                        safe_starts: &starts,
                     },
                 )
             })
@@ -93,6 +97,8 @@ impl<'a> GpuScene<'a> {
         let l = shade::default_light();
         base.light_dir = [l.x, l.y, l.z, 0.0];
         base.set_addressing(field.addressing());
+        // The starts' grid; a point with depth maps sets its own on top (`time_points`).
+        base.set_safe_starts(&baked.starts);
         Ok(Self {
             ctx,
             renderer,

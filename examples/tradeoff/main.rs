@@ -19,11 +19,11 @@ mod sweep;
 use anyhow::{Context, Result};
 use clap::Parser;
 use depthrelief::bake::auto::{AutoBudget, AutoChoice};
-use depthrelief::bake::baked::{ConeMap, MinPyramid};
+use depthrelief::bake::baked::{ConeMap, MinPyramid, SafeStarts};
 use depthrelief::bake::methods::{Method, Precomputed, Tracer};
 use depthrelief::bake::metrics::{pixel_error_from, summarise};
 use depthrelief::bake::scene::{self, SceneParams};
-use depthrelief::bake::{exact, Bake, BitDepth, DepthMapSet, ViewRay};
+use depthrelief::bake::{exact, Bake, BitDepth, DepthMapSet, Directions, ViewRay};
 use depthrelief::render::{GpuContext, GpuError};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -145,6 +145,9 @@ pub struct SceneBaked {
     pub sets: Vec<(BakeSpec, DepthMapSet, f64, usize)>,
     pub pyramid: MinPyramid,
     pub pyramid_ms: f64,
+    /// The safe starts of `depthmap-exact` (32 × 16 cells at 32², 8 bits) and their bake ms.
+    pub starts: SafeStarts,
+    pub starts_ms: f64,
     pub cones: Vec<(ConeSpec, ConeMap, f64)>,
 }
 
@@ -182,6 +185,7 @@ impl SceneBaked {
         Precomputed {
             maps: self.set_of(p).map(|i| &self.sets[i].1),
             pyramid: p.method.needs_pyramid().then_some(&self.pyramid),
+            starts: p.method.needs_safe_starts().then_some(&self.starts),
             cones: self.cone_of(p).map(|i| &self.cones[i].1),
         }
     }
@@ -194,6 +198,13 @@ impl SceneBaked {
                 memory_bytes: set.byte_size(),
                 bake_ms: *ms,
                 bake_sets: Some(*siblings),
+            }
+        } else if p.method.needs_safe_starts() {
+            // The starts and the pyramid both.
+            BakedCost {
+                memory_bytes: self.starts.byte_size() + self.pyramid.byte_size(),
+                bake_ms: self.starts_ms + self.pyramid_ms,
+                bake_sets: Some(1),
             }
         } else if p.method.needs_pyramid() {
             BakedCost {
@@ -351,6 +362,18 @@ fn main() -> Result<()> {
             .collect();
         builds.sort_by(|a, b| a.0.total_cmp(&b.0));
         let (pyramid_ms, pyramid) = builds.swap_remove(PYRAMID_BUILDS / 2);
+        // The safe starts (depthmap-exact), on the default grid; one build, timed once.
+        bar.set_message(format!("{}: safe starts", spec.name));
+        let t = Instant::now();
+        let starts = SafeStarts::build(
+            &field,
+            args.depth_scale,
+            Directions::new(32, 16),
+            32,
+            BitDepth::Eight,
+        )
+        .context("safe starts")?;
+        let starts_ms = t.elapsed().as_secs_f64() * 1e3;
         // The cone maps (both cone methods): one build each, timed once (0.05 s to 3 s here).
         let mut cones = Vec::new();
         for &(kind, generator) in &cone_maps {
@@ -369,6 +392,8 @@ fn main() -> Result<()> {
             sets,
             pyramid,
             pyramid_ms,
+            starts,
+            starts_ms,
             cones,
         };
         phases[0] += tb.elapsed().as_secs_f64();
@@ -430,6 +455,7 @@ fn main() -> Result<()> {
                     Method::DepthMap(d) => (Some(d.linear), Some(d.binary), None, None),
                     Method::Pom(q) => (None, None, Some(q.max_layers as u32), None),
                     Method::MaxMip(m) => (None, None, None, Some(m.max_iterations)),
+                    Method::DepthMapExact(m) => (None, None, None, Some(m.max_iterations)),
                     Method::Cone(c) | Method::RelaxedCone(c) => (None, Some(c.binary), None, None),
                     Method::Exact => (None, None, None, None),
                 };

@@ -9,11 +9,12 @@ use crate::{Row, RunInfo};
 pub const WRONG_LIMIT: f64 = 0.01;
 
 /// The series in chart and report order.
-pub const SERIES: [&str; 9] = [
+pub const SERIES: [&str; 10] = [
     "relief",
     "pom",
     "depthmap",
     "depthmap-safe",
+    "depthmap-exact",
     "maxmip",
     "cone",
     "cone-dummer",

@@ -3,7 +3,8 @@
 use depthrelief::bake::baked::{ConeGenerator, ConeKind};
 use depthrelief::bake::load::{self, Convention};
 use depthrelief::bake::methods::{
-    ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams, StartFilter,
+    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams,
+    StartFilter,
 };
 use depthrelief::bake::scene::SceneKind;
 use depthrelief::bake::{builtin::Builtin, BitDepth, HeightField};
@@ -100,8 +101,8 @@ pub type ConeSpec = (ConeKind, ConeGenerator);
 /// scene, follows from the method: `Method::needs_pyramid`, `Method::cone_kind`).
 #[derive(Clone, Debug)]
 pub struct PointSpec {
-    /// The series: relief, pom, depthmap, depthmap-safe, maxmip, cone, cone-dummer,
-    /// relaxed-cone, relaxed-cone-original.
+    /// The series: relief, pom, depthmap, depthmap-safe, depthmap-exact, maxmip, cone,
+    /// cone-dummer, relaxed-cone, relaxed-cone-original.
     pub series: &'static str,
     pub method: Method,
     pub bake: Option<BakeSpec>,
@@ -122,6 +123,7 @@ impl PointSpec {
             Method::Pom(p) => format!("layers={}", p.max_layers),
             Method::DepthMap(p) => format!("linear={} binary={}", p.linear, p.binary),
             Method::MaxMip(p) => format!("max_iterations={}", p.max_iterations),
+            Method::DepthMapExact(p) => format!("max_iterations={}", p.max_iterations),
             Method::Cone(p) | Method::RelaxedCone(p) => {
                 let mut m = format!("steps={} binary={}", p.max_steps, p.binary);
                 if !p.min_step {
@@ -327,6 +329,16 @@ impl Grid {
                     resolution: 32,
                     bits: BitDepth::Eight,
                 }),
+                cone_generator: None,
+            });
+        }
+        // depthmap-exact reads the safe starts of the default grid (32 x 16 cells at 32², 8
+        // bits, `SceneBaked::starts`) and the pyramid; the same caps as maxmip.
+        for &max_iterations in &self.maxmip_iterations {
+            out.push(PointSpec {
+                series: "depthmap-exact",
+                method: Method::DepthMapExact(DepthMapExactParams { max_iterations }),
+                bake: None,
                 cone_generator: None,
             });
         }

@@ -170,8 +170,8 @@ struct Args {
     #[arg(long, value_name = "N", default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=4096))]
     layers: u32,
 
-    /// Maximum-mipmap tracing: the most iterations (fetches) per ray; a ray that reaches it
-    /// stops where it is (in front of the true hit), as in `render`.
+    /// Maximum-mipmap tracing and depthmap-exact: the most iterations (fetches) per ray; a ray
+    /// that reaches it stops where it is (in front of the true hit), as in `render`.
     #[arg(long, value_name = "N", default_value_t = MaxMipParams::default().max_iterations, value_parser = clap::value_parser!(u32).range(1..=65536))]
     max_iterations: u32,
 

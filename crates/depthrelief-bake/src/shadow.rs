@@ -30,6 +30,10 @@
 //!   start `P` on the light ray, then a march from `P` toward `X` ([`shadow_march`]).
 //! - [`shadow_relief`], the baseline (Policarpo et al. 2005): the same march from `C` itself,
 //!   samples `k / linear` (`k >= 1`), the view ray's step.
+//! - [`shadow_depthmap_exact`], ours beyond the paper (`docs/method.md` §9): the light ray's
+//!   safe start ([`crate::baked::SafeStarts`], one fetch), then the min-pyramid walk of
+//!   `depthmap-exact` up to `hit_d − tolerance`: lit when it finds no hit there, the exact
+//!   test's verdict to `f32` rounding.
 //! - [`shadow_exact`], the ground truth: the exact first hit of the light ray
 //!   ([`crate::exact::first_hit_from`], `f64`) against `hit_d − tolerance`.
 //!
@@ -38,12 +42,15 @@
 //! verdict. Their fetches are the **shadow ray's**, counted apart from the view ray's.
 
 use crate::bake::DepthMapSet;
+use crate::baked::{MinPyramid, SafeStarts};
 use crate::directions::PolarChoice;
 use crate::exact;
 use crate::height::HeightField;
 use crate::methods::common::Fetcher;
 use crate::methods::depthmap::depthmap_start;
-use crate::methods::MethodError;
+use crate::methods::depthmap_exact::exact_start_level;
+use crate::methods::maxmip::{walk_pyramid, Climb};
+use crate::methods::{MethodError, Precomputed};
 use crate::ray::ViewRay;
 use glam::{Vec2, Vec3};
 
@@ -62,6 +69,10 @@ pub const DEFAULT_SHADOW_LINEAR: u32 = 128;
 /// `clamp(10 · L.z, 0, 1)`, is then at most 0.1).
 pub const LIGHT_MIN_Z: f32 = 0.01;
 
+/// The most walk iterations of [`shadow_depthmap_exact`] (as `depthmap-exact`'s default); at the
+/// cap the hit is shadowed. Twin: `SHADOW_MAX_ITERATIONS` in `shadow.wgsl`.
+pub const SHADOW_MAX_ITERATIONS: u32 = 4096;
+
 /// Which shadow test.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ShadowMethod {
@@ -70,17 +81,20 @@ pub enum ShadowMethod {
     DepthMap,
     /// Relief mapping's shadow march from the light ray's entry `C` (Policarpo et al.).
     Relief,
+    /// Ours: the light ray's safe start, then the exact pyramid walk up to the hit.
+    DepthMapExact,
     /// The exact first hit of the light ray (CPU only).
     Exact,
 }
 
 impl ShadowMethod {
-    /// Stable name: `depthmap`, `relief` or `exact`.
+    /// Stable name: `depthmap`, `relief`, `depthmap-exact` or `exact`.
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             ShadowMethod::DepthMap => "depthmap",
             ShadowMethod::Relief => "relief",
+            ShadowMethod::DepthMapExact => "depthmap-exact",
             ShadowMethod::Exact => "exact",
         }
     }
@@ -89,6 +103,12 @@ impl ShadowMethod {
     #[must_use]
     pub fn needs_depth_maps(self) -> bool {
         self == ShadowMethod::DepthMap
+    }
+
+    /// Whether the test reads the min pyramid and the safe starts.
+    #[must_use]
+    pub fn needs_safe_starts(self) -> bool {
+        self == ShadowMethod::DepthMapExact
     }
 }
 
@@ -248,6 +268,57 @@ pub fn shadow_depthmap(
     }
 }
 
+/// Ours: the light ray's safe start at its entry `C` (one fetch), then the min-pyramid walk of
+/// `depthmap-exact` from there to `hit_d − tolerance`; lit when the walk finds no hit before. A
+/// hit within the tolerance of the plane is lit without a fetch. Twin: `shadow_depthmap_exact`.
+#[must_use]
+#[allow(clippy::too_many_arguments)]
+pub fn shadow_depthmap_exact(
+    field: &HeightField,
+    pyramid: &MinPyramid,
+    starts: &SafeStarts,
+    hit_uv: Vec2,
+    hit_d: f32,
+    light_slope: Vec2,
+    depth_scale: f32,
+    params: ShadowParams,
+) -> ShadowTrace {
+    let ray = shadow_ray(hit_uv, hit_d, light_slope);
+    let d_end = hit_d - params.tolerance;
+    if d_end <= 0.0 {
+        return ShadowTrace {
+            lit: true,
+            ..ShadowTrace::default()
+        };
+    }
+    let v = ray.tangent_dir(depth_scale);
+    let d_start = starts.fetch(ray.entry, v);
+    if d_start >= d_end {
+        return ShadowTrace {
+            lit: true,
+            height_fetches: 0,
+            depthmap_fetches: 1,
+        };
+    }
+    let sx = ray.slope.x * field.width() as f32;
+    let sy = ray.slope.y * field.height() as f32;
+    let level = exact_start_level(sx, sy, pyramid.top());
+    let t = walk_pyramid(
+        field,
+        pyramid,
+        &ray,
+        (d_start, d_end),
+        level,
+        Climb::Roomy,
+        SHADOW_MAX_ITERATIONS,
+    );
+    ShadowTrace {
+        lit: t.hit_d >= d_end,
+        height_fetches: t.height_fetches,
+        depthmap_fetches: t.depthmap_fetches + 1,
+    }
+}
+
 /// The exact shadow test: the exact first hit of the light ray (`f64`) is lit when it is not
 /// shallower than `hit_d − tolerance`. Its height-fetch count is the number of cells solved.
 #[must_use]
@@ -279,6 +350,8 @@ pub fn shadow_exact(
 pub struct ShadowTracer<'a> {
     field: &'a HeightField,
     maps: Option<&'a DepthMapSet>,
+    pyramid: Option<&'a MinPyramid>,
+    starts: Option<&'a SafeStarts>,
     depth_scale: f32,
     method: ShadowMethod,
     params: ShadowParams,
@@ -296,6 +369,33 @@ impl<'a> ShadowTracer<'a> {
         params: ShadowParams,
         maps: Option<&'a DepthMapSet>,
     ) -> Result<Self, MethodError> {
+        Self::with_precomputed(
+            field,
+            depth_scale,
+            method,
+            params,
+            Precomputed {
+                maps,
+                ..Precomputed::default()
+            },
+        )
+    }
+
+    /// As [`ShadowTracer::new`] with every piece of baked data the test may read: the depth maps
+    /// ([`ShadowMethod::DepthMap`]), the min pyramid and the safe starts
+    /// ([`ShadowMethod::DepthMapExact`]).
+    ///
+    /// # Errors
+    /// As [`ShadowTracer::new`], and a missing or incompatible pyramid or safe starts for
+    /// [`ShadowMethod::DepthMapExact`].
+    pub fn with_precomputed(
+        field: &'a HeightField,
+        depth_scale: f32,
+        method: ShadowMethod,
+        params: ShadowParams,
+        data: Precomputed<'a>,
+    ) -> Result<Self, MethodError> {
+        let maps = data.maps;
         if !(depth_scale.is_finite() && depth_scale > 0.0) {
             return Err(MethodError::Invalid(format!(
                 "depth scale {depth_scale} must be finite and > 0"
@@ -306,9 +406,21 @@ impl<'a> ShadowTracer<'a> {
             let m = maps.ok_or(MethodError::MissingDepthMaps("shadow depthmap"))?;
             m.check_compatible(field, depth_scale)?;
         }
+        if method.needs_safe_starts() {
+            let p = data
+                .pyramid
+                .ok_or(MethodError::MissingPyramid("shadow depthmap-exact"))?;
+            p.check_compatible(field)?;
+            let s = data
+                .starts
+                .ok_or(MethodError::MissingSafeStarts("shadow depthmap-exact"))?;
+            s.check_compatible(field, depth_scale)?;
+        }
         Ok(Self {
             field,
             maps,
+            pyramid: data.pyramid,
+            starts: data.starts,
             depth_scale,
             method,
             params,
@@ -346,6 +458,16 @@ impl<'a> ShadowTracer<'a> {
                 self.params,
             ),
             ShadowMethod::Relief => shadow_relief(self.field, hit_uv, hit_d, ls, self.params),
+            ShadowMethod::DepthMapExact => shadow_depthmap_exact(
+                self.field,
+                self.pyramid.expect("checked in new"),
+                self.starts.expect("checked in new"),
+                hit_uv,
+                hit_d,
+                ls,
+                self.depth_scale,
+                self.params,
+            ),
             ShadowMethod::Exact => {
                 shadow_exact(self.field, hit_uv, hit_d, ls, self.params.tolerance)
             }

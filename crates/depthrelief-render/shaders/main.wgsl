@@ -168,6 +168,8 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
             var st: ShadowTrace;
             if uniforms.shadow_mode == SHADOW_DEPTHMAP {
                 st = shadow_depthmap(height_map, depth_maps, hit_uv, trace.hit_d, ls.slope, uniforms.depth_scale, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.map_max_code, uniforms.addressing);
+            } else if uniforms.shadow_mode == SHADOW_DEPTHMAP_EXACT {
+                st = shadow_depthmap_exact(height_map, pyramid, safe_starts, hit_uv, trace.hit_d, ls.slope, uniforms.depth_scale, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
             } else {
                 st = shadow_relief(height_map, hit_uv, trace.hit_d, ls.slope, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.addressing);
             }

@@ -228,12 +228,12 @@ fn resume_level(rule: u32, coarsest: u32, left_level: u32, roomy: bool) -> u32 {
 /// As trace_maxmip, from d_start, known to be in front of the first hit, the walk starting at
 /// start_level (clamped to the top), with Tevs et al.'s climbing. Twin of `trace_maxmip_from`.
 fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, start_level: u32, max_iterations: u32, addressing: u32) -> Trace {
-    return walk_pyramid(height, pyramid, ray, d_start, start_level, CLIMB_COARSEST, max_iterations, addressing);
+    return walk_pyramid(height, pyramid, ray, d_start, 1.0, start_level, CLIMB_COARSEST, max_iterations, addressing);
 }
 
-/// The pyramid walk with the climbing rule climb: at most max_iterations fetches. Twin of
-/// `walk_pyramid`.
-fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, start_level: u32, climb: u32, max_iterations: u32, addressing: u32) -> Trace {
+/// The pyramid walk over [d_start, d_limit] with the climbing rule climb: the first hit there,
+/// or d_limit when there is none; at most max_iterations fetches. Twin of `walk_pyramid`.
+fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, d_limit: f32, start_level: u32, climb: u32, max_iterations: u32, addressing: u32) -> Trace {
     let size = vec2<i32>(textureDimensions(height));
     let wrap = addressing == ADDRESS_WRAP;
     let x0 = ray.entry.x * f32(size.x) - 0.5;
@@ -267,7 +267,7 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
         let by = py.cell >> level;
         let ex = cell_extent(bx << level, min((bx + 1) << level, cells_x), px.base, size.x, wrap);
         let ey = cell_extent(by << level, min((by + 1) << level, cells_y), py.base, size.y, wrap);
-        let d_exit = max(min(min(axis_exit(x0, sx, ex.x, ex.y), axis_exit(y0, sy, ey.x, ey.y)), 1.0), d);
+        let d_exit = max(min(min(axis_exit(x0, sx, ex.x, ex.y), axis_exit(y0, sy, ey.x, ey.y)), d_limit), d);
         if level == 0u {
             leaf_fetches = leaf_fetches + 1u;
             let cell = fetch_cell(height, px, py, x, y, sx, sy, size, wrap);
@@ -276,8 +276,8 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
                 hit_d = hit;
                 break;
             }
-            if d_exit >= 1.0 {
-                hit_d = 1.0;
+            if d_exit >= d_limit {
+                hit_d = d_limit;
                 break;
             }
             let m = min(min(cell.h.x, cell.h.y), min(cell.h.z, cell.h.w));
@@ -291,8 +291,8 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
             node_fetches = node_fetches + 1u;
             let m = fetch_pyramid(pyramid, level, bx, by);
             if m > d_exit {
-                if d_exit >= 1.0 {
-                    hit_d = 1.0;
+                if d_exit >= d_limit {
+                    hit_d = d_limit;
                     break;
                 }
                 roomy = m - d_exit >= d_exit - d;

@@ -1,6 +1,6 @@
 // depthrelief: self-shadows of the relief from the depth maps (paper 4.1). WGSL twin of
-// `depthrelief_bake::shadow` (same names, same f32 arithmetic). Needs common.wgsl and
-// depthmap.wgsl.
+// `depthrelief_bake::shadow` (same names, same f32 arithmetic). Needs common.wgsl,
+// depthmap.wgsl, maxmip.wgsl and depthmap_exact.wgsl.
 //
 // The light ray leaves the hit X = (hit_uv, hit_d) toward the light with
 // light_slope = depth_scale * L.xy / L.z (L the unit tangent-space direction toward the light):
@@ -12,10 +12,14 @@ const SHADOW_TOLERANCE: f32 = 0.02;
 const LIGHT_MIN_Z: f32 = 0.01;
 
 /// Shadow modes (ReliefUniforms::shadow_mode): off, the paper's depth-map test, relief
-/// mapping's march. (The exact test is CPU only.)
+/// mapping's march, ours (the safe start and the exact pyramid walk). (The exact test is CPU
+/// only.)
 const SHADOW_OFF: u32 = 0u;
 const SHADOW_DEPTHMAP: u32 = 1u;
 const SHADOW_RELIEF: u32 = 2u;
+const SHADOW_DEPTHMAP_EXACT: u32 = 3u;
+/// The most walk iterations of shadow_depthmap_exact. Twin of `SHADOW_MAX_ITERATIONS`.
+const SHADOW_MAX_ITERATIONS: u32 = 4096u;
 
 /// The verdict and what it cost (the shadow ray's own fetches).
 struct ShadowTrace {
@@ -92,4 +96,23 @@ fn shadow_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, hit_uv:
     let step = 1.0 / f32(linear_steps);
     let lit = shadow_march(height, ray, d_start, hit_d - tolerance, step, addressing, &count);
     return ShadowTrace(lit, count, 1u);
+}
+
+/// Ours: the light ray's safe start (one fetch), then the pyramid walk of depthmap-exact up to
+/// hit_d - tolerance; lit when it finds no hit before. Twin of `shadow_depthmap_exact`.
+fn shadow_depthmap_exact(height: texture_2d<f32>, pyramid: texture_2d<f32>, starts: texture_2d_array<u32>, hit_uv: vec2<f32>, hit_d: f32, slope: vec2<f32>, depth_scale: f32, tolerance: f32, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> ShadowTrace {
+    let ray = shadow_ray(hit_uv, hit_d, slope);
+    let d_end = hit_d - tolerance;
+    if d_end <= 0.0 {
+        return ShadowTrace(true, 0u, 0u);
+    }
+    let v = ray_tangent_dir(ray, depth_scale);
+    let d_start = fetch_safe_start(starts, ray.entry, v, azimuth, polar, max_code, addressing);
+    if d_start >= d_end {
+        return ShadowTrace(true, 0u, 1u);
+    }
+    let size = vec2<f32>(textureDimensions(height));
+    let level = exact_start_level(ray.slope.x * size.x, ray.slope.y * size.y, textureNumLevels(pyramid) - 1u);
+    let t = walk_pyramid(height, pyramid, ray, d_start, d_end, level, CLIMB_ROOMY, SHADOW_MAX_ITERATIONS, addressing);
+    return ShadowTrace(t.hit_d >= d_end, t.height_fetches, t.depthmap_fetches + 1u);
 }

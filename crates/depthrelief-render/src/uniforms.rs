@@ -44,11 +44,20 @@ pub enum ShadowMode {
     DepthMap,
     /// Relief mapping's shadow march ([`depthrelief_bake::shadow::shadow_relief`]).
     Relief,
+    /// Ours: the safe start and the exact pyramid walk
+    /// ([`depthrelief_bake::shadow::shadow_depthmap_exact`]); reads the pyramid (binding 4)
+    /// and the safe starts (binding 6).
+    DepthMapExact,
 }
 
 impl ShadowMode {
     /// Every mode.
-    pub const ALL: [ShadowMode; 3] = [ShadowMode::Off, ShadowMode::DepthMap, ShadowMode::Relief];
+    pub const ALL: [ShadowMode; 4] = [
+        ShadowMode::Off,
+        ShadowMode::DepthMap,
+        ShadowMode::Relief,
+        ShadowMode::DepthMapExact,
+    ];
 
     /// The code in [`ReliefUniforms::shadow_mode`].
     #[must_use]
@@ -57,16 +66,18 @@ impl ShadowMode {
             ShadowMode::Off => 0,
             ShadowMode::DepthMap => 1,
             ShadowMode::Relief => 2,
+            ShadowMode::DepthMapExact => 3,
         }
     }
 
-    /// Stable name: `off`, `depthmap`, `relief`.
+    /// Stable name: `off`, `depthmap`, `relief`, `depthmap-exact`.
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             ShadowMode::Off => "off",
             ShadowMode::DepthMap => "depthmap",
             ShadowMode::Relief => "relief",
+            ShadowMode::DepthMapExact => "depthmap-exact",
         }
     }
 
@@ -78,6 +89,7 @@ impl ShadowMode {
             ShadowMode::Off => None,
             ShadowMode::DepthMap => Some(ShadowMethod::DepthMap),
             ShadowMode::Relief => Some(ShadowMethod::Relief),
+            ShadowMode::DepthMapExact => Some(ShadowMethod::DepthMapExact),
         }
     }
 }
@@ -182,7 +194,7 @@ pub struct ReliefUniforms {
     pub max_iterations: u32,
     /// Cone steps of both cone methods (`ConeParams::max_steps`).
     pub cone_steps: u32,
-    /// [`ShadowMode::code`]: 0 off, 1 depth-map test, 2 relief march.
+    /// [`ShadowMode::code`]: 0 off, 1 depth-map test, 2 relief march, 3 depthmap-exact.
     pub shadow_mode: u32,
     /// Linear steps over the full depth of the shadow marches
     /// ([`depthrelief_bake::shadow::ShadowParams::linear`]).

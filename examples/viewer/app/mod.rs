@@ -26,14 +26,15 @@ use args::{default_oversample, HeightSource};
 use camera::{Orbit, SceneChoice};
 use depthrelief::bake::{
     ao::{AoParams, BakedAo},
-    baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid},
+    baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts},
     builtin::Builtin,
     directions::PolarChoice,
     format::{self, FormatError},
     heatmap,
     load::{self, Convention},
     methods::{
-        ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams, StartFilter,
+        ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams,
+        ReliefParams, StartFilter,
     },
     metrics::{self, ErrorStats, PixelError},
     record::RayRecord,
@@ -63,6 +64,8 @@ pub const LEGEND_PYRAMID_FETCHES: &str = "pyramid-block fetches / pixel";
 pub const LEGEND_SHADOW_FETCHES: &str = "shadow-ray fetches / pixel";
 /// The start of the baked AO job's progress text.
 pub const BAKED_AO_JOB: &str = "computing baked AO";
+/// The start of the safe-start job's progress text (`depthmap-exact`).
+pub const STARTS_JOB: &str = "baking the safe starts";
 /// The start of a cone-map job's progress text (followed by the kind: `building the
 /// conservative cone map`, `building the relaxed cone map`).
 pub const CONE_MAP_JOB: &str = "building the";
@@ -80,6 +83,8 @@ pub enum MethodChoice {
     Pom,
     /// The paper's depth-map method.
     Depthmap,
+    /// Ours: the safe start of the ray's direction cell, then the exact pyramid walk (exact).
+    DepthmapExact,
     /// Maximum-mipmap tracing through the min pyramid (exact).
     Maxmip,
     /// Conservative cone stepping (Dummer 2006; Bán et al.'s minimum step unless turned off)
@@ -92,21 +97,24 @@ pub enum MethodChoice {
 
 impl MethodChoice {
     /// Every method, in menu order.
-    pub const ALL: [MethodChoice; 6] = [
+    pub const ALL: [MethodChoice; 7] = [
         MethodChoice::Relief,
         MethodChoice::Pom,
         MethodChoice::Depthmap,
+        MethodChoice::DepthmapExact,
         MethodChoice::Maxmip,
         MethodChoice::Cone,
         MethodChoice::RelaxedCone,
     ];
 
-    /// `relief`, `pom`, `depthmap`, `maxmip`, `cone` or `relaxed-cone` (as `--method`).
+    /// `relief`, `pom`, `depthmap`, `depthmap-exact`, `maxmip`, `cone` or `relaxed-cone` (as
+    /// `--method`).
     pub fn name(self) -> &'static str {
         match self {
             MethodChoice::Relief => "relief",
             MethodChoice::Pom => "pom",
             MethodChoice::Depthmap => "depthmap",
+            MethodChoice::DepthmapExact => "depthmap-exact",
             MethodChoice::Maxmip => "maxmip",
             MethodChoice::Cone => "cone",
             MethodChoice::RelaxedCone => "relaxed-cone",
@@ -114,7 +122,8 @@ impl MethodChoice {
     }
 
     /// What the frame's second fetch counter (`depthmap_fetches`, the reads of baked data)
-    /// counts for this method: `depth-map` (depthmap), `pyramid-block` (maxmip); `None` where
+    /// counts for this method: `depth-map` (depthmap), `pyramid-block` (maxmip),
+    /// `safe-start + pyramid-block` (depthmap-exact: one safe start, then blocks); `None` where
     /// it stays 0: relief and POM read no baked data, and the cone methods count each fetch of
     /// their cone texture (depth and ratio in one texel) as a height fetch (`docs/method.md`
     /// §5).
@@ -126,6 +135,7 @@ impl MethodChoice {
             | MethodChoice::RelaxedCone => None,
             MethodChoice::Depthmap => Some("depth-map"),
             MethodChoice::Maxmip => Some("pyramid-block"),
+            MethodChoice::DepthmapExact => Some("safe-start + pyramid-block"),
         }
     }
 
@@ -311,7 +321,7 @@ pub struct Settings {
     pub binary: u32,
     /// POM layers at grazing incidence.
     pub layers: u32,
-    /// Maximum-mipmap tracing: the most iterations (fetches) per ray.
+    /// Maximum-mipmap tracing and depthmap-exact: the most iterations (fetches) per ray.
     pub max_iterations: u32,
     /// Both cone methods: the most cone steps before the binary search (`binary` halvings).
     pub cone_steps: u32,
@@ -372,6 +382,9 @@ impl Settings {
                 } else {
                     PolarChoice::ZenithSide
                 },
+            }),
+            MethodChoice::DepthmapExact => Method::DepthMapExact(DepthMapExactParams {
+                max_iterations: self.max_iterations,
             }),
             MethodChoice::Maxmip => Method::MaxMip(MaxMipParams {
                 max_iterations: self.max_iterations,
@@ -546,6 +559,19 @@ type BakeOutcome = (Result<DepthMapSet, BakeError>, f64);
 /// The result of a baked-AO job: the texture's values and the milliseconds it took.
 type AoOutcome = (Result<BakedAo, BakeError>, f64);
 
+/// The result of a safe-start job: the starts and the milliseconds they took.
+type StartsOutcome = (Result<SafeStarts, BakeError>, f64);
+
+/// The safe starts in use (`depthmap-exact`), baked in a job from the depth maps' grid.
+struct StartsInfo {
+    /// The depth maps (`Viewer::maps_gen`) whose grid (directions, resolution, bits) they share.
+    maps_gen: u64,
+    /// The starts, for the uniforms.
+    starts: Arc<SafeStarts>,
+    /// How long they took, milliseconds.
+    ms: f64,
+}
+
 /// The baked AO texture in use.
 struct BakedAoInfo {
     /// The depth maps (`Viewer::maps_gen`) it was computed from.
@@ -658,6 +684,9 @@ struct Textures {
     /// The dummy cone texture of the material of the methods without cones (each cone map
     /// has its own material, [`ConeData`]).
     no_cones: ConeTexture,
+    /// The safe starts of `depthmap-exact` (a dummy, read as start 0, until the first job is
+    /// done: the walk is then exact from the entry).
+    safe_starts: DepthMapTexture,
 }
 
 impl Textures {
@@ -671,6 +700,7 @@ impl Textures {
             ao: &self.ao,
             pyramid: &self.pyramid.texture,
             cones: &self.no_cones,
+            safe_starts: &self.safe_starts,
         }
     }
 }
@@ -714,6 +744,12 @@ pub struct Viewer {
     ao_done_gen: u64,
     /// The running baked-AO job and the depth maps it works from.
     ao_job: Option<(u64, Job<AoOutcome>)>,
+    /// The safe starts in use, once a job is done.
+    starts: Option<StartsInfo>,
+    /// The depth maps the last safe-start job finished for (done or failed).
+    starts_done_gen: u64,
+    /// The running safe-start job and the depth maps whose grid it bakes.
+    starts_job: Option<(u64, Job<StartsOutcome>)>,
     material: ReliefMaterial,
     /// What the user set.
     pub settings: Settings,
@@ -861,6 +897,7 @@ impl Viewer {
             ao: AoTexture::dummy(&gpu.device)?,
             pyramid: PyramidData::build(&gpu, &field)?,
             no_cones: ConeTexture::dummy(&gpu.device)?,
+            safe_starts: DepthMapTexture::dummy(&gpu.device, &gpu.queue)?,
         };
         let pyramid_error = tex
             .pyramid
@@ -923,6 +960,9 @@ impl Viewer {
             cones: [ConeSlot::default(), ConeSlot::default()],
             ao_done_gen: 0,
             ao_job: None,
+            starts: None,
+            starts_done_gen: 0,
+            starts_job: None,
             material,
             settings,
             orbit: Orbit::new(view),
@@ -954,6 +994,7 @@ impl Viewer {
             || self.bake_pending
             || self.error_job.is_some()
             || self.ao_job.is_some()
+            || self.starts_job.is_some()
             || self.ao_wanted()
             || self.cones.iter().any(|s| s.job.is_some())
             || CONE_KINDS.into_iter().any(|k| self.cone_wanted(k));
@@ -1099,6 +1140,12 @@ impl Viewer {
             .collect()
     }
 
+    /// Whether safe starts baked on the grid of the depth maps in use are bound
+    /// (`depthmap-exact`; before, it walks exactly from the entry).
+    pub fn starts_current(&self) -> bool {
+        self.starts_ready()
+    }
+
     /// Whether the min pyramid in use was built from the height map in use.
     pub fn pyramid_current(&self) -> bool {
         self.tex
@@ -1191,6 +1238,12 @@ impl Viewer {
         {
             lines.push(self.pyramid_line());
         }
+        if methods
+            .iter()
+            .any(|m| self.settings.method_of(*m).needs_safe_starts())
+        {
+            lines.push(self.starts_line());
+        }
         for kind in self.settings.cone_kinds_shown() {
             lines.extend(self.cone_line(kind));
         }
@@ -1205,6 +1258,27 @@ impl Viewer {
             ));
         }
         lines
+    }
+
+    /// The safe starts in use: grid, size and bake time, or the job's state.
+    fn starts_line(&self) -> String {
+        if let Some((_, job)) = &self.starts_job {
+            return format!(
+                "safe starts: baking ({:.0} %), exact from the entry meanwhile",
+                100.0 * job.fraction()
+            );
+        }
+        match self.starts.as_ref().filter(|_| self.starts_ready()) {
+            Some(st) => format!(
+                "safe starts: {}x{} cells at {}², {}, baked here in {:.0} ms",
+                st.starts.maps.directions.azimuth,
+                st.starts.maps.directions.polar,
+                st.starts.maps.resolution,
+                bytes(st.starts.byte_size()),
+                st.ms
+            ),
+            None => "safe starts: none yet (exact from the entry)".to_owned(),
+        }
     }
 
     /// The min pyramid in use: size, levels and build time.
@@ -1606,6 +1680,107 @@ impl Viewer {
         }
     }
 
+    /// Whether the safe starts in use were baked on the grid of the depth maps in use, and
+    /// those fit the height map and depth scale in use.
+    fn starts_ready(&self) -> bool {
+        self.starts
+            .as_ref()
+            .is_some_and(|s| s.maps_gen == self.maps_gen)
+            && self.maps_current()
+    }
+
+    /// Whether a side shows `depthmap-exact` or the shadows are its test, and a job should bake
+    /// the safe starts on the grid of the depth maps in use.
+    fn starts_wanted(&self) -> bool {
+        let s = &self.settings;
+        let shown = s
+            .side_methods()
+            .iter()
+            .any(|m| s.method_of(*m).needs_safe_starts());
+        (shown || s.shadows == ShadowMode::DepthMapExact)
+            && self.maps.is_some()
+            && self.maps_current()
+            && self.starts_done_gen != self.maps_gen
+    }
+
+    /// Starts the safe-start job on the grid of the depth maps in use.
+    fn start_starts_job(&mut self, ctx: &egui::Context) {
+        let Some(maps) = self.maps.clone() else {
+            return;
+        };
+        let field = Arc::clone(&self.field);
+        let depth_scale = self.settings.depth_scale;
+        let what = format!(
+            "{STARTS_JOB}: {}x{} cells, {}² blocks",
+            maps.directions.azimuth, maps.directions.polar, maps.resolution
+        );
+        let layers = maps.directions.count() as usize;
+        let job = Job::spawn(what, layers, ctx, move |progress| {
+            let t = Instant::now();
+            let starts = SafeStarts::build_with_progress(
+                &field,
+                depth_scale,
+                maps.directions,
+                maps.resolution,
+                maps.bits,
+                &|done, _| progress.set(done),
+            );
+            (starts, t.elapsed().as_secs_f64() * 1e3)
+        });
+        self.starts_job = Some((self.maps_gen, job));
+    }
+
+    /// Takes a finished safe-start job: uploads and binds the starts if they were baked for
+    /// the depth maps still in use.
+    fn poll_starts_job(&mut self, ctx: &egui::Context) {
+        if let Some((gen, job)) = &self.starts_job {
+            let gen = *gen;
+            match job.poll() {
+                Poll::Running => {}
+                Poll::Done((result, ms)) => {
+                    self.starts_job = None;
+                    if gen == self.maps_gen && self.maps_current() {
+                        self.starts_done_gen = gen;
+                        match result {
+                            Ok(starts) => {
+                                if let Err(e) = self.install_starts(starts, gen, ms) {
+                                    self.report(e);
+                                }
+                            }
+                            Err(e) => self.report(anyhow::Error::new(e).context("safe starts")),
+                        }
+                    }
+                }
+                Poll::Failed => {
+                    self.starts_job = None;
+                    self.starts_done_gen = gen;
+                    self.report(anyhow::anyhow!("the safe-start thread failed"));
+                }
+            }
+        }
+        if self.starts_job.is_none() && self.starts_wanted() {
+            self.start_starts_job(ctx);
+        }
+    }
+
+    fn install_starts(&mut self, starts: SafeStarts, gen: u64, ms: f64) -> Result<()> {
+        let tex = DepthMapTexture::new(&self.gpu.device, &self.gpu.queue, &starts.maps)
+            .context("uploading the safe starts")?;
+        let materials = self.bind_all(MaterialTextures {
+            safe_starts: &tex,
+            ..self.tex.bound()
+        })?;
+        self.tex.safe_starts = tex;
+        self.set_materials(materials);
+        self.starts = Some(StartsInfo {
+            maps_gen: gen,
+            starts: Arc::new(starts),
+            ms,
+        });
+        self.dirty = true;
+        Ok(())
+    }
+
     fn install_ao(&mut self, ao: &BakedAo, gen: u64, ms: f64) -> Result<()> {
         let tex = AoTexture::new(&self.gpu.device, &self.gpu.queue, ao)
             .context("uploading the baked AO")?;
@@ -1657,6 +1832,7 @@ impl Viewer {
             self.start_bake(ctx);
         }
         self.poll_ao_job(ctx);
+        self.poll_starts_job(ctx);
         self.poll_cone_jobs(ctx);
         if let Some((gen, job)) = &self.error_job {
             let gen = *gen;
@@ -1820,6 +1996,11 @@ impl Viewer {
         u.set_addressing(self.field.addressing());
         if let Some(set) = &self.maps {
             u.set_depth_maps(set);
+            // Until its starts are baked, depthmap-exact reads the dummy (start 0: exact from
+            // the entry, as maxmip).
+            if let Some(st) = self.starts.as_ref().filter(|_| self.starts_ready()) {
+                u.set_safe_starts(&st.starts);
+            }
             // The depth-map shadow test and run-time AO read the depth maps; without maps
             // (before the first bake) they stay off.
             u.set_shadows(
@@ -2124,7 +2305,7 @@ impl Viewer {
         ui.add(
             egui::Slider::new(&mut self.settings.max_iterations, 1..=65536)
                 .logarithmic(true)
-                .text("maxmip: max iterations"),
+                .text("maxmip, depthmap-exact: max iterations"),
         )
         .on_hover_text(
             "The most fetches (pyramid blocks and leaf cells) per ray; a ray that reaches it \

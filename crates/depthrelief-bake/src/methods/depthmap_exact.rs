@@ -84,7 +84,7 @@ pub fn trace_depthmap_exact(
         field,
         pyramid,
         ray,
-        d_start,
+        (d_start, 1.0),
         level,
         Climb::Roomy,
         params.max_iterations,

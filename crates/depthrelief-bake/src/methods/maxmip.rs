@@ -262,25 +262,28 @@ pub fn trace_maxmip_from(
         field,
         pyramid,
         ray,
-        d_start,
+        (d_start, 1.0),
         start_level,
         Climb::Coarsest,
         params.max_iterations,
     )
 }
 
-/// The pyramid walk of [`trace_maxmip_from`] with the climbing rule `climb`: at most
-/// `max_iterations` fetches, each one iteration. WGSL twin: `walk_pyramid`.
+/// The pyramid walk of [`trace_maxmip_from`] over the depths `span = (d_start, d_limit)`
+/// (`d_limit <= 1`; a view ray's is 1, a shadow ray's the depth just in front of the hit it
+/// tests) with the climbing rule `climb`: the first hit in the span, or `d_limit` when there is
+/// none; at most `max_iterations` fetches, each one iteration. WGSL twin: `walk_pyramid`.
 #[must_use]
 pub fn walk_pyramid(
     field: &HeightField,
     pyramid: &MinPyramid,
     ray: &ViewRay,
-    d_start: f32,
+    span: (f32, f32),
     start_level: u32,
     climb: Climb,
     max_iterations: u32,
 ) -> Trace {
+    let (d_start, d_limit) = span;
     let (ax, ay) = pyramid.axes();
     let w = field.width() as f32;
     let h = field.height() as f32;
@@ -316,7 +319,7 @@ pub fn walk_pyramid(
         let (ylo, yhi) = ay.extent(by << level, ((by + 1) << level).min(cells_y), py.base);
         let d_exit = axis_exit(x0, sx, xlo, xhi)
             .min(axis_exit(y0, sy, ylo, yhi))
-            .min(1.0)
+            .min(d_limit)
             .max(d);
         if level == 0 {
             leaf_fetches += 1;
@@ -326,8 +329,8 @@ pub fn walk_pyramid(
                 hit_d = hit;
                 break;
             }
-            if d_exit >= 1.0 {
-                hit_d = 1.0;
+            if d_exit >= d_limit {
+                hit_d = d_limit;
                 break;
             }
             let m = corners[0].min(corners[1]).min(corners[2]).min(corners[3]);
@@ -339,8 +342,8 @@ pub fn walk_pyramid(
             node_fetches += 1;
             let m = pyramid.node(level, bx, by);
             if m > d_exit {
-                if d_exit >= 1.0 {
-                    hit_d = 1.0;
+                if d_exit >= d_limit {
+                    hit_d = d_limit;
                     break;
                 }
                 roomy = m - d_exit >= d_exit - d;
