@@ -456,8 +456,23 @@ fn render_light(
         Some(b) => AoTexture::new(&ctx.device, &ctx.queue, b).unwrap(),
         None => AoTexture::dummy(&ctx.device).unwrap(),
     };
+    // The pyramid and the safe starts: the depthmap-exact shadow test reads them.
+    let pyramid = PyramidTexture::new(&ctx.device, &ctx.queue, &MinPyramid::build(field)).unwrap();
+    let starts = safe_starts_of(field);
+    let starts_tex = DepthMapTexture::new(&ctx.device, &ctx.queue, &starts.maps).unwrap();
+    let cones = ConeTexture::dummy(&ctx.device).unwrap();
     let material = renderer
-        .bind_with_ao(&ctx.device, &height, &maps_tex, &ao_tex)
+        .bind_textures(
+            &ctx.device,
+            MaterialTextures {
+                height: &height,
+                maps: &maps_tex,
+                ao: &ao_tex,
+                pyramid: &pyramid,
+                cones: &cones,
+                safe_starts: &starts_tex,
+            },
+        )
         .unwrap();
     let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices).unwrap();
     let target = HeadlessTarget::new(ctx, size.0, size.1).unwrap();
@@ -467,6 +482,7 @@ fn render_light(
     };
     u.set_light(toward_light);
     u.set_depth_maps(maps);
+    u.set_safe_starts(&starts);
     u.set_addressing(field.addressing());
     u.set_shadows(shadows, &depthrelief::bake::shadow::ShadowParams::default());
     u.set_ao(ao, &depthrelief::bake::ao::AoParams::default());
@@ -518,10 +534,21 @@ fn gpu_shadows_and_ao_match_the_cpu_reference() {
         let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
         let baked = BakedAo::from_maps(&field, &maps, &AoParams::default()).unwrap();
         let light = shade::light_direction(45.0, 90.0 - theta);
-        for (shadows, ao) in [
-            (ShadowMode::DepthMap, AoMode::Runtime),
-            (ShadowMode::Relief, AoMode::Baked),
+        let pyramid = MinPyramid::build(&field);
+        let starts = safe_starts_of(&field);
+        // (shadows, AO, light azimuth, whether the shadow fetch counts must agree). The light
+        // at azimuth 45° lies, in the plane's tangent space, exactly on a border of the safe
+        // starts' 11.25° azimuth cells (225°): the GPU's atan2 and the CPU's round it to
+        // either cell, both of which hold the direction (the cells are widened by
+        // ANGLE_MARGIN), so the verdicts agree and the walk's fetch counts may not (94 % of
+        // the pixels measured). Off the border (40°) the counts agree too.
+        for (shadows, ao, light_az, counts) in [
+            (ShadowMode::DepthMap, AoMode::Runtime, 45.0, true),
+            (ShadowMode::Relief, AoMode::Baked, 45.0, true),
+            (ShadowMode::DepthMapExact, AoMode::Runtime, 45.0, false),
+            (ShadowMode::DepthMapExact, AoMode::Runtime, 40.0, true),
         ] {
+            let light = shade::light_direction(light_az, 90.0 - theta);
             let frame = render_light(
                 &ctx,
                 &field,
@@ -536,12 +563,17 @@ fn gpu_shadows_and_ao_match_the_cpu_reference() {
                 light,
             );
             let record = frame.to_ray_record();
-            let st = ShadowTracer::new(
+            let st = ShadowTracer::with_precomputed(
                 &field,
                 DEPTH_SCALE,
                 shadows.method().unwrap(),
                 ShadowParams::default(),
-                Some(&maps),
+                Precomputed {
+                    maps: Some(&maps),
+                    pyramid: Some(&pyramid),
+                    starts: Some(&starts),
+                    cones: None,
+                },
             )
             .unwrap();
             let at = AoTracer::new(
@@ -566,10 +598,17 @@ fn gpu_shadows_and_ao_match_the_cpu_reference() {
                 s.max_ao_diff
             );
             assert!(s.shadow_pixels > 3000, "{name}: {s:?}");
-            assert!(
-                light_passes(&s, true, true),
-                "{name} {shadows:?} {ao:?}: {s:?}"
-            );
+            if counts {
+                assert!(
+                    light_passes(&s, true, true),
+                    "{name} {shadows:?} {ao:?}: {s:?}"
+                );
+            } else {
+                assert!(
+                    s.lit_equal_share >= 0.999 && light_passes(&s, false, true),
+                    "{name} {shadows:?} {ao:?} (light on a cell border): {s:?}"
+                );
+            }
             // The record's shadow channels are what the metrics read.
             assert!(record.optional("lit").is_some() && record.optional("ao").is_some());
         }

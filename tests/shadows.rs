@@ -14,8 +14,9 @@ mod common;
 
 use common::{light_scenes, rocks};
 
+use depthrelief::bake::baked::{MinPyramid, SafeStarts};
 use depthrelief::bake::builtin::Builtin;
-use depthrelief::bake::methods::{DepthMapParams, Method, Tracer};
+use depthrelief::bake::methods::{DepthMapParams, Method, Precomputed, Tracer};
 use depthrelief::bake::metrics::{compare_shadows_to_exact, ShadowStats};
 use depthrelief::bake::record::RayRecord;
 use depthrelief::bake::scene::{pixel_rays, SceneKind, SceneParams};
@@ -59,7 +60,25 @@ fn shadow_record(
         Some(maps),
     )
     .unwrap();
-    let shadow = ShadowTracer::new(field, DEPTH_SCALE, method, params, Some(maps)).unwrap();
+    // depthmap-exact reads the pyramid and the safe starts on the maps' grid.
+    let exact_data = method.needs_safe_starts().then(|| {
+        let starts = SafeStarts::build(
+            field,
+            DEPTH_SCALE,
+            maps.directions,
+            maps.resolution,
+            maps.bits,
+        )
+        .unwrap();
+        (MinPyramid::build(field), starts)
+    });
+    let data = Precomputed {
+        maps: Some(maps),
+        pyramid: exact_data.as_ref().map(|d| &d.0),
+        starts: exact_data.as_ref().map(|d| &d.1),
+        cones: None,
+    };
+    let shadow = ShadowTracer::with_precomputed(field, DEPTH_SCALE, method, params, data).unwrap();
     let per: Vec<Option<_>> = rays
         .par_iter()
         .map(|p| {
@@ -193,6 +212,45 @@ fn depthmap_shadows_meet_the_acceptance_floor() {
             // Both verdicts occur: the scene has shadows to get wrong.
             if !(0.2..0.95).contains(&s.exact_lit_share) {
                 failures.push(format!("{name} {theta}: lit share {}", s.exact_lit_share));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Issue 11: `--shadows depthmap-exact` gives the exact test's verdict on >= 99.9 % of the
+/// tested pixels at light θ 45° and 70°, on the rocks plane and the default scene, the same
+/// scenes and view rays as above; its shadow fetches printed beside the depth-map test's (the
+/// closing note of issue 11 quotes them).
+#[test]
+fn depthmap_exact_shadows_agree_with_the_exact_test() {
+    let mut failures = Vec::new();
+    for (name, field, kind, view) in light_scenes() {
+        let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
+        for theta in [45.0, 70.0] {
+            let params = ShadowParams::default();
+            let l = light(45.0, theta);
+            let (rec, fetches) = shadow_record(
+                &field,
+                &maps,
+                kind,
+                view,
+                l,
+                ShadowMethod::DepthMapExact,
+                params,
+            );
+            let (_, dm_fetches) =
+                shadow_record(&field, &maps, kind, view, l, ShadowMethod::DepthMap, params);
+            let s = compare_shadows_to_exact(&field, &rec, params.tolerance).unwrap();
+            eprintln!(
+                "{name} light {theta}: {} tested, exact lit {:.1} %, depthmap-exact lit wrong {:.4} %, shadow fetches {fetches:.2} (depth-map test at 1/{}: {dm_fetches:.2})",
+                s.tested_pixels,
+                100.0 * s.exact_lit_share,
+                100.0 * s.lit_wrong_share,
+                params.linear
+            );
+            if s.tested_pixels < 15_000 || s.lit_wrong_share > 0.001 {
+                failures.push(format!("{name} {theta}: {s:?}"));
             }
         }
     }
