@@ -13,11 +13,12 @@ use common::examples::example_bins;
 use std::collections::{BTreeMap, HashSet};
 use std::process::Command;
 
-const SERIES: [&str; 9] = [
+const SERIES: [&str; 10] = [
     "relief",
     "pom",
     "depthmap",
     "depthmap-safe",
+    "depthmap-exact",
     "maxmip",
     "cone",
     "cone-dummer",
@@ -104,6 +105,8 @@ fn quick_sweep_covers_every_method_scene_and_view() {
     // maxmip per (scene, θ): (cap, mean fetches, wrong-surface share); its memory per scene.
     let mut maxmip: BTreeMap<(String, u32), Vec<MaxMipPoint>> = BTreeMap::new();
     let mut pyramid_bytes: BTreeMap<String, HashSet<String>> = BTreeMap::new();
+    // depthmap-exact per (scene, θ): (cap, mean fetches, wrong-surface share).
+    let mut dm_exact: BTreeMap<(String, u32), Vec<MaxMipPoint>> = BTreeMap::new();
     // Per (scene, series): the (memory, bake ms) of its rows, one cone map each.
     let mut cone_costs: BTreeMap<(String, String), HashSet<String>> = BTreeMap::new();
     // Dummer's cones per (scene, θ): (cone steps, wrong-surface share).
@@ -136,6 +139,21 @@ fn quick_sweep_covers_every_method_scene_and_view() {
         match method.as_str() {
             "depthmap" => assert_eq!(num("mean_depthmap_fetches"), 1.0, "{rec:?}"),
             "depthmap-safe" => assert_eq!(num("mean_depthmap_fetches"), 4.0, "{rec:?}"),
+            // The safe start, then pyramid blocks; the starts (32 x 16 x 32² bytes) and the
+            // pyramid in memory.
+            "depthmap-exact" => {
+                assert!(num("mean_depthmap_fetches") >= 1.0, "{rec:?}");
+                let cap: u32 = rec[col("max_iterations")].parse().unwrap();
+                assert!(num("mean_fetches") <= f64::from(cap + 1), "{rec:?}");
+                assert!(
+                    num("memory_bytes") >= 32.0 * 16.0 * 1024.0 + 4.0 * 256.0 * 256.0,
+                    "{rec:?}"
+                );
+                dm_exact
+                    .entry((rec[col("scene")].to_owned(), theta as u32))
+                    .or_default()
+                    .push((cap, num("mean_fetches"), wrong));
+            }
             // Pyramid blocks, and a pyramid as large as the next power of two of the cells,
             // every level at 4 bytes a block.
             "maxmip" => {
@@ -265,6 +283,28 @@ fn quick_sweep_covers_every_method_scene_and_view() {
         }
     }
     assert_eq!(maxmip.len(), SCENES.len() * THETAS.len());
+    // depthmap-exact: exact at the default cap on every view, with fewer fetches than maxmip
+    // at its default cap wherever rays are not straight down.
+    for ((scene, theta), points) in &dm_exact {
+        let ours = points
+            .iter()
+            .find(|p| p.0 == 4096)
+            .unwrap_or_else(|| panic!("{scene} θ {theta}: no depthmap-exact at cap 4096"));
+        assert!(ours.2 <= 0.001, "{scene} θ {theta}: wrong {}", ours.2);
+        let theirs = maxmip[&(scene.clone(), *theta)]
+            .iter()
+            .find(|p| p.0 == 4096)
+            .unwrap();
+        if *theta > 0 {
+            assert!(
+                ours.1 < theirs.1,
+                "{scene} θ {theta}: {} fetches, maxmip {}",
+                ours.1,
+                theirs.1
+            );
+        }
+    }
+    assert_eq!(dm_exact.len(), SCENES.len() * THETAS.len());
     for s in SCENES {
         for t in THETAS {
             for m in SERIES {
