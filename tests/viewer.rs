@@ -476,7 +476,7 @@ fn bad_input_on_the_command_line_stops_before_a_window_opens() {
     let (code, err) = run(&["--baseline", "exact"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(
-        err.contains("relief, pom, depthmap, maxmip, cone, relaxed-cone"),
+        err.contains("relief, pom, depthmap, depthmap-exact, maxmip, cone, relaxed-cone"),
         "{err}"
     );
     let (code, err) = run(&["--max-iterations", "0"]);

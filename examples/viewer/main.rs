@@ -115,15 +115,15 @@ fn parse_window(s: &str) -> Result<(f32, f32), String> {
 #[command(name = "viewer", version)]
 struct Args {
     /// Method of the single view (the split view shows --baseline against --accelerated).
-    #[arg(long, value_name = "relief|pom|depthmap|maxmip|cone|relaxed-cone", default_value = "depthmap", value_parser = parse_method)]
+    #[arg(long, value_name = "relief|pom|depthmap|depthmap-exact|maxmip|cone|relaxed-cone", default_value = "depthmap", value_parser = parse_method)]
     method: MethodChoice,
 
     /// Baseline (left side) of the split view.
-    #[arg(long, value_name = "relief|pom|depthmap|maxmip|cone|relaxed-cone", default_value = "relief", value_parser = parse_method)]
+    #[arg(long, value_name = "relief|pom|depthmap|depthmap-exact|maxmip|cone|relaxed-cone", default_value = "relief", value_parser = parse_method)]
     baseline: MethodChoice,
 
     /// Accelerated method (right side) of the split view.
-    #[arg(long, value_name = "relief|pom|depthmap|maxmip|cone|relaxed-cone", default_value = "depthmap", value_parser = parse_method)]
+    #[arg(long, value_name = "relief|pom|depthmap|depthmap-exact|maxmip|cone|relaxed-cone", default_value = "depthmap", value_parser = parse_method)]
     accelerated: MethodChoice,
 
     /// What the window shows: shaded, heatmap (fetches per pixel), split (baseline |

@@ -2642,6 +2642,14 @@ impl Viewer {
                 .map_or_else(|| "none yet".into(), |m| bytes(m.byte_size()))
         ));
         ui.label(self.pyramid_line());
+        let s = &self.settings;
+        if s.side_methods()
+            .iter()
+            .any(|m| s.method_of(*m).needs_safe_starts())
+            || s.shadows == ShadowMode::DepthMapExact
+        {
+            ui.label(self.starts_line());
+        }
         for kind in CONE_KINDS {
             if let Some(line) = self.cone_line(kind) {
                 ui.label(line);
