@@ -149,4 +149,49 @@ mod tests {
             }
         }
     }
+
+    /// Inputs unlike the built-in scenes: a non-square field, both addressings, another depth
+    /// scale, another grid of cells, 16 bits, entries outside `[0, 1)`, any direction.
+    #[test]
+    fn exact_on_unseen_inputs() {
+        let field = HeightField::from_fn(48, 80, |u, v| {
+            let w = (u * 37.0).sin() * (v * 23.0).cos() + (u * v * 91.0).sin();
+            (0.5 + 0.25 * w).clamp(0.0, 1.0)
+        });
+        for addressing in [Addressing::Wrap, Addressing::Clamp] {
+            let f = field.clone().with_addressing(addressing);
+            let pyramid = MinPyramid::build(&f);
+            for (depth_scale, dirs, res, bits) in [
+                (0.25, Directions::new(8, 4), 8, BitDepth::Sixteen),
+                (0.04, Directions::new(24, 12), 20, BitDepth::Eight),
+            ] {
+                let starts = SafeStarts::build(&f, depth_scale, dirs, res, bits).expect("bake");
+                let (mut wrong, mut n) = (0u32, 0u32);
+                for i in 0..3000u32 {
+                    let t = (i as f32 * 0.618_034).fract() * 1.55;
+                    let p = (i as f32 * 0.754_877).fract() * std::f32::consts::TAU;
+                    let v = Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), -t.cos());
+                    let entry = Vec2::new(
+                        (i as f32 * 0.569_84).fract() * 3.0 - 1.0,
+                        (i as f32 * 0.362_11).fract() * 3.0 - 1.0,
+                    );
+                    let ray = ViewRay::from_tangent(entry, v, depth_scale);
+                    let tr = trace_depthmap_exact(
+                        &f,
+                        &pyramid,
+                        &starts,
+                        &ray,
+                        depth_scale,
+                        DepthMapExactParams::default(),
+                    );
+                    wrong += u32::from(pixel_error(&f, &ray, tr.hit_d).wrong_surface());
+                    n += 1;
+                }
+                assert!(
+                    f64::from(wrong) <= 0.001 * f64::from(n),
+                    "{addressing:?} scale {depth_scale}: {wrong} of {n} wrong"
+                );
+            }
+        }
+    }
 }
