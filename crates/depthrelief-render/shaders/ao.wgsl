@@ -1,5 +1,5 @@
 // depthrelief: ambient occlusion of the relief from the depth maps (paper 4.2). WGSL twin of
-// `depthrelief_bake::ao` (same names). Needs common.wgsl, depthmap.wgsl and shadow.wgsl.
+// `depthrelief_bake::ao` (same names). Needs common.wgsl, depthmap.wgsl and shadow.wgsl (with what it needs).
 //
 // Accessibility A_p = 1/pi * integral over the hemisphere about the reference plane's normal of
 // V(p, w) (N . w) dw, in [0, 1] (1 = open). p is seen from the baked direction s when the ray

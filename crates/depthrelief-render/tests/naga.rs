@@ -30,26 +30,36 @@ fn every_shader_file_validates() {
             "cone.wgsl",
             &format!("{}\n{}", shaders::MAXMIP_WGSL, shaders::CONE_WGSL),
         ),
+        (
+            "depthmap_exact.wgsl",
+            &format!(
+                "{}\n{}\n{}",
+                shaders::DEPTHMAP_WGSL,
+                shaders::MAXMIP_WGSL,
+                shaders::DEPTHMAP_EXACT_WGSL
+            ),
+        ),
         ("shading.wgsl", shaders::SHADING_WGSL),
     ] {
         validate(name, &format!("{}\n{src}", shaders::COMMON_WGSL));
     }
-    // The shadow and AO files on what they need: common, depth maps (and shadow for AO).
+    // The shadow and AO files on what they need: common, depth maps, the pyramid walk and the
+    // safe starts (depthmap-exact shadows), and shadow for AO.
+    let shadow_needs = format!(
+        "{}\n{}\n{}\n{}",
+        shaders::COMMON_WGSL,
+        shaders::DEPTHMAP_WGSL,
+        shaders::MAXMIP_WGSL,
+        shaders::DEPTHMAP_EXACT_WGSL
+    );
     validate(
         "shadow.wgsl",
-        &format!(
-            "{}\n{}\n{}",
-            shaders::COMMON_WGSL,
-            shaders::DEPTHMAP_WGSL,
-            shaders::SHADOW_WGSL
-        ),
+        &format!("{shadow_needs}\n{}", shaders::SHADOW_WGSL),
     );
     validate(
         "ao.wgsl",
         &format!(
-            "{}\n{}\n{}\n{}",
-            shaders::COMMON_WGSL,
-            shaders::DEPTHMAP_WGSL,
+            "{shadow_needs}\n{}\n{}",
             shaders::SHADOW_WGSL,
             shaders::AO_WGSL
         ),
@@ -70,6 +80,7 @@ fn every_shader_file_validates() {
         "fs_pom",
         "fs_depthmap",
         "fs_maxmip",
+        "fs_depthmap_exact",
         "fs_cone",
         "fs_relaxed_cone",
         "fs_reference",
@@ -77,6 +88,7 @@ fn every_shader_file_validates() {
         "fs_pom_depth",
         "fs_depthmap_depth",
         "fs_maxmip_depth",
+        "fs_depthmap_exact_depth",
         "fs_cone_depth",
         "fs_relaxed_cone_depth",
         "fs_reference_depth",
@@ -84,6 +96,7 @@ fn every_shader_file_validates() {
         "fs_pom_light",
         "fs_depthmap_light",
         "fs_maxmip_light",
+        "fs_depthmap_exact_light",
         "fs_cone_light",
         "fs_relaxed_cone_light",
         "fs_reference_light",
@@ -91,6 +104,7 @@ fn every_shader_file_validates() {
         "fs_pom_light_depth",
         "fs_depthmap_light_depth",
         "fs_maxmip_light_depth",
+        "fs_depthmap_exact_light_depth",
         "fs_cone_light_depth",
         "fs_relaxed_cone_light_depth",
         "fs_reference_light_depth",
@@ -234,7 +248,10 @@ fn uniform_layout_matches_wgsl() {
             "cone_min_step",
             std::ptr::addr_of!(u.cone_min_step) as usize - base,
         ),
-        ("_pad1", std::ptr::addr_of!(u._pad1) as usize - base),
+        (
+            "safe_max_code",
+            std::ptr::addr_of!(u.safe_max_code) as usize - base,
+        ),
         ("_pad2", std::ptr::addr_of!(u._pad2) as usize - base),
         ("_pad3", std::ptr::addr_of!(u._pad3) as usize - base),
     ];
