@@ -26,6 +26,7 @@ pub mod auto;
 pub mod bake;
 pub mod baked;
 pub mod builtin;
+pub mod curved;
 pub mod directions;
 pub mod exact;
 pub mod format;

@@ -158,6 +158,10 @@ pub enum SceneError {
     /// The plane's tiles across the frame are not finite and positive.
     #[error("plane tiles across {0} must be finite and > 0")]
     Tiles(f32),
+    /// A curved ground truth was asked of a scene that has none (only the sphere has one,
+    /// [`crate::curved`]).
+    #[error("the {0} has no curved ground truth (only the sphere)")]
+    Curved(&'static str),
 }
 
 /// What a scene render is made of.
@@ -409,16 +413,7 @@ fn hit_sphere(origin: DVec3, dir: DVec3, seam_opposite: f64) -> Option<SurfaceHi
     if sin_theta < POLE_EPSILON {
         return None;
     }
-    let polar = p.y.clamp(-1.0, 1.0).acos();
-    // φ in (seam − 2π, seam]... centred on the camera's longitude: the seam lies behind.
-    let raw = p.z.atan2(p.x);
-    let tau = std::f64::consts::TAU;
-    let phi = seam_opposite + (raw - seam_opposite + std::f64::consts::PI).rem_euclid(tau)
-        - std::f64::consts::PI;
-    let uv = DVec2::new(
-        -SPHERE_TILES_U * phi / tau,
-        SPHERE_TILES_V * polar / std::f64::consts::PI,
-    );
+    let uv = sphere_uv(p, seam_opposite);
     let (cos_phi, sin_phi) = (p.x / sin_theta, p.z / sin_theta);
     Some(SurfaceHit {
         uv,
@@ -426,6 +421,25 @@ fn hit_sphere(origin: DVec3, dir: DVec3, seam_opposite: f64) -> Option<SurfaceHi
         b: DVec3::new(p.y * cos_phi, -sin_theta, p.y * sin_phi),
         n: p,
     })
+}
+
+/// The texture coordinates of the sphere scene at the direction `p` from its centre (any
+/// length): `u = −8 φ / 2π`, `v = 4 ϑ / π` (module documentation), the longitude `φ` taken
+/// within `π` of `seam_opposite` (the camera's longitude, so the seam lies behind the sphere
+/// and `u` is continuous over the visible half).
+#[must_use]
+pub fn sphere_uv(p: DVec3, seam_opposite: f64) -> DVec2 {
+    let p = p.normalize();
+    let polar = p.y.clamp(-1.0, 1.0).acos();
+    // φ in (seam − π, seam + π]: centred on the camera's longitude, the seam lies behind.
+    let raw = p.z.atan2(p.x);
+    let tau = std::f64::consts::TAU;
+    let phi = seam_opposite + (raw - seam_opposite + std::f64::consts::PI).rem_euclid(tau)
+        - std::f64::consts::PI;
+    DVec2::new(
+        -SPHERE_TILES_U * phi / tau,
+        SPHERE_TILES_V * polar / std::f64::consts::PI,
+    )
 }
 
 /// The ray of pixel `(i, j)`, `None` where it misses the surface (or meets it edge-on or at a
