@@ -31,6 +31,8 @@
 //!   texel.
 
 use crate::height::HeightField;
+use crate::methods::ReliefParams;
+use crate::ray::ViewRay;
 use crate::scene::{
     self, Camera, SceneError, SceneKind, SceneParams, SPHERE_TILES_U, SPHERE_TILES_V,
 };
@@ -72,7 +74,7 @@ pub struct CurvedHit {
 fn sphere_span(origin: DVec3, dir: DVec3, radius: f64) -> Option<(f64, f64)> {
     let od = origin.dot(dir);
     let disc = od * od - (origin.length_squared() - radius * radius);
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     let s = disc.sqrt();
@@ -243,6 +245,152 @@ pub fn silhouette_stats(
     }
 }
 
+/// A view ray below a curved reference surface, in height-field space: the quadric of Oliveira
+/// & Policarpo (2005), isotropic. The ray moves in `(u, v)` as the flat ray does,
+/// `uv(s) = entry + slope · s`, but its relief depth is `d(s) = s − c |slope · s|²`: the
+/// surface curves away under it by `c` per square uv unit (`c > 0` convex, `< 0` concave, 0 the
+/// flat ray). A convex ray rises back to depth 0 at [`ShellRay::exit`] and leaves the relief's
+/// shell there: the pixel is not covered.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShellRay {
+    /// The flat ray: its entry, and its slope per unit of the parameter `s`.
+    pub ray: ViewRay,
+    /// `c`: relief depth lost per square uv unit of travel.
+    pub curvature: f32,
+}
+
+impl ShellRay {
+    /// The relief depth of the ray at parameter `s`.
+    #[inline]
+    #[must_use]
+    pub fn depth_at(&self, s: f32) -> f32 {
+        s - self.curvature * self.ray.slope.length_squared() * s * s
+    }
+
+    /// The parameter at which a convex ray is back at depth 0 (`f32::INFINITY` for a flat or
+    /// concave one, or a vertical ray).
+    #[must_use]
+    pub fn exit(&self) -> f32 {
+        let k = self.curvature * self.ray.slope.length_squared();
+        if k > 0.0 {
+            1.0 / k
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// Whether the point at parameter `s` is solid: deeper than the relief there, or at the
+    /// bottom.
+    fn is_inside(&self, field: &HeightField, s: f32) -> bool {
+        let d = self.depth_at(s);
+        let uv = self.ray.uv_at(s);
+        d >= 1.0 || d >= field.sample(uv.x, uv.y)
+    }
+}
+
+/// `c` of the sphere scene ([`ShellRay::curvature`]) at `depth_scale`: the unit sphere curves
+/// away by `ρ² / 2` over a world distance `ρ`, one uv unit is [`SPHERE_WORLD_PER_UV`] world
+/// units in the flat methods' own metric, and one unit of relief depth is
+/// [`sphere_relief_world_depth`]: `c = SPHERE_WORLD_PER_UV / (2 depth_scale)`.
+#[must_use]
+pub fn sphere_shell_curvature(depth_scale: f32) -> f32 {
+    (SPHERE_WORLD_PER_UV / (2.0 * f64::from(depth_scale))) as f32
+}
+
+/// Where a curved ray met the relief: its parameter and depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShellHit {
+    /// The parameter `s`; the hit's uv is `ray.uv_at(s)`.
+    pub s: f32,
+    /// The relief depth there, `ShellRay::depth_at(s)`.
+    pub d: f32,
+    /// Height fetches spent.
+    pub height_fetches: u32,
+}
+
+/// Relief mapping along a curved ray: samples at `s = k / linear` until the first solid one,
+/// then `binary` halvings; `None` where the ray leaves the shell first (a sample past
+/// [`ShellRay::exit`], the pixel not covered). A flat ray (`c = 0`) is traced exactly as
+/// [`crate::methods::relief::trace_relief`] traces it.
+#[must_use]
+pub fn trace_relief_shell(
+    field: &HeightField,
+    shell: &ShellRay,
+    params: ReliefParams,
+) -> Option<ShellHit> {
+    let step = 1.0 / params.linear as f32;
+    let exit = shell.exit();
+    let mut fetches = 0u32;
+    let inside = |s: f32, fetches: &mut u32| {
+        let d = shell.depth_at(s);
+        if d >= 1.0 {
+            return true;
+        }
+        *fetches += 1;
+        shell.is_inside(field, s)
+    };
+    let (mut outside, mut solid) = (0.0f32, step);
+    loop {
+        if solid > exit {
+            return None;
+        }
+        if inside(solid, &mut fetches) {
+            break;
+        }
+        outside = solid;
+        solid += step;
+    }
+    for _ in 0..params.binary {
+        let mid = 0.5 * (outside + solid);
+        if inside(mid, &mut fetches) {
+            solid = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    Some(ShellHit {
+        s: solid,
+        d: shell.depth_at(solid),
+        height_fetches: fetches,
+    })
+}
+
+/// The first hit along a curved ray by dense sampling (an eighth of a texel of travel, the ray's
+/// footprint over its whole parameter range) and 32 halvings: the tangent-space approximation's
+/// own ground truth, so that its error and a method's can be told apart. `None`: the ray leaves
+/// the shell.
+#[must_use]
+pub fn shell_first_hit(field: &HeightField, shell: &ShellRay) -> Option<ShellHit> {
+    let exit = shell.exit();
+    // The parameter range: to the exit, or to depth 1 for a flat or concave ray.
+    let end = if exit.is_finite() { exit } else { 1.0 };
+    let texels = shell.ray.slope.x.abs() * field.width() as f32
+        + shell.ray.slope.y.abs() * field.height() as f32;
+    let n = ((texels * end * STEPS_PER_TEXEL as f32).ceil() as u32).clamp(64, 1 << 20);
+    let mut prev = 0.0f32;
+    for k in 1..=n {
+        let s = end * k as f32 / n as f32;
+        if shell.is_inside(field, s) {
+            let (mut lo, mut hi) = (prev, s);
+            for _ in 0..32 {
+                let mid = 0.5 * (lo + hi);
+                if shell.is_inside(field, mid) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            return Some(ShellHit {
+                s: hi,
+                d: shell.depth_at(hi),
+                height_fetches: 0,
+            });
+        }
+        prev = s;
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -346,5 +494,50 @@ mod tests {
             displaced_sphere_frame(&p, &field),
             Err(SceneError::Curved("plane"))
         ));
+    }
+
+    /// A flat shell ray is relief mapping itself; a convex one leaves the shell where it should.
+    #[test]
+    fn shell_rays() {
+        let field = Builtin::Pyramids.build(64);
+        let ray = ViewRay::from_tangent(
+            glam::Vec2::new(0.3, 0.6),
+            glam::Vec3::new(0.6, 0.2, -0.5),
+            0.1,
+        );
+        let flat = ShellRay {
+            ray,
+            curvature: 0.0,
+        };
+        let t = crate::methods::relief::trace_relief(&field, &ray, ReliefParams::default());
+        let s = trace_relief_shell(&field, &flat, ReliefParams::default()).unwrap();
+        assert_eq!((s.s, s.height_fetches), (t.hit_d, t.height_fetches));
+        assert_eq!(s.d, s.s);
+        // Over a floor at depth 0.9 a convex ray whose deepest point is shallower misses.
+        let floor = HeightField::from_fn(8, 8, |_, _| 0.9);
+        let convex = ShellRay {
+            ray,
+            curvature: 1.0 / (ray.slope.length_squared() * 4.0 * 0.5),
+        };
+        assert!((convex.depth_at(convex.exit())).abs() < 1e-5);
+        assert!(trace_relief_shell(&floor, &convex, ReliefParams::default()).is_none());
+        assert!(shell_first_hit(&floor, &convex).is_none());
+        // The same ray over a floor at depth 0.3 hits it where d = 0.3, on the way down.
+        let floor = HeightField::from_fn(8, 8, |_, _| 0.3);
+        let hit = shell_first_hit(&floor, &convex).unwrap();
+        assert!((hit.d - 0.3).abs() < 1e-5 && hit.s < 0.5 * convex.exit());
+        // Convex: the curved ray is above the flat one, so its hit is never before the flat's.
+        for i in 0..200 {
+            let e = glam::Vec2::new(i as f32 * 0.037, i as f32 * 0.011);
+            let r = ViewRay::from_tangent(e, glam::Vec3::new(0.7, -0.3, -0.4), 0.1);
+            let c = ShellRay {
+                ray: r,
+                curvature: 2.0,
+            };
+            let flat_hit = crate::exact::first_hit(&field, &r).d as f32;
+            if let Some(h) = shell_first_hit(&field, &c) {
+                assert!(h.s >= flat_hit - 1e-4, "ray {i}: {} before {flat_hit}", h.s);
+            }
+        }
     }
 }
