@@ -230,12 +230,13 @@ struct Args {
     heatmap_max: Option<u32>,
 
     /// What the fetch heatmap counts: height fetches, depth-map fetches or the shadow ray's
-    /// fetches (with --shadows depthmap or relief).
+    /// fetches (with --shadows depthmap, relief or depthmap-exact).
     #[arg(long, value_name = "height|depthmap|shadow", default_value = "height", value_parser = CountKind::parse)]
     count: CountKind,
 
-    /// The relief's self-shadows: the paper's depth-map test, relief mapping's march, or off.
-    #[arg(long, value_name = "off|depthmap|relief", default_value = "off", value_parser = parse_shadows)]
+    /// The relief's self-shadows: the paper's depth-map test, relief mapping's march, ours
+    /// (depthmap-exact: the exact test's verdicts), or off.
+    #[arg(long, value_name = "off|depthmap|relief|depthmap-exact", default_value = "off", value_parser = parse_shadows)]
     shadows: ShadowMode,
 
     /// Ambient occlusion: at run time from a subset of the baked directions, from the texture
@@ -267,7 +268,7 @@ fn parse_shadows(s: &str) -> Result<ShadowMode, String> {
     ShadowMode::ALL
         .into_iter()
         .find(|m| m.name() == s)
-        .ok_or_else(|| "expected off, depthmap or relief".into())
+        .ok_or_else(|| "expected off, depthmap, relief or depthmap-exact".into())
 }
 
 fn parse_ao(s: &str) -> Result<AoMode, String> {
