@@ -105,10 +105,14 @@ fn render(
 
 /// The safe starts of a field (32 x 16 cells, 32² blocks, 8 bits), built once per test binary.
 fn safe_starts_of(field: &HeightField) -> Arc<SafeStarts> {
-    type Cache = Mutex<HashMap<u64, Arc<SafeStarts>>>;
+    type Cache = Mutex<HashMap<(u64, bool), Arc<SafeStarts>>>;
     static CACHE: OnceLock<Cache> = OnceLock::new();
     let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
-    let key = field.content_hash();
+    // The hash leaves the addressing out; the starts depend on it.
+    let key = (
+        field.content_hash(),
+        field.addressing() == depthrelief::bake::Addressing::Wrap,
+    );
     if let Some(s) = cache.lock().unwrap().get(&key) {
         return Arc::clone(s);
     }
@@ -128,10 +132,14 @@ fn safe_starts_of(field: &HeightField) -> Arc<SafeStarts> {
 
 /// The cone map of a kind for a field, built once per test binary (exact generator).
 fn cone_map_of(field: &HeightField, kind: ConeKind) -> Arc<ConeMap> {
-    type Cache = Mutex<HashMap<(u64, ConeKind), Arc<ConeMap>>>;
+    type Cache = Mutex<HashMap<(u64, bool, ConeKind), Arc<ConeMap>>>;
     static CACHE: OnceLock<Cache> = OnceLock::new();
     let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
-    let key = (field.content_hash(), kind);
+    let key = (
+        field.content_hash(),
+        field.addressing() == depthrelief::bake::Addressing::Wrap,
+        kind,
+    );
     if let Some(m) = cache.lock().unwrap().get(&key) {
         return Arc::clone(m);
     }
@@ -197,6 +205,13 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
         ),
         ("rocks-plane-60", rocks(), SceneKind::Plane, (0.0, 60.0)),
         ("rocks-plane-80", rocks(), SceneKind::Plane, (30.0, 80.0)),
+        // Clamp addressing: the edge cells are half-lines, the starts' edge blocks reach out.
+        (
+            "rocks-plane-60-clamp",
+            rocks().with_addressing(depthrelief::bake::Addressing::Clamp),
+            SceneKind::Plane,
+            (20.0, 60.0),
+        ),
     ];
     for (name, field, kind, view) in cases {
         let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
@@ -258,6 +273,50 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
             }
         }
     }
+}
+
+/// Issue 11 on the GPU: depthmap-exact is exact in the 24 grazing cases of
+/// `tests/stability.rs` (thin walls, spikes, terraces, pyramids at 256², depth scale 0.1, the
+/// plane at θ 80°, 85°, 88° from azimuths 0° and 30°), as on the CPU: wrong surface <= 0.1 %
+/// against the exact intersector on the GPU's own record.
+#[test]
+fn depthmap_exact_is_exact_on_the_gpu_in_the_grazing_cases() {
+    let ctx = context();
+    let method = Method::DepthMapExact(DepthMapExactParams::default());
+    let mut worst = 0.0f64;
+    for b in [
+        Builtin::ThinWalls,
+        Builtin::Spikes,
+        Builtin::Terraces,
+        Builtin::Pyramids,
+    ] {
+        let field = b.build(256);
+        let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
+        for az in [0.0, 30.0] {
+            for theta in [80.0, 85.0, 88.0] {
+                let frame = render(
+                    &ctx,
+                    &field,
+                    &maps,
+                    SceneKind::Plane,
+                    (az, theta),
+                    (160, 120),
+                    &method,
+                    Display::Shaded,
+                );
+                let e = compare_to_exact(&field, &frame.to_ray_record());
+                worst = worst.max(e.wrong_surface_share);
+                assert!(
+                    e.relief_pixels > 5000 && e.wrong_surface_share <= 0.001,
+                    "{b:?} az {az} θ {theta}: {e:?}"
+                );
+            }
+        }
+    }
+    eprintln!(
+        "depthmap-exact on the GPU, 24 grazing cases: worst wrong surface {:.4} %",
+        100.0 * worst
+    );
 }
 
 #[test]
