@@ -15,7 +15,7 @@
 //! pyramid blocks.
 
 use super::common::Trace;
-use super::maxmip::{maxmip_start_level, walk_pyramid, Climb};
+use super::maxmip::{check_max_iterations, maxmip_start_level, walk_pyramid, Climb};
 use super::MethodError;
 use crate::baked::{MinPyramid, SafeStarts};
 use crate::height::HeightField;
@@ -47,13 +47,7 @@ impl DepthMapExactParams {
     /// # Errors
     /// [`MethodError::Invalid`] for 0 or more than 65536 iterations.
     pub fn validate(&self) -> Result<(), MethodError> {
-        if self.max_iterations == 0 || self.max_iterations > 65536 {
-            return Err(MethodError::Invalid(format!(
-                "depthmap-exact max_iterations {} (1..=65536)",
-                self.max_iterations
-            )));
-        }
-        Ok(())
+        check_max_iterations("depthmap-exact", self.max_iterations)
     }
 }
 

@@ -57,14 +57,18 @@ impl MaxMipParams {
     /// # Errors
     /// [`MethodError::Invalid`] for 0 or more than 65536 iterations.
     pub fn validate(&self) -> Result<(), MethodError> {
-        if self.max_iterations == 0 || self.max_iterations > 65536 {
-            return Err(MethodError::Invalid(format!(
-                "maxmip max_iterations {} (1..=65536)",
-                self.max_iterations
-            )));
-        }
-        Ok(())
+        check_max_iterations("maxmip", self.max_iterations)
     }
+}
+
+/// The iteration cap of a pyramid walk (`maxmip`, `depthmap-exact`): 1 to 65536.
+pub(crate) fn check_max_iterations(method: &str, n: u32) -> Result<(), MethodError> {
+    if n == 0 || n > 65536 {
+        return Err(MethodError::Invalid(format!(
+            "{method} max_iterations {n} (1..=65536)"
+        )));
+    }
+    Ok(())
 }
 
 /// The smallest `d` in `[d, d + t_max]` where the ray meets the bilinear patch with corners
