@@ -568,11 +568,8 @@ fn main() -> Result<()> {
     }
     let light_needs_maps =
         args.shadows == ShadowArg::Depthmap || matches!(args.ao, AoArg::Runtime | AoArg::Baked);
-    let methods_needing_maps = light_needs_maps
-        || match args.compare {
-            Some((a, b)) => a == MethodArg::Depthmap || b == MethodArg::Depthmap,
-            None => args.method == MethodArg::Depthmap,
-        };
+    let methods_needing_maps =
+        light_needs_maps || run_methods(&args).contains(&MethodArg::Depthmap);
     if args.bake.is_some() && !methods_needing_maps {
         Args::command()
             .error(
@@ -793,14 +790,18 @@ impl Prepared {
     }
 }
 
-/// The kinds of cone map the run's methods read (`--method`, or both of `--compare`).
-fn cone_kinds(args: &Args) -> Vec<ConeKind> {
-    let methods: Vec<MethodArg> = match args.compare {
+/// The methods of the run: `--method`, or both of `--compare`.
+fn run_methods(args: &Args) -> Vec<MethodArg> {
+    match args.compare {
         Some((a, b)) => vec![a, b],
         None => vec![args.method],
-    };
+    }
+}
+
+/// The kinds of cone map the run's methods read (`--method`, or both of `--compare`).
+fn cone_kinds(args: &Args) -> Vec<ConeKind> {
     let mut kinds = Vec::new();
-    for m in methods {
+    for m in run_methods(args) {
         if let Some(k) = method_of(args, m).cone_kind() {
             if !kinds.contains(&k) {
                 kinds.push(k);
@@ -880,11 +881,7 @@ fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prepared> {
         None => MinPyramid::build(&field),
     };
     let pyramid_ms = t.elapsed().as_secs_f64() * 1e3;
-    let run_methods: Vec<MethodArg> = match args.compare {
-        Some((a, b)) => vec![a, b],
-        None => vec![args.method],
-    };
-    let starts = if run_methods.contains(&MethodArg::DepthmapExact)
+    let starts = if run_methods(args).contains(&MethodArg::DepthmapExact)
         || args.shadows == ShadowArg::DepthmapExact
     {
         eprintln!(
