@@ -141,6 +141,17 @@ pub enum DepthData {
 }
 
 impl DepthData {
+    /// The codes of `depths` at `bits`, each rounded toward the shallower value
+    /// ([`BitDepth::quantise`]).
+    #[must_use]
+    pub fn quantised(depths: impl IntoIterator<Item = f32>, bits: BitDepth) -> Self {
+        let depths = depths.into_iter();
+        match bits {
+            BitDepth::Eight => DepthData::U8(depths.map(|d| bits.quantise(d) as u8).collect()),
+            BitDepth::Sixteen => DepthData::U16(depths.map(|d| bits.quantise(d) as u16).collect()),
+        }
+    }
+
     /// Number of texels.
     #[must_use]
     pub fn len(&self) -> usize {
@@ -480,20 +491,7 @@ impl Bake {
         resolution: u32,
         bits: BitDepth,
     ) -> DepthMapSet {
-        let data = match bits {
-            BitDepth::Eight => DepthData::U8(
-                layers
-                    .iter()
-                    .flat_map(|l| l.iter().map(|&d| bits.quantise(d) as u8))
-                    .collect(),
-            ),
-            BitDepth::Sixteen => DepthData::U16(
-                layers
-                    .iter()
-                    .flat_map(|l| l.iter().map(|&d| bits.quantise(d) as u16))
-                    .collect(),
-            ),
-        };
+        let data = DepthData::quantised(layers.iter().flatten().copied(), bits);
         let r = resolution as usize;
         debug_assert_eq!(data.len(), layers.len() * r * r);
         DepthMapSet {

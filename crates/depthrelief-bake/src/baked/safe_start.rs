@@ -122,14 +122,7 @@ impl SafeStarts {
                 out
             })
             .collect();
-        let data = match bits {
-            BitDepth::Eight => {
-                DepthData::U8(values.iter().map(|&d| bits.quantise(d) as u8).collect())
-            }
-            BitDepth::Sixteen => {
-                DepthData::U16(values.iter().map(|&d| bits.quantise(d) as u16).collect())
-            }
-        };
+        let data = DepthData::quantised(values, bits);
         Ok(Self {
             maps: DepthMapSet {
                 directions,
