@@ -50,7 +50,7 @@ use crate::methods::common::Fetcher;
 use crate::methods::depthmap::depthmap_start;
 use crate::methods::depthmap_exact::exact_start_level;
 use crate::methods::maxmip::{walk_pyramid, Climb};
-use crate::methods::{MethodError, Precomputed};
+use crate::methods::{exact_walk_data, MethodError, Precomputed};
 use crate::ray::ViewRay;
 use glam::{Vec2, Vec3};
 
@@ -407,14 +407,7 @@ impl<'a> ShadowTracer<'a> {
             m.check_compatible(field, depth_scale)?;
         }
         if method.needs_safe_starts() {
-            let p = data
-                .pyramid
-                .ok_or(MethodError::MissingPyramid("shadow depthmap-exact"))?;
-            p.check_compatible(field)?;
-            let s = data
-                .starts
-                .ok_or(MethodError::MissingSafeStarts("shadow depthmap-exact"))?;
-            s.check_compatible(field, depth_scale)?;
+            exact_walk_data(field, depth_scale, data, "shadow depthmap-exact")?;
         }
         Ok(Self {
             field,

@@ -165,6 +165,21 @@ pub enum MethodError {
     Invalid(String),
 }
 
+/// The min pyramid and the safe starts a `depthmap-exact` walk reads (the view ray's and the
+/// shadow test's), checked against `field` and `depth_scale`; `name` says who asks.
+pub(crate) fn exact_walk_data<'a>(
+    field: &HeightField,
+    depth_scale: f32,
+    data: Precomputed<'a>,
+    name: &'static str,
+) -> Result<(&'a MinPyramid, &'a SafeStarts), MethodError> {
+    let pyramid = data.pyramid.ok_or(MethodError::MissingPyramid(name))?;
+    pyramid.check_compatible(field)?;
+    let starts = data.starts.ok_or(MethodError::MissingSafeStarts(name))?;
+    starts.check_compatible(field, depth_scale)?;
+    Ok((pyramid, starts))
+}
+
 /// A method bound to its height field, depth scale and (where needed) depth maps, checked once;
 /// then [`Tracer::trace`] traces rays.
 #[derive(Clone, Copy, Debug)]
@@ -226,14 +241,7 @@ impl<'a> Tracer<'a> {
             }
             Method::DepthMapExact(p) => {
                 p.validate()?;
-                let m = data
-                    .pyramid
-                    .ok_or(MethodError::MissingPyramid("depthmap-exact"))?;
-                m.check_compatible(field)?;
-                let s = data
-                    .starts
-                    .ok_or(MethodError::MissingSafeStarts("depthmap-exact"))?;
-                s.check_compatible(field, depth_scale)?;
+                exact_walk_data(field, depth_scale, data, "depthmap-exact")?;
             }
             Method::MaxMip(p) => {
                 p.validate()?;
