@@ -377,6 +377,27 @@ impl ReliefRenderer {
     }
 
     fn layout_descriptor() -> wgpu::BindGroupLayoutDescriptor<'static> {
+        /// A fragment-stage texture of group 0, read with `textureLoad`.
+        const fn texture(
+            binding: u32,
+            sample_type: wgpu::TextureSampleType,
+            view_dimension: wgpu::TextureViewDimension,
+        ) -> wgpu::BindGroupLayoutEntry {
+            wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type,
+                    view_dimension,
+                    multisampled: false,
+                },
+                count: None,
+            }
+        }
+        const FLOAT: wgpu::TextureSampleType = wgpu::TextureSampleType::Float { filterable: false };
+        const UINT: wgpu::TextureSampleType = wgpu::TextureSampleType::Uint;
+        const D2: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2;
+        const D2_ARRAY: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2Array;
         const ENTRIES: [wgpu::BindGroupLayoutEntry; 7] = [
             wgpu::BindGroupLayoutEntry {
                 binding: 0,
@@ -388,66 +409,14 @@ impl ReliefRenderer {
                 },
                 count: None,
             },
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Uint,
-                    view_dimension: wgpu::TextureViewDimension::D2Array,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 3,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 4,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 5,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 6,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Uint,
-                    view_dimension: wgpu::TextureViewDimension::D2Array,
-                    multisampled: false,
-                },
-                count: None,
-            },
+            // The height field, the depth maps, the baked AO, the min pyramid, the cone
+            // texture, the safe starts (MaterialTextures, in binding order).
+            texture(1, FLOAT, D2),
+            texture(2, UINT, D2_ARRAY),
+            texture(3, FLOAT, D2),
+            texture(4, FLOAT, D2),
+            texture(5, FLOAT, D2),
+            texture(6, UINT, D2_ARRAY),
         ];
         wgpu::BindGroupLayoutDescriptor {
             label: Some("depthrelief group 0"),
