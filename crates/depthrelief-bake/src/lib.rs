@@ -5,8 +5,9 @@
 //! the depth-map bake of T. Suzuki, "An Accelerated Relief Mapping Using Depth Maps"
 //! ([`bake`], [`directions`]), its file format ([`format`](mod@format)), the per-pixel ray record
 //! ([`record`]), the error metrics against ground truth ([`metrics`]), and the relief's own
-//! shadows ([`shadow`]) and ambient occlusion ([`ao`]) from the same depth maps (paper 4), and
-//! bakes sized to the scene ([`auto`]).
+//! shadows ([`shadow`]) and ambient occlusion ([`ao`]) from the same depth maps (paper 4),
+//! bakes sized to the scene ([`auto`]), and the Utah teapot mesh ([`teapot`]), the same for
+//! every renderer.
 //!
 //! ## Conventions (see `docs/method.md`)
 //!
@@ -40,6 +41,7 @@ pub mod record;
 pub mod scene;
 pub mod shade;
 pub mod shadow;
+pub mod teapot;
 
 pub use bake::{Bake, BakeError, BitDepth, DepthMapSet};
 pub use directions::Directions;
