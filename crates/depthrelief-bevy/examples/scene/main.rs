@@ -1,0 +1,406 @@
+//! The teapot and a rocks plane under a directional light, with depthrelief's relief as a Bevy
+//! material.
+//!
+//! ```text
+//! cargo run --release -p depthrelief-bevy --example scene   # (or --manifest-path crates/depthrelief-bevy/Cargo.toml)
+//!   -- --screenshot out.png    save the first frames once the bake is in, then exit
+//!   -- --bench 40              time relief against depth maps, 40 frames a block, then exit
+//!   -- --size 512x512          window size (default 1024x640)
+//! ```
+//!
+//! Keys: `M` or `Space` cycles the method (relief 32 + 6, the paper's depth maps,
+//! depthmap-exact, maxmip, POM), `H` cycles the view (shaded, fetch heatmap, height fetches,
+//! depth-map fetches).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use bevy::asset::io::file::FileAssetReader;
+use bevy::asset::RenderAssetUsages;
+use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{save_to_disk, Screenshot, ScreenshotCaptured};
+use bevy::window::{PresentMode, WindowResolution};
+use depthrelief_bevy::bake_crate::builtin::Builtin;
+use depthrelief_bevy::bake_crate::load::Convention;
+use depthrelief_bevy::bake_crate::teapot::teapot;
+use depthrelief_bevy::textures::height_image;
+use depthrelief_bevy::methods::{
+    DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams,
+};
+use depthrelief_bevy::{
+    BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin, ReliefAssetRoot,
+    ReliefBakeFailed, ReliefBaked, ReliefDisplay, ReliefTextures,
+};
+
+/// The rocks of the repository's `assets/` (the example reads that folder).
+const ROCKS: &str = "gray_rocks_disp_512.png";
+/// Relief depth in uv units.
+const DEPTH_SCALE: f32 = 0.1;
+
+#[derive(Resource, Clone, Debug)]
+struct Args {
+    screenshot: Option<PathBuf>,
+    bench: Option<u32>,
+    size: (u32, u32),
+}
+
+fn parse_args() -> anyhow::Result<Args> {
+    let mut args = Args {
+        screenshot: None,
+        bench: None,
+        size: (1024, 640),
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--screenshot" => {
+                args.screenshot = Some(it.next().context("--screenshot needs a path")?.into());
+            }
+            "--bench" => {
+                let n: u32 = it
+                    .next()
+                    .context("--bench needs a frame count")?
+                    .parse()
+                    .context("--bench: not a number")?;
+                if n < 8 {
+                    bail!("--bench: at least 8 frames a block");
+                }
+                args.bench = Some(n);
+            }
+            "--size" => {
+                let s = it.next().context("--size needs WxH")?;
+                let (w, h) = s.split_once('x').context("--size: expected WxH")?;
+                args.size = (
+                    w.parse().context("--size: bad width")?,
+                    h.parse().context("--size: bad height")?,
+                );
+                if args.size.0 == 0 || args.size.1 == 0 {
+                    bail!("--size: zero");
+                }
+            }
+            "-h" | "--help" => {
+                println!(
+                    "scene [--screenshot PATH] [--bench FRAMES] [--size WxH]\n\
+                     keys: M/Space method, H view"
+                );
+                std::process::exit(0);
+            }
+            other => bail!("unknown argument {other:?} (try --help)"),
+        }
+    }
+    Ok(args)
+}
+
+/// The methods the `M` key cycles through.
+fn methods() -> [Method; 5] {
+    [
+        Method::Relief(ReliefParams::default()),
+        Method::DepthMap(DepthMapParams::default()),
+        Method::DepthMapExact(DepthMapExactParams::default()),
+        Method::MaxMip(MaxMipParams::default()),
+        Method::Pom(PomParams::default()),
+    ]
+}
+
+fn method_label(m: &Method) -> String {
+    match m {
+        Method::Relief(p) => format!("relief {} + {}", p.linear, p.binary),
+        Method::DepthMap(p) => format!("depth maps {} + {}", p.linear, p.binary),
+        other => other.name().to_string(),
+    }
+}
+
+/// Which method and view are shown.
+#[derive(Resource, Default)]
+struct Choice {
+    method: usize,
+    display: usize,
+}
+
+/// The relief materials of the scene.
+#[derive(Resource)]
+struct Reliefs(Vec<Handle<DepthReliefMaterial>>);
+
+/// The entity that bakes (the plane).
+#[derive(Component)]
+struct Baker;
+
+fn main() -> anyhow::Result<()> {
+    let args = parse_args()?;
+    // The repository's assets/ (two folders up from this crate), shared with the other tools.
+    let assets = "../../assets";
+    App::new()
+        .add_plugins(
+            DefaultPlugins
+                .set(AssetPlugin {
+                    file_path: assets.into(),
+                    ..default()
+                })
+                .set(WindowPlugin {
+                    primary_window: Some(Window {
+                        title: "depthrelief-bevy".into(),
+                        resolution: WindowResolution::new(args.size.0, args.size.1)
+                            .with_scale_factor_override(1.0),
+                        present_mode: PresentMode::AutoNoVsync,
+                        ..default()
+                    }),
+                    ..default()
+                }),
+        )
+        .add_plugins(DepthReliefPlugin)
+        .insert_resource(ReliefAssetRoot(
+            FileAssetReader::get_base_path().join(assets),
+        ))
+        .insert_resource(args)
+        .init_resource::<Choice>()
+        .add_systems(Startup, setup)
+        .add_systems(Update, (keys, apply_choice, screenshot, bench, bake_failed))
+        .run();
+    Ok(())
+}
+
+/// The Utah teapot of `depthrelief-bake` as a Bevy mesh (its tangents are the renderer's).
+fn teapot_mesh() -> Mesh {
+    let t = teapot(12);
+    let mut mesh = Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    );
+    mesh.insert_attribute(
+        Mesh::ATTRIBUTE_POSITION,
+        t.vertices.iter().map(|v| v.position).collect::<Vec<_>>(),
+    );
+    mesh.insert_attribute(
+        Mesh::ATTRIBUTE_NORMAL,
+        t.vertices.iter().map(|v| v.normal).collect::<Vec<_>>(),
+    );
+    mesh.insert_attribute(
+        Mesh::ATTRIBUTE_UV_0,
+        t.vertices.iter().map(|v| v.uv).collect::<Vec<_>>(),
+    );
+    mesh.insert_attribute(
+        Mesh::ATTRIBUTE_TANGENT,
+        t.vertices.iter().map(|v| v.tangent).collect::<Vec<_>>(),
+    );
+    mesh.insert_indices(Indices::U32(t.indices));
+    mesh
+}
+
+/// A plane `size` wide whose uvs repeat every world unit (the relief keeps its proportions).
+fn tiled_plane(size: f32) -> Result<Mesh> {
+    let mut plane = Plane3d::default()
+        .mesh()
+        .size(size, size)
+        .build()
+        .with_generated_tangents()?;
+    if let Some(VertexAttributeValues::Float32x2(uvs)) = plane.attribute_mut(Mesh::ATTRIBUTE_UV_0)
+    {
+        for uv in uvs {
+            uv[0] *= size;
+            uv[1] *= size;
+        }
+    }
+    Ok(plane)
+}
+
+fn setup(
+    mut commands: Commands,
+    server: Res<AssetServer>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut images: ResMut<Assets<Image>>,
+    mut materials: ResMut<Assets<DepthReliefMaterial>>,
+) -> Result {
+    let placeholders = ReliefTextures::placeholders(&mut images);
+    let mut relief = |color: Color| {
+        materials.add(DepthReliefMaterial {
+            base: StandardMaterial {
+                base_color: color,
+                perceptual_roughness: 0.85,
+                ..default()
+            },
+            extension: DepthReliefExtension::new(methods()[0], DEPTH_SCALE, &placeholders),
+        })
+    };
+    let rocks = relief(Color::srgb(0.78, 0.74, 0.68));
+    let bricks = relief(Color::srgb(0.80, 0.52, 0.38));
+    commands.insert_resource(Reliefs(vec![rocks.clone(), bricks.clone()]));
+
+    // The rocks from the asset folder: baked once, then read from gray_rocks_disp_512.drdm.
+    commands.spawn((
+        Mesh3d(meshes.add(tiled_plane(3.0)?)),
+        MeshMaterial3d(rocks),
+        BakeRelief::new(server.load(ROCKS), DEPTH_SCALE),
+        Baker,
+    ));
+    // The teapot with depthrelief's built-in bricks, a height image made in code (stored as
+    // depth, R32Float; not cached, it has no file).
+    let mut bricks_image = height_image(&Builtin::Bricks.build(256));
+    bricks_image.asset_usage = RenderAssetUsages::default();
+    let mut bake = BakeRelief::new(images.add(bricks_image), DEPTH_SCALE);
+    bake.convention = Convention::Depth;
+    commands.spawn((
+        Mesh3d(meshes.add(teapot_mesh())),
+        MeshMaterial3d(bricks),
+        bake,
+        Baker,
+        Transform::from_xyz(0.35, 0.5, -0.2),
+    ));
+    commands.spawn((
+        DirectionalLight {
+            illuminance: 8000.0,
+            shadow_maps_enabled: true,
+            ..default()
+        },
+        Transform::from_xyz(2.0, 3.0, 1.5).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    commands.spawn((
+        Camera3d::default(),
+        Transform::from_xyz(-0.6, 1.45, 2.3).looking_at(Vec3::new(0.05, 0.25, 0.0), Vec3::Y),
+    ));
+    commands.insert_resource(GlobalAmbientLight {
+        brightness: 250.0,
+        ..default()
+    });
+    Ok(())
+}
+
+fn keys(input: Res<ButtonInput<KeyCode>>, mut choice: ResMut<Choice>, args: Res<Args>) {
+    if args.bench.is_some() {
+        return;
+    }
+    if input.just_pressed(KeyCode::KeyM) || input.just_pressed(KeyCode::Space) {
+        choice.method = (choice.method + 1) % methods().len();
+    }
+    if input.just_pressed(KeyCode::KeyH) {
+        choice.display = (choice.display + 1) % 4;
+    }
+}
+
+const DISPLAYS: [ReliefDisplay; 4] = [
+    ReliefDisplay::Shaded,
+    ReliefDisplay::AllFetches,
+    ReliefDisplay::HeightFetches,
+    ReliefDisplay::DepthMapFetches,
+];
+
+fn apply_choice(
+    choice: Res<Choice>,
+    reliefs: Res<Reliefs>,
+    mut materials: ResMut<Assets<DepthReliefMaterial>>,
+    mut window: Single<&mut Window>,
+) {
+    if !choice.is_changed() {
+        return;
+    }
+    let method = methods()[choice.method];
+    for handle in &reliefs.0 {
+        if let Some(mut m) = materials.get_mut(handle) {
+            m.extension.method = method;
+            m.extension.display = DISPLAYS[choice.display];
+        }
+    }
+    window.title = format!(
+        "depthrelief-bevy: {} ({:?}), M: method, H: view",
+        method_label(&method),
+        DISPLAYS[choice.display]
+    );
+    info!("{}", window.title);
+}
+
+fn bake_failed(failed: Query<&ReliefBakeFailed>, mut exit: MessageWriter<AppExit>) {
+    for f in &failed {
+        error!("the bake failed: {}", f.0);
+        exit.write(AppExit::error());
+    }
+}
+
+/// Counts the frames since every bake arrived.
+fn frames_since_bake(baked: &Query<Has<ReliefBaked>, With<Baker>>, n: &mut u32) -> bool {
+    if !baked.iter().all(|done| done) {
+        return false;
+    }
+    *n += 1;
+    true
+}
+
+fn screenshot(
+    mut commands: Commands,
+    args: Res<Args>,
+    baked: Query<Has<ReliefBaked>, With<Baker>>,
+    mut frames: Local<u32>,
+) {
+    let Some(path) = args.screenshot.clone() else {
+        return;
+    };
+    // A few frames for the pipelines of the new textures, then one shot.
+    if !frames_since_bake(&baked, &mut frames) || *frames != 8 {
+        return;
+    }
+    commands
+        .spawn(Screenshot::primary_window())
+        .observe(save_to_disk(path))
+        .observe(
+            |_: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
+                exit.write(AppExit::Success);
+            },
+        );
+}
+
+/// Alternating blocks of relief and depth maps; the median frame time of each method.
+#[derive(Default)]
+struct Bench {
+    frames: u32,
+    times: [Vec<f64>; 2],
+}
+
+fn bench(
+    args: Res<Args>,
+    baked: Query<Has<ReliefBaked>, With<Baker>>,
+    mut choice: ResMut<Choice>,
+    time: Res<Time<Real>>,
+    mut state: Local<Bench>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let Some(block) = args.bench else {
+        return;
+    };
+    let mut since = state.frames;
+    if !frames_since_bake(&baked, &mut since) {
+        return;
+    }
+    state.frames = since;
+    const WARMUP: u32 = 20;
+    const SETTLE: u32 = 4;
+    const BLOCKS: u32 = 6;
+    if state.frames <= WARMUP {
+        return;
+    }
+    let f = state.frames - WARMUP - 1;
+    let (b, i) = (f / block, f % block);
+    if b >= BLOCKS {
+        let med = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (mut r, mut d) = (state.times[0].clone(), state.times[1].clone());
+        let (r, d) = (med(&mut r), med(&mut d));
+        println!(
+            "bevy frame, median of {} frames each ({} blocks of {block}, alternated): relief 32 + 6 {:.2} ms, depth maps 32 + 6 {:.2} ms, ratio {:.3}",
+            state.times[0].len(),
+            BLOCKS,
+            r * 1e3,
+            d * 1e3,
+            r / d
+        );
+        exit.write(AppExit::Success);
+        return;
+    }
+    let which = (b % 2) as usize;
+    if i == 0 {
+        choice.method = which; // 0: relief, 1: depth maps
+    } else if i >= SETTLE {
+        let dt = time.delta().as_secs_f64();
+        state.times[which].push(dt);
+    }
+}

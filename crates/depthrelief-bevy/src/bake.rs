@@ -1,0 +1,338 @@
+//! Baking from Bevy: [`BakeRelief`] on an entity with a [`DepthReliefMaterial`] bakes the
+//! relief's data from a loaded height [`Image`] on Bevy's async compute pool, caches the depth
+//! maps (and the safe starts) next to the image as `.drdm` files, reloads them when present and
+//! compatible, and hands the textures to the material when done.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use bevy::asset::{Assets, Handle};
+use bevy::ecs::prelude::*;
+use bevy::image::Image;
+use bevy::log::{error, info};
+use bevy::pbr::MeshMaterial3d;
+use bevy::tasks::{block_on, poll_once, AsyncComputeTaskPool, Task};
+use depthrelief_bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
+use depthrelief_bake::load::Convention;
+use depthrelief_bake::{format, Addressing, Bake, BitDepth, DepthMapSet, Directions, HeightField};
+
+use crate::textures::{height_field_from_image, ReliefData, ReliefTextures};
+use crate::{DepthReliefMaterial, ReliefError};
+
+/// The folder Bevy's asset server reads files from, for [`BakeCache::NextToAsset`]. The
+/// default is Bevy's: `FileAssetReader::get_base_path()` (the crate's folder under cargo, else
+/// the executable's) joined with `assets`; insert your own when `AssetPlugin::file_path` says
+/// otherwise.
+#[derive(Resource, Clone, Debug, PartialEq, Eq)]
+pub struct ReliefAssetRoot(pub PathBuf);
+
+impl Default for ReliefAssetRoot {
+    fn default() -> Self {
+        Self(bevy::asset::io::file::FileAssetReader::get_base_path().join("assets"))
+    }
+}
+
+/// Where the baked files go.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum BakeCache {
+    /// Next to the height image's file under Bevy's asset folder
+    /// (`<asset root>/<path without extension>.drdm`, and `.starts.drdm` for the safe starts),
+    /// the asset root being [`ReliefAssetRoot`]. An image with no path (made in code) is not
+    /// cached.
+    #[default]
+    NextToAsset,
+    /// At this path (and the same path with `.starts.drdm` for the safe starts).
+    At(PathBuf),
+    /// Bake every time, write nothing.
+    Off,
+}
+
+/// Bakes what a material needs from a height image, on an entity that also has a
+/// `MeshMaterial3d<DepthReliefMaterial>`. When the image has loaded, the bake runs on the async
+/// compute pool; when it is done, the material's textures are replaced (its method and display
+/// are kept, its depth scale set to the bake's), this component is removed and [`ReliefBaked`]
+/// is inserted. A failure is logged and recorded as [`ReliefBakeFailed`].
+#[derive(Component, Clone, Debug)]
+pub struct BakeRelief {
+    /// The height image (Bevy loads PNGs of 8 or 16 bits as `R8Unorm`/`R16Unorm`, colour PNGs
+    /// as `Rgba8UnormSrgb`; the first channel's raw values are used).
+    pub image: Handle<Image>,
+    /// How the values become depth (white = high by default).
+    pub convention: Convention,
+    /// Tiling (wrap) or clamp to edge.
+    pub addressing: Addressing,
+    /// Depth of the relief in uv units.
+    pub depth_scale: f32,
+    /// Directions of the depth maps (and cells of the safe starts).
+    pub directions: Directions,
+    /// Side of the stored maps.
+    pub resolution: u32,
+    /// Side of the oversampled maps.
+    pub oversample: u32,
+    /// Quantisation.
+    pub bits: BitDepth,
+    /// Bake the depth maps (`depthmap`).
+    pub depth_maps: bool,
+    /// Build the min pyramid (`maxmip`, `depthmap-exact`).
+    pub pyramid: bool,
+    /// Bake the safe starts (`depthmap-exact`).
+    pub safe_starts: bool,
+    /// Build this kind of cone map (`cone`: conservative, `relaxed-cone`: relaxed).
+    pub cones: Option<ConeKind>,
+    /// Where the bake is cached.
+    pub cache: BakeCache,
+}
+
+impl BakeRelief {
+    /// Bakes everything but cone maps for `image` at `depth_scale` with the defaults of
+    /// [`Bake::new`] (32 × 16 directions, 32² maps from 512², 8 bits), wrap addressing, white =
+    /// high, cached next to the asset.
+    #[must_use]
+    pub fn new(image: Handle<Image>, depth_scale: f32) -> Self {
+        Self {
+            image,
+            convention: Convention::Height,
+            addressing: Addressing::Wrap,
+            depth_scale,
+            directions: Directions::default(),
+            resolution: 32,
+            oversample: 512,
+            bits: BitDepth::Eight,
+            depth_maps: true,
+            pyramid: true,
+            safe_starts: true,
+            cones: None,
+            cache: BakeCache::NextToAsset,
+        }
+    }
+
+    fn bake(&self) -> Bake {
+        Bake::new(self.depth_scale)
+            .directions(self.directions.azimuth, self.directions.polar)
+            .resolution(self.resolution)
+            .oversample(self.oversample)
+            .bits(self.bits)
+    }
+}
+
+/// Inserted when a [`BakeRelief`] finished: what was done and how long it took.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct ReliefBaked {
+    /// The depth maps came from the cache.
+    pub maps_from_cache: bool,
+    /// The safe starts came from the cache.
+    pub starts_from_cache: bool,
+    /// The cache file of the depth maps, if any.
+    pub cache_path: Option<PathBuf>,
+    /// Seconds the task ran.
+    pub seconds: f64,
+}
+
+/// Inserted when a [`BakeRelief`] failed, with the error's message.
+#[derive(Component, Clone, Debug, PartialEq, Eq)]
+pub struct ReliefBakeFailed(pub String);
+
+/// The running bake of an entity.
+#[derive(Component)]
+pub struct BakeTask(Task<Result<(ReliefData, ReliefBaked), ReliefError>>);
+
+/// The cache files of `job` for an image at `asset_path` (`None`: not cached).
+fn cache_paths(cache: &BakeCache, asset_file: Option<PathBuf>) -> Option<(PathBuf, PathBuf)> {
+    let maps = match cache {
+        BakeCache::Off => return None,
+        BakeCache::At(p) => p.clone(),
+        BakeCache::NextToAsset => asset_file?.with_extension("drdm"),
+    };
+    let stem = maps.with_extension("");
+    let starts = PathBuf::from(format!("{}.starts.drdm", stem.display()));
+    Some((maps, starts))
+}
+
+/// Whether a cached set is the one `bake` would make for `field`.
+fn cached_matches(set: &DepthMapSet, job: &BakeRelief) -> bool {
+    set.directions == job.directions && set.resolution == job.resolution && set.bits == job.bits
+}
+
+fn load_cached(path: &Path, field: &HeightField, job: &BakeRelief) -> Option<DepthMapSet> {
+    match format::load_for(path, field, job.depth_scale) {
+        Ok(set) if cached_matches(&set, job) => Some(set),
+        Ok(_) => {
+            info!(
+                "{}: baked with other settings, baking again",
+                path.display()
+            );
+            None
+        }
+        Err(format::FormatError::Io { .. }) => None,
+        Err(e) => {
+            info!("{e}; baking again");
+            None
+        }
+    }
+}
+
+/// Runs one bake (the body of the async task; callable directly).
+///
+/// # Errors
+/// [`ReliefError::Bake`] when the bake refuses its settings, [`ReliefError::Cache`] when a
+/// cache file cannot be written.
+pub fn run_bake(
+    field: HeightField,
+    job: &BakeRelief,
+    cache: Option<(PathBuf, PathBuf)>,
+) -> Result<(ReliefData, ReliefBaked), ReliefError> {
+    let start = Instant::now();
+    let mut report = ReliefBaked {
+        maps_from_cache: false,
+        starts_from_cache: false,
+        cache_path: cache.as_ref().map(|c| c.0.clone()),
+        seconds: 0.0,
+    };
+    let maps = if job.depth_maps {
+        let cached = cache
+            .as_ref()
+            .and_then(|(p, _)| load_cached(p, &field, job));
+        report.maps_from_cache = cached.is_some();
+        Some(match cached {
+            Some(set) => set,
+            None => {
+                let set = job.bake().build(&field)?;
+                if let Some((p, _)) = &cache {
+                    format::save(&set, p).map_err(|e| ReliefError::Cache(e.to_string()))?;
+                }
+                set
+            }
+        })
+    } else {
+        None
+    };
+    let pyramid = job.pyramid.then(|| MinPyramid::build(&field));
+    let starts = if job.safe_starts {
+        let cached = cache
+            .as_ref()
+            .and_then(|(_, p)| load_cached(p, &field, job));
+        report.starts_from_cache = cached.is_some();
+        Some(match cached {
+            Some(maps) => SafeStarts { maps },
+            None => {
+                let s = SafeStarts::build(
+                    &field,
+                    job.depth_scale,
+                    job.directions,
+                    job.resolution,
+                    job.bits,
+                )?;
+                if let Some((_, p)) = &cache {
+                    format::save(&s.maps, p).map_err(|e| ReliefError::Cache(e.to_string()))?;
+                }
+                s
+            }
+        })
+    } else {
+        None
+    };
+    let cones = job
+        .cones
+        .map(|kind| ConeMap::build(&field, kind, ConeGenerator::Exact));
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok((
+        ReliefData {
+            field,
+            maps,
+            pyramid,
+            cones,
+            starts,
+        },
+        report,
+    ))
+}
+
+/// The bakes neither running nor failed.
+type Pending = (Without<BakeTask>, Without<ReliefBakeFailed>);
+
+/// Starts the bakes whose image has loaded.
+pub fn start_bakes(
+    mut commands: Commands,
+    jobs: Query<(Entity, &BakeRelief), Pending>,
+    images: Res<Assets<Image>>,
+    root: Option<Res<ReliefAssetRoot>>,
+) {
+    let root = root.map_or_else(|| ReliefAssetRoot::default().0, |r| r.0.clone());
+    for (entity, job) in &jobs {
+        let Some(image) = images.get(&job.image) else {
+            continue;
+        };
+        let asset_path = job.image.path().map(|p| p.path().to_path_buf());
+        let name = asset_path.as_ref().map_or_else(
+            || "<image made in code>".to_string(),
+            |p| p.display().to_string(),
+        );
+        let field = match height_field_from_image(image, job.convention, &name) {
+            Ok(f) => f.with_addressing(job.addressing),
+            Err(e) => {
+                error!("depthrelief: {e}");
+                commands
+                    .entity(entity)
+                    .insert(ReliefBakeFailed(e.to_string()));
+                continue;
+            }
+        };
+        let asset_file = asset_path.map(|p| root.join(p));
+        let cache = cache_paths(&job.cache, asset_file);
+        let job = job.clone();
+        let task = AsyncComputeTaskPool::get().spawn(async move { run_bake(field, &job, cache) });
+        commands.entity(entity).insert(BakeTask(task));
+    }
+}
+
+/// Hands finished bakes to their materials.
+pub fn finish_bakes(
+    mut commands: Commands,
+    mut tasks: Query<(
+        Entity,
+        &mut BakeTask,
+        &BakeRelief,
+        Option<&MeshMaterial3d<DepthReliefMaterial>>,
+    )>,
+    mut images: ResMut<Assets<Image>>,
+    mut materials: ResMut<Assets<DepthReliefMaterial>>,
+) {
+    for (entity, mut task, job, material) in &mut tasks {
+        let Some(result) = block_on(poll_once(&mut task.0)) else {
+            continue;
+        };
+        let mut e = commands.entity(entity);
+        e.remove::<BakeTask>();
+        match result {
+            Ok((data, report)) => {
+                let textures = ReliefTextures::add(&mut images, &data);
+                if let Some(mut m) = material.and_then(|m| materials.get_mut(&m.0)) {
+                    m.extension.set_textures(&textures);
+                    m.extension.depth_scale = job.depth_scale;
+                }
+                info!(
+                    "depthrelief: baked {}x{} in {:.2} s (depth maps {})",
+                    data.field.width(),
+                    data.field.height(),
+                    report.seconds,
+                    if report.maps_from_cache {
+                        "from the cache"
+                    } else {
+                        "baked"
+                    }
+                );
+                e.remove::<BakeRelief>()
+                    .insert((report, BakedRelief(textures)));
+            }
+            Err(err) => {
+                error!("depthrelief: {err}");
+                e.insert(ReliefBakeFailed(err.to_string()));
+            }
+        }
+    }
+}
+
+/// The textures a finished [`BakeRelief`] made, kept on the entity (to give to other
+/// materials, e.g. the same relief with another method).
+#[derive(Component, Clone, Debug)]
+pub struct BakedRelief(pub ReliefTextures);

@@ -1,0 +1,321 @@
+//! The material: [`DepthReliefExtension`] over Bevy's `StandardMaterial`
+//! ([`DepthReliefMaterial`]), its uniform ([`DepthReliefUniform`]) and its pipeline key
+//! ([`DepthReliefKey`]).
+
+use bevy::asset::{Asset, Handle};
+use bevy::image::Image;
+use bevy::mesh::{Mesh, MeshVertexBufferLayoutRef};
+use bevy::pbr::{
+    ExtendedMaterial, MaterialExtension, MaterialExtensionKey, MaterialExtensionPipeline,
+    StandardMaterial,
+};
+use bevy::reflect::TypePath;
+use bevy::render::render_resource::{
+    AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
+};
+use bevy::shader::{ShaderDefVal, ShaderRef};
+use depthrelief_bake::directions::PolarChoice;
+use depthrelief_bake::methods::Method;
+use depthrelief_bake::Addressing;
+
+use crate::shaders::MATERIAL_SHADER;
+use crate::textures::ReliefLayout;
+
+/// Bevy's `StandardMaterial` with depthrelief's relief on top: the material to put on a mesh
+/// (with normals, uvs and tangents: `Mesh::with_generated_tangents`).
+pub type DepthReliefMaterial = ExtendedMaterial<StandardMaterial, DepthReliefExtension>;
+
+/// What the material draws: the lit relief, or one of the debug views.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ReliefDisplay {
+    /// Bevy's PBR at the relief hit (the default).
+    #[default]
+    Shaded,
+    /// Heatmap of the height fetches per pixel (0 to [`DepthReliefExtension::heatmap_max`]).
+    HeightFetches,
+    /// Heatmap of the depth-map (and safe-start) fetches per pixel.
+    DepthMapFetches,
+    /// Heatmap of every texture instruction of the trace.
+    AllFetches,
+    /// The hit record, unlit: `(fract(u), fract(v), d, 1)` of the hit (`d` in `[0, 1]`, 0 on
+    /// the polygon). Render it to an `Rgba16Float` or wider target with tonemapping off to read
+    /// it back (the plugin's GPU test does).
+    Hit,
+}
+
+impl ReliefDisplay {
+    /// Every display, in the order of their codes.
+    pub const ALL: [ReliefDisplay; 5] = [
+        ReliefDisplay::Shaded,
+        ReliefDisplay::HeightFetches,
+        ReliefDisplay::DepthMapFetches,
+        ReliefDisplay::AllFetches,
+        ReliefDisplay::Hit,
+    ];
+
+    /// The code of `DepthReliefUniform::display` (`DISPLAY_*` in the shader).
+    #[must_use]
+    pub fn code(self) -> u32 {
+        match self {
+            ReliefDisplay::Shaded => 0,
+            ReliefDisplay::HeightFetches => 1,
+            ReliefDisplay::DepthMapFetches => 2,
+            ReliefDisplay::AllFetches => 3,
+            ReliefDisplay::Hit => 4,
+        }
+    }
+}
+
+/// The relief half of [`DepthReliefMaterial`]: the method and its parameters, the depth scale,
+/// the debug view, depth write, and the textures of one height map ([`crate::ReliefTextures`]).
+///
+/// Build it with [`DepthReliefExtension::new`] from textures you made
+/// ([`crate::ReliefTextures::add`]) or let the plugin bake them ([`crate::BakeRelief`]).
+#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+#[uniform(100, DepthReliefUniform)]
+#[bind_group_data(DepthReliefKey)]
+pub struct DepthReliefExtension {
+    /// The method and its parameters (the method is the pipeline key; its parameters go to the
+    /// uniform). [`Method::Exact`] has no GPU twin: it draws as the renderer's reference, relief
+    /// with [`DepthReliefExtension::reference_steps`] linear and 16 binary steps.
+    pub method: Method,
+    /// Depth of the relief in uv units (the bake's depth scale for the methods that use baked
+    /// data).
+    pub depth_scale: f32,
+    /// What to draw.
+    pub display: ReliefDisplay,
+    /// The fetch count drawn at the hot end of the heatmaps.
+    pub heatmap_max: f32,
+    /// Linear steps of [`Method::Exact`]'s GPU stand-in.
+    pub reference_steps: u32,
+    /// Writes the hit's depth (`frag_depth`), so the relief intersects other geometry. Needs a
+    /// camera without a depth prepass (the prepass stays on the polygon).
+    pub depth_write: bool,
+    /// Layout of the baked textures (directions, quantisation, addressing).
+    pub layout: ReliefLayout,
+    /// Depth in `[0, 1]`, `R32Float` ([`crate::textures::height_image`]).
+    #[texture(101, sample_type = "float", filterable = false)]
+    pub height: Handle<Image>,
+    /// The depth maps, `R8Uint`/`R16Uint` array ([`crate::textures::depth_map_image`]).
+    #[texture(102, dimension = "2d_array", sample_type = "u_int")]
+    pub depth_maps: Handle<Image>,
+    /// The min pyramid ([`crate::textures::pyramid_image`]).
+    #[texture(103, sample_type = "float", filterable = false)]
+    pub pyramid: Handle<Image>,
+    /// The cone map ([`crate::textures::cone_image`]).
+    #[texture(104, sample_type = "float", filterable = false)]
+    pub cone_map: Handle<Image>,
+    /// The safe starts of `depthmap-exact` ([`crate::textures::depth_map_image`] of
+    /// `SafeStarts::maps`).
+    #[texture(105, dimension = "2d_array", sample_type = "u_int")]
+    pub safe_starts: Handle<Image>,
+}
+
+impl DepthReliefExtension {
+    /// The relief of `textures` drawn with `method` at `depth_scale`, shaded, without depth
+    /// write.
+    #[must_use]
+    pub fn new(method: Method, depth_scale: f32, textures: &crate::ReliefTextures) -> Self {
+        Self {
+            method,
+            depth_scale,
+            display: ReliefDisplay::Shaded,
+            heatmap_max: 64.0,
+            reference_steps: 512,
+            depth_write: false,
+            layout: textures.layout,
+            height: textures.height.clone(),
+            depth_maps: textures.depth_maps.clone(),
+            pyramid: textures.pyramid.clone(),
+            cone_map: textures.cone_map.clone(),
+            safe_starts: textures.safe_starts.clone(),
+        }
+    }
+
+    /// Replaces the textures (and their layout) with `textures`.
+    pub fn set_textures(&mut self, textures: &crate::ReliefTextures) {
+        self.layout = textures.layout;
+        self.height = textures.height.clone();
+        self.depth_maps = textures.depth_maps.clone();
+        self.pyramid = textures.pyramid.clone();
+        self.cone_map = textures.cone_map.clone();
+        self.safe_starts = textures.safe_starts.clone();
+    }
+}
+
+/// The uniform of [`DepthReliefExtension`] at binding 100. WGSL twin: `DepthReliefUniform` in
+/// `shaders/depthrelief_material.wgsl` (same fields, same order, 80 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DepthReliefUniform {
+    /// Depth of the relief in uv units.
+    pub depth_scale: f32,
+    /// Linear steps (relief, depth maps).
+    pub linear_steps: u32,
+    /// Binary steps (relief, depth maps, cones).
+    pub binary_steps: u32,
+    /// POM's most layers.
+    pub pom_max_layers: f32,
+    /// Azimuth bins of the depth maps.
+    pub dirs_azimuth: u32,
+    /// Polar bins of the depth maps.
+    pub dirs_polar: u32,
+    /// 0: zenith side, 1: nearest.
+    pub polar_choice: u32,
+    /// Largest code of the depth maps.
+    pub map_max_code: f32,
+    /// 0: wrap, 1: clamp.
+    pub addressing: u32,
+    /// 1 when the depth maps' search is grid aligned.
+    pub grid_aligned: u32,
+    /// The start filter's code (single bin, bracket).
+    pub start_filter: u32,
+    /// Iteration cap of the pyramid walks.
+    pub max_iterations: u32,
+    /// Cone steps.
+    pub cone_steps: u32,
+    /// 1 with the robust minimum step.
+    pub cone_min_step: u32,
+    /// Largest code of the safe starts.
+    pub safe_max_code: f32,
+    /// Linear steps of the reference.
+    pub reference_steps: u32,
+    /// [`ReliefDisplay::code`].
+    pub display: u32,
+    /// The heatmap's hot end.
+    pub heatmap_max: f32,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
+    /// Padding to 16 bytes.
+    pub _pad1: u32,
+}
+
+impl DepthReliefUniform {
+    /// The uniform of `method` at `depth_scale` over textures of `layout`.
+    #[must_use]
+    pub fn of(method: &Method, depth_scale: f32, layout: &ReliefLayout) -> Self {
+        let mut u = Self {
+            depth_scale,
+            linear_steps: 32,
+            binary_steps: 6,
+            pom_max_layers: 16.0,
+            dirs_azimuth: layout.dirs_azimuth,
+            dirs_polar: layout.dirs_polar,
+            polar_choice: 0,
+            map_max_code: layout.map_max_code,
+            addressing: match layout.addressing {
+                Addressing::Wrap => 0,
+                Addressing::Clamp => 1,
+            },
+            grid_aligned: 0,
+            start_filter: 0,
+            max_iterations: 4096,
+            cone_steps: 64,
+            cone_min_step: 1,
+            safe_max_code: layout.safe_max_code,
+            reference_steps: 512,
+            display: 0,
+            heatmap_max: 64.0,
+            _pad0: 0,
+            _pad1: 0,
+        };
+        match method {
+            Method::Relief(p) => {
+                u.linear_steps = p.linear;
+                u.binary_steps = p.binary;
+            }
+            Method::Pom(p) => u.pom_max_layers = p.max_layers,
+            Method::DepthMap(p) => {
+                u.linear_steps = p.linear;
+                u.binary_steps = p.binary;
+                u.polar_choice = match p.polar_choice {
+                    PolarChoice::ZenithSide => 0,
+                    PolarChoice::Nearest => 1,
+                };
+                u.grid_aligned = u32::from(p.grid_aligned);
+                u.start_filter = p.start_filter.code();
+            }
+            Method::MaxMip(p) => u.max_iterations = p.max_iterations,
+            Method::DepthMapExact(p) => u.max_iterations = p.max_iterations,
+            Method::Cone(p) | Method::RelaxedCone(p) => {
+                u.cone_steps = p.max_steps;
+                u.binary_steps = p.binary;
+                u.cone_min_step = u32::from(p.min_step);
+            }
+            Method::Exact => {}
+        }
+        u
+    }
+}
+
+impl From<&DepthReliefExtension> for DepthReliefUniform {
+    fn from(e: &DepthReliefExtension) -> Self {
+        let mut u = Self::of(&e.method, e.depth_scale, &e.layout);
+        u.display = e.display.code();
+        u.heatmap_max = e.heatmap_max.max(1.0);
+        u.reference_steps = e.reference_steps.max(1);
+        u
+    }
+}
+
+/// The pipeline key of [`DepthReliefExtension`]: the method's shader def and depth write.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct DepthReliefKey {
+    /// The method's shader def ([`method_shader_def`]).
+    pub method: &'static str,
+    /// `DEPTHRELIEF_DEPTH_WRITE`.
+    pub depth_write: bool,
+}
+
+impl From<&DepthReliefExtension> for DepthReliefKey {
+    fn from(e: &DepthReliefExtension) -> Self {
+        Self {
+            method: method_shader_def(&e.method),
+            depth_write: e.depth_write,
+        }
+    }
+}
+
+/// The shader def that selects `method` in the material shader.
+#[must_use]
+pub fn method_shader_def(method: &Method) -> &'static str {
+    match method {
+        Method::Relief(_) => "DEPTHRELIEF_RELIEF",
+        Method::Pom(_) => "DEPTHRELIEF_POM",
+        Method::DepthMap(_) => "DEPTHRELIEF_DEPTHMAP",
+        Method::MaxMip(_) => "DEPTHRELIEF_MAXMIP",
+        Method::DepthMapExact(_) => "DEPTHRELIEF_DEPTHMAP_EXACT",
+        Method::Cone(_) => "DEPTHRELIEF_CONE",
+        Method::RelaxedCone(_) => "DEPTHRELIEF_RELAXED_CONE",
+        Method::Exact => "DEPTHRELIEF_REFERENCE",
+    }
+}
+
+impl MaterialExtension for DepthReliefExtension {
+    fn fragment_shader() -> ShaderRef {
+        ShaderRef::Handle(MATERIAL_SHADER)
+    }
+
+    fn specialize(
+        _pipeline: &MaterialExtensionPipeline,
+        descriptor: &mut RenderPipelineDescriptor,
+        layout: &MeshVertexBufferLayoutRef,
+        key: MaterialExtensionKey<Self>,
+    ) -> Result<(), SpecializedMeshPipelineError> {
+        // The tangent frame needs the mesh's tangents: say so instead of failing in naga.
+        layout
+            .0
+            .get_layout(&[Mesh::ATTRIBUTE_TANGENT.at_shader_location(4)])?;
+        if let Some(fragment) = descriptor.fragment.as_mut() {
+            fragment
+                .shader_defs
+                .push(ShaderDefVal::from(key.bind_group_data.method));
+            if key.bind_group_data.depth_write {
+                fragment
+                    .shader_defs
+                    .push(ShaderDefVal::from("DEPTHRELIEF_DEPTH_WRITE"));
+            }
+        }
+        Ok(())
+    }
+}

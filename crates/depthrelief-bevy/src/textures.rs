@@ -1,0 +1,345 @@
+//! The relief's textures as Bevy [`Image`]s: the height field, the depth maps, the min
+//! pyramid, the cone map and the safe starts, in the formats `depthrelief-render` uploads them
+//! in, and the way back from a loaded height image to a [`HeightField`].
+
+use bevy::asset::{Assets, Handle, RenderAssetUsages};
+use bevy::image::Image;
+use bevy::render::render_resource::{
+    Extent3d, TextureDimension, TextureFormat, TextureViewDescriptor, TextureViewDimension,
+};
+use depthrelief_bake::baked::{ConeMap, MinPyramid, SafeStarts};
+use depthrelief_bake::load::Convention;
+use depthrelief_bake::{Addressing, DepthMapSet, HeightError, HeightField};
+
+use crate::ReliefError;
+
+/// What the shader needs to know of the baked textures besides their texels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReliefLayout {
+    /// Azimuth bins of the depth maps (and of the safe starts' cells).
+    pub dirs_azimuth: u32,
+    /// Polar bins.
+    pub dirs_polar: u32,
+    /// Largest code of the depth maps (255 or 65535).
+    pub map_max_code: f32,
+    /// Largest code of the safe starts.
+    pub safe_max_code: f32,
+    /// The height field's addressing (the depth maps and pyramid follow it).
+    pub addressing: Addressing,
+}
+
+impl Default for ReliefLayout {
+    fn default() -> Self {
+        Self {
+            dirs_azimuth: 1,
+            dirs_polar: 1,
+            map_max_code: 255.0,
+            safe_max_code: 255.0,
+            addressing: Addressing::Wrap,
+        }
+    }
+}
+
+/// The textures of one height map, as handles into `Assets<Image>`. The data a method does not
+/// need is a one-texel placeholder of the right format, so every material has the same layout.
+#[derive(Clone, Debug, Default)]
+pub struct ReliefTextures {
+    /// Depth, `R32Float`.
+    pub height: Handle<Image>,
+    /// The depth maps (`R8Uint` or `R16Uint`, a 2D array).
+    pub depth_maps: Handle<Image>,
+    /// The min pyramid (`R32Float`, one mip level per pyramid level).
+    pub pyramid: Handle<Image>,
+    /// The cone map (`Rg32Float`).
+    pub cone_map: Handle<Image>,
+    /// The safe starts (as the depth maps).
+    pub safe_starts: Handle<Image>,
+    /// Their layout.
+    pub layout: ReliefLayout,
+}
+
+/// The precomputed data of one height field, in memory: what [`ReliefTextures::add`] uploads.
+#[derive(Clone, Debug)]
+pub struct ReliefData {
+    /// The height field.
+    pub field: HeightField,
+    /// Its depth maps, if baked.
+    pub maps: Option<DepthMapSet>,
+    /// Its min pyramid, if built.
+    pub pyramid: Option<MinPyramid>,
+    /// Its cone map, if built.
+    pub cones: Option<ConeMap>,
+    /// Its safe starts, if baked.
+    pub starts: Option<SafeStarts>,
+}
+
+impl ReliefData {
+    /// The layout of this data in the shader.
+    #[must_use]
+    pub fn layout(&self) -> ReliefLayout {
+        let mut layout = ReliefLayout {
+            addressing: self.field.addressing(),
+            ..ReliefLayout::default()
+        };
+        if let Some(maps) = &self.maps {
+            layout.dirs_azimuth = maps.directions.azimuth;
+            layout.dirs_polar = maps.directions.polar;
+            layout.map_max_code = maps.bits.max_code() as f32;
+        }
+        if let Some(starts) = &self.starts {
+            layout.dirs_azimuth = starts.maps.directions.azimuth;
+            layout.dirs_polar = starts.maps.directions.polar;
+            layout.safe_max_code = starts.maps.bits.max_code() as f32;
+        }
+        layout
+    }
+}
+
+impl ReliefTextures {
+    /// Uploads `data` into `images` (placeholders for what it lacks).
+    pub fn add(images: &mut Assets<Image>, data: &ReliefData) -> Self {
+        Self {
+            height: images.add(height_image(&data.field)),
+            depth_maps: images.add(
+                data.maps
+                    .as_ref()
+                    .map_or_else(placeholder_u32_array, depth_map_image),
+            ),
+            pyramid: images.add(
+                data.pyramid
+                    .as_ref()
+                    .map_or_else(|| placeholder(TextureFormat::R32Float, 4), pyramid_image),
+            ),
+            cone_map: images.add(data.cones.as_ref().map_or_else(
+                || placeholder(TextureFormat::Rg32Float, 8),
+                |c| cone_image(c, &data.field),
+            )),
+            safe_starts: images.add(
+                data.starts
+                    .as_ref()
+                    .map_or_else(placeholder_u32_array, |s| depth_map_image(&s.maps)),
+            ),
+            layout: data.layout(),
+        }
+    }
+
+    /// Placeholders only: a flat relief (depth 0 everywhere) until real textures arrive.
+    pub fn placeholders(images: &mut Assets<Image>) -> Self {
+        Self {
+            height: images.add(placeholder(TextureFormat::R32Float, 4)),
+            depth_maps: images.add(placeholder_u32_array()),
+            pyramid: images.add(placeholder(TextureFormat::R32Float, 4)),
+            cone_map: images.add(placeholder(TextureFormat::Rg32Float, 8)),
+            safe_starts: images.add(placeholder_u32_array()),
+            layout: ReliefLayout::default(),
+        }
+    }
+}
+
+fn image_2d(width: u32, height: u32, layers: u32, data: Vec<u8>, format: TextureFormat) -> Image {
+    Image::new(
+        Extent3d {
+            width,
+            height,
+            depth_or_array_layers: layers,
+        },
+        TextureDimension::D2,
+        data,
+        format,
+        RenderAssetUsages::RENDER_WORLD,
+    )
+}
+
+/// A one-texel image of `format` (`texel_bytes` bytes of zeros).
+fn placeholder(format: TextureFormat, texel_bytes: usize) -> Image {
+    image_2d(1, 1, 1, vec![0; texel_bytes], format)
+}
+
+fn placeholder_u32_array() -> Image {
+    let mut image = placeholder(TextureFormat::R8Uint, 1);
+    image.texture_view_descriptor = Some(array_view());
+    image
+}
+
+fn array_view() -> TextureViewDescriptor<'static> {
+    TextureViewDescriptor {
+        dimension: Some(TextureViewDimension::D2Array),
+        ..TextureViewDescriptor::default()
+    }
+}
+
+/// The height field as an `R32Float` image of depths (read with `textureLoad`, no sampler).
+#[must_use]
+pub fn height_image(field: &HeightField) -> Image {
+    image_2d(
+        field.width(),
+        field.height(),
+        1,
+        bytemuck::cast_slice(field.depths()).to_vec(),
+        TextureFormat::R32Float,
+    )
+}
+
+/// A depth-map set (or the safe starts' maps) as a 2D-array image, `R8Uint` or `R16Uint` by its
+/// bit depth, one layer per direction, viewed as an array even with one layer.
+#[must_use]
+pub fn depth_map_image(set: &DepthMapSet) -> Image {
+    let format = match set.bits {
+        depthrelief_bake::BitDepth::Eight => TextureFormat::R8Uint,
+        depthrelief_bake::BitDepth::Sixteen => TextureFormat::R16Uint,
+    };
+    let mut image = image_2d(
+        set.resolution,
+        set.resolution,
+        set.layers(),
+        set.data.to_le_bytes(),
+        format,
+    );
+    image.texture_view_descriptor = Some(array_view());
+    image
+}
+
+/// The min pyramid as one `R32Float` image whose mip level `k` is pyramid level `k`.
+#[must_use]
+pub fn pyramid_image(pyramid: &MinPyramid) -> Image {
+    let levels = pyramid.levels();
+    let mut data = Vec::new();
+    for level in levels {
+        data.extend_from_slice(bytemuck::cast_slice(&level.mins));
+    }
+    let (w, h) = (levels[0].width, levels[0].height);
+    // `Image::new` checks one level's size; the mips follow it in the data (level-major).
+    let mut image = image_2d(
+        w,
+        h,
+        1,
+        vec![0; w as usize * h as usize * 4],
+        TextureFormat::R32Float,
+    );
+    image.texture_descriptor.mip_level_count = levels.len() as u32;
+    image.data = Some(data);
+    image
+}
+
+/// The cone map as an `Rg32Float` image of `[depth, ratio]` per texel.
+#[must_use]
+pub fn cone_image(cones: &ConeMap, field: &HeightField) -> Image {
+    let texels = cones.gpu_texels(field);
+    image_2d(
+        cones.width(),
+        cones.height(),
+        1,
+        bytemuck::cast_slice(&texels).to_vec(),
+        TextureFormat::Rg32Float,
+    )
+}
+
+/// The height field of a loaded image: the first channel of every texel, normalised (8-bit
+/// values by 255, 16-bit by 65535, floats as they are), turned into depth by `convention`.
+/// The bytes are read as data: an sRGB format's values are not decoded (a height map is not a
+/// colour). `name` names the image in errors.
+///
+/// Formats: `R8Unorm`, `Rg8Unorm`, `Rgba8Unorm(Srgb)`, `Bgra8Unorm(Srgb)`, `R16Unorm`,
+/// `Rg16Unorm`, `Rgba16Unorm`, `R16Float`, `Rgba16Float`, `R32Float`, `Rg32Float`,
+/// `Rgba32Float`.
+///
+/// # Errors
+/// [`ReliefError::ImageFormat`] for another format or an image without CPU data (loaded with
+/// `RenderAssetUsages::RENDER_WORLD` only), [`ReliefError::Height`] for values outside
+/// `[0, 1]` or not finite and for sizes the height field refuses.
+pub fn height_field_from_image(
+    image: &Image,
+    convention: Convention,
+    name: &str,
+) -> Result<HeightField, ReliefError> {
+    let format = image.texture_descriptor.format;
+    let Some(data) = image.data.as_ref() else {
+        return Err(ReliefError::ImageFormat {
+            name: name.to_string(),
+            detail: "the image holds no CPU data (load it with RenderAssetUsages::MAIN_WORLD)"
+                .to_string(),
+        });
+    };
+    let (width, height) = (image.width(), image.height());
+    let n = width as usize * height as usize;
+    let (texel, read): (usize, fn(&[u8]) -> f64) = match format {
+        TextureFormat::R8Unorm => (1, |b| f64::from(b[0]) / 255.0),
+        TextureFormat::Rg8Unorm => (2, |b| f64::from(b[0]) / 255.0),
+        TextureFormat::Rgba8Unorm | TextureFormat::Rgba8UnormSrgb => {
+            (4, |b| f64::from(b[0]) / 255.0)
+        }
+        TextureFormat::Bgra8Unorm | TextureFormat::Bgra8UnormSrgb => {
+            (4, |b| f64::from(b[2]) / 255.0)
+        }
+        TextureFormat::R16Unorm => (2, |b| f64::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0),
+        TextureFormat::Rg16Unorm => (4, |b| f64::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0),
+        TextureFormat::Rgba16Unorm => {
+            (8, |b| f64::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0)
+        }
+        TextureFormat::R16Float => (2, |b| {
+            f64::from(f16_to_f32(u16::from_le_bytes([b[0], b[1]])))
+        }),
+        TextureFormat::Rgba16Float => (8, |b| {
+            f64::from(f16_to_f32(u16::from_le_bytes([b[0], b[1]])))
+        }),
+        TextureFormat::R32Float => (4, read_f32),
+        TextureFormat::Rg32Float => (8, read_f32),
+        TextureFormat::Rgba32Float => (16, read_f32),
+        other => {
+            return Err(ReliefError::ImageFormat {
+                name: name.to_string(),
+                detail: format!("format {other:?} is not a height format"),
+            })
+        }
+    };
+    if image.texture_descriptor.size.depth_or_array_layers != 1 || data.len() < n * texel {
+        return Err(ReliefError::ImageFormat {
+            name: name.to_string(),
+            detail: format!(
+                "expected one {width}x{height} layer of {texel}-byte texels, the image holds {} bytes in {} layers",
+                data.len(),
+                image.texture_descriptor.size.depth_or_array_layers
+            ),
+        });
+    }
+    let mut depths = Vec::with_capacity(n);
+    for (i, bytes) in data.chunks_exact(texel).take(n).enumerate() {
+        let value = read(bytes);
+        if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
+            return Err(ReliefError::Height(HeightError::BadValue {
+                path: name.to_string(),
+                x: (i % width as usize) as u32,
+                y: (i / width as usize) as u32,
+                value: value as f32,
+            }));
+        }
+        let depth = match convention {
+            Convention::Height => 1.0 - value,
+            Convention::Depth => value,
+        };
+        depths.push(depth as f32);
+    }
+    HeightField::from_depths_named(name, width, height, depths).map_err(ReliefError::Height)
+}
+
+fn read_f32(b: &[u8]) -> f64 {
+    f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+}
+
+/// IEEE half to single (no dependency on the `half` crate for two formats).
+fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let frac = f32::from(h & 0x3ff);
+    match exp {
+        0 => sign * frac * 2f32.powi(-24),
+        31 => {
+            if frac == 0.0 {
+                sign * f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
+        _ => sign * (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
+    }
+}

@@ -1,0 +1,402 @@
+//! Headless render through Bevy on the GPU (lavapipe in CI): a plane with the rocks at θ 60°
+//! in the hit-record view, read back, and compared with the CPU reference of the same method
+//! for the same rays.
+//!
+//! Tolerance: a pixel agrees when its hit lies within one height texel of the CPU's in u and in
+//! v (wrapped). The rays are not bit-identical: the GPU's entry uv and view vector are
+//! interpolated over the triangle and its tangent frame normalised in `f32`, where the CPU
+//! computes them analytically for the pixel's centre; a ray that grazes a ridge then finds it
+//! one linear step earlier or later, so a few pixels in a hundred may land elsewhere; ≥ 99 %
+//! must agree. The hit record goes through an `Rgba16Float` main texture (11-bit mantissa:
+//! 1/2048 of uv at worst, a quarter of a 512² texel), then into an `Rgba32Float` target.
+//!
+//! The same comparison is run against a perturbed reference (the CPU with 1.25 × the depth
+//! scale) and must fail, so the test can tell a wrong render.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use bevy::app::ScheduleRunnerPlugin;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::RenderTarget;
+use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
+use bevy::mesh::VertexAttributeValues;
+use bevy::prelude::*;
+use bevy::render::render_resource::{TextureFormat, TextureUsages};
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy::window::ExitCondition;
+use bevy::winit::WinitPlugin;
+use depthrelief_bevy::bake_crate::load::{self, Convention};
+use depthrelief_bevy::bake_crate::methods::{DepthMapParams, Method, ReliefParams, Tracer};
+use depthrelief_bevy::bake_crate::{Bake, HeightField, ViewRay};
+use depthrelief_bevy::{
+    BakeCache, BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin,
+    ReliefBaked, ReliefDisplay, ReliefTextures,
+};
+
+const SIZE: u32 = 256;
+const DEPTH_SCALE: f32 = 0.1;
+const ROCKS: &str = "gray_rocks_disp_512.png";
+/// θ of the camera's axis from the plane's normal.
+const THETA_DEG: f32 = 60.0;
+
+/// What one render produced.
+#[derive(Default)]
+struct Captured {
+    images: Vec<(usize, Image)>,
+}
+
+#[derive(Resource, Clone)]
+struct Shared(Arc<Mutex<Captured>>);
+
+/// The render target and the relief material.
+#[derive(Resource)]
+struct Handles {
+    target: Handle<Image>,
+    relief: Handle<DepthReliefMaterial>,
+}
+
+#[derive(Component)]
+struct Plane;
+
+fn methods() -> [Method; 2] {
+    [
+        Method::Relief(ReliefParams::default()),
+        Method::DepthMap(DepthMapParams::default()),
+    ]
+}
+
+fn camera_transform() -> Transform {
+    let t = THETA_DEG.to_radians();
+    // Looking at the plane's centre from 1.6 units away, azimuth 30° around the normal.
+    let az = 30f32.to_radians();
+    let eye = Vec3::new(t.sin() * az.cos(), t.cos(), t.sin() * az.sin()) * 1.6;
+    Transform::from_translation(eye).looking_at(Vec3::ZERO, Vec3::Y)
+}
+
+fn plane_mesh() -> Mesh {
+    Plane3d::default()
+        .mesh()
+        .size(2.0, 2.0)
+        .build()
+        .with_generated_tangents()
+        .expect("the plane has uvs and normals")
+}
+
+fn setup(
+    mut commands: Commands,
+    server: Res<AssetServer>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut images: ResMut<Assets<Image>>,
+    mut materials: ResMut<Assets<DepthReliefMaterial>>,
+) {
+    let mut target = Image::new_target_texture(SIZE, SIZE, TextureFormat::Rgba32Float, None);
+    target.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+    target.asset_usage = RenderAssetUsages::default();
+    let target = images.add(target);
+
+    let mut extension = DepthReliefExtension::new(
+        methods()[0],
+        DEPTH_SCALE,
+        &ReliefTextures::placeholders(&mut images),
+    );
+    extension.display = ReliefDisplay::Hit;
+    let material = materials.add(DepthReliefMaterial {
+        base: StandardMaterial::default(),
+        extension,
+    });
+    commands.insert_resource(Handles {
+        target: target.clone(),
+        relief: material.clone(),
+    });
+    let mut bake = BakeRelief::new(server.load(ROCKS), DEPTH_SCALE);
+    bake.cache = BakeCache::Off;
+    bake.safe_starts = false;
+    bake.pyramid = false;
+    commands.spawn((
+        Mesh3d(meshes.add(plane_mesh())),
+        MeshMaterial3d(material),
+        bake,
+        Plane,
+    ));
+    commands.spawn((
+        Camera3d::default(),
+        Camera {
+            clear_color: ClearColorConfig::Custom(Color::NONE),
+            ..default()
+        },
+        RenderTarget::Image(target.into()),
+        bevy::camera::Hdr,
+        Tonemapping::None,
+        DebandDither::Disabled,
+        Msaa::Off,
+        camera_transform(),
+    ));
+}
+
+/// After the bake, for each method in turn: set it, then capture every few frames until a
+/// capture shows the plane. Bevy skips a mesh whose pipeline is still compiling (seconds on
+/// lavapipe), so the first capture with coverage, requested after the switch, is the method's.
+fn drive(
+    mut commands: Commands,
+    baked: Query<(), (With<Plane>, With<ReliefBaked>)>,
+    handles: Res<Handles>,
+    shared: Res<Shared>,
+    mut materials: ResMut<Assets<DepthReliefMaterial>>,
+    mut state: Local<Option<(usize, u32)>>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    if baked.is_empty() {
+        return;
+    }
+    let current = shared.0.lock().unwrap().images.len();
+    if current >= methods().len() {
+        exit.write(AppExit::Success);
+        return;
+    }
+    let (k, frames) = state.get_or_insert((usize::MAX, 0));
+    if *k != current {
+        *k = current;
+        *frames = 0;
+        if let Some(mut m) = materials.get_mut(&handles.relief) {
+            m.extension.method = methods()[current];
+        }
+        return;
+    }
+    *frames += 1;
+    if *frames >= 3 && *frames % 4 == 0 {
+        let shared = shared.0.clone();
+        let k = *k;
+        commands
+            .spawn(Screenshot::image(handles.target.clone()))
+            .observe(move |ev: On<ScreenshotCaptured>| {
+                let mut c = shared.lock().unwrap();
+                if c.images.len() == k && coverage(&ev.image) > 0 {
+                    c.images.push((k, ev.image.clone()));
+                }
+            });
+    }
+}
+
+/// Pixels of an `Rgba32Float` capture that the relief covers (alpha 1; the clear colour has 0).
+fn coverage(image: &Image) -> usize {
+    image.data.as_ref().map_or(0, |d| {
+        d.chunks_exact(16)
+            .filter(|px| f32::from_le_bytes(px[12..16].try_into().unwrap()) > 0.5)
+            .count()
+    })
+}
+
+fn timeout(time: Res<Time<Real>>, mut exit: MessageWriter<AppExit>) {
+    if time.elapsed() > Duration::from_secs(600) {
+        eprintln!("headless render: no capture after 600 s");
+        exit.write(AppExit::error());
+    }
+}
+
+/// The Bevy app: renders each method once into the target and returns the captures.
+fn render() -> Vec<(usize, Image)> {
+    let shared = Shared(Arc::new(Mutex::new(Captured::default())));
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(AssetPlugin {
+                file_path: "../../assets".into(),
+                ..default()
+            })
+            .set(WindowPlugin {
+                primary_window: None,
+                exit_condition: ExitCondition::DontExit,
+                ..default()
+            })
+            .disable::<WinitPlugin>(),
+    )
+    .add_plugins(ScheduleRunnerPlugin::run_loop(Duration::from_millis(1)))
+    .add_plugins(DepthReliefPlugin)
+    .insert_resource(shared.clone())
+    .add_systems(Startup, setup)
+    .add_systems(Update, (drive, timeout));
+    let exit = app.run();
+    assert!(exit.is_success(), "the headless app failed: {exit:?}");
+    let mut images = std::mem::take(&mut shared.0.lock().unwrap().images);
+    images.sort_by_key(|(k, _)| *k);
+    images
+}
+
+/// The plane's uv as an affine function of world (x, z), and its tangent frame, read off the
+/// mesh Bevy draws.
+struct PlaneFrame {
+    origin: Vec2,
+    du: Vec2,
+    dv: Vec2,
+    t: Vec3,
+    b: Vec3,
+    n: Vec3,
+}
+
+fn plane_frame() -> PlaneFrame {
+    let mesh = plane_mesh();
+    let Some(VertexAttributeValues::Float32x3(p)) = mesh.attribute(Mesh::ATTRIBUTE_POSITION) else {
+        panic!("positions")
+    };
+    let Some(VertexAttributeValues::Float32x2(uv)) = mesh.attribute(Mesh::ATTRIBUTE_UV_0) else {
+        panic!("uvs")
+    };
+    let Some(VertexAttributeValues::Float32x3(nrm)) = mesh.attribute(Mesh::ATTRIBUTE_NORMAL) else {
+        panic!("normals")
+    };
+    let Some(VertexAttributeValues::Float32x4(tan)) = mesh.attribute(Mesh::ATTRIBUTE_TANGENT)
+    else {
+        panic!("tangents")
+    };
+    // uv = origin + du * x + dv * z, solved from three corners.
+    let q = |i: usize| Vec2::new(p[i][0], p[i][2]);
+    let (a, b, c) = (0usize, 1usize, 2usize);
+    let m = Mat2::from_cols(q(b) - q(a), q(c) - q(a));
+    let uva = Vec2::from(uv[a]);
+    let duv = Mat2::from_cols(Vec2::from(uv[b]) - uva, Vec2::from(uv[c]) - uva);
+    // uv - uva = duv * m^-1 * (xz - xz_a)
+    let j = duv * m.inverse();
+    let n = Vec3::from(nrm[0]).normalize();
+    let t0 = Vec3::new(tan[0][0], tan[0][1], tan[0][2]);
+    let t = (t0 - n * n.dot(t0)).normalize();
+    let b = tan[0][3] * n.cross(t);
+    PlaneFrame {
+        origin: uva - j * q(a),
+        du: j.col(0),
+        dv: j.col(1),
+        t,
+        b,
+        n,
+    }
+}
+
+/// The CPU ray of pixel (x, y): the camera ray through the pixel's centre meeting the plane.
+fn pixel_ray(x: u32, y: u32, frame: &PlaneFrame, depth_scale: f32) -> Option<ViewRay> {
+    let cam = camera_transform();
+    let fov = PerspectiveProjection::default().fov;
+    let h = (fov * 0.5).tan();
+    let ndc = Vec2::new(
+        (x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0,
+        1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0,
+    );
+    let dir = cam.rotation * Vec3::new(ndc.x * h, ndc.y * h, -1.0).normalize();
+    if dir.y >= 0.0 {
+        return None;
+    }
+    let s = -cam.translation.y / dir.y;
+    let p = cam.translation + dir * s;
+    let xz = Vec2::new(p.x, p.z);
+    let uv = frame.origin + frame.du * xz.x + frame.dv * xz.y;
+    let v = Vec3::new(dir.dot(frame.t), dir.dot(frame.b), dir.dot(frame.n));
+    let v = v.normalize();
+    // depthrelief-bake's glam (Bevy's may be another version).
+    ViewRay::try_from_tangent(
+        depthrelief_bevy::bake_crate::glam::Vec2::new(uv.x, uv.y),
+        depthrelief_bevy::bake_crate::glam::Vec3::new(v.x, v.y, v.z),
+        depth_scale,
+    )
+}
+
+/// Share of covered pixels whose GPU hit is within one texel of the CPU's, and the count.
+fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f32) -> (f64, usize) {
+    let maps = maps_for(method, field, depth_scale);
+    let tracer = Tracer::new(field, depth_scale, method, maps.as_ref()).expect("tracer");
+    let data = image.data.as_ref().expect("captured data");
+    let frame = plane_frame();
+    let (w, h) = (field.width() as f32, field.height() as f32);
+    let (mut covered, mut good) = (0usize, 0usize);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let o = ((y * SIZE + x) * 16) as usize;
+            let px: [f32; 4] = std::array::from_fn(|c| {
+                f32::from_le_bytes(data[o + 4 * c..o + 4 * c + 4].try_into().unwrap())
+            });
+            if px[3] < 0.5 {
+                continue;
+            }
+            let Some(ray) = pixel_ray(x, y, &frame, depth_scale) else {
+                continue;
+            };
+            covered += 1;
+            let hit = tracer.trace(&ray);
+            let uv = ray.uv_at(hit.hit_d);
+            let wrap = |a: f32, b: f32| {
+                let d = (a - b).rem_euclid(1.0);
+                d.min(1.0 - d)
+            };
+            if wrap(px[0], uv.x) * w <= 1.0 && wrap(px[1], uv.y) * h <= 1.0 {
+                good += 1;
+            }
+        }
+    }
+    (good as f64 / covered.max(1) as f64, covered)
+}
+
+fn maps_for(
+    method: Method,
+    field: &HeightField,
+    depth_scale: f32,
+) -> Option<depthrelief_bevy::bake_crate::DepthMapSet> {
+    method
+        .needs_depth_maps()
+        .then(|| Bake::new(depth_scale).build(field).expect("bake"))
+}
+
+/// Fails with what to install when the machine has no Vulkan driver at all (Bevy's own panic
+/// says only that no GPU was found).
+fn require_vulkan() {
+    let icd = ["/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d"]
+        .iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flatten()
+        .count();
+    assert!(
+        icd > 0 || std::env::var_os("VK_ICD_FILENAMES").is_some(),
+        "no Vulkan driver: install lavapipe with `sudo apt-get install -y mesa-vulkan-drivers` \
+         (scripts/test.sh does it when run as root)"
+    );
+}
+
+#[test]
+fn bevy_render_agrees_with_the_cpu_reference() {
+    require_vulkan();
+    let images = render();
+    assert_eq!(
+        images.len(),
+        methods().len(),
+        "expected one capture per method"
+    );
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets")
+        .join(ROCKS);
+    let field = load::load(&path, Convention::Height).expect("rocks");
+    for (k, image) in &images {
+        assert_eq!(image.texture_descriptor.format, TextureFormat::Rgba32Float);
+        let method = methods()[*k];
+        let (share, covered) = agreement(image, &field, method, DEPTH_SCALE);
+        let (perturbed, _) = agreement(image, &field, method, DEPTH_SCALE * 1.25);
+        println!(
+            "{}: {covered} covered pixels, {:.3} % within one texel of the CPU; against 1.25 x the depth scale {:.3} %",
+            method.name(),
+            share * 100.0,
+            perturbed * 100.0
+        );
+        assert!(
+            covered > (SIZE * SIZE / 4) as usize,
+            "the plane covers too little"
+        );
+        assert!(
+            share >= 0.99,
+            "{}: only {:.3} % agree",
+            method.name(),
+            share * 100.0
+        );
+        assert!(
+            perturbed < 0.99,
+            "{}: a perturbed reference still agrees ({:.3} %): the test cannot fail",
+            method.name(),
+            perturbed * 100.0
+        );
+    }
+}
