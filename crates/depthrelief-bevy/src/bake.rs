@@ -336,3 +336,67 @@ pub fn finish_bakes(
 /// materials, e.g. the same relief with another method).
 #[derive(Component, Clone, Debug)]
 pub struct BakedRelief(pub ReliefTextures);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small_job(depth_scale: f32) -> BakeRelief {
+        let mut job = BakeRelief::new(Handle::default(), depth_scale);
+        job.directions = Directions::new(4, 2);
+        job.resolution = 8;
+        job.oversample = 16;
+        job
+    }
+
+    fn field() -> HeightField {
+        HeightField::from_fn(16, 16, |u, v| 0.5 + 0.4 * (6.0 * u).sin() * (4.0 * v).cos())
+    }
+
+    #[test]
+    fn cache_files_sit_next_to_the_asset() {
+        let (maps, starts) =
+            cache_paths(&BakeCache::NextToAsset, Some("/a/rocks.png".into())).unwrap();
+        assert_eq!(maps, PathBuf::from("/a/rocks.drdm"));
+        assert_eq!(starts, PathBuf::from("/a/rocks.starts.drdm"));
+        assert!(cache_paths(&BakeCache::NextToAsset, None).is_none());
+        assert!(cache_paths(&BakeCache::Off, Some("/a/rocks.png".into())).is_none());
+        let (maps, starts) = cache_paths(&BakeCache::At("/c/x.drdm".into()), None).unwrap();
+        assert_eq!(
+            (maps, starts),
+            ("/c/x.drdm".into(), "/c/x.starts.drdm".into())
+        );
+    }
+
+    #[test]
+    fn a_bake_is_cached_then_reloaded_and_rebaked_when_it_no_longer_fits() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Some((dir.path().join("h.drdm"), dir.path().join("h.starts.drdm")));
+        let job = small_job(0.1);
+        let (first, report) = run_bake(field(), &job, cache.clone()).unwrap();
+        assert!(!report.maps_from_cache && !report.starts_from_cache);
+        assert!(dir.path().join("h.drdm").exists() && dir.path().join("h.starts.drdm").exists());
+        let (second, report) = run_bake(field(), &job, cache.clone()).unwrap();
+        assert!(report.maps_from_cache && report.starts_from_cache);
+        assert_eq!(first.maps, second.maps);
+        assert_eq!(first.starts.unwrap().maps, second.starts.unwrap().maps);
+        // Another depth scale, other directions: the cache is not used.
+        let (_, report) = run_bake(field(), &small_job(0.2), cache.clone()).unwrap();
+        assert!(!report.maps_from_cache);
+        let mut other = small_job(0.2);
+        other.directions = Directions::new(8, 2);
+        let (third, report) = run_bake(field(), &other, cache).unwrap();
+        assert!(!report.maps_from_cache);
+        assert_eq!(third.maps.unwrap().directions, Directions::new(8, 2));
+    }
+
+    #[test]
+    fn a_cache_that_cannot_be_written_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let blocked = dir.path().join("not-a-folder");
+        std::fs::write(&blocked, b"x").unwrap();
+        let cache = Some((blocked.join("h.drdm"), blocked.join("h.starts.drdm")));
+        let e = run_bake(field(), &small_job(0.1), cache).unwrap_err();
+        assert!(matches!(e, ReliefError::Cache(_)), "{e}");
+    }
+}

@@ -15,7 +15,7 @@ use bevy::render::render_resource::{
 };
 use bevy::shader::{ShaderDefVal, ShaderRef};
 use depthrelief_bake::directions::PolarChoice;
-use depthrelief_bake::methods::Method;
+use depthrelief_bake::methods::{DepthMapParams, Method, StartFilter};
 use depthrelief_bake::Addressing;
 
 use crate::shaders::MATERIAL_SHADER;
@@ -93,7 +93,7 @@ pub struct DepthReliefExtension {
     pub depth_write: bool,
     /// Layout of the baked textures (directions, quantisation, addressing).
     pub layout: ReliefLayout,
-    /// Depth in `[0, 1]`, `R32Float` ([`crate::textures::height_image`]).
+    /// Depth in `[0, 1]`, `R8Unorm` or `R32Float` ([`crate::textures::height_image`]).
     #[texture(101, sample_type = "float", filterable = false)]
     pub height: Handle<Image>,
     /// The depth maps, `R8Uint`/`R16Uint` array ([`crate::textures::depth_map_image`]).
@@ -265,6 +265,9 @@ pub struct DepthReliefKey {
     pub method: &'static str,
     /// `DEPTHRELIEF_DEPTH_WRITE`.
     pub depth_write: bool,
+    /// `DEPTHRELIEF_BRACKET_START`: the depth maps' bracket start is compiled (only with
+    /// `StartFilter::Bracket`; the single bin alone is cheaper to run).
+    pub bracket_start: bool,
 }
 
 impl From<&DepthReliefExtension> for DepthReliefKey {
@@ -272,6 +275,13 @@ impl From<&DepthReliefExtension> for DepthReliefKey {
         Self {
             method: method_shader_def(&e.method),
             depth_write: e.depth_write,
+            bracket_start: matches!(
+                e.method,
+                Method::DepthMap(DepthMapParams {
+                    start_filter: StartFilter::Bracket,
+                    ..
+                })
+            ),
         }
     }
 }
@@ -315,7 +325,86 @@ impl MaterialExtension for DepthReliefExtension {
                     .shader_defs
                     .push(ShaderDefVal::from("DEPTHRELIEF_DEPTH_WRITE"));
             }
+            if key.bind_group_data.bracket_start {
+                fragment
+                    .shader_defs
+                    .push(ShaderDefVal::from("DEPTHRELIEF_BRACKET_START"));
+            }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bevy::render::render_resource::ShaderSize;
+
+    /// The uniform and its WGSL twin: the same fields in the same order, 80 bytes.
+    #[test]
+    fn the_uniform_matches_its_wgsl_twin() {
+        assert_eq!(std::mem::size_of::<DepthReliefUniform>(), 80);
+        assert_eq!(DepthReliefUniform::SHADER_SIZE.get(), 80);
+        let wgsl = crate::shaders::MATERIAL_WGSL;
+        let body = wgsl
+            .split("struct DepthReliefUniform {")
+            .nth(1)
+            .and_then(|s| s.split('}').next())
+            .expect("the WGSL struct");
+        let wgsl_fields: Vec<&str> = body
+            .lines()
+            .filter_map(|l| l.trim().split(':').next())
+            .filter(|f| !f.is_empty())
+            .collect();
+        let rust = include_str!("material.rs");
+        let rust_body = rust
+            .split("pub struct DepthReliefUniform {")
+            .nth(1)
+            .and_then(|s| s.split("\n}").next())
+            .expect("the Rust struct");
+        let rust_fields: Vec<&str> = rust_body
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("pub "))
+            .filter_map(|l| l.split(':').next())
+            .collect();
+        assert_eq!(wgsl_fields, rust_fields);
+    }
+
+    #[test]
+    fn the_key_follows_the_method() {
+        let layout = ReliefLayout::default();
+        let mut e = DepthReliefExtension::new(
+            Method::Relief(depthrelief_bake::methods::ReliefParams::default()),
+            0.1,
+            &crate::ReliefTextures::default(),
+        );
+        e.layout = layout;
+        assert_eq!(DepthReliefKey::from(&e).method, "DEPTHRELIEF_RELIEF");
+        e.method = Method::DepthMap(DepthMapParams {
+            start_filter: StartFilter::Bracket,
+            ..DepthMapParams::default()
+        });
+        let key = DepthReliefKey::from(&e);
+        assert_eq!(key.method, "DEPTHRELIEF_DEPTHMAP");
+        assert!(key.bracket_start);
+        let u = DepthReliefUniform::from(&e);
+        assert_eq!((u.linear_steps, u.binary_steps, u.start_filter), (32, 6, 1));
+        // Every shader def named here is one the shader tests.
+        for m in [
+            "DEPTHRELIEF_POM",
+            "DEPTHRELIEF_DEPTHMAP",
+            "DEPTHRELIEF_MAXMIP",
+            "DEPTHRELIEF_DEPTHMAP_EXACT",
+            "DEPTHRELIEF_CONE",
+            "DEPTHRELIEF_RELAXED_CONE",
+            "DEPTHRELIEF_REFERENCE",
+            "DEPTHRELIEF_DEPTH_WRITE",
+            "DEPTHRELIEF_BRACKET_START",
+        ] {
+            assert!(
+                crate::shaders::MATERIAL_WGSL.contains(&format!("ifdef {m}")),
+                "{m}"
+            );
+        }
     }
 }

@@ -44,7 +44,7 @@ impl Default for ReliefLayout {
 /// need is a one-texel placeholder of the right format, so every material has the same layout.
 #[derive(Clone, Debug, Default)]
 pub struct ReliefTextures {
-    /// Depth, `R32Float`.
+    /// Depth, `R8Unorm` or `R32Float` ([`height_image`]).
     pub height: Handle<Image>,
     /// The depth maps (`R8Uint` or `R16Uint`, a 2D array).
     pub depth_maps: Handle<Image>,
@@ -168,16 +168,25 @@ fn array_view() -> TextureViewDescriptor<'static> {
     }
 }
 
-/// The height field as an `R32Float` image of depths (read with `textureLoad`, no sampler).
+/// The height field as an image of depths, read with `textureLoad` (no sampler): `R8Unorm`
+/// when every depth is exactly `k / 255` (an 8-bit source: a quarter of the bytes, the same
+/// values), else `R32Float`; `depthrelief-render` chooses the same way.
 #[must_use]
 pub fn height_image(field: &HeightField) -> Image {
-    image_2d(
-        field.width(),
-        field.height(),
-        1,
-        bytemuck::cast_slice(field.depths()).to_vec(),
-        TextureFormat::R32Float,
-    )
+    let eight_bit = field.depths().iter().all(|&d| {
+        let k = (d * 255.0).round();
+        k / 255.0 == d
+    });
+    let (data, format) = if eight_bit {
+        let codes = field.depths().iter().map(|&d| (d * 255.0).round() as u8);
+        (codes.collect(), TextureFormat::R8Unorm)
+    } else {
+        (
+            bytemuck::cast_slice(field.depths()).to_vec(),
+            TextureFormat::R32Float,
+        )
+    };
+    image_2d(field.width(), field.height(), 1, data, format)
 }
 
 /// A depth-map set (or the safe starts' maps) as a 2D-array image, `R8Uint` or `R16Uint` by its
@@ -341,5 +350,133 @@ fn f16_to_f32(h: u16) -> f32 {
             }
         }
         _ => sign * (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(width: u32, height: u32, format: TextureFormat, data: Vec<u8>) -> Image {
+        let mut i = image_2d(width, height, 1, data, format);
+        i.asset_usage = RenderAssetUsages::default();
+        i
+    }
+
+    #[test]
+    fn eight_and_sixteen_bit_images_read_their_first_channel_as_data() {
+        let f = height_field_from_image(
+            &image(2, 1, TextureFormat::R8Unorm, vec![0, 255]),
+            Convention::Height,
+            "a.png",
+        )
+        .unwrap();
+        assert_eq!(f.depths(), &[1.0, 0.0]);
+        // sRGB is not decoded: 128 is 128 / 255, and only red counts.
+        let f = height_field_from_image(
+            &image(1, 1, TextureFormat::Rgba8UnormSrgb, vec![128, 7, 9, 255]),
+            Convention::Depth,
+            "c.png",
+        )
+        .unwrap();
+        assert_eq!(f.depths(), &[128.0 / 255.0]);
+        let f = height_field_from_image(
+            &image(
+                1,
+                1,
+                TextureFormat::R16Unorm,
+                65535u16.to_le_bytes().to_vec(),
+            ),
+            Convention::Depth,
+            "d.png",
+        )
+        .unwrap();
+        assert_eq!(f.depths(), &[1.0]);
+    }
+
+    #[test]
+    fn a_float_image_round_trips_through_height_image() {
+        let field = HeightField::from_fn(4, 3, |u, v| 0.1 + 0.5 * u * v);
+        let mut img = height_image(&field);
+        assert_eq!(img.texture_descriptor.format, TextureFormat::R32Float);
+        img.asset_usage = RenderAssetUsages::default();
+        let back = height_field_from_image(&img, Convention::Depth, "code").unwrap();
+        assert_eq!(back.depths(), field.depths());
+        // Exact 8-bit depths take R8Unorm and come back the same.
+        let field = HeightField::from_depths(2, 1, vec![0.0, 51.0 / 255.0]).unwrap();
+        let img = height_image(&field);
+        assert_eq!(img.texture_descriptor.format, TextureFormat::R8Unorm);
+        let back = height_field_from_image(&img, Convention::Depth, "code").unwrap();
+        assert_eq!(back.depths(), field.depths());
+    }
+
+    #[test]
+    fn bad_images_are_refused_with_their_name() {
+        let e = height_field_from_image(
+            &image(1, 1, TextureFormat::Rgba8Uint, vec![0; 4]),
+            Convention::Height,
+            "rocks.png",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("rocks.png"), "{e}");
+        assert!(e.to_string().contains("Rgba8Uint"), "{e}");
+        let e = height_field_from_image(
+            &image(
+                2,
+                1,
+                TextureFormat::R32Float,
+                [0.5f32, 1.5].iter().flat_map(|v| v.to_le_bytes()).collect(),
+            ),
+            Convention::Depth,
+            "hdr.exr",
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ReliefError::Height(HeightError::BadValue { x: 1, y: 0, .. })
+            ),
+            "{e}"
+        );
+        let mut no_data = image(1, 1, TextureFormat::R8Unorm, vec![0]);
+        no_data.data = None;
+        let e = height_field_from_image(&no_data, Convention::Height, "gpu-only").unwrap_err();
+        assert!(e.to_string().contains("MAIN_WORLD"), "{e}");
+    }
+
+    #[test]
+    fn depth_maps_and_pyramid_images_hold_every_layer_and_level() {
+        let field =
+            HeightField::from_fn(16, 16, |u, v| 0.5 + 0.4 * (6.0 * u).sin() * (4.0 * v).cos());
+        let set = depthrelief_bake::Bake::new(0.1)
+            .directions(4, 2)
+            .resolution(8)
+            .oversample(16)
+            .build(&field)
+            .unwrap();
+        let img = depth_map_image(&set);
+        assert_eq!(img.texture_descriptor.size.depth_or_array_layers, 8);
+        assert_eq!(img.data.as_ref().unwrap().len(), 8 * 8 * 8);
+        assert_eq!(
+            img.texture_view_descriptor.as_ref().unwrap().dimension,
+            Some(TextureViewDimension::D2Array)
+        );
+        let pyramid = MinPyramid::build(&field);
+        let img = pyramid_image(&pyramid);
+        let texels: usize = pyramid.levels().iter().map(|l| l.mins.len()).sum();
+        assert_eq!(
+            img.texture_descriptor.mip_level_count as usize,
+            pyramid.levels().len()
+        );
+        assert_eq!(img.data.as_ref().unwrap().len(), texels * 4);
+        // Each level is the mip chain's size.
+        let (w, h) = (pyramid.levels()[0].width, pyramid.levels()[0].height);
+        for (k, l) in pyramid.levels().iter().enumerate() {
+            assert_eq!(
+                (l.width, l.height),
+                ((w >> k).max(1), (h >> k).max(1)),
+                "level {k}"
+            );
+        }
     }
 }

@@ -6,6 +6,8 @@
 //!   -- --screenshot out.png    save the first frames once the bake is in, then exit
 //!   -- --bench 40              time relief against depth maps, 40 frames a block, then exit
 //!   -- --size 512x512          window size (default 1024x640)
+//!   -- --display hit           first view: shaded (default), fetches, height-fetches,
+//!                              depthmap-fetches, hit (the hit record, unlit)
 //! ```
 //!
 //! Keys: `M` or `Space` cycles the method (relief 32 + 6, the paper's depth maps,
@@ -17,17 +19,19 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use bevy::asset::io::file::FileAssetReader;
 use bevy::asset::RenderAssetUsages;
+use bevy::diagnostic::{DiagnosticPath, DiagnosticsStore};
 use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
+use bevy::render::diagnostic::RenderDiagnosticsPlugin;
 use bevy::render::view::screenshot::{save_to_disk, Screenshot, ScreenshotCaptured};
 use bevy::window::{PresentMode, WindowResolution};
 use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load::Convention;
 use depthrelief_bevy::bake_crate::teapot::teapot;
-use depthrelief_bevy::textures::height_image;
 use depthrelief_bevy::methods::{
     DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams,
 };
+use depthrelief_bevy::textures::height_image;
 use depthrelief_bevy::{
     BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin, ReliefAssetRoot,
     ReliefBakeFailed, ReliefBaked, ReliefDisplay, ReliefTextures,
@@ -43,6 +47,7 @@ struct Args {
     screenshot: Option<PathBuf>,
     bench: Option<u32>,
     size: (u32, u32),
+    display: ReliefDisplay,
 }
 
 fn parse_args() -> anyhow::Result<Args> {
@@ -50,6 +55,7 @@ fn parse_args() -> anyhow::Result<Args> {
         screenshot: None,
         bench: None,
         size: (1024, 640),
+        display: ReliefDisplay::Shaded,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -79,9 +85,22 @@ fn parse_args() -> anyhow::Result<Args> {
                     bail!("--size: zero");
                 }
             }
+            "--display" => {
+                let d = it.next().context("--display needs a view")?;
+                args.display = match d.as_str() {
+                    "shaded" => ReliefDisplay::Shaded,
+                    "fetches" => ReliefDisplay::AllFetches,
+                    "height-fetches" => ReliefDisplay::HeightFetches,
+                    "depthmap-fetches" => ReliefDisplay::DepthMapFetches,
+                    "hit" => ReliefDisplay::Hit,
+                    other => bail!(
+                        "--display {other:?}: shaded, fetches, height-fetches, depthmap-fetches or hit"
+                    ),
+                };
+            }
             "-h" | "--help" => {
                 println!(
-                    "scene [--screenshot PATH] [--bench FRAMES] [--size WxH]\n\
+                    "scene [--screenshot PATH] [--bench FRAMES] [--size WxH] [--display VIEW]\n\
                      keys: M/Space method, H view"
                 );
                 std::process::exit(0);
@@ -148,7 +167,7 @@ fn main() -> anyhow::Result<()> {
                     ..default()
                 }),
         )
-        .add_plugins(DepthReliefPlugin)
+        .add_plugins((DepthReliefPlugin, RenderDiagnosticsPlugin))
         .insert_resource(ReliefAssetRoot(
             FileAssetReader::get_base_path().join(assets),
         ))
@@ -194,8 +213,7 @@ fn tiled_plane(size: f32) -> Result<Mesh> {
         .size(size, size)
         .build()
         .with_generated_tangents()?;
-    if let Some(VertexAttributeValues::Float32x2(uvs)) = plane.attribute_mut(Mesh::ATTRIBUTE_UV_0)
-    {
+    if let Some(VertexAttributeValues::Float32x2(uvs)) = plane.attribute_mut(Mesh::ATTRIBUTE_UV_0) {
         for uv in uvs {
             uv[0] *= size;
             uv[1] *= size;
@@ -210,26 +228,33 @@ fn setup(
     mut meshes: ResMut<Assets<Mesh>>,
     mut images: ResMut<Assets<Image>>,
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
+    mut flat_materials: ResMut<Assets<StandardMaterial>>,
 ) -> Result {
     let placeholders = ReliefTextures::placeholders(&mut images);
     let mut relief = |color: Color| {
-        materials.add(DepthReliefMaterial {
-            base: StandardMaterial {
-                base_color: color,
-                perceptual_roughness: 0.85,
-                ..default()
-            },
+        let base = StandardMaterial {
+            base_color: color,
+            perceptual_roughness: 0.85,
+            ..default()
+        };
+        let relief = materials.add(DepthReliefMaterial {
+            base: base.clone(),
             extension: DepthReliefExtension::new(methods()[0], DEPTH_SCALE, &placeholders),
-        })
+        });
+        FlatTwin {
+            flat: flat_materials.add(base),
+            relief,
+        }
     };
     let rocks = relief(Color::srgb(0.78, 0.74, 0.68));
     let bricks = relief(Color::srgb(0.80, 0.52, 0.38));
-    commands.insert_resource(Reliefs(vec![rocks.clone(), bricks.clone()]));
+    commands.insert_resource(Reliefs(vec![rocks.relief.clone(), bricks.relief.clone()]));
 
     // The rocks from the asset folder: baked once, then read from gray_rocks_disp_512.drdm.
     commands.spawn((
         Mesh3d(meshes.add(tiled_plane(3.0)?)),
-        MeshMaterial3d(rocks),
+        MeshMaterial3d(rocks.relief.clone()),
+        rocks,
         BakeRelief::new(server.load(ROCKS), DEPTH_SCALE),
         Baker,
     ));
@@ -241,7 +266,8 @@ fn setup(
     bake.convention = Convention::Depth;
     commands.spawn((
         Mesh3d(meshes.add(teapot_mesh())),
-        MeshMaterial3d(bricks),
+        MeshMaterial3d(bricks.relief.clone()),
+        bricks,
         bake,
         Baker,
         Transform::from_xyz(0.35, 0.5, -0.2),
@@ -286,6 +312,7 @@ const DISPLAYS: [ReliefDisplay; 4] = [
 
 fn apply_choice(
     choice: Res<Choice>,
+    args: Res<Args>,
     reliefs: Res<Reliefs>,
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
     mut window: Single<&mut Window>,
@@ -297,7 +324,11 @@ fn apply_choice(
     for handle in &reliefs.0 {
         if let Some(mut m) = materials.get_mut(handle) {
             m.extension.method = method;
-            m.extension.display = DISPLAYS[choice.display];
+            m.extension.display = if choice.display == 0 {
+                args.display
+            } else {
+                DISPLAYS[choice.display]
+            };
         }
     }
     window.title = format!(
@@ -347,18 +378,54 @@ fn screenshot(
         );
 }
 
-/// Alternating blocks of relief and depth maps; the median frame time of each method.
+/// The series of `--bench`: Bevy's plain `StandardMaterial` on the same meshes (what the frame
+/// costs without relief), then three methods of the `M` list.
+const BENCH_SERIES: [(&str, Option<usize>); 4] = [
+    ("flat StandardMaterial", None),
+    ("relief 32 + 6", Some(0)),
+    ("depth maps 32 + 6", Some(1)),
+    ("depthmap-exact", Some(2)),
+];
+
+/// Alternating blocks of the series; the median frame time of each.
 #[derive(Default)]
 struct Bench {
     frames: u32,
-    times: [Vec<f64>; 2],
+    times: [Vec<f64>; BENCH_SERIES.len()],
+    /// The opaque pass's GPU time (timestamp queries), where the device has them.
+    pass_times: [Vec<f64>; BENCH_SERIES.len()],
+    flat: bool,
 }
 
+/// The plain twin of a relief entity's material, for the bench's baseline.
+#[derive(Component)]
+struct FlatTwin {
+    flat: Handle<StandardMaterial>,
+    relief: Handle<DepthReliefMaterial>,
+}
+
+fn set_flat(commands: &mut Commands, twins: &Query<(Entity, &FlatTwin)>, flat: bool) {
+    for (e, twin) in twins {
+        let mut e = commands.entity(e);
+        if flat {
+            e.remove::<MeshMaterial3d<DepthReliefMaterial>>()
+                .insert(MeshMaterial3d(twin.flat.clone()));
+        } else {
+            e.remove::<MeshMaterial3d<StandardMaterial>>()
+                .insert(MeshMaterial3d(twin.relief.clone()));
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn bench(
+    mut commands: Commands,
     args: Res<Args>,
     baked: Query<Has<ReliefBaked>, With<Baker>>,
+    twins: Query<(Entity, &FlatTwin)>,
     mut choice: ResMut<Choice>,
     time: Res<Time<Real>>,
+    diagnostics: Res<DiagnosticsStore>,
     mut state: Local<Bench>,
     mut exit: MessageWriter<AppExit>,
 ) {
@@ -372,35 +439,79 @@ fn bench(
     state.frames = since;
     const WARMUP: u32 = 20;
     const SETTLE: u32 = 4;
-    const BLOCKS: u32 = 6;
+    const ROUNDS: u32 = 3;
     if state.frames <= WARMUP {
         return;
     }
     let f = state.frames - WARMUP - 1;
     let (b, i) = (f / block, f % block);
-    if b >= BLOCKS {
-        let med = |v: &mut Vec<f64>| {
+    let n = BENCH_SERIES.len() as u32;
+    if b >= ROUNDS * n {
+        let med = |v: &[f64]| {
+            let mut v = v.to_vec();
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]
         };
-        let (mut r, mut d) = (state.times[0].clone(), state.times[1].clone());
-        let (r, d) = (med(&mut r), med(&mut d));
+        let ms: Vec<f64> = state.times.iter().map(|t| med(t) * 1e3).collect();
+        let pass: Option<Vec<f64>> = state
+            .pass_times
+            .iter()
+            .map(|t| (!t.is_empty()).then(|| med(t) * 1e3))
+            .collect();
         println!(
-            "bevy frame, median of {} frames each ({} blocks of {block}, alternated): relief 32 + 6 {:.2} ms, depth maps 32 + 6 {:.2} ms, ratio {:.3}",
-            state.times[0].len(),
-            BLOCKS,
-            r * 1e3,
-            d * 1e3,
-            r / d
+            "bevy frame {}x{}, median of {} frames per series ({ROUNDS} rounds of {n} blocks of {block}, {SETTLE} settling frames dropped per block):",
+            args.size.0,
+            args.size.1,
+            state.times[0].len()
+        );
+        for (k, ((name, _), t)) in BENCH_SERIES.iter().zip(&ms).enumerate() {
+            let p = pass.as_ref().map_or(String::from("n/a"), |p| {
+                format!("{:8.2} ms (relief part {:8.2} ms)", p[k], p[k] - p[0])
+            });
+            println!(
+                "  {name:<24} frame {t:8.2} ms (relief part {:8.2} ms)   opaque pass on the GPU {p}",
+                t - ms[0]
+            );
+        }
+        if let Some(p) = &pass {
+            println!(
+                "  opaque pass, relief / depth maps {:.3} (relief parts {:.3}); relief / depthmap-exact {:.3} (relief parts {:.3})",
+                p[1] / p[2],
+                (p[1] - p[0]) / (p[2] - p[0]),
+                p[1] / p[3],
+                (p[1] - p[0]) / (p[3] - p[0]),
+            );
+        }
+        println!(
+            "  ratio relief / depth maps: frame {:.3}, relief part {:.3}; relief / depthmap-exact: frame {:.3}, relief part {:.3}",
+            ms[1] / ms[2],
+            (ms[1] - ms[0]) / (ms[2] - ms[0]),
+            ms[1] / ms[3],
+            (ms[1] - ms[0]) / (ms[3] - ms[0]),
         );
         exit.write(AppExit::Success);
         return;
     }
-    let which = (b % 2) as usize;
+    let which = (b % n) as usize;
     if i == 0 {
-        choice.method = which; // 0: relief, 1: depth maps
+        let flat = BENCH_SERIES[which].1.is_none();
+        if flat != state.flat {
+            set_flat(&mut commands, &twins, flat);
+            state.flat = flat;
+        }
+        if let Some(m) = BENCH_SERIES[which].1 {
+            choice.method = m;
+        }
     } else if i >= SETTLE {
         let dt = time.delta().as_secs_f64();
         state.times[which].push(dt);
+        if let Some(ms) = diagnostics
+            .get(&DiagnosticPath::const_new(
+                "render/main_opaque_pass_3d/elapsed_gpu",
+            ))
+            .and_then(|d| d.value())
+        {
+            state.pass_times[which].push(ms / 1e3);
+        }
     }
 }

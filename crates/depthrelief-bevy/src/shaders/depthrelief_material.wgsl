@@ -7,7 +7,8 @@
 //
 // The method is a pipeline key: one of the shader defs DEPTHRELIEF_RELIEF, DEPTHRELIEF_POM,
 // DEPTHRELIEF_DEPTHMAP, DEPTHRELIEF_MAXMIP, DEPTHRELIEF_DEPTHMAP_EXACT, DEPTHRELIEF_CONE,
-// DEPTHRELIEF_RELAXED_CONE, DEPTHRELIEF_REFERENCE; DEPTHRELIEF_DEPTH_WRITE adds frag_depth.
+// DEPTHRELIEF_RELAXED_CONE, DEPTHRELIEF_REFERENCE; DEPTHRELIEF_DEPTH_WRITE adds frag_depth,
+// DEPTHRELIEF_BRACKET_START compiles the depth maps' bracket start.
 // Needs vertex normals, uvs and tangents (`Mesh::generate_tangents`).
 
 #import bevy_pbr::{
@@ -73,7 +74,14 @@ fn run_trace(ray: ViewRay) -> Trace {
 #ifdef DEPTHRELIEF_POM
     return trace_pom(relief_height, ray, relief.depth_scale, relief.pom_max_layers, relief.addressing);
 #else ifdef DEPTHRELIEF_DEPTHMAP
-    return trace_depthmap(relief_height, relief_depth_maps, ray, relief.depth_scale, relief.linear_steps, relief.binary_steps, relief.dirs_azimuth, relief.dirs_polar, relief.polar_choice, relief.grid_aligned != 0u, relief.start_filter, relief.map_max_code, relief.addressing);
+    // Without the bracket start in the key, the paper's single bin is compiled alone (as
+    // depthrelief-render's BRACKET_START override does).
+#ifdef DEPTHRELIEF_BRACKET_START
+    let start_filter = relief.start_filter;
+#else
+    let start_filter = 0u;
+#endif
+    return trace_depthmap(relief_height, relief_depth_maps, ray, relief.depth_scale, relief.linear_steps, relief.binary_steps, relief.dirs_azimuth, relief.dirs_polar, relief.polar_choice, relief.grid_aligned != 0u, start_filter, relief.map_max_code, relief.addressing);
 #else ifdef DEPTHRELIEF_MAXMIP
     return trace_maxmip(relief_height, relief_pyramid, ray, relief.max_iterations, relief.addressing);
 #else ifdef DEPTHRELIEF_DEPTHMAP_EXACT
