@@ -26,9 +26,13 @@ use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
+use depthrelief_bevy::bake_crate::baked::{MinPyramid, SafeStarts};
 use depthrelief_bevy::bake_crate::load::{self, Convention};
-use depthrelief_bevy::bake_crate::methods::{DepthMapParams, Method, ReliefParams, Tracer};
-use depthrelief_bevy::bake_crate::{Bake, HeightField, ViewRay};
+use depthrelief_bevy::bake_crate::methods::{
+    DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed,
+    ReliefParams, Tracer,
+};
+use depthrelief_bevy::bake_crate::{Bake, Directions, HeightField, ViewRay};
 use depthrelief_bevy::{
     BakeCache, BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin,
     ReliefBaked, ReliefDisplay, ReliefTextures,
@@ -59,10 +63,13 @@ struct Handles {
 #[derive(Component)]
 struct Plane;
 
-fn methods() -> [Method; 2] {
+fn methods() -> [Method; 5] {
     [
         Method::Relief(ReliefParams::default()),
         Method::DepthMap(DepthMapParams::default()),
+        Method::Pom(PomParams::default()),
+        Method::MaxMip(MaxMipParams::default()),
+        Method::DepthMapExact(DepthMapExactParams::default()),
     ]
 }
 
@@ -111,8 +118,6 @@ fn setup(
     });
     let mut bake = BakeRelief::new(server.load(ROCKS), DEPTH_SCALE);
     bake.cache = BakeCache::Off;
-    bake.safe_starts = false;
-    bake.pyramid = false;
     commands.spawn((
         Mesh3d(meshes.add(plane_mesh())),
         MeshMaterial3d(material),
@@ -300,8 +305,27 @@ fn pixel_ray(x: u32, y: u32, frame: &PlaneFrame, depth_scale: f32) -> Option<Vie
 
 /// Share of covered pixels whose GPU hit is within one texel of the CPU's, and the count.
 fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f32) -> (f64, usize) {
-    let maps = maps_for(method, field, depth_scale);
-    let tracer = Tracer::new(field, depth_scale, method, maps.as_ref()).expect("tracer");
+    let maps = method
+        .needs_depth_maps()
+        .then(|| Bake::new(depth_scale).build(field).expect("bake"));
+    let pyramid = method.needs_pyramid().then(|| MinPyramid::build(field));
+    let starts = method.needs_safe_starts().then(|| {
+        SafeStarts::build(
+            field,
+            depth_scale,
+            Directions::default(),
+            32,
+            depthrelief_bevy::bake_crate::BitDepth::Eight,
+        )
+        .expect("safe starts")
+    });
+    let data = Precomputed {
+        maps: maps.as_ref(),
+        pyramid: pyramid.as_ref(),
+        starts: starts.as_ref(),
+        cones: None,
+    };
+    let tracer = Tracer::with_precomputed(field, depth_scale, method, data).expect("tracer");
     let data = image.data.as_ref().expect("captured data");
     let frame = plane_frame();
     let (w, h) = (field.width() as f32, field.height() as f32);
@@ -331,16 +355,6 @@ fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f3
         }
     }
     (good as f64 / covered.max(1) as f64, covered)
-}
-
-fn maps_for(
-    method: Method,
-    field: &HeightField,
-    depth_scale: f32,
-) -> Option<depthrelief_bevy::bake_crate::DepthMapSet> {
-    method
-        .needs_depth_maps()
-        .then(|| Bake::new(depth_scale).build(field).expect("bake"))
 }
 
 /// Fails with what to install when the machine has no Vulkan driver at all (Bevy's own panic
@@ -376,11 +390,14 @@ fn bevy_render_agrees_with_the_cpu_reference() {
         let method = methods()[*k];
         let (share, covered) = agreement(image, &field, method, DEPTH_SCALE);
         let (perturbed, _) = agreement(image, &field, method, DEPTH_SCALE * 1.25);
+        // Accuracy, reported: the same comparison against the exact intersector.
+        let (exact, _) = agreement(image, &field, Method::Exact, DEPTH_SCALE);
         println!(
-            "{}: {covered} covered pixels, {:.3} % within one texel of the CPU; against 1.25 x the depth scale {:.3} %",
+            "{}: {covered} covered pixels, {:.3} % within one texel of the CPU; against 1.25 x the depth scale {:.3} %; within one texel of the exact hit {:.3} %",
             method.name(),
             share * 100.0,
-            perturbed * 100.0
+            perturbed * 100.0,
+            exact * 100.0
         );
         assert!(
             covered > (SIZE * SIZE / 4) as usize,
