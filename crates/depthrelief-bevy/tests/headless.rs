@@ -63,13 +63,16 @@ struct Handles {
 #[derive(Component)]
 struct Plane;
 
-fn methods() -> [Method; 5] {
+/// The renders: each method, and depthmap-exact once more with depth write (its own pipeline;
+/// the hit record must not change).
+fn cases() -> [(Method, bool); 6] {
     [
-        Method::Relief(ReliefParams::default()),
-        Method::DepthMap(DepthMapParams::default()),
-        Method::Pom(PomParams::default()),
-        Method::MaxMip(MaxMipParams::default()),
-        Method::DepthMapExact(DepthMapExactParams::default()),
+        (Method::Relief(ReliefParams::default()), false),
+        (Method::DepthMap(DepthMapParams::default()), false),
+        (Method::Pom(PomParams::default()), false),
+        (Method::MaxMip(MaxMipParams::default()), false),
+        (Method::DepthMapExact(DepthMapExactParams::default()), false),
+        (Method::DepthMapExact(DepthMapExactParams::default()), true),
     ]
 }
 
@@ -103,7 +106,7 @@ fn setup(
     let target = images.add(target);
 
     let mut extension = DepthReliefExtension::new(
-        methods()[0],
+        cases()[0].0,
         DEPTH_SCALE,
         &ReliefTextures::placeholders(&mut images),
     );
@@ -155,7 +158,7 @@ fn drive(
         return;
     }
     let current = shared.0.lock().unwrap().images.len();
-    if current >= methods().len() {
+    if current >= cases().len() {
         exit.write(AppExit::Success);
         return;
     }
@@ -164,7 +167,7 @@ fn drive(
         *k = current;
         *frames = 0;
         if let Some(mut m) = materials.get_mut(&handles.relief) {
-            m.extension.method = methods()[current];
+            (m.extension.method, m.extension.depth_write) = cases()[current];
         }
         return;
     }
@@ -378,7 +381,7 @@ fn bevy_render_agrees_with_the_cpu_reference() {
     let images = render();
     assert_eq!(
         images.len(),
-        methods().len(),
+        cases().len(),
         "expected one capture per method"
     );
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -387,14 +390,15 @@ fn bevy_render_agrees_with_the_cpu_reference() {
     let field = load::load(&path, Convention::Height).expect("rocks");
     for (k, image) in &images {
         assert_eq!(image.texture_descriptor.format, TextureFormat::Rgba32Float);
-        let method = methods()[*k];
+        let (method, depth_write) = cases()[*k];
         let (share, covered) = agreement(image, &field, method, DEPTH_SCALE);
         let (perturbed, _) = agreement(image, &field, method, DEPTH_SCALE * 1.25);
         // Accuracy, reported: the same comparison against the exact intersector.
         let (exact, _) = agreement(image, &field, Method::Exact, DEPTH_SCALE);
         println!(
-            "{}: {covered} covered pixels, {:.3} % within one texel of the CPU; against 1.25 x the depth scale {:.3} %; within one texel of the exact hit {:.3} %",
+            "{}{}: {covered} covered pixels, {:.3} % within one texel of the CPU; against 1.25 x the depth scale {:.3} %; within one texel of the exact hit {:.3} %",
             method.name(),
+            if depth_write { " (depth write)" } else { "" },
             share * 100.0,
             perturbed * 100.0,
             exact * 100.0
