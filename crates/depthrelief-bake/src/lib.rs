@@ -7,7 +7,8 @@
 //! ([`record`]), the error metrics against ground truth ([`metrics`]), and the relief's own
 //! shadows ([`shadow`]) and ambient occlusion ([`ao`]) from the same depth maps (paper 4),
 //! bakes sized to the scene ([`auto`]), and the Utah teapot mesh ([`teapot`]), the same for
-//! every renderer.
+//! every renderer; for curved surfaces, the displaced-surface ground truth ([`curved`]) and the
+//! per-vertex curvature of a mesh ([`curvature`]).
 //!
 //! ## Conventions (see `docs/method.md`)
 //!
@@ -27,6 +28,7 @@ pub mod auto;
 pub mod bake;
 pub mod baked;
 pub mod builtin;
+pub mod curvature;
 pub mod curved;
 pub mod directions;
 pub mod exact;
