@@ -49,6 +49,22 @@ fn render(
     method: &Method,
     display: Display,
 ) -> HeadlessFrame {
+    render_with(ctx, field, maps, kind, view, size, method, display, false)
+}
+
+/// [`render`], with curved silhouettes on or off.
+#[allow(clippy::too_many_arguments)]
+fn render_with(
+    ctx: &GpuContext,
+    field: &HeightField,
+    maps: &DepthMapSet,
+    kind: SceneKind,
+    view: (f32, f32),
+    size: (u32, u32),
+    method: &Method,
+    display: Display,
+    silhouettes: bool,
+) -> HeadlessFrame {
     let params = SceneParams::new(kind, size.0, size.1)
         .with_view(view.0, view.1)
         .with_depth_scale(DEPTH_SCALE);
@@ -84,7 +100,8 @@ fn render(
         )
         .unwrap();
     let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices).unwrap();
-    let target = HeadlessTarget::new(ctx, size.0, size.1).unwrap();
+    let mut target = HeadlessTarget::new(ctx, size.0, size.1).unwrap();
+    target.silhouettes = silhouettes;
     let mut u = ReliefUniforms {
         depth_scale: DEPTH_SCALE,
         display: display.code(),
@@ -279,6 +296,102 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
 /// `tests/stability.rs` (thin walls, spikes, terraces, pyramids at 256², depth scale 0.1, the
 /// plane at θ 80°, 85°, 88° from azimuths 0° and 30°), as on the CPU: wrong surface <= 0.1 %
 /// against the exact intersector on the GPU's own record.
+/// Curved silhouettes on the GPU against the CPU's `trace_relief_shell`: the flat frame's ray
+/// record gives every pixel's ray (the same rays: the curved pass changes the trace, not the
+/// ray), the sphere's curvature is `sphere_shell_curvature` everywhere; the covered pixels and
+/// the hits of the curved frame must be the CPU's. Perturbed (the CPU with 1.25 × the
+/// curvature), the coverage must disagree.
+#[test]
+fn curved_silhouettes_match_the_cpu_reference() {
+    use depthrelief::bake::curved::{shell_curvature, trace_relief_shell, ShellRay};
+    let ctx = context();
+    let field = Builtin::Pyramids.build(256);
+    let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
+    let method = Method::Relief(ReliefParams::default());
+    let size = (240, 180);
+    let flat = render(
+        &ctx,
+        &field,
+        &maps,
+        SceneKind::Sphere,
+        (0.0, 0.0),
+        size,
+        &method,
+        Display::Shaded,
+    )
+    .to_ray_record();
+    let curved = render_with(
+        &ctx,
+        &field,
+        &maps,
+        SceneKind::Sphere,
+        (0.0, 0.0),
+        size,
+        &method,
+        Display::Shaded,
+        true,
+    )
+    .to_ray_record();
+    let k = std::f32::consts::FRAC_PI_4;
+    let compare = |scale: f32| {
+        let (mut rays, mut cover_same, mut both, mut hit_same, mut gpu_covered, mut cpu_covered) =
+            (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
+        for i in 0..flat.pixels() {
+            if !flat.is_relief(i) {
+                assert!(
+                    !curved.is_relief(i),
+                    "pixel {i}: curved covers what flat does not"
+                );
+                continue;
+            }
+            rays += 1;
+            let ray = flat.ray(i);
+            let c = scale * shell_curvature([k, k], ray.slope, DEPTH_SCALE);
+            let cpu = trace_relief_shell(
+                &field,
+                &ShellRay { ray, curvature: c },
+                ReliefParams::default(),
+            );
+            let gpu = curved.is_relief(i);
+            gpu_covered += usize::from(gpu);
+            cpu_covered += usize::from(cpu.is_some());
+            if gpu == cpu.is_some() {
+                cover_same += 1;
+            }
+            if let (true, Some(hit)) = (gpu, cpu) {
+                both += 1;
+                if (curved.hit_d[i] - hit.s).abs() <= 1e-3
+                    && curved.height_fetches[i] == hit.height_fetches
+                {
+                    hit_same += 1;
+                }
+            }
+        }
+        (
+            rays,
+            cover_same as f64 / rays as f64,
+            hit_same as f64 / both.max(1) as f64,
+            gpu_covered,
+            cpu_covered,
+        )
+    };
+    let (rays, cover, hits, gpu_covered, cpu_covered) = compare(1.0);
+    println!(
+        "curved silhouettes: {rays} sphere pixels, GPU covers {gpu_covered}, CPU {cpu_covered}; coverage equal on {:.3} %, hits and counts equal on {:.3} % of both",
+        cover * 100.0,
+        hits * 100.0
+    );
+    assert!(gpu_covered < rays, "the curved ray discards nothing");
+    assert!(cover >= 0.999, "coverage agrees on {:.3} %", cover * 100.0);
+    assert!(hits >= 0.995, "hits agree on {:.3} %", hits * 100.0);
+    let (_, perturbed, _, _, _) = compare(1.25);
+    println!(
+        "against 1.25 x the curvature: coverage equal on {:.3} %",
+        perturbed * 100.0
+    );
+    assert!(perturbed < 0.999, "a perturbed curvature still agrees");
+}
+
 #[test]
 fn depthmap_exact_is_exact_on_the_gpu_in_the_grazing_cases() {
     let ctx = context();

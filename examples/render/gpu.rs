@@ -117,7 +117,8 @@ fn setup<'a>(
         materials.push((*kind, material));
     }
     let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
-    let target = HeadlessTarget::new(ctx, w, h)?;
+    let mut target = HeadlessTarget::new(ctx, w, h)?;
+    target.silhouettes = args.silhouettes;
     let mut uniforms = ReliefUniforms {
         depth_scale: args.depth_scale,
         ..ReliefUniforms::default()

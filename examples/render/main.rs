@@ -42,6 +42,7 @@ use depthrelief::bake::baked::{
 };
 use depthrelief::bake::{
     atomic::write_bytes_atomic,
+    curved,
     format::{self, FormatError},
     heatmap,
     methods::{
@@ -252,6 +253,13 @@ struct Args {
     /// Relief method.
     #[arg(long, value_enum, default_value_t = MethodArg::Depthmap)]
     method: MethodArg,
+
+    /// GPU, relief: curved silhouettes. The ray bends with the mesh's per-vertex curvature
+    /// (exact on the sphere, estimated on the teapot and glTF meshes) and pixels whose ray
+    /// leaves the relief's shell are not drawn. On the sphere, stats.json gets the silhouette
+    /// figures against the displaced-sphere ground truth.
+    #[arg(long, conflicts_with_all = ["cpu", "compare"])]
+    silhouettes: bool,
 
     /// Height map: a PNG (8/16-bit) or OpenEXR file, or `builtin:NAME` (pyramids, bricks,
     /// bumps, thin-walls, spikes, terraces; 256 x 256).
@@ -487,6 +495,23 @@ struct Stats {
     mean_err_texels: f64,
     p99_err_texels: f64,
     wrong_surface_share: f64,
+    /// What the error figures are measured against: `exact` (the flat exact intersector) or,
+    /// with `--silhouettes` on the sphere, `displaced-sphere` (the ground truth of
+    /// `depthrelief_bake::curved`, on the pixels both cover).
+    error_reference: &'static str,
+    /// Curved silhouettes on (`--silhouettes`).
+    silhouettes: bool,
+    /// With `--silhouettes` on the sphere: the pixels the relief covers, the ground truth's,
+    /// the pixels within 8 pixels of the truth's outline and the share of those whose coverage
+    /// differs from the truth's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    covered_pixels: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    truth_covered_pixels: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    silhouette_band_pixels: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    silhouette_band_disagree_share: Option<f64>,
     wall_ms: f64,
     shadows: &'static str,
     ao: &'static str,
@@ -575,6 +600,17 @@ fn main() -> Result<()> {
             .error(
                 clap::error::ErrorKind::ArgumentConflict,
                 "--bake is only used by --method depthmap, --shadows depthmap and --ao runtime|baked",
+            )
+            .exit();
+    }
+    if args.silhouettes && args.method != MethodArg::Relief {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                format!(
+                    "--silhouettes: curved silhouettes are built for --method relief only so far, not {:?}",
+                    args.method
+                ),
             )
             .exit();
     }
@@ -1269,8 +1305,16 @@ fn outputs(
     let field = &prep.field;
     let maps = &prep.maps;
     let (w, h) = (record.width, record.height);
-    let errors = metrics::compare_to_exact(field, &record);
     let mask: Vec<bool> = (0..record.pixels()).map(|i| record.is_relief(i)).collect();
+    let curved = if args.silhouettes && args.scene.analytic() == Some(SceneKind::Sphere) {
+        Some(curved_figures(args, info.view, field, &record, &mask)?)
+    } else {
+        None
+    };
+    let errors = match &curved {
+        Some(c) => c.errors,
+        None => metrics::compare_to_exact(field, &record),
+    };
     let relief_pixels = mask.iter().filter(|&&m| m).count();
     let max_height_fetches = (0..record.pixels())
         .filter(|&i| mask[i])
@@ -1367,6 +1411,18 @@ fn outputs(
         mean_err_texels: errors.mean_err_texels,
         p99_err_texels: errors.p99_err_texels,
         wrong_surface_share: errors.wrong_surface_share,
+        error_reference: if curved.is_some() {
+            "displaced-sphere"
+        } else {
+            "exact"
+        },
+        silhouettes: args.silhouettes,
+        covered_pixels: curved.as_ref().map(|c| c.silhouette.covered_pixels),
+        truth_covered_pixels: curved.as_ref().map(|c| c.silhouette.truth_covered_pixels),
+        silhouette_band_pixels: curved.as_ref().map(|c| c.silhouette.silhouette_band_pixels),
+        silhouette_band_disagree_share: curved
+            .as_ref()
+            .map(|c| c.silhouette.silhouette_band_disagree_share),
         wall_ms: info.wall_ms,
         shadows: args.shadows.method().map_or("off", ShadowMethod::name),
         ao: args.ao.method().map_or("off", AoMethod::name),
@@ -1405,6 +1461,85 @@ fn outputs(
         height: png(DynamicImage::ImageLuma16(height_image(field)))?,
         stats,
     })
+}
+
+/// The silhouette figures of a curved sphere render and its errors against the displaced
+/// sphere.
+struct CurvedFigures {
+    silhouette: curved::SilhouetteStats,
+    errors: metrics::ErrorStats,
+}
+
+/// Traces the displaced-sphere ground truth of the run's view (`depthrelief_bake::curved`) and
+/// compares the record with it: coverage near the outline, and on the pixels both cover the
+/// hit's texel distance and depth (the record's `hit_d` is the curved ray's parameter; its
+/// depth follows from the sphere's curvature, as the GPU computed it).
+fn curved_figures(
+    args: &Args,
+    view: (f32, f32),
+    field: &HeightField,
+    record: &RayRecord,
+    mask: &[bool],
+) -> Result<CurvedFigures> {
+    let params = SceneParams::new(SceneKind::Sphere, record.width, record.height)
+        .with_view(view.0, view.1)
+        .with_depth_scale(args.depth_scale);
+    let truth = curved::displaced_sphere_frame(&params, field).context("ground truth")?;
+    let truth_mask: Vec<bool> = truth.iter().map(Option::is_some).collect();
+    let silhouette = curved::silhouette_stats(
+        mask,
+        &truth_mask,
+        record.width,
+        record.height,
+        curved::SILHOUETTE_BAND_PIXELS,
+    );
+    let k = std::f32::consts::FRAC_PI_4;
+    let (fw, fh) = (f64::from(field.width()), f64::from(field.height()));
+    let mut texels = Vec::new();
+    let mut wrong = 0usize;
+    let mut over = 0usize;
+    for (i, t) in truth.iter().enumerate() {
+        let Some(t) = t else { continue };
+        if !mask[i] {
+            continue;
+        }
+        let ray = record.ray(i);
+        let s = record.hit_d[i];
+        let c = curved::shell_curvature([k, k], ray.slope, args.depth_scale);
+        let d = curved::ShellRay { ray, curvature: c }.depth_at(s);
+        let uv = ray.uv_at(s);
+        let wrap = |a: f64| {
+            let x = a.rem_euclid(1.0);
+            x.min(1.0 - x)
+        };
+        let du = wrap(f64::from(uv.x) - t.uv.x) * fw;
+        let dv = wrap(f64::from(uv.y) - t.uv.y) * fh;
+        let e = du.hypot(dv);
+        if e > metrics::WRONG_SURFACE_TEXELS
+            || (f64::from(d) - t.d).abs() > metrics::WRONG_SURFACE_DEPTH
+        {
+            wrong += 1;
+        }
+        if e > 1.0 {
+            over += 1;
+        }
+        texels.push(e);
+    }
+    texels.sort_by(f64::total_cmp);
+    let n = texels.len();
+    let errors = if n == 0 {
+        metrics::ErrorStats::default()
+    } else {
+        metrics::ErrorStats {
+            relief_pixels: n,
+            mean_err_texels: texels.iter().sum::<f64>() / n as f64,
+            p99_err_texels: texels[((n as f64 * 0.99) as usize).min(n - 1)],
+            max_err_texels: texels[n - 1],
+            wrong_surface_share: wrong as f64 / n as f64,
+            over_one_texel_share: over as f64 / n as f64,
+        }
+    };
+    Ok(CurvedFigures { silhouette, errors })
 }
 
 /// The shaded colour of a relief pixel: normal and albedo at the hit, the light in the

@@ -118,6 +118,43 @@ pub fn vertex_curvatures(
         .collect()
 }
 
+/// The world length of one uv unit at every vertex, isotropic: over the edges of the vertex's
+/// own triangles (not welded: uv seams are real), `W² = Σ |Δp|² / Σ |Δuv|²`. 0 where no edge
+/// has a uv extent. With [`vertex_curvatures`], `κ · W` is the curvature in uv units that
+/// depthrelief-render's meshes carry.
+#[must_use]
+pub fn vertex_uv_scales(positions: &[[f32; 3]], uvs: &[[f32; 2]], indices: &[u32]) -> Vec<f32> {
+    let n = positions.len().min(uvs.len());
+    let mut sums = vec![(0.0f64, 0.0f64); n];
+    for tri in indices.chunks_exact(3) {
+        let t = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
+        if t.iter().any(|&i| i >= n) {
+            continue;
+        }
+        for (a, b) in [(0, 1), (1, 2), (2, 0)] {
+            let (i, j) = (t[a], t[b]);
+            let dp =
+                f64::from((Vec3::from(positions[i]) - Vec3::from(positions[j])).length_squared());
+            let du = f64::from(uvs[i][0] - uvs[j][0]);
+            let dv = f64::from(uvs[i][1] - uvs[j][1]);
+            let duv = du * du + dv * dv;
+            for k in [i, j] {
+                sums[k].0 += dp;
+                sums[k].1 += duv;
+            }
+        }
+    }
+    sums.iter()
+        .map(|&(p, uv)| {
+            if uv > 0.0 {
+                (p / uv).sqrt() as f32
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
 /// `[A, D]` of the least-squares fit of Euler's formula to the edges from `p` to `neighbours`.
 fn fit_curvature(
     p: Vec3,
@@ -280,6 +317,24 @@ mod tests {
             "{:?}",
             k[3 * 65 + 10]
         );
+    }
+
+    #[test]
+    fn the_uv_scale_of_a_stretched_grid() {
+        // x spans 2 world units per uv unit, z 2 as well: W = 2 everywhere.
+        let (p, _, _, idx) = grid(4, 4, |s, v| {
+            (
+                [2.0 * s, 0.0, 2.0 * v],
+                [0.0, 1.0, 0.0],
+                [1.0, 0.0, 0.0, 1.0],
+            )
+        });
+        let uv: Vec<[f32; 2]> = (0..25)
+            .map(|i| [(i % 5) as f32 / 4.0, (i / 5) as f32 / 4.0])
+            .collect();
+        for w in vertex_uv_scales(&p, &uv, &idx) {
+            assert!((w - 2.0).abs() < 1e-5, "{w}");
+        }
     }
 
     #[test]

@@ -297,6 +297,25 @@ pub fn sphere_shell_curvature(depth_scale: f32) -> f32 {
     (SPHERE_WORLD_PER_UV / (2.0 * f64::from(depth_scale))) as f32
 }
 
+/// `c` of [`ShellRay::curvature`] for a ray of `slope` over a surface whose normal curvatures
+/// along the tangent and the bitangent are `curvature_uv` (in uv units: `κ · W`, `κ` in 1 / world
+/// length, `W` the world length of one uv unit; the vertex attribute `curvature` of
+/// depthrelief-render's meshes): Euler's formula along the direction of travel,
+/// `κ_dir = (k_T a² + k_B b²) / (a² + b²)`, over `2 · depth_scale` (one unit of relief depth is
+/// `depth_scale` uv units). The unit sphere of the sphere scene has `k = [π/4, π/4]`, and this
+/// is [`sphere_shell_curvature`]. A vertical ray (no travel) gets the mean of the two. WGSL twin:
+/// `shell_curvature` in `curved.wgsl`.
+#[must_use]
+pub fn shell_curvature(curvature_uv: [f32; 2], slope: glam::Vec2, depth_scale: f32) -> f32 {
+    let l2 = slope.length_squared();
+    let k = if l2 > 0.0 {
+        (curvature_uv[0] * slope.x * slope.x + curvature_uv[1] * slope.y * slope.y) / l2
+    } else {
+        0.5 * (curvature_uv[0] + curvature_uv[1])
+    };
+    k / (2.0 * depth_scale)
+}
+
 /// Where a curved ray met the relief: its parameter and depth.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShellHit {
@@ -330,8 +349,13 @@ pub fn trace_relief_shell(
         shell.is_inside(field, s)
     };
     let (mut outside, mut solid) = (0.0f32, step);
+    // A bound that never binds (a convex ray is back out by s = 4 or deeper than 1 by s = 2;
+    // a flat or concave one is deeper than 1 by s = 1): the GPU twin needs a finite loop.
+    let max_steps = 4 * params.linear + 2;
+    let mut steps = 0u32;
     loop {
-        if solid > exit {
+        steps += 1;
+        if solid > exit || steps > max_steps {
             return None;
         }
         if inside(solid, &mut fetches) {

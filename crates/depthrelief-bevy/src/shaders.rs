@@ -34,7 +34,7 @@ pub const MATERIAL_SHADER: Handle<Shader> = uuid_handle!("9a6e2b14-7c3f-4d58-8e0
 
 /// The library files, in the order `depthrelief-render` concatenates them (its
 /// `RELIEF_LIBRARY_WGSL`, then `shading.wgsl`, the generated heatmap table and `heatmap.wgsl`).
-pub const LIBRARY_FILES: [(&str, &str); 11] = [
+pub const LIBRARY_FILES: [(&str, &str); 12] = [
     (
         "common.wgsl",
         include_str!("../../depthrelief-render/shaders/common.wgsl"),

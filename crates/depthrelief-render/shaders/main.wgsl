@@ -1,6 +1,6 @@
 // depthrelief: the renderer's pipeline shader (vertex stage, bindings, one fragment entry point
 // per method). The method is chosen per pipeline by its entry point, never by a branch inside
-// the hot loop. Needs common.wgsl, relief.wgsl, pom.wgsl, depthmap.wgsl, maxmip.wgsl, depthmap_exact.wgsl, cone.wgsl, shadow.wgsl, ao.wgsl,
+// the hot loop. Needs common.wgsl, relief.wgsl, pom.wgsl, depthmap.wgsl, maxmip.wgsl, depthmap_exact.wgsl, cone.wgsl, shadow.wgsl, ao.wgsl, curved.wgsl,
 // shading.wgsl, heatmap.wgsl.
 
 /// WGSL twin of `depthrelief_render::ReliefUniforms` (same fields, same order, 208 bytes).
@@ -63,6 +63,8 @@ struct VertexIn {
     @location(2) uv: vec2<f32>,
     // xyz: unit tangent along +u; w: sign such that B = w * cross(N, T) points along +v.
     @location(3) tangent: vec4<f32>,
+    // Normal curvatures along T and B in uv units (0: flat), read with SILHOUETTES.
+    @location(4) curvature: vec2<f32>,
 }
 
 struct VertexOut {
@@ -71,6 +73,7 @@ struct VertexOut {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) tangent: vec4<f32>,
+    @location(4) curvature: vec2<f32>,
 }
 
 @vertex
@@ -81,6 +84,7 @@ fn vs_main(in: VertexIn) -> VertexOut {
     out.normal = in.normal;
     out.uv = in.uv;
     out.tangent = in.tangent;
+    out.curvature = in.curvature;
     return out;
 }
 
@@ -110,6 +114,7 @@ struct Fragment {
     t: vec3<f32>,
     b: vec3<f32>,
     n: vec3<f32>,
+    curvature: vec2<f32>,
     valid: bool,
 }
 
@@ -121,6 +126,7 @@ fn fragment(in: VertexOut) -> Fragment {
     f.v_world = normalize(in.world_pos - uniforms.camera_pos.xyz);
     f.v_tangent = vec3<f32>(dot(f.v_world, f.t), dot(f.v_world, f.b), dot(f.v_world, f.n));
     f.valid = f.v_tangent.z < 0.0;
+    f.curvature = in.curvature;
     f.ray = view_ray_from_tangent(in.uv, normalize(f.v_tangent), uniforms.depth_scale);
     return f;
 }
@@ -275,7 +281,19 @@ fn world_per_uv(in: VertexOut) -> f32 {
     return dw / max(du, 1e-12);
 }
 
+/// Whether the pipeline traces the curved ray (`ReliefPipelineKey::silhouettes`): relief
+/// mapping along it, the fragment discarded where the ray leaves the relief's shell.
+override SILHOUETTES: bool = false;
+
 fn run_relief(f: Fragment) -> Trace {
+    if SILHOUETTES {
+        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+        let st = trace_relief_shell(height_map, f.ray, c, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing);
+        if !st.covered {
+            discard;
+        }
+        return st.trace;
+    }
     return trace_relief(height_map, f.ray, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing);
 }
 

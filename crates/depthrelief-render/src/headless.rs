@@ -86,6 +86,10 @@ pub struct HeadlessTarget {
     /// points) instead of the polygon's. Off by default: it matters only where relief meets
     /// other geometry, and it turns off early depth tests.
     pub frag_depth: bool,
+    /// Whether relief draws curved silhouettes ([`ReliefPipelineKey::silhouettes`]): the
+    /// mesh's per-vertex curvature bends the ray and pixels whose ray leaves the relief's
+    /// shell are not drawn. Off by default.
+    pub silhouettes: bool,
 }
 
 /// Bytes per row of a `width`-texel copy of `bytes_per_texel` texels, padded to
@@ -146,6 +150,7 @@ impl HeadlessTarget {
             light_drawn: std::sync::Arc::new(std::sync::Mutex::new(None)),
             clear_color: background_color(),
             frag_depth: false,
+            silhouettes: false,
         })
     }
 
@@ -333,6 +338,7 @@ impl HeadlessTarget {
                     method,
                     Method::DepthMap(p) if p.start_filter == StartFilter::Bracket
                 ),
+                silhouettes: self.silhouettes,
                 ..ReliefPipelineKey::headless(MethodKind::of(method))
             },
         )?;

@@ -114,6 +114,7 @@ impl Mesh {
                     normal: [0.0, 1.0, 0.0],
                     uv: [x, z],
                     tangent: [1.0, 0.0, 0.0, -1.0],
+                    curvature: [0.0, 0.0],
                 });
             }
         }
@@ -154,6 +155,10 @@ impl Mesh {
         let su = if tu < 0.0 { -1.0 } else { 1.0 };
         let sv = if tv < 0.0 { -1.0 } else { 1.0 };
         let w = -(su * sv) as f32;
+        // The unit sphere curves by 1 / world unit in every direction; in uv units that is the
+        // world length of a uv unit, isotropic: the geometric mean of u's at the equator and
+        // v's (π/4 for the scene's tiling, `depthrelief_bake::curved::sphere_shell_curvature`).
+        let k = ((TAU / tu.abs().max(1e-6)) * (PI / tv.abs().max(1e-6))).sqrt() as f32;
         let vertex = |phi: f64, theta: f64, pole: Option<f64>| {
             let (sin_p, cos_p) = phi.sin_cos();
             let (sin_t, cos_t) = theta.sin_cos();
@@ -169,6 +174,7 @@ impl Mesh {
                 normal: p.into(),
                 uv: [(-tu * phi / TAU) as f32, (tv * theta / PI) as f32],
                 tangent: [t.x, t.y, t.z, w],
+                curvature: [k, k],
             }
         };
         let row = seg + 1;
@@ -235,11 +241,30 @@ impl Mesh {
                 normal: v.normal,
                 uv: v.uv,
                 tangent: v.tangent,
+                curvature: [0.0, 0.0],
             })
             .collect();
-        Mesh {
+        let mut mesh = Mesh {
             vertices,
             indices: teapot.indices,
+        };
+        mesh.estimate_curvature();
+        mesh
+    }
+
+    /// Fills [`Vertex::curvature`] from the triangles: the normal curvatures along the tangent
+    /// and the bitangent of [`depthrelief_bake::curvature::vertex_curvatures`] times the world
+    /// length of a uv unit of [`depthrelief_bake::curvature::vertex_uv_scales`] (the teapot and
+    /// glTF meshes get it on loading; the UV sphere's is exact). Needs normals and tangents.
+    pub fn estimate_curvature(&mut self) {
+        let p: Vec<[f32; 3]> = self.vertices.iter().map(|v| v.position).collect();
+        let n: Vec<[f32; 3]> = self.vertices.iter().map(|v| v.normal).collect();
+        let t: Vec<[f32; 4]> = self.vertices.iter().map(|v| v.tangent).collect();
+        let uv: Vec<[f32; 2]> = self.vertices.iter().map(|v| v.uv).collect();
+        let kappa = depthrelief_bake::curvature::vertex_curvatures(&p, &n, &t, &self.indices);
+        let scale = depthrelief_bake::curvature::vertex_uv_scales(&p, &uv, &self.indices);
+        for ((v, k), w) in self.vertices.iter_mut().zip(kappa).zip(scale) {
+            v.curvature = [k[0] * w, k[1] * w];
         }
     }
 
@@ -575,6 +600,7 @@ fn load_gltf(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mesh, Mes
             path: path.to_path_buf(),
         });
     }
+    mesh.estimate_curvature();
     Ok(mesh)
 }
 
@@ -703,6 +729,7 @@ fn load_primitive(
             normal: [0.0; 3],
             uv: uv.into(),
             tangent: [0.0; 4],
+            curvature: [0.0; 2],
         });
     }
     let mut mesh = Mesh { vertices, indices };

@@ -141,6 +141,11 @@ pub struct ReliefPipelineKey {
     /// ignored and only the paper's single bin is compiled (about 20 ms of a 512² lavapipe
     /// frame). On in the constructors; `HeadlessTarget` sets it from the method.
     pub bracket_start: bool,
+    /// Curved silhouettes (the WGSL override `SILHOUETTES`): relief mapping traces the curved
+    /// ray of the mesh's per-vertex curvature (`Vertex::curvature`) and discards the fragments
+    /// whose ray leaves the relief's shell. Relief only so far ([`GpuError::Invalid`] for
+    /// another method); off in the constructors.
+    pub silhouettes: bool,
 }
 
 impl ReliefPipelineKey {
@@ -157,6 +162,7 @@ impl ReliefPipelineKey {
             aovs: true,
             lighting: true,
             bracket_start: true,
+            silhouettes: false,
         }
     }
 
@@ -176,6 +182,7 @@ impl ReliefPipelineKey {
             aovs: false,
             lighting: true,
             bracket_start: true,
+            silhouettes: false,
         }
     }
 
@@ -554,10 +561,17 @@ impl ReliefRenderer {
                 "a pipeline that writes frag_depth needs a depth format".into(),
             ));
         }
+        if key.silhouettes && key.method != MethodKind::Relief {
+            return Err(GpuError::Invalid(format!(
+                "curved silhouettes are built for relief only, not {:?}",
+                key.method
+            )));
+        }
         let targets = key.targets();
         let constants = [
             ("LIGHTING", f64::from(u8::from(key.lighting))),
             ("BRACKET_START", f64::from(u8::from(key.bracket_start))),
+            ("SILHOUETTES", f64::from(u8::from(key.silhouettes))),
         ];
         let pipeline = self.create(
             device,

@@ -13,6 +13,7 @@
 //! | `depthmap_exact.wgsl` | `exact_start_level`, `safe_cell`, `fetch_safe_start`, `trace_depthmap_exact` (and in `maxmip.wgsl`: `resume_level`, `walk_pyramid`) | `methods::depthmap_exact`, `baked::safe_start` |
 //! | `cone.wgsl` | `sample_cone`, `cone_speed`, `cone_step`, `border_step`, `cone_min_step`, `ConeMarch`, `cone_march`, `cone_finish`, `trace_cone`, `trace_relaxed_cone` | `methods::cone` |
 //! | `shadow.wgsl` | `light_slope`, `shadow_ray`, `shadow_march`, `shadow_relief`, `shadow_depthmap` | `depthrelief_bake::shadow` |
+//! | `curved.wgsl` | `shell_curvature`, `shell_depth_at`, `shell_exit`, `shell_inside`, `ShellTrace`, `trace_relief_shell` | `depthrelief_bake::curved` |
 //! | `ao.wgsl` | `ao_band_ring`, `ao_band_layer`, `layer_slope`, `ao_visible`, `ao_runtime`, `ao_baked` | `depthrelief_bake::ao` |
 //! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade`, `shade_with` | `depthrelief_bake::shade` |
 //! | `heatmap.wgsl` | `heatmap_color` (the table is generated from `depthrelief_bake::heatmap::HEATMAP_STOPS`) | `depthrelief_bake::heatmap` |
@@ -21,7 +22,8 @@
 //! ## Using the methods from another engine
 //!
 //! [`RELIEF_LIBRARY_WGSL`] is `common.wgsl` + `relief.wgsl` + `pom.wgsl` + `depthmap.wgsl` +
-//! `maxmip.wgsl` + `depthmap_exact.wgsl` + `cone.wgsl` + `shadow.wgsl` + `ao.wgsl`: plain
+//! `maxmip.wgsl` + `depthmap_exact.wgsl` + `cone.wgsl` + `shadow.wgsl` + `ao.wgsl` +
+//! `curved.wgsl`: plain
 //! functions that bind nothing (textures are parameters) and use no derivatives, so they can be
 //! pasted into any WGSL shader or prepended to one. From the interpolated uv and the unit
 //! tangent-space view vector `v` (`x` along `+u`, `y` along `+v`, `z` out of the surface, so
@@ -56,6 +58,8 @@ pub const CONE_WGSL: &str = include_str!("../shaders/cone.wgsl");
 pub const SHADOW_WGSL: &str = include_str!("../shaders/shadow.wgsl");
 /// `shaders/ao.wgsl`.
 pub const AO_WGSL: &str = include_str!("../shaders/ao.wgsl");
+/// `shaders/curved.wgsl`.
+pub const CURVED_WGSL: &str = include_str!("../shaders/curved.wgsl");
 /// `shaders/shading.wgsl`.
 pub const SHADING_WGSL: &str = include_str!("../shaders/shading.wgsl");
 /// `shaders/heatmap.wgsl` (without its table: see [`heatmap_table_wgsl`]).
@@ -64,8 +68,8 @@ pub const HEATMAP_WGSL: &str = include_str!("../shaders/heatmap.wgsl");
 pub const MAIN_WGSL: &str = include_str!("../shaders/main.wgsl");
 
 /// The engine-agnostic relief functions: `common.wgsl`, `relief.wgsl`, `pom.wgsl`,
-/// `depthmap.wgsl`, `maxmip.wgsl`, `depthmap_exact.wgsl`, `cone.wgsl`, `shadow.wgsl` and `ao.wgsl`,
-/// concatenated. Binds nothing.
+/// `depthmap.wgsl`, `maxmip.wgsl`, `depthmap_exact.wgsl`, `cone.wgsl`, `shadow.wgsl`, `ao.wgsl`
+/// and `curved.wgsl`, concatenated. Binds nothing.
 pub const RELIEF_LIBRARY_WGSL: &str = concat!(
     include_str!("../shaders/common.wgsl"),
     "\n",
@@ -84,6 +88,8 @@ pub const RELIEF_LIBRARY_WGSL: &str = concat!(
     include_str!("../shaders/shadow.wgsl"),
     "\n",
     include_str!("../shaders/ao.wgsl"),
+    "\n",
+    include_str!("../shaders/curved.wgsl"),
 );
 
 /// The heatmap table as WGSL constants, generated from the one table

@@ -65,6 +65,10 @@ fn every_shader_file_validates() {
         ),
     );
     validate(
+        "curved.wgsl",
+        &format!("{}\n{}", shaders::COMMON_WGSL, shaders::CURVED_WGSL),
+    );
+    validate(
         "heatmap.wgsl",
         &format!(
             "{}\n{}",

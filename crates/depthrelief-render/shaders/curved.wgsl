@@ -1,0 +1,86 @@
+// depthrelief: relief mapping along a curved ray (silhouettes). WGSL twin of
+// `depthrelief_bake::curved` (`shell_curvature`, `ShellRay`, `trace_relief_shell`; same names,
+// same f32 arithmetic). Needs common.wgsl.
+//
+// The ray moves in uv as the flat ray does, entry + slope * s, but its relief depth is
+// d(s) = s - c |slope|^2 s^2: the surface curves away under it by c per square uv unit (the
+// isotropic quadric of Oliveira & Policarpo along the direction of travel). A convex ray rises
+// back to depth 0 at s = 1 / (c |slope|^2) and leaves the relief's shell there: the pixel is not
+// covered (docs/method.md §10).
+
+/// c of a ray of `slope` over normal curvatures `k` (along T and B, in uv units): Euler's
+/// formula along the direction of travel over 2 depth_scale. Twin of `shell_curvature`.
+fn shell_curvature(k: vec2<f32>, slope: vec2<f32>, depth_scale: f32) -> f32 {
+    let l2 = dot(slope, slope);
+    var kd = 0.5 * (k.x + k.y);
+    if l2 > 0.0 {
+        kd = (k.x * slope.x * slope.x + k.y * slope.y * slope.y) / l2;
+    }
+    return kd / (2.0 * depth_scale);
+}
+
+/// The relief depth of the curved ray at parameter s. Twin of `ShellRay::depth_at`.
+fn shell_depth_at(ray: ViewRay, c: f32, s: f32) -> f32 {
+    return s - c * dot(ray.slope, ray.slope) * s * s;
+}
+
+/// Where a convex ray is back at depth 0 (1e30 for a flat or concave one). Twin of
+/// `ShellRay::exit`.
+fn shell_exit(ray: ViewRay, c: f32) -> f32 {
+    let k = c * dot(ray.slope, ray.slope);
+    if k > 0.0 {
+        return 1.0 / k;
+    }
+    return 1.0e30;
+}
+
+/// Whether the curved ray is solid at s (at the bottom without a fetch, else one height fetch).
+fn shell_inside(height: texture_2d<f32>, ray: ViewRay, c: f32, s: f32, addressing: u32, count: ptr<function, u32>) -> bool {
+    let d = shell_depth_at(ray, c, s);
+    if d >= 1.0 {
+        return true;
+    }
+    *count = *count + 1u;
+    return d >= sample_height(height, ray.entry + ray.slope * s, addressing);
+}
+
+/// The result of a curved trace: the hit (hit_d is the parameter s: the hit's uv is
+/// entry + slope * s), its relief depth, and whether the ray met the relief at all.
+struct ShellTrace {
+    trace: Trace,
+    depth: f32,
+    covered: bool,
+}
+
+/// Relief mapping along the curved ray: s = k / linear_steps until the first solid sample, then
+/// binary_steps halvings; not covered where a sample lies past the exit. Twin of
+/// `trace_relief_shell`.
+fn trace_relief_shell(height: texture_2d<f32>, ray: ViewRay, c: f32, linear_steps: u32, binary_steps: u32, addressing: u32) -> ShellTrace {
+    var count = 0u;
+    let step = 1.0 / f32(linear_steps);
+    let exit = shell_exit(ray, c);
+    let max_steps = 4u * linear_steps + 2u;
+    var steps = 0u;
+    var outside = 0.0;
+    var solid = step;
+    loop {
+        steps = steps + 1u;
+        if solid > exit || steps > max_steps {
+            return ShellTrace(Trace(solid, count, 0u), 0.0, false);
+        }
+        if shell_inside(height, ray, c, solid, addressing, &count) {
+            break;
+        }
+        outside = solid;
+        solid = solid + step;
+    }
+    for (var i = 0u; i < binary_steps; i = i + 1u) {
+        let mid = 0.5 * (outside + solid);
+        if shell_inside(height, ray, c, mid, addressing, &count) {
+            solid = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    return ShellTrace(Trace(solid, count, 0u), shell_depth_at(ray, c, solid), true);
+}
