@@ -601,3 +601,56 @@ fn gpu_renders_shadows_and_ao() {
     );
     assert_eq!(stats(&out)["renderer"], "cpu");
 }
+
+#[test]
+fn silhouettes_cut_the_outline_and_report_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (flat, curved) = (tmp.path().join("flat"), tmp.path().join("curved"));
+    let common = [
+        "--method",
+        "relief",
+        "--size",
+        "96x96",
+        "--depth-scale",
+        "0.2",
+    ];
+    let o = run(&flat, &common, None);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = run(&curved, &[&common[..], &["--silhouettes"]].concat(), None);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (f, c) = (stats(&flat), stats(&curved));
+    assert_eq!(c["silhouettes"], true);
+    assert_eq!(c["error_reference"], "displaced-sphere");
+    assert_eq!(f["error_reference"], "exact");
+    assert!(f.get("silhouette_band_pixels").is_none());
+    // The curved ray leaves the shell near the outline: fewer pixels, close to the truth's.
+    let (fr, cr) = (
+        f["relief_pixels"].as_u64().unwrap(),
+        c["relief_pixels"].as_u64().unwrap(),
+    );
+    let truth = c["truth_covered_pixels"].as_u64().unwrap();
+    assert!(cr < fr, "curved {cr} flat {fr}");
+    assert!(cr.abs_diff(truth) * 50 < truth, "curved {cr} truth {truth}");
+    assert_eq!(c["covered_pixels"], c["relief_pixels"]);
+    assert!(c["silhouette_band_pixels"].as_u64().unwrap() > 0);
+    let share = c["silhouette_band_disagree_share"].as_f64().unwrap();
+    assert!((0.0..0.5).contains(&share), "{share}");
+}
+
+#[test]
+fn silhouettes_are_refused_for_other_methods() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = run(
+        &out,
+        &["--method", "depthmap", "--silhouettes", "--size", "8x8"],
+        None,
+    );
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("--method relief only"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(files_in(&out).is_empty());
+}
