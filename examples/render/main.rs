@@ -761,7 +761,7 @@ fn main() -> Result<()> {
 
     let s = &out.stats;
     println!(
-        "render: {} on {} {}x{} ({}): {:.2} height fetches/px, wrong surface {:.2} %, {} {:.1} ms -> {}",
+        "render: {} on {} {}x{} ({}): {:.2} height fetches/px, wrong surface {:.2} % (against the {}){}, {} {:.1} ms -> {}",
         s.method,
         s.scene,
         s.size[0],
@@ -769,6 +769,11 @@ fn main() -> Result<()> {
         s.adapter.as_deref().unwrap_or("CPU"),
         s.mean_height_fetches,
         100.0 * s.wrong_surface_share,
+        if s.error_reference == "exact" { "flat exact hit" } else { "displaced sphere" },
+        s.silhouette_band_disagree_share.map_or(String::new(), |d| format!(
+            ", silhouette band {:.2} % disagree",
+            100.0 * d
+        )),
         if s.gpu_ms_median.is_some() { "GPU frame" } else { "trace" },
         s.gpu_ms_median.unwrap_or(s.wall_ms),
         args.out.display()
