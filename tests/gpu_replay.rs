@@ -303,93 +303,114 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
 /// curvature), the coverage must disagree.
 #[test]
 fn curved_silhouettes_match_the_cpu_reference() {
-    use depthrelief::bake::curved::{shell_curvature, trace_relief_shell, ShellRay};
+    use depthrelief::bake::curved::{
+        shell_curvature, trace_depthmap_shell, trace_relief_shell, ShellRay,
+    };
     let ctx = context();
     let field = Builtin::Pyramids.build(256);
     let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
-    let method = Method::Relief(ReliefParams::default());
     let size = (240, 180);
-    let flat = render(
-        &ctx,
-        &field,
-        &maps,
-        SceneKind::Sphere,
-        (0.0, 0.0),
-        size,
-        &method,
-        Display::Shaded,
-    )
-    .to_ray_record();
-    let curved = render_with(
-        &ctx,
-        &field,
-        &maps,
-        SceneKind::Sphere,
-        (0.0, 0.0),
-        size,
-        &method,
-        Display::Shaded,
-        true,
-    )
-    .to_ray_record();
     let k = std::f32::consts::FRAC_PI_4;
-    let compare = |scale: f32| {
-        let (mut rays, mut cover_same, mut both, mut hit_same, mut gpu_covered, mut cpu_covered) =
-            (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
-        for i in 0..flat.pixels() {
-            if !flat.is_relief(i) {
-                assert!(
-                    !curved.is_relief(i),
-                    "pixel {i}: curved covers what flat does not"
-                );
-                continue;
-            }
-            rays += 1;
-            let ray = flat.ray(i);
-            let c = scale * shell_curvature([k, k], ray.slope, DEPTH_SCALE);
-            let cpu = trace_relief_shell(
+    for method in [
+        Method::Relief(ReliefParams::default()),
+        Method::DepthMap(DepthMapParams::default()),
+    ] {
+        let at = |silhouettes| {
+            render_with(
+                &ctx,
                 &field,
-                &ShellRay { ray, curvature: c },
-                ReliefParams::default(),
-            );
-            let gpu = curved.is_relief(i);
-            gpu_covered += usize::from(gpu);
-            cpu_covered += usize::from(cpu.is_some());
-            if gpu == cpu.is_some() {
-                cover_same += 1;
-            }
-            if let (true, Some(hit)) = (gpu, cpu) {
-                both += 1;
-                if (curved.hit_d[i] - hit.s).abs() <= 1e-3
-                    && curved.height_fetches[i] == hit.height_fetches
-                {
-                    hit_same += 1;
+                &maps,
+                SceneKind::Sphere,
+                (0.0, 0.0),
+                size,
+                &method,
+                Display::Shaded,
+                silhouettes,
+            )
+            .to_ray_record()
+        };
+        let (flat, curved) = (at(false), at(true));
+        let compare = |scale: f32| {
+            let (mut rays, mut cover_same, mut both, mut hit_same, mut gpu_n, mut cpu_n) =
+                (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
+            for i in 0..flat.pixels() {
+                if !flat.is_relief(i) {
+                    assert!(
+                        !curved.is_relief(i),
+                        "pixel {i}: curved covers what flat does not"
+                    );
+                    continue;
+                }
+                rays += 1;
+                let ray = flat.ray(i);
+                let shell = ShellRay {
+                    ray,
+                    curvature: scale * shell_curvature([k, k], ray.slope, DEPTH_SCALE),
+                };
+                let cpu = match method {
+                    Method::DepthMap(p) => {
+                        trace_depthmap_shell(&field, &maps, &shell, DEPTH_SCALE, p)
+                    }
+                    _ => trace_relief_shell(&field, &shell, ReliefParams::default()),
+                };
+                let gpu = curved.is_relief(i);
+                gpu_n += usize::from(gpu);
+                cpu_n += usize::from(cpu.is_some());
+                cover_same += usize::from(gpu == cpu.is_some());
+                if let (true, Some(hit)) = (gpu, cpu) {
+                    both += 1;
+                    if (curved.hit_d[i] - hit.s).abs() <= 1e-3
+                        && curved.height_fetches[i] == hit.height_fetches
+                        && curved.depthmap_fetches[i] == hit.depthmap_fetches
+                    {
+                        hit_same += 1;
+                    }
                 }
             }
-        }
-        (
-            rays,
-            cover_same as f64 / rays as f64,
-            hit_same as f64 / both.max(1) as f64,
-            gpu_covered,
-            cpu_covered,
-        )
-    };
-    let (rays, cover, hits, gpu_covered, cpu_covered) = compare(1.0);
-    println!(
-        "curved silhouettes: {rays} sphere pixels, GPU covers {gpu_covered}, CPU {cpu_covered}; coverage equal on {:.3} %, hits and counts equal on {:.3} % of both",
-        cover * 100.0,
-        hits * 100.0
-    );
-    assert!(gpu_covered < rays, "the curved ray discards nothing");
-    assert!(cover >= 0.999, "coverage agrees on {:.3} %", cover * 100.0);
-    assert!(hits >= 0.995, "hits agree on {:.3} %", hits * 100.0);
-    let (_, perturbed, _, _, _) = compare(1.25);
-    println!(
-        "against 1.25 x the curvature: coverage equal on {:.3} %",
-        perturbed * 100.0
-    );
-    assert!(perturbed < 0.999, "a perturbed curvature still agrees");
+            let cover = cover_same as f64 / rays as f64;
+            (
+                rays,
+                cover,
+                hit_same as f64 / both.max(1) as f64,
+                gpu_n,
+                cpu_n,
+            )
+        };
+        let (rays, cover, hits, gpu_n, cpu_n) = compare(1.0);
+        println!(
+            "{} with silhouettes: {rays} sphere pixels, GPU covers {gpu_n}, CPU {cpu_n}; coverage equal on {:.3} %, hits and counts equal on {:.3} % of both",
+            method.name(),
+            cover * 100.0,
+            hits * 100.0
+        );
+        assert!(
+            gpu_n < rays,
+            "{}: the curved ray discards nothing",
+            method.name()
+        );
+        assert!(
+            cover >= 0.999,
+            "{}: coverage agrees on {:.3} %",
+            method.name(),
+            cover * 100.0
+        );
+        assert!(
+            hits >= 0.995,
+            "{}: hits agree on {:.3} %",
+            method.name(),
+            hits * 100.0
+        );
+        let (_, perturbed, _, _, _) = compare(1.25);
+        println!(
+            "  against 1.25 x the curvature: coverage equal on {:.3} %",
+            perturbed * 100.0
+        );
+        assert!(
+            perturbed < 0.999,
+            "{}: a perturbed curvature still agrees",
+            method.name()
+        );
+    }
 }
 
 #[test]

@@ -254,7 +254,7 @@ struct Args {
     #[arg(long, value_enum, default_value_t = MethodArg::Depthmap)]
     method: MethodArg,
 
-    /// GPU, relief: curved silhouettes. The ray bends with the mesh's per-vertex curvature
+    /// GPU, relief and depthmap: curved silhouettes. The ray bends with the mesh's per-vertex curvature
     /// (exact on the sphere, estimated on the teapot and glTF meshes) and pixels whose ray
     /// leaves the relief's shell are not drawn. On the sphere, stats.json gets the silhouette
     /// figures against the displaced-sphere ground truth.
@@ -603,12 +603,12 @@ fn main() -> Result<()> {
             )
             .exit();
     }
-    if args.silhouettes && args.method != MethodArg::Relief {
+    if args.silhouettes && !matches!(args.method, MethodArg::Relief | MethodArg::Depthmap) {
         Args::command()
             .error(
                 clap::error::ErrorKind::ArgumentConflict,
                 format!(
-                    "--silhouettes: curved silhouettes are built for --method relief only so far, not {:?}",
+                    "--silhouettes: curved silhouettes are built for --method relief and depthmap only so far, not {:?}",
                     args.method
                 ),
             )

@@ -316,6 +316,17 @@ pub fn shell_curvature(curvature_uv: [f32; 2], slope: glam::Vec2, depth_scale: f
     k / (2.0 * depth_scale)
 }
 
+/// Whether the curved ray is solid at `s`: at the bottom without a fetch, else one height fetch
+/// (counted in `fetches`). WGSL twin: `shell_inside` in `curved.wgsl`.
+pub fn shell_inside(field: &HeightField, shell: &ShellRay, s: f32, fetches: &mut u32) -> bool {
+    let d = shell.depth_at(s);
+    if d >= 1.0 {
+        return true;
+    }
+    *fetches += 1;
+    shell.is_inside(field, s)
+}
+
 /// Where a curved ray met the relief: its parameter and depth.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShellHit {
@@ -325,6 +336,8 @@ pub struct ShellHit {
     pub d: f32,
     /// Height fetches spent.
     pub height_fetches: u32,
+    /// Depth-map fetches spent (the depth maps' start; 0 for relief).
+    pub depthmap_fetches: u32,
 }
 
 /// Relief mapping along a curved ray: samples at `s = k / linear` until the first solid one,
@@ -340,14 +353,7 @@ pub fn trace_relief_shell(
     let step = 1.0 / params.linear as f32;
     let exit = shell.exit();
     let mut fetches = 0u32;
-    let inside = |s: f32, fetches: &mut u32| {
-        let d = shell.depth_at(s);
-        if d >= 1.0 {
-            return true;
-        }
-        *fetches += 1;
-        shell.is_inside(field, s)
-    };
+    let inside = |s: f32, fetches: &mut u32| shell_inside(field, shell, s, fetches);
     let (mut outside, mut solid) = (0.0f32, step);
     // A bound that never binds (a convex ray is back out by s = 4 or deeper than 1 by s = 2;
     // a flat or concave one is deeper than 1 by s = 1): the GPU twin needs a finite loop.
@@ -376,6 +382,81 @@ pub fn trace_relief_shell(
         s: solid,
         d: shell.depth_at(solid),
         height_fetches: fetches,
+        depthmap_fetches: 0,
+    })
+}
+
+/// The paper's depth-map method along a curved ray: the flat ray's start
+/// ([`crate::methods::depthmap::start_of`]), then forward along the curved ray in steps of
+/// `1 / linear` (backward while the start is solid) and `binary` halvings; `None` where the ray
+/// leaves the shell first (the start itself past [`ShellRay::exit`], or a forward sample). On a
+/// convex surface the curved ray is above the flat one at every `s`, so a start in front of
+/// the flat hit is in front of the curved one too. `grid_aligned` is not used (the curved march
+/// always starts at the depth-map start). WGSL twin: `trace_depthmap_shell` in `curved.wgsl`.
+#[must_use]
+pub fn trace_depthmap_shell(
+    field: &HeightField,
+    maps: &crate::DepthMapSet,
+    shell: &ShellRay,
+    depth_scale: f32,
+    params: crate::methods::DepthMapParams,
+) -> Option<ShellHit> {
+    let start = crate::methods::depthmap::start_of(maps, &shell.ray, depth_scale, params);
+    let step = 1.0 / params.linear as f32;
+    let exit = shell.exit();
+    let max_steps = 4 * params.linear + 2;
+    let mut fetches = 0u32;
+    let inside = |s: f32, fetches: &mut u32| shell_inside(field, shell, s, fetches);
+    if start > exit {
+        return None;
+    }
+    let (mut outside, mut solid);
+    if start > 0.0 && inside(start, &mut fetches) {
+        // Backward to the last free sample (or the entry).
+        solid = start;
+        outside = 0.0;
+        let mut steps = 0u32;
+        loop {
+            steps += 1;
+            let prev = solid - step;
+            if prev <= 0.0 || steps > max_steps {
+                break;
+            }
+            if !inside(prev, &mut fetches) {
+                outside = prev;
+                break;
+            }
+            solid = prev;
+        }
+    } else {
+        outside = start;
+        solid = start + step;
+        let mut steps = 0u32;
+        loop {
+            steps += 1;
+            if solid > exit || steps > max_steps {
+                return None;
+            }
+            if inside(solid, &mut fetches) {
+                break;
+            }
+            outside = solid;
+            solid += step;
+        }
+    }
+    for _ in 0..params.binary {
+        let mid = 0.5 * (outside + solid);
+        if inside(mid, &mut fetches) {
+            solid = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    Some(ShellHit {
+        s: solid,
+        d: shell.depth_at(solid),
+        height_fetches: fetches,
+        depthmap_fetches: params.start_filter.fetches(),
     })
 }
 
@@ -408,6 +489,7 @@ pub fn shell_first_hit(field: &HeightField, shell: &ShellRay) -> Option<ShellHit
                 s: hi,
                 d: shell.depth_at(hi),
                 height_fetches: 0,
+                depthmap_fetches: 0,
             });
         }
         prev = s;
@@ -563,5 +645,69 @@ mod tests {
                 assert!(h.s >= flat_hit - 1e-4, "ray {i}: {} before {flat_hit}", h.s);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod depthmap_shell_tests {
+    use super::*;
+    use crate::builtin::Builtin;
+    use crate::methods::depthmap::trace_depthmap;
+    use crate::methods::DepthMapParams;
+    use crate::Bake;
+
+    fn rays() -> impl Iterator<Item = ViewRay> {
+        (0..400).map(|i| {
+            let a = i as f32 * 0.731;
+            let theta = (5.0 + 80.0 * ((i * 37 % 400) as f32 / 400.0)).to_radians();
+            let v = glam::Vec3::new(theta.sin() * a.cos(), theta.sin() * a.sin(), -theta.cos());
+            let entry = glam::Vec2::new((i as f32 * 0.618).fract(), (i as f32 * 0.377).fract());
+            ViewRay::from_tangent(entry, v, 0.1)
+        })
+    }
+
+    /// With no curvature the curved march is the paper's march from the same start.
+    #[test]
+    fn a_flat_shell_is_the_depth_map_method() {
+        let field = Builtin::Pyramids.build(64);
+        let maps = Bake::new(0.1).build(&field).unwrap();
+        let p = DepthMapParams::default();
+        let (mut same, mut n) = (0, 0);
+        for ray in rays() {
+            let flat = trace_depthmap(&field, &maps, &ray, 0.1, p);
+            let shell = ShellRay { ray, curvature: 0.0 };
+            let curved = trace_depthmap_shell(&field, &maps, &shell, 0.1, p).unwrap();
+            n += 1;
+            if (curved.s - flat.hit_d).abs() <= 1e-5 {
+                same += 1;
+            }
+        }
+        assert!(same * 100 >= n * 99, "{same} of {n}");
+    }
+
+    /// Convex: the curved hit is never in front of the flat one, and the depth-map march along
+    /// the curved ray finds the curved relief march's hit on almost every ray.
+    #[test]
+    fn the_curved_march_from_the_depth_maps_agrees_with_relief_along_the_shell() {
+        let field = Builtin::Bumps.build(64);
+        let maps = Bake::new(0.1).build(&field).unwrap();
+        let p = DepthMapParams::default();
+        let (mut agree, mut n) = (0, 0);
+        for ray in rays() {
+            let shell = ShellRay { ray, curvature: sphere_shell_curvature(0.1) };
+            let truth = shell_first_hit(&field, &shell);
+            let dm = trace_depthmap_shell(&field, &maps, &shell, 0.1, p);
+            if let Some(t) = truth {
+                let flat = crate::exact::first_hit(&field, &ray);
+                assert!(t.s + 1e-3 >= flat.d as f32, "curved {} before flat {}", t.s, flat.d);
+            }
+            n += 1;
+            match (truth, dm) {
+                (None, None) => agree += 1,
+                (Some(t), Some(h)) if (t.s - h.s).abs() < 0.02 => agree += 1,
+                _ => {}
+            }
+        }
+        assert!(agree * 100 >= n * 95, "{agree} of {n}");
     }
 }

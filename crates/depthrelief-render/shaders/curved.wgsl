@@ -1,6 +1,6 @@
 // depthrelief: relief mapping along a curved ray (silhouettes). WGSL twin of
 // `depthrelief_bake::curved` (`shell_curvature`, `ShellRay`, `trace_relief_shell`; same names,
-// same f32 arithmetic). Needs common.wgsl.
+// same f32 arithmetic). Needs common.wgsl and depthmap.wgsl.
 //
 // The ray moves in uv as the flat ray does, entry + slope * s, but its relief depth is
 // d(s) = s - c |slope|^2 s^2: the surface curves away under it by c per square uv unit (the
@@ -83,4 +83,62 @@ fn trace_relief_shell(height: texture_2d<f32>, ray: ViewRay, c: f32, linear_step
         }
     }
     return ShellTrace(Trace(solid, count, 0u), shell_depth_at(ray, c, solid), true);
+}
+
+/// The paper's depth maps along the curved ray: the flat ray's start (`start_of`), then forward
+/// along the curved ray in steps of 1 / linear_steps (backward while the start is solid) and
+/// binary_steps halvings; not covered where the ray leaves the shell first. Needs
+/// depthmap.wgsl. Twin of `trace_depthmap_shell`.
+fn trace_depthmap_shell(height: texture_2d<f32>, maps: texture_2d_array<u32>, ray: ViewRay, c: f32, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, start_filter: u32, max_code: f32, addressing: u32) -> ShellTrace {
+    let start = start_of(maps, ray, depth_scale, azimuth, polar, polar_choice, start_filter, max_code, addressing);
+    let map_fetches = start_fetches(start_filter);
+    var count = 0u;
+    let step = 1.0 / f32(linear_steps);
+    let exit = shell_exit(ray, c);
+    let max_steps = 4u * linear_steps + 2u;
+    if start > exit {
+        return ShellTrace(Trace(start, count, map_fetches), 0.0, false);
+    }
+    var outside = 0.0;
+    var solid = start;
+    if start > 0.0 && shell_inside(height, ray, c, start, addressing, &count) {
+        // Backward to the last free sample (or the entry).
+        var steps = 0u;
+        loop {
+            steps = steps + 1u;
+            let prev = solid - step;
+            if prev <= 0.0 || steps > max_steps {
+                break;
+            }
+            if !shell_inside(height, ray, c, prev, addressing, &count) {
+                outside = prev;
+                break;
+            }
+            solid = prev;
+        }
+    } else {
+        outside = start;
+        solid = start + step;
+        var steps = 0u;
+        loop {
+            steps = steps + 1u;
+            if solid > exit || steps > max_steps {
+                return ShellTrace(Trace(solid, count, map_fetches), 0.0, false);
+            }
+            if shell_inside(height, ray, c, solid, addressing, &count) {
+                break;
+            }
+            outside = solid;
+            solid = solid + step;
+        }
+    }
+    for (var i = 0u; i < binary_steps; i = i + 1u) {
+        let mid = 0.5 * (outside + solid);
+        if shell_inside(height, ray, c, mid, addressing, &count) {
+            solid = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    return ShellTrace(Trace(solid, count, map_fetches), shell_depth_at(ray, c, solid), true);
 }

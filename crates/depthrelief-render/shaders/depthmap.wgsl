@@ -92,22 +92,33 @@ fn bracket_start(maps: texture_2d_array<u32>, entry: vec2<f32>, v: vec3<f32>, az
     return d;
 }
 
+/// The start of a ray from the depth maps (eq. 1 of the selected direction, or the shallowest
+/// of the bracket). Twin of `start_of`.
+fn start_of(maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, azimuth: u32, polar: u32, polar_choice: u32, start_filter: u32, max_code: f32, addressing: u32) -> f32 {
+    let v = ray_tangent_dir(ray, depth_scale);
+    if start_filter == START_BRACKET {
+        return bracket_start(maps, ray.entry, v, azimuth, polar, max_code, addressing);
+    }
+    let layer = select_direction(v, azimuth, polar, polar_choice);
+    let s = direction_of_layer(layer, azimuth, polar);
+    let h = fetch_depth_map(maps, layer, ray.entry, max_code, addressing);
+    return depthmap_start(h, s, v);
+}
+
+/// Depth-map fetches of a start: 4 with the bracket, else 1.
+fn start_fetches(start_filter: u32) -> u32 {
+    if start_filter == START_BRACKET {
+        return 4u;
+    }
+    return 1u;
+}
+
 /// The depth-map method for one ray. Twin of `trace_depthmap`.
 /// grid_aligned: march forward on relief's sample grid (false: from d_P, the paper).
 /// start_filter: START_SINGLE (the paper) or START_BRACKET.
 fn trace_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, grid_aligned: bool, start_filter: u32, max_code: f32, addressing: u32) -> Trace {
-    let v = ray_tangent_dir(ray, depth_scale);
-    var d_start = 0.0;
-    var map_fetches = 1u;
-    if start_filter == START_BRACKET {
-        d_start = bracket_start(maps, ray.entry, v, azimuth, polar, max_code, addressing);
-        map_fetches = 4u;
-    } else {
-        let layer = select_direction(v, azimuth, polar, polar_choice);
-        let s = direction_of_layer(layer, azimuth, polar);
-        let h = fetch_depth_map(maps, layer, ray.entry, max_code, addressing);
-        d_start = depthmap_start(h, s, v);
-    }
+    let d_start = start_of(maps, ray, depth_scale, azimuth, polar, polar_choice, start_filter, max_code, addressing);
+    let map_fetches = start_fetches(start_filter);
     var count = 0u;
     let start_inside = d_start > 0.0 && is_inside(height, ray, d_start, addressing, &count);
     let bracket = search_from(height, ray, d_start, start_inside, linear_steps, grid_aligned, addressing, &count);

@@ -282,7 +282,8 @@ fn world_per_uv(in: VertexOut) -> f32 {
 }
 
 /// Whether the pipeline traces the curved ray (`ReliefPipelineKey::silhouettes`): relief
-/// mapping along it, the fragment discarded where the ray leaves the relief's shell.
+/// mapping or the depth maps along it, the fragment discarded where the ray leaves the relief's
+/// shell.
 override SILHOUETTES: bool = false;
 
 fn run_relief(f: Fragment) -> Trace {
@@ -310,6 +311,14 @@ fn run_depthmap(f: Fragment) -> Trace {
     var start_filter = uniforms.start_filter;
     if !BRACKET_START {
         start_filter = START_SINGLE;
+    }
+    if SILHOUETTES {
+        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+        let st = trace_depthmap_shell(height_map, depth_maps, f.ray, c, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, start_filter, uniforms.map_max_code, uniforms.addressing);
+        if !st.covered {
+            discard;
+        }
+        return st.trace;
     }
     return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, start_filter, uniforms.map_max_code, uniforms.addressing);
 }

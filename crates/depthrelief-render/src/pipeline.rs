@@ -143,8 +143,8 @@ pub struct ReliefPipelineKey {
     pub bracket_start: bool,
     /// Curved silhouettes (the WGSL override `SILHOUETTES`): relief mapping traces the curved
     /// ray of the mesh's per-vertex curvature (`Vertex::curvature`) and discards the fragments
-    /// whose ray leaves the relief's shell. Relief only so far ([`GpuError::Invalid`] for
-    /// another method); off in the constructors.
+    /// whose ray leaves the relief's shell. Relief and the depth maps so far
+    /// ([`GpuError::Invalid`] for another method); off in the constructors.
     pub silhouettes: bool,
 }
 
@@ -561,9 +561,9 @@ impl ReliefRenderer {
                 "a pipeline that writes frag_depth needs a depth format".into(),
             ));
         }
-        if key.silhouettes && key.method != MethodKind::Relief {
+        if key.silhouettes && !matches!(key.method, MethodKind::Relief | MethodKind::DepthMap) {
             return Err(GpuError::Invalid(format!(
-                "curved silhouettes are built for relief only, not {:?}",
+                "curved silhouettes are built for relief and depthmap only, not {:?}",
                 key.method
             )));
         }

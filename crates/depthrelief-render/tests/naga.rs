@@ -66,7 +66,12 @@ fn every_shader_file_validates() {
     );
     validate(
         "curved.wgsl",
-        &format!("{}\n{}", shaders::COMMON_WGSL, shaders::CURVED_WGSL),
+        &format!(
+            "{}\n{}\n{}",
+            shaders::COMMON_WGSL,
+            shaders::DEPTHMAP_WGSL,
+            shaders::CURVED_WGSL
+        ),
     );
     validate(
         "heatmap.wgsl",

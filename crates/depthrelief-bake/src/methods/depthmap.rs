@@ -132,16 +132,7 @@ pub fn trace_depthmap(
     depth_scale: f32,
     params: DepthMapParams,
 ) -> Trace {
-    let v = ray.tangent_dir(depth_scale);
-    let d_start = match params.start_filter {
-        StartFilter::Single => {
-            let layer = maps.directions.select_with(v, params.polar_choice);
-            let s = maps.directions.tangent_dir(layer);
-            let h = maps.fetch(layer, ray.entry);
-            depthmap_start(h, s, v)
-        }
-        StartFilter::Bracket => bracket_start(maps, ray.entry, v),
-    };
+    let d_start = start_of(maps, ray, depth_scale, params);
     let mut f = Fetcher::new(field, ray);
     let start_inside = d_start > 0.0 && f.is_inside(d_start);
     let (outside, inside) = search_from(
@@ -156,6 +147,29 @@ pub fn trace_depthmap(
         hit_d,
         height_fetches: f.height_fetches,
         depthmap_fetches: params.start_filter.fetches(),
+    }
+}
+
+/// The start of a ray from the depth maps: eq. 1 for the selected direction
+/// ([`StartFilter::Single`]) or the shallowest over the four bracketing ones
+/// ([`StartFilter::Bracket`]); it costs [`StartFilter::fetches`] depth-map fetches. WGSL twin:
+/// `start_of` in `depthmap.wgsl`.
+#[must_use]
+pub fn start_of(
+    maps: &DepthMapSet,
+    ray: &ViewRay,
+    depth_scale: f32,
+    params: DepthMapParams,
+) -> f32 {
+    let v = ray.tangent_dir(depth_scale);
+    match params.start_filter {
+        StartFilter::Single => {
+            let layer = maps.directions.select_with(v, params.polar_choice);
+            let s = maps.directions.tangent_dir(layer);
+            let h = maps.fetch(layer, ray.entry);
+            depthmap_start(h, s, v)
+        }
+        StartFilter::Bracket => bracket_start(maps, ray.entry, v),
     }
 }
 
