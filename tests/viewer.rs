@@ -1143,3 +1143,23 @@ fn conservative_cones_without_the_minimum_step_never_pass_the_exact_hit() {
         "turning the minimum step off changed nothing"
     );
 }
+
+#[test]
+fn the_silhouettes_toggle_cuts_the_outline() {
+    let mut h = harness(options(MethodChoice::Relief, ViewMode::Shaded));
+    settle(&mut h);
+    let flat = h.state().side_stats()[0].clone();
+    h.get_by_label("curved silhouettes (relief, depthmap)")
+        .click();
+    settle(&mut h);
+    assert!(h.state().settings.silhouettes);
+    let curved = h.state().side_stats()[0].clone();
+    // Near the outline the curved rays leave the shell: fewer pixels, but most of the sphere.
+    assert!(
+        curved.relief_pixels < flat.relief_pixels
+            && curved.relief_pixels * 10 > flat.relief_pixels * 8,
+        "curved {} flat {}",
+        curved.relief_pixels,
+        flat.relief_pixels
+    );
+}

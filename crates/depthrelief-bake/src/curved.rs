@@ -675,7 +675,10 @@ mod depthmap_shell_tests {
         let (mut same, mut n) = (0, 0);
         for ray in rays() {
             let flat = trace_depthmap(&field, &maps, &ray, 0.1, p);
-            let shell = ShellRay { ray, curvature: 0.0 };
+            let shell = ShellRay {
+                ray,
+                curvature: 0.0,
+            };
             let curved = trace_depthmap_shell(&field, &maps, &shell, 0.1, p).unwrap();
             n += 1;
             if (curved.s - flat.hit_d).abs() <= 1e-5 {
@@ -694,12 +697,20 @@ mod depthmap_shell_tests {
         let p = DepthMapParams::default();
         let (mut agree, mut n) = (0, 0);
         for ray in rays() {
-            let shell = ShellRay { ray, curvature: sphere_shell_curvature(0.1) };
+            let shell = ShellRay {
+                ray,
+                curvature: sphere_shell_curvature(0.1),
+            };
             let truth = shell_first_hit(&field, &shell);
             let dm = trace_depthmap_shell(&field, &maps, &shell, 0.1, p);
             if let Some(t) = truth {
                 let flat = crate::exact::first_hit(&field, &ray);
-                assert!(t.s + 1e-3 >= flat.d as f32, "curved {} before flat {}", t.s, flat.d);
+                assert!(
+                    t.s + 1e-3 >= flat.d as f32,
+                    "curved {} before flat {}",
+                    t.s,
+                    flat.d
+                );
             }
             n += 1;
             match (truth, dm) {

@@ -336,6 +336,9 @@ pub struct Settings {
     /// Depth-map method: the bracket start (shallowest over the four directions around the
     /// view) instead of the paper's single bin.
     pub bracket_start: bool,
+    /// Curved silhouettes (relief and the depth maps): the ray bends with the mesh's
+    /// curvature and leaves the shell near the outline.
+    pub silhouettes: bool,
     /// Relief depth in uv units.
     pub depth_scale: f32,
     /// Read height-map files as depth (white = deep).
@@ -925,6 +928,7 @@ impl Viewer {
             grid_aligned: options.grid_aligned,
             polar_nearest: false,
             bracket_start: options.bracket_start,
+            silhouettes: false,
             depth_scale: options.depth_scale,
             depth_input: options.depth_input,
             bake,
@@ -2074,6 +2078,8 @@ impl Viewer {
             let Some(material) = self.material_of(&method) else {
                 continue;
             };
+            let silhouettes = self.settings.silhouettes
+                && matches!(method, Method::Relief(_) | Method::DepthMap(_));
             self.sides[k].render(
                 &self.gpu,
                 &mut self.renderer,
@@ -2081,6 +2087,7 @@ impl Viewer {
                 &self.mesh,
                 &method,
                 &u,
+                silhouettes,
             )?;
             drawn.push(k);
             self.frames_rendered += 1;
@@ -2323,6 +2330,15 @@ impl Viewer {
         ui.checkbox(
             &mut self.settings.polar_nearest,
             "depthmap: nearest polar bin",
+        );
+        ui.checkbox(
+            &mut self.settings.silhouettes,
+            "curved silhouettes (relief, depthmap)",
+        )
+        .on_hover_text(
+            "The ray bends with the mesh's per-vertex curvature and the pixels whose ray \
+             leaves the relief's shell are not drawn: the outline shows the relief \
+             (docs/method.md §10)",
         );
         ui.checkbox(
             &mut self.settings.bracket_start,

@@ -88,7 +88,9 @@ impl SideView {
     }
 
     /// Draws one timed frame of `mesh` with `method` (and, with shadows or AO on, its light
-    /// record), copies its colour to the egui texture and reads the frame back.
+    /// record), with curved silhouettes or not, copies its colour to the egui texture and reads
+    /// the frame back.
+    #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
         gpu: &GpuContext,
@@ -97,7 +99,9 @@ impl SideView {
         mesh: &MeshBuffers,
         method: &Method,
         uniforms: &ReliefUniforms,
+        silhouettes: bool,
     ) -> Result<()> {
+        self.target.silhouettes = silhouettes;
         let timing = self
             .target
             .render_timed(gpu, renderer, material, mesh, method, uniforms)?;
