@@ -72,6 +72,10 @@ pub const LIBRARY_FILES: [(&str, &str); 12] = [
         include_str!("../../depthrelief-render/shaders/ao.wgsl"),
     ),
     (
+        "curved.wgsl",
+        include_str!("../../depthrelief-render/shaders/curved.wgsl"),
+    ),
+    (
         "shading.wgsl",
         include_str!("../../depthrelief-render/shaders/shading.wgsl"),
     ),
@@ -127,4 +131,34 @@ pub fn library_shader() -> Shader {
 #[must_use]
 pub fn material_shader() -> Shader {
     Shader::from_wgsl(MATERIAL_WGSL, "depthrelief/depthrelief_material.wgsl")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every library file of the renderer is in the module (only the renderer's pipeline shader
+    /// `main.wgsl` is not), each once, so a new method's WGSL cannot be left out.
+    #[test]
+    fn the_module_holds_every_library_file() {
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../depthrelief-render/shaders");
+        let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".wgsl") && n != "main.wgsl")
+            .collect();
+        on_disk.sort();
+        let mut listed: Vec<String> = LIBRARY_FILES
+            .iter()
+            .map(|(n, _)| (*n).to_string())
+            .collect();
+        listed.sort();
+        assert_eq!(listed, on_disk);
+        let wgsl = library_wgsl();
+        assert!(wgsl.starts_with("#define_import_path depthrelief::library\n"));
+        for (name, source) in LIBRARY_FILES {
+            assert!(wgsl.contains(source), "{name}");
+        }
+    }
 }
