@@ -654,3 +654,46 @@ fn silhouettes_are_refused_for_other_methods() {
     );
     assert!(files_in(&out).is_empty());
 }
+
+#[test]
+fn exact_with_silhouettes_renders_the_displaced_sphere() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = run(
+        &out,
+        &[
+            "--method",
+            "exact",
+            "--silhouettes",
+            "--size",
+            "48x48",
+            "--depth-scale",
+            "0.2",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = stats(&out);
+    assert_eq!(s["renderer"], "cpu");
+    assert_eq!(s["error_reference"], "displaced-sphere");
+    assert_eq!(s["covered_pixels"], s["truth_covered_pixels"]);
+    assert_eq!(s["silhouette_band_disagree_share"], 0.0);
+    // The sphere's disc at 48² covers about 62 % of the frame; the truth's relief a little less.
+    let covered = s["covered_pixels"].as_u64().unwrap();
+    assert!(
+        (800..48 * 48 * 7 / 10).contains(&(covered as usize)),
+        "{covered}"
+    );
+    // Not on another scene, nor with shadows.
+    let o = run(
+        &tmp.path().join("x"),
+        &["--method", "exact", "--silhouettes", "--scene", "plane"],
+        None,
+    );
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("ground truth"),
+        "{}",
+        text(&o.stderr)
+    );
+}

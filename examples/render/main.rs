@@ -254,7 +254,8 @@ struct Args {
     #[arg(long, value_enum, default_value_t = MethodArg::Depthmap)]
     method: MethodArg,
 
-    /// GPU, relief and depthmap: curved silhouettes. The ray bends with the mesh's per-vertex curvature
+    /// GPU, relief and depthmap: curved silhouettes (with --method exact: the displaced-sphere
+    /// ground truth itself, on the CPU, sphere only). The ray bends with the mesh's per-vertex curvature
     /// (exact on the sphere, estimated on the teapot and glTF meshes) and pixels whose ray
     /// leaves the relief's shell are not drawn. On the sphere, stats.json gets the silhouette
     /// figures against the displaced-sphere ground truth.
@@ -603,14 +604,32 @@ fn main() -> Result<()> {
             )
             .exit();
     }
-    if args.silhouettes && !matches!(args.method, MethodArg::Relief | MethodArg::Depthmap) {
+    if args.silhouettes
+        && !matches!(
+            args.method,
+            MethodArg::Relief | MethodArg::Depthmap | MethodArg::Exact
+        )
+    {
         Args::command()
             .error(
                 clap::error::ErrorKind::ArgumentConflict,
                 format!(
-                    "--silhouettes: curved silhouettes are built for --method relief and depthmap only so far, not {:?}",
+                    "--silhouettes: curved silhouettes are built for --method relief and depthmap only so far (and exact: the ground truth), not {:?}",
                     args.method
                 ),
+            )
+            .exit();
+    }
+    if args.silhouettes
+        && args.method == MethodArg::Exact
+        && (args.scene.analytic() != Some(SceneKind::Sphere)
+            || args.shadows != ShadowArg::Off
+            || args.ao != AoArg::Off)
+    {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                "--method exact --silhouettes renders the displaced-sphere ground truth: the sphere scene only, without --shadows or --ao",
             )
             .exit();
     }
@@ -1135,6 +1154,9 @@ struct GpuInfo {
 }
 
 fn render_cpu(args: &Args, kind: SceneKind, view: (f32, f32), prep: &Prepared) -> Result<Outputs> {
+    if args.silhouettes {
+        return render_truth(args, view, prep);
+    }
     let field = &prep.field;
     let method = method_of(args, args.method);
     let params = SceneParams::new(kind, args.size.width, args.size.height)
@@ -1312,7 +1334,9 @@ fn outputs(
     let (w, h) = (record.width, record.height);
     let mask: Vec<bool> = (0..record.pixels()).map(|i| record.is_relief(i)).collect();
     let curved = if args.silhouettes && args.scene.analytic() == Some(SceneKind::Sphere) {
-        Some(curved_figures(args, info.view, field, &record, &mask)?)
+        Some(curved_figures(
+            args, info.view, field, &record, &mask, method,
+        )?)
     } else {
         None
     };
@@ -1468,6 +1492,45 @@ fn outputs(
     })
 }
 
+/// `--method exact --silhouettes`: the displaced-sphere ground truth itself
+/// (`depthrelief_bake::curved::displaced_sphere_frame`), on the CPU. Its record holds each
+/// covered pixel's flat ray with `hit_d` the truth's relief depth and no fetches (a dense
+/// march); it is shaded at the truth's uv.
+fn render_truth(args: &Args, view: (f32, f32), prep: &Prepared) -> Result<Outputs> {
+    let field = &prep.field;
+    let (w, h) = (args.size.width, args.size.height);
+    let params = SceneParams::new(SceneKind::Sphere, w, h)
+        .with_view(view.0, view.1)
+        .with_depth_scale(args.depth_scale);
+    let rays = scene::pixel_rays(&params).context("scene")?;
+    let t = Instant::now();
+    let truth = curved::displaced_sphere_frame(&params, field).context("ground truth")?;
+    let wall_ms = t.elapsed().as_secs_f64() * 1e3;
+    let light = light_world(args);
+    let mut record = RayRecord::new(w, h);
+    let mut colours = vec![shade::BACKGROUND_SRGB; rays.len()];
+    for (i, (p, hit)) in rays.iter().zip(&truth).enumerate() {
+        if let (Some(p), Some(hit)) = (p, hit) {
+            let d = hit.d as f32;
+            record.set(i, &p.ray, d, 0, 0);
+            let uv = glam::Vec2::new(hit.uv.x as f32, hit.uv.y as f32);
+            let n = shade::tangent_normal(field, uv, args.depth_scale);
+            colours[i] =
+                shade::shade(shade::albedo(d), n, p.to_tangent(light)).map(shade::linear_to_srgb8);
+        }
+    }
+    let color = RgbImage::from_fn(w, h, |x, y| Rgb(colours[(y * w + x) as usize]));
+    let info = RunInfo {
+        renderer: "cpu",
+        scene: SceneKind::Sphere.name().to_owned(),
+        view,
+        pixels: params.pixels(),
+        wall_ms,
+        gpu: None,
+    };
+    outputs(args, prep, &Method::Exact, record, color, info)
+}
+
 /// The silhouette figures of a curved sphere render and its errors against the displaced
 /// sphere.
 struct CurvedFigures {
@@ -1485,6 +1548,7 @@ fn curved_figures(
     field: &HeightField,
     record: &RayRecord,
     mask: &[bool],
+    method: &Method,
 ) -> Result<CurvedFigures> {
     let params = SceneParams::new(SceneKind::Sphere, record.width, record.height)
         .with_view(view.0, view.1)
@@ -1498,6 +1562,17 @@ fn curved_figures(
         record.height,
         curved::SILHOUETTE_BAND_PIXELS,
     );
+    if *method == Method::Exact {
+        // The ground truth itself (render_truth): no error by definition.
+        let n = mask.iter().filter(|&&m| m).count();
+        return Ok(CurvedFigures {
+            silhouette,
+            errors: metrics::ErrorStats {
+                relief_pixels: n,
+                ..metrics::ErrorStats::default()
+            },
+        });
+    }
     let k = std::f32::consts::FRAC_PI_4;
     let (fw, fh) = (f64::from(field.width()), f64::from(field.height()));
     let mut texels = Vec::new();
