@@ -653,6 +653,26 @@ fn silhouettes_are_refused_for_other_methods() {
         text(&o.stderr)
     );
     assert!(files_in(&out).is_empty());
+    let o = run(
+        &out,
+        &[
+            "--method",
+            "relief",
+            "--silhouettes",
+            "--shadows",
+            "relief",
+            "--size",
+            "8x8",
+        ],
+        None,
+    );
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("not built yet"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(files_in(&out).is_empty());
 }
 
 #[test]

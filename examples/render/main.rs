@@ -620,6 +620,14 @@ fn main() -> Result<()> {
             )
             .exit();
     }
+    if args.silhouettes && (args.shadows != ShadowArg::Off || args.ao != AoArg::Off) {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                "--silhouettes with --shadows or --ao is not built yet (the light rays would start at the flat ray's depth, not the curved hit's)",
+            )
+            .exit();
+    }
     if args.silhouettes
         && args.method == MethodArg::Exact
         && (args.scene.analytic() != Some(SceneKind::Sphere)

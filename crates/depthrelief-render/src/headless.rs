@@ -229,6 +229,7 @@ impl HeadlessTarget {
             MethodKind::of(method),
             self.frag_depth,
             Some(Self::DEPTH_FORMAT),
+            self.silhouettes,
         )?;
         let mut u = *uniforms;
         u.set_method(method);

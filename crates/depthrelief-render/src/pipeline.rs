@@ -328,7 +328,8 @@ pub struct ReliefRenderer {
     bind_group_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<ReliefPipelineKey, wgpu::RenderPipeline>,
-    light_pipelines: HashMap<(MethodKind, bool, Option<wgpu::TextureFormat>), wgpu::RenderPipeline>,
+    light_pipelines:
+        HashMap<(MethodKind, bool, Option<wgpu::TextureFormat>, bool), wgpu::RenderPipeline>,
 }
 
 impl ReliefRenderer {
@@ -586,20 +587,23 @@ impl ReliefRenderer {
 
     /// The pipeline of the light-record pass of `method` (entry point
     /// [`shaders::light_fragment_entry`]): targets [`LIGHT_FORMATS`], a depth buffer of
-    /// `depth_format` if given (test `Less`, writes on), `frag_depth` written when `write_depth`.
-    /// Created on first use and cached.
+    /// `depth_format` if given (test `Less`, writes on), `frag_depth` written when `write_depth`,
+    /// the curved ray traced when `silhouettes` (as the colour pass's
+    /// [`ReliefPipelineKey::silhouettes`], so both passes cover the same pixels and light the
+    /// same hits). Created on first use and cached.
     ///
     /// # Errors
-    /// [`GpuError::Invalid`] for `write_depth` without a depth format; [`GpuError::Wgpu`] when
-    /// wgpu refuses the pipeline.
+    /// [`GpuError::Invalid`] for `write_depth` without a depth format or `silhouettes` with a
+    /// method that has no curved ray; [`GpuError::Wgpu`] when wgpu refuses the pipeline.
     pub fn light_pipeline(
         &mut self,
         device: &wgpu::Device,
         method: MethodKind,
         write_depth: bool,
         depth_format: Option<wgpu::TextureFormat>,
+        silhouettes: bool,
     ) -> Result<wgpu::RenderPipeline, GpuError> {
-        let key = (method, write_depth, depth_format);
+        let key = (method, write_depth, depth_format, silhouettes);
         if let Some(p) = self.light_pipelines.get(&key) {
             return Ok(p.clone());
         }
@@ -619,8 +623,14 @@ impl ReliefRenderer {
                 })
             })
             .collect();
-        // The light record always carries the lighting code (the overrides' defaults).
-        let pipeline = self.create(device, entry, &targets, depth_format, &[])?;
+        if silhouettes && !matches!(method, MethodKind::Relief | MethodKind::DepthMap) {
+            return Err(GpuError::Invalid(format!(
+                "curved silhouettes are built for relief and depthmap only, not {method:?}"
+            )));
+        }
+        // The light record always carries the lighting code (the other overrides' defaults).
+        let constants = [("SILHOUETTES", f64::from(u8::from(silhouettes)))];
+        let pipeline = self.create(device, entry, &targets, depth_format, &constants)?;
         self.light_pipelines.insert(key, pipeline.clone());
         Ok(pipeline)
     }
