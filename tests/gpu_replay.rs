@@ -304,7 +304,7 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
 #[test]
 fn curved_silhouettes_match_the_cpu_reference() {
     use depthrelief::bake::curved::{
-        shell_curvature, trace_depthmap_shell, trace_relief_shell, ShellRay,
+        shell_curvature, trace_depthmap_shell, trace_pom_shell, trace_relief_shell, ShellRay,
     };
     let ctx = context();
     let field = Builtin::Pyramids.build(256);
@@ -313,6 +313,7 @@ fn curved_silhouettes_match_the_cpu_reference() {
     let k = std::f32::consts::FRAC_PI_4;
     for method in [
         Method::Relief(ReliefParams::default()),
+        Method::Pom(PomParams::default()),
         Method::DepthMap(DepthMapParams::default()),
     ] {
         let at = |silhouettes| {
@@ -351,6 +352,7 @@ fn curved_silhouettes_match_the_cpu_reference() {
                     Method::DepthMap(p) => {
                         trace_depthmap_shell(&field, &maps, &shell, DEPTH_SCALE, p)
                     }
+                    Method::Pom(p) => trace_pom_shell(&field, &shell, DEPTH_SCALE, p),
                     _ => trace_relief_shell(&field, &shell, ReliefParams::default()),
                 };
                 let gpu = curved.is_relief(i);

@@ -643,12 +643,12 @@ fn silhouettes_are_refused_for_other_methods() {
     let out = tmp.path().join("out");
     let o = run(
         &out,
-        &["--method", "pom", "--silhouettes", "--size", "8x8"],
+        &["--method", "maxmip", "--silhouettes", "--size", "8x8"],
         None,
     );
     assert!(!o.status.success());
     assert!(
-        text(&o.stderr).contains("--method relief and depthmap only"),
+        text(&o.stderr).contains("--method relief, pom and depthmap only"),
         "{}",
         text(&o.stderr)
     );

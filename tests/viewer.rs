@@ -1149,7 +1149,7 @@ fn the_silhouettes_toggle_cuts_the_outline() {
     let mut h = harness(options(MethodChoice::Relief, ViewMode::Shaded));
     settle(&mut h);
     let flat = h.state().side_stats()[0].clone();
-    h.get_by_label("curved silhouettes (relief, depthmap)")
+    h.get_by_label("curved silhouettes (relief, pom, depthmap)")
         .click();
     settle(&mut h);
     assert!(h.state().settings.silhouettes);

@@ -254,7 +254,7 @@ struct Args {
     #[arg(long, value_enum, default_value_t = MethodArg::Depthmap)]
     method: MethodArg,
 
-    /// GPU, relief and depthmap: curved silhouettes (with --method exact: the displaced-sphere
+    /// GPU, relief, pom and depthmap: curved silhouettes (with --method exact: the displaced-sphere
     /// ground truth itself, on the CPU, sphere only). The ray bends with the mesh's per-vertex curvature
     /// (exact on the sphere, estimated on the teapot and glTF meshes) and pixels whose ray
     /// leaves the relief's shell are not drawn. On the sphere, stats.json gets the silhouette
@@ -607,14 +607,14 @@ fn main() -> Result<()> {
     if args.silhouettes
         && !matches!(
             args.method,
-            MethodArg::Relief | MethodArg::Depthmap | MethodArg::Exact
+            MethodArg::Relief | MethodArg::Pom | MethodArg::Depthmap | MethodArg::Exact
         )
     {
         Args::command()
             .error(
                 clap::error::ErrorKind::ArgumentConflict,
                 format!(
-                    "--silhouettes: curved silhouettes are built for --method relief and depthmap only so far (and exact: the ground truth), not {:?}",
+                    "--silhouettes: curved silhouettes are built for --method relief, pom and depthmap only so far (and exact: the ground truth), not {:?}",
                     args.method
                 ),
             )

@@ -386,6 +386,53 @@ pub fn trace_relief_shell(
     })
 }
 
+/// Parallax occlusion mapping (Bevy's, [`crate::methods::pom::trace_pom`]) along a curved ray:
+/// layers of `1 / layer_count` in the ray's parameter, each compared with the curved ray's depth
+/// `d(s)`, then POM's linear interpolation between the last two layers; `None` where a layer
+/// lies past [`ShellRay::exit`]. With no curvature it is `trace_pom` (tested). WGSL twin:
+/// `trace_pom_shell` in `curved.wgsl`.
+#[must_use]
+pub fn trace_pom_shell(
+    field: &HeightField,
+    shell: &ShellRay,
+    depth_scale: f32,
+    params: crate::methods::PomParams,
+) -> Option<ShellHit> {
+    let ray = &shell.ray;
+    let mut f = crate::methods::common::Fetcher::new(field, ray);
+    let view_steepness = ray.tangent_dir(depth_scale).z.abs();
+    let layer_count = params.max_layers + (1.0 - params.max_layers) * view_steepness;
+    let layer_depth = 1.0 / layer_count;
+    let exit = shell.exit();
+    let mut s = 0.0f32;
+    let mut texture_depth = f.fetch_height(0.0);
+    let mut i = 0i32;
+    while texture_depth > shell.depth_at(s) && i <= layer_count as i32 {
+        s += layer_depth;
+        if s > exit {
+            return None;
+        }
+        texture_depth = f.fetch_height(s);
+        i += 1;
+    }
+    let previous = s - layer_depth;
+    let next_depth = texture_depth - shell.depth_at(s);
+    let previous_depth = f.fetch_height(previous) - shell.depth_at(previous);
+    let denom = next_depth - previous_depth;
+    let weight = if denom != 0.0 {
+        next_depth / denom
+    } else {
+        0.0
+    };
+    let hit = (s + (previous - s) * weight).clamp(0.0, 1.0);
+    Some(ShellHit {
+        s: hit,
+        d: shell.depth_at(hit),
+        height_fetches: f.height_fetches,
+        depthmap_fetches: 0,
+    })
+}
+
 /// The paper's depth-map method along a curved ray: the flat ray's start
 /// ([`crate::methods::depthmap::start_of`]), then forward along the curved ray in steps of
 /// `1 / linear` (backward while the start is solid) and `binary` halvings; `None` where the ray
@@ -664,6 +711,30 @@ mod depthmap_shell_tests {
             let entry = glam::Vec2::new((i as f32 * 0.618).fract(), (i as f32 * 0.377).fract());
             ViewRay::from_tangent(entry, v, 0.1)
         })
+    }
+
+    /// With no curvature, POM along the shell is Bevy's POM.
+    #[test]
+    fn a_flat_shell_is_pom() {
+        let field = Builtin::Pyramids.build(64);
+        let p = crate::methods::PomParams::default();
+        for ray in rays() {
+            let flat = crate::methods::pom::trace_pom(&field, &ray, 0.1, p);
+            let curved = trace_pom_shell(
+                &field,
+                &ShellRay {
+                    ray,
+                    curvature: 0.0,
+                },
+                0.1,
+                p,
+            )
+            .unwrap();
+            assert_eq!(
+                (curved.s, curved.height_fetches),
+                (flat.hit_d, flat.height_fetches)
+            );
+        }
     }
 
     /// With no curvature the curved march is the paper's march from the same start.

@@ -142,3 +142,35 @@ fn trace_depthmap_shell(height: texture_2d<f32>, maps: texture_2d_array<u32>, ra
     }
     return ShellTrace(Trace(solid, count, map_fetches), shell_depth_at(ray, c, solid), true);
 }
+
+/// Parallax occlusion mapping along the curved ray: layers of 1 / layer_count in the ray's
+/// parameter, each compared with the curved depth, then POM's interpolation between the last
+/// two; not covered where a layer lies past the exit. Twin of `trace_pom_shell`.
+fn trace_pom_shell(height: texture_2d<f32>, ray: ViewRay, c: f32, depth_scale: f32, max_layers: f32, addressing: u32) -> ShellTrace {
+    var count = 0u;
+    let view_steepness = abs(ray_tangent_dir(ray, depth_scale).z);
+    let layer_count = max_layers + (1.0 - max_layers) * view_steepness;
+    let layer_depth = 1.0 / layer_count;
+    let exit = shell_exit(ray, c);
+    var s = 0.0;
+    var texture_depth = fetch_height(height, ray, 0.0, addressing, &count);
+    var i = 0i;
+    while texture_depth > shell_depth_at(ray, c, s) && i <= i32(layer_count) {
+        s = s + layer_depth;
+        if s > exit {
+            return ShellTrace(Trace(s, count, 0u), 0.0, false);
+        }
+        texture_depth = fetch_height(height, ray, s, addressing, &count);
+        i = i + 1i;
+    }
+    let previous = s - layer_depth;
+    let next_depth = texture_depth - shell_depth_at(ray, c, s);
+    let previous_depth = fetch_height(height, ray, previous, addressing, &count) - shell_depth_at(ray, c, previous);
+    let denom = next_depth - previous_depth;
+    var weight = 0.0;
+    if denom != 0.0 {
+        weight = next_depth / denom;
+    }
+    let hit = clamp(s + (previous - s) * weight, 0.0, 1.0);
+    return ShellTrace(Trace(hit, count, 0u), shell_depth_at(ray, c, hit), true);
+}

@@ -282,7 +282,7 @@ fn world_per_uv(in: VertexOut) -> f32 {
 }
 
 /// Whether the pipeline traces the curved ray (`ReliefPipelineKey::silhouettes`): relief
-/// mapping or the depth maps along it, the fragment discarded where the ray leaves the relief's
+/// mapping, POM or the depth maps along it, the fragment discarded where the ray leaves the relief's
 /// shell.
 override SILHOUETTES: bool = false;
 
@@ -299,6 +299,14 @@ fn run_relief(f: Fragment) -> Trace {
 }
 
 fn run_pom(f: Fragment) -> Trace {
+    if SILHOUETTES {
+        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+        let st = trace_pom_shell(height_map, f.ray, c, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing);
+        if !st.covered {
+            discard;
+        }
+        return st.trace;
+    }
     return trace_pom(height_map, f.ray, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing);
 }
 

@@ -143,7 +143,7 @@ pub struct ReliefPipelineKey {
     pub bracket_start: bool,
     /// Curved silhouettes (the WGSL override `SILHOUETTES`): relief mapping traces the curved
     /// ray of the mesh's per-vertex curvature (`Vertex::curvature`) and discards the fragments
-    /// whose ray leaves the relief's shell. Relief and the depth maps so far
+    /// whose ray leaves the relief's shell. Relief, POM and the depth maps so far
     /// ([`GpuError::Invalid`] for another method); off in the constructors.
     pub silhouettes: bool,
 }
@@ -562,9 +562,14 @@ impl ReliefRenderer {
                 "a pipeline that writes frag_depth needs a depth format".into(),
             ));
         }
-        if key.silhouettes && !matches!(key.method, MethodKind::Relief | MethodKind::DepthMap) {
+        if key.silhouettes
+            && !matches!(
+                key.method,
+                MethodKind::Relief | MethodKind::Pom | MethodKind::DepthMap
+            )
+        {
             return Err(GpuError::Invalid(format!(
-                "curved silhouettes are built for relief and depthmap only, not {:?}",
+                "curved silhouettes are built for relief, pom and depthmap only, not {:?}",
                 key.method
             )));
         }
@@ -623,9 +628,14 @@ impl ReliefRenderer {
                 })
             })
             .collect();
-        if silhouettes && !matches!(method, MethodKind::Relief | MethodKind::DepthMap) {
+        if silhouettes
+            && !matches!(
+                method,
+                MethodKind::Relief | MethodKind::Pom | MethodKind::DepthMap
+            )
+        {
             return Err(GpuError::Invalid(format!(
-                "curved silhouettes are built for relief and depthmap only, not {method:?}"
+                "curved silhouettes are built for relief, pom and depthmap only, not {method:?}"
             )));
         }
         // The light record always carries the lighting code (the other overrides' defaults).

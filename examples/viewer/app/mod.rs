@@ -2079,7 +2079,10 @@ impl Viewer {
                 continue;
             };
             let silhouettes = self.settings.silhouettes
-                && matches!(method, Method::Relief(_) | Method::DepthMap(_));
+                && matches!(
+                    method,
+                    Method::Relief(_) | Method::Pom(_) | Method::DepthMap(_)
+                );
             self.sides[k].render(
                 &self.gpu,
                 &mut self.renderer,
@@ -2333,7 +2336,7 @@ impl Viewer {
         );
         ui.checkbox(
             &mut self.settings.silhouettes,
-            "curved silhouettes (relief, depthmap)",
+            "curved silhouettes (relief, pom, depthmap)",
         )
         .on_hover_text(
             "The ray bends with the mesh's per-vertex curvature and the pixels whose ray \
