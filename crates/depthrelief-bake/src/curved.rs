@@ -327,6 +327,55 @@ pub fn shell_inside(field: &HeightField, shell: &ShellRay, s: f32, fetches: &mut
     shell.is_inside(field, s)
 }
 
+/// The forward march of the curved traces: from the free parameter `outside` and the first
+/// sample `solid`, steps of `step` until a solid sample, giving the bracket `(outside, solid)`;
+/// `None` where a sample lies past [`ShellRay::exit`] or after `max_steps` samples. WGSL twin:
+/// `shell_march` in `curved.wgsl`.
+fn shell_march(
+    field: &HeightField,
+    shell: &ShellRay,
+    mut outside: f32,
+    mut solid: f32,
+    step: f32,
+    max_steps: u32,
+    fetches: &mut u32,
+) -> Option<(f32, f32)> {
+    let exit = shell.exit();
+    let mut steps = 0u32;
+    loop {
+        steps += 1;
+        if solid > exit || steps > max_steps {
+            return None;
+        }
+        if shell_inside(field, shell, solid, fetches) {
+            return Some((outside, solid));
+        }
+        outside = solid;
+        solid += step;
+    }
+}
+
+/// `binary` halvings of the bracket `(outside, solid)` along the curved ray; the solid end.
+/// WGSL twin: `shell_binary_search` in `curved.wgsl`.
+fn shell_binary_search(
+    field: &HeightField,
+    shell: &ShellRay,
+    mut outside: f32,
+    mut solid: f32,
+    binary: u32,
+    fetches: &mut u32,
+) -> f32 {
+    for _ in 0..binary {
+        let mid = 0.5 * (outside + solid);
+        if shell_inside(field, shell, mid, fetches) {
+            solid = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    solid
+}
+
 /// Where a curved ray met the relief: its parameter and depth.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShellHit {
@@ -351,33 +400,12 @@ pub fn trace_relief_shell(
     params: ReliefParams,
 ) -> Option<ShellHit> {
     let step = 1.0 / params.linear as f32;
-    let exit = shell.exit();
     let mut fetches = 0u32;
-    let inside = |s: f32, fetches: &mut u32| shell_inside(field, shell, s, fetches);
-    let (mut outside, mut solid) = (0.0f32, step);
     // A bound that never binds (a convex ray is back out by s = 4 or deeper than 1 by s = 2;
     // a flat or concave one is deeper than 1 by s = 1): the GPU twin needs a finite loop.
     let max_steps = 4 * params.linear + 2;
-    let mut steps = 0u32;
-    loop {
-        steps += 1;
-        if solid > exit || steps > max_steps {
-            return None;
-        }
-        if inside(solid, &mut fetches) {
-            break;
-        }
-        outside = solid;
-        solid += step;
-    }
-    for _ in 0..params.binary {
-        let mid = 0.5 * (outside + solid);
-        if inside(mid, &mut fetches) {
-            solid = mid;
-        } else {
-            outside = mid;
-        }
-    }
+    let (outside, solid) = shell_march(field, shell, 0.0, step, step, max_steps, &mut fetches)?;
+    let solid = shell_binary_search(field, shell, outside, solid, params.binary, &mut fetches);
     Some(ShellHit {
         s: solid,
         d: shell.depth_at(solid),
@@ -476,29 +504,17 @@ pub fn trace_depthmap_shell(
             solid = prev;
         }
     } else {
-        outside = start;
-        solid = start + step;
-        let mut steps = 0u32;
-        loop {
-            steps += 1;
-            if solid > exit || steps > max_steps {
-                return None;
-            }
-            if inside(solid, &mut fetches) {
-                break;
-            }
-            outside = solid;
-            solid += step;
-        }
+        (outside, solid) = shell_march(
+            field,
+            shell,
+            start,
+            start + step,
+            step,
+            max_steps,
+            &mut fetches,
+        )?;
     }
-    for _ in 0..params.binary {
-        let mid = 0.5 * (outside + solid);
-        if inside(mid, &mut fetches) {
-            solid = mid;
-        } else {
-            outside = mid;
-        }
-    }
+    let solid = shell_binary_search(field, shell, outside, solid, params.binary, &mut fetches);
     Some(ShellHit {
         s: solid,
         d: shell.depth_at(solid),

@@ -34,6 +34,21 @@ pub const HEATMAP_STOPS: [[f32; 3]; HEATMAP_STOP_COUNT] = [
 /// The sRGB colour of pixels that show no relief: a dark grey.
 pub const NO_RELIEF_SRGB: [u8; 3] = [48, 48, 48];
 
+/// [`HEATMAP_STOPS`] as WGSL constants (`HEATMAP_STOP_COUNT`, `HEATMAP_STOPS`), which
+/// `heatmap.wgsl` reads: every renderer's shader gets the table from here.
+#[must_use]
+pub fn heatmap_table_wgsl() -> String {
+    let stops: Vec<String> = HEATMAP_STOPS
+        .iter()
+        .map(|[r, g, b]| format!("vec3<f32>({r:?}, {g:?}, {b:?})"))
+        .collect();
+    format!(
+        "const HEATMAP_STOP_COUNT: u32 = {HEATMAP_STOP_COUNT}u;\n\
+         const HEATMAP_STOPS = array<vec3<f32>, {HEATMAP_STOP_COUNT}>({});\n",
+        stops.join(", ")
+    )
+}
+
 /// The ramp at `t` (clamped to `[0, 1]`; NaN counts as 0) as floating-point sRGB in `[0, 1]`:
 /// linear interpolation between the two stops around `t`.
 #[must_use]

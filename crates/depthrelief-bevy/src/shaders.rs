@@ -88,22 +88,6 @@ pub const LIBRARY_FILES: [(&str, &str); 12] = [
 /// The material's fragment shader source.
 pub const MATERIAL_WGSL: &str = include_str!("shaders/depthrelief_material.wgsl");
 
-/// The heatmap table as WGSL constants, from the one table
-/// [`depthrelief_bake::heatmap::HEATMAP_STOPS`] (as `depthrelief-render` generates it).
-#[must_use]
-pub fn heatmap_table_wgsl() -> String {
-    use depthrelief_bake::heatmap::{HEATMAP_STOPS, HEATMAP_STOP_COUNT};
-    let stops: Vec<String> = HEATMAP_STOPS
-        .iter()
-        .map(|[r, g, b]| format!("vec3<f32>({r:?}, {g:?}, {b:?})"))
-        .collect();
-    format!(
-        "const HEATMAP_STOP_COUNT: u32 = {HEATMAP_STOP_COUNT}u;\n\
-         const HEATMAP_STOPS = array<vec3<f32>, {HEATMAP_STOP_COUNT}>({});\n",
-        stops.join(", ")
-    )
-}
-
 /// The source of the `depthrelief::library` module: the import path line, then the library
 /// files (the heatmap table just before `heatmap.wgsl`).
 #[must_use]
@@ -111,7 +95,7 @@ pub fn library_wgsl() -> String {
     let mut out = format!("#define_import_path {LIBRARY_IMPORT_PATH}\n\n");
     for (name, source) in LIBRARY_FILES {
         if name == "heatmap.wgsl" {
-            out.push_str(&heatmap_table_wgsl());
+            out.push_str(&depthrelief_bake::heatmap::heatmap_table_wgsl());
             out.push('\n');
         }
         out.push_str(&format!("// ---- {name}\n"));

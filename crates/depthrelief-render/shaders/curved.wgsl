@@ -52,36 +52,63 @@ struct ShellTrace {
     covered: bool,
 }
 
+/// The bracket of a forward march: the last free parameter, the first solid one, and whether a
+/// solid sample came before the exit (or the step bound).
+struct ShellMarch {
+    outside: f32,
+    solid: f32,
+    found: bool,
+}
+
+/// The forward march of the curved traces: from `outside` and the first sample `solid`, steps
+/// of `step` until a solid sample; not found past the exit or after max_steps samples (solid is
+/// then the sample that lay past). Twin of `shell_march`.
+fn shell_march(height: texture_2d<f32>, ray: ViewRay, c: f32, outside_in: f32, solid_in: f32, step: f32, max_steps: u32, addressing: u32, count: ptr<function, u32>) -> ShellMarch {
+    let exit = shell_exit(ray, c);
+    var outside = outside_in;
+    var solid = solid_in;
+    var steps = 0u;
+    loop {
+        steps = steps + 1u;
+        if solid > exit || steps > max_steps {
+            return ShellMarch(outside, solid, false);
+        }
+        if shell_inside(height, ray, c, solid, addressing, count) {
+            return ShellMarch(outside, solid, true);
+        }
+        outside = solid;
+        solid = solid + step;
+    }
+    return ShellMarch(outside, solid, false);
+}
+
+/// binary_steps halvings of the bracket along the curved ray; the solid end. Twin of
+/// `shell_binary_search`.
+fn shell_binary_search(height: texture_2d<f32>, ray: ViewRay, c: f32, outside_in: f32, solid_in: f32, binary_steps: u32, addressing: u32, count: ptr<function, u32>) -> f32 {
+    var outside = outside_in;
+    var solid = solid_in;
+    for (var i = 0u; i < binary_steps; i = i + 1u) {
+        let mid = 0.5 * (outside + solid);
+        if shell_inside(height, ray, c, mid, addressing, count) {
+            solid = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    return solid;
+}
+
 /// Relief mapping along the curved ray: s = k / linear_steps until the first solid sample, then
 /// binary_steps halvings; not covered where a sample lies past the exit. Twin of
 /// `trace_relief_shell`.
 fn trace_relief_shell(height: texture_2d<f32>, ray: ViewRay, c: f32, linear_steps: u32, binary_steps: u32, addressing: u32) -> ShellTrace {
     var count = 0u;
     let step = 1.0 / f32(linear_steps);
-    let exit = shell_exit(ray, c);
-    let max_steps = 4u * linear_steps + 2u;
-    var steps = 0u;
-    var outside = 0.0;
-    var solid = step;
-    loop {
-        steps = steps + 1u;
-        if solid > exit || steps > max_steps {
-            return ShellTrace(Trace(solid, count, 0u), 0.0, false);
-        }
-        if shell_inside(height, ray, c, solid, addressing, &count) {
-            break;
-        }
-        outside = solid;
-        solid = solid + step;
+    let m = shell_march(height, ray, c, 0.0, step, step, 4u * linear_steps + 2u, addressing, &count);
+    if !m.found {
+        return ShellTrace(Trace(m.solid, count, 0u), 0.0, false);
     }
-    for (var i = 0u; i < binary_steps; i = i + 1u) {
-        let mid = 0.5 * (outside + solid);
-        if shell_inside(height, ray, c, mid, addressing, &count) {
-            solid = mid;
-        } else {
-            outside = mid;
-        }
-    }
+    let solid = shell_binary_search(height, ray, c, m.outside, m.solid, binary_steps, addressing, &count);
     return ShellTrace(Trace(solid, count, 0u), shell_depth_at(ray, c, solid), true);
 }
 
@@ -117,29 +144,14 @@ fn trace_depthmap_shell(height: texture_2d<f32>, maps: texture_2d_array<u32>, ra
             solid = prev;
         }
     } else {
-        outside = start;
-        solid = start + step;
-        var steps = 0u;
-        loop {
-            steps = steps + 1u;
-            if solid > exit || steps > max_steps {
-                return ShellTrace(Trace(solid, count, map_fetches), 0.0, false);
-            }
-            if shell_inside(height, ray, c, solid, addressing, &count) {
-                break;
-            }
-            outside = solid;
-            solid = solid + step;
+        let m = shell_march(height, ray, c, start, start + step, step, max_steps, addressing, &count);
+        if !m.found {
+            return ShellTrace(Trace(m.solid, count, map_fetches), 0.0, false);
         }
+        outside = m.outside;
+        solid = m.solid;
     }
-    for (var i = 0u; i < binary_steps; i = i + 1u) {
-        let mid = 0.5 * (outside + solid);
-        if shell_inside(height, ray, c, mid, addressing, &count) {
-            solid = mid;
-        } else {
-            outside = mid;
-        }
-    }
+    solid = shell_binary_search(height, ray, c, outside, solid, binary_steps, addressing, &count);
     return ShellTrace(Trace(solid, count, map_fetches), shell_depth_at(ray, c, solid), true);
 }
 

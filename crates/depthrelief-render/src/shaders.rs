@@ -13,7 +13,7 @@
 //! | `depthmap_exact.wgsl` | `exact_start_level`, `safe_cell`, `fetch_safe_start`, `trace_depthmap_exact` (and in `maxmip.wgsl`: `resume_level`, `walk_pyramid`) | `methods::depthmap_exact`, `baked::safe_start` |
 //! | `cone.wgsl` | `sample_cone`, `cone_speed`, `cone_step`, `border_step`, `cone_min_step`, `ConeMarch`, `cone_march`, `cone_finish`, `trace_cone`, `trace_relaxed_cone` | `methods::cone` |
 //! | `shadow.wgsl` | `light_slope`, `shadow_ray`, `shadow_march`, `shadow_relief`, `shadow_depthmap` | `depthrelief_bake::shadow` |
-//! | `curved.wgsl` | `shell_curvature`, `shell_depth_at`, `shell_exit`, `shell_inside`, `ShellTrace`, `trace_relief_shell` | `depthrelief_bake::curved` |
+//! | `curved.wgsl` | `shell_curvature`, `shell_depth_at`, `shell_exit`, `shell_inside`, `ShellMarch`, `shell_march`, `shell_binary_search`, `ShellTrace`, `trace_relief_shell`, `trace_pom_shell`, `trace_depthmap_shell` | `depthrelief_bake::curved` |
 //! | `ao.wgsl` | `ao_band_ring`, `ao_band_layer`, `layer_slope`, `ao_visible`, `ao_runtime`, `ao_baked` | `depthrelief_bake::ao` |
 //! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade`, `shade_with` | `depthrelief_bake::shade` |
 //! | `heatmap.wgsl` | `heatmap_color` (the table is generated from `depthrelief_bake::heatmap::HEATMAP_STOPS`) | `depthrelief_bake::heatmap` |
@@ -92,20 +92,10 @@ pub const RELIEF_LIBRARY_WGSL: &str = concat!(
     include_str!("../shaders/curved.wgsl"),
 );
 
-/// The heatmap table as WGSL constants, generated from the one table
-/// `depthrelief_bake::heatmap::HEATMAP_STOPS`.
+/// The heatmap table as WGSL constants: [`depthrelief_bake::heatmap::heatmap_table_wgsl`].
 #[must_use]
 pub fn heatmap_table_wgsl() -> String {
-    use depthrelief_bake::heatmap::{HEATMAP_STOPS, HEATMAP_STOP_COUNT};
-    let stops: Vec<String> = HEATMAP_STOPS
-        .iter()
-        .map(|[r, g, b]| format!("vec3<f32>({r:?}, {g:?}, {b:?})"))
-        .collect();
-    format!(
-        "const HEATMAP_STOP_COUNT: u32 = {HEATMAP_STOP_COUNT}u;\n\
-         const HEATMAP_STOPS = array<vec3<f32>, {HEATMAP_STOP_COUNT}>({});\n",
-        stops.join(", ")
-    )
+    depthrelief_bake::heatmap::heatmap_table_wgsl()
 }
 
 /// The whole pipeline shader: the library (shadows and AO included), shading, the heatmap (with
