@@ -37,13 +37,15 @@ pub(crate) struct CellPatch {
 }
 
 impl CellPatch {
-    /// `f(d) = H(p(d)) - d = A d² + B d + C` on this cell.
+    /// `f(s) = H(p(s)) - (s - bend s²) = A s² + B s + C` on this cell (`bend` 0: the flat
+    /// ray, `f(d) = H(p(d)) - d`): the ray bent by `bend` (a curved ray,
+    /// [`crate::curved::ShellRay::bend`]), its parameter `s`; `bend` 0 is the flat ray.
     #[inline]
-    fn coefficients(&self) -> (f64, f64, f64) {
+    fn bent_coefficients(&self, bend: f64) -> (f64, f64, f64) {
         let e1 = self.h10 - self.h00;
         let e2 = self.h01 - self.h00;
         let k = self.h00 - self.h10 - self.h01 + self.h11;
-        let a = k * self.qx * self.qy;
+        let a = k * self.qx * self.qy + bend;
         let b = e1 * self.qx + e2 * self.qy + k * (self.px * self.qy + self.qx * self.py) - 1.0;
         let c = self.h00 + e1 * self.px + e2 * self.py + k * self.px * self.py;
         (a, b, c)
@@ -52,7 +54,13 @@ impl CellPatch {
     /// The smallest `d` in `[d0, d1]` with `H(p(d)) <= d` on this cell, if any.
     #[inline]
     pub fn solve(&self, d0: f64, d1: f64) -> Option<f64> {
-        let (a, b, c) = self.coefficients();
+        self.solve_bent(d0, d1, 0.0)
+    }
+
+    /// The smallest `s` in `[s0, s1]` where the ray bent by `bend` is at or below the patch.
+    #[inline]
+    pub fn solve_bent(&self, d0: f64, d1: f64, bend: f64) -> Option<f64> {
+        let (a, b, c) = self.bent_coefficients(bend);
         let f = |d: f64| (a * d + b) * d + c;
         if f(d0) <= 0.0 {
             return Some(d0);
@@ -147,6 +155,42 @@ pub fn first_hit(field: &HeightField, ray: &ViewRay) -> ExactHit {
 /// The exact first hit of the ray entering at `(u0, v0)` with slope `(a, b)`, in `f64`.
 #[must_use]
 pub fn first_hit_from(field: &HeightField, u0: f64, v0: f64, a: f64, b: f64) -> ExactHit {
+    let hit = first_hit_bent(field, u0, v0, a, b, 0.0);
+    hit.unwrap_or(ExactHit {
+        d: 1.0,
+        u: u0 + a,
+        v: v0 + b,
+        cells: 0,
+    })
+}
+
+/// The exact first hit of the curved ray entering at `(u0, v0)` with slope `(a, b)` and bend
+/// `bend` (its depth `s − bend s²` at parameter `s`, its uv `(u0, v0) + (a, b) s`:
+/// [`crate::curved::ShellRay`]), in `f64`: the same cell walk, each cell's quadratic gaining
+/// `bend` on its square term. `ExactHit::d` is the parameter `s` of the hit. `None` where a
+/// convex ray rises back to depth 0 before meeting the relief (it leaves the shell); the walk
+/// ends at the bottom (depth 1, solid) otherwise.
+#[must_use]
+pub fn first_hit_bent(
+    field: &HeightField,
+    u0: f64,
+    v0: f64,
+    a: f64,
+    b: f64,
+    bend: f64,
+) -> Option<ExactHit> {
+    let disc = 1.0 - 4.0 * bend;
+    let bottom = if disc >= 0.0 {
+        2.0 / (1.0 + disc.sqrt())
+    } else {
+        f64::INFINITY
+    };
+    let exit = if bend > 0.0 {
+        1.0 / bend
+    } else {
+        f64::INFINITY
+    };
+    let end = bottom.min(exit);
     let w = f64::from(field.width());
     let h = f64::from(field.height());
     let x0 = u0 * w - 0.5;
@@ -159,24 +203,25 @@ pub fn first_hit_from(field: &HeightField, u0: f64, v0: f64, a: f64, b: f64) -> 
     let mut cells = 0u32;
     loop {
         cells += 1;
-        let d_exit = tx.min(ty).min(1.0);
+        let d_exit = tx.min(ty).min(end);
         let patch = cell_patch(field, i, j, x0, ax, y0, ay);
-        if let Some(hit) = patch.solve(d, d_exit.max(d)) {
-            return ExactHit {
+        if let Some(hit) = patch.solve_bent(d, d_exit.max(d), bend) {
+            return Some(ExactHit {
                 d: hit,
                 u: u0 + a * hit,
                 v: v0 + b * hit,
                 cells,
-            };
+            });
         }
-        if d_exit >= 1.0 {
-            // Unreachable for a valid field (H <= 1 makes f(1) <= 0); kept total.
-            return ExactHit {
-                d: 1.0,
-                u: u0 + a,
-                v: v0 + b,
+        if d_exit >= end {
+            // At the bottom: unreachable for a valid field (H <= 1 makes f <= 0 there); kept
+            // total. At the exit: the ray left the shell.
+            return (end == bottom).then_some(ExactHit {
+                d: end,
+                u: u0 + a * end,
+                v: v0 + b * end,
                 cells,
-            };
+            });
         }
         d = d_exit;
         if tx <= ty {

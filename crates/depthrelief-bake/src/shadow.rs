@@ -307,6 +307,7 @@ pub fn shadow_depthmap_exact(
         field,
         pyramid,
         &ray,
+        0.0,
         (d_start, d_end),
         level,
         Climb::Roomy,

@@ -36,7 +36,7 @@ fn trace_depthmap_exact(height: texture_2d<f32>, pyramid: texture_2d<f32>, start
     let d_start = fetch_safe_start(starts, ray.entry, v, azimuth, polar, max_code, addressing);
     let size = vec2<f32>(textureDimensions(height));
     let level = exact_start_level(ray.slope.x * size.x, ray.slope.y * size.y, textureNumLevels(pyramid) - 1u);
-    var t = walk_pyramid(height, pyramid, ray, d_start, 1.0, level, CLIMB_ROOMY, max_iterations, addressing);
+    var t = walk_pyramid(height, pyramid, ray, 0.0, d_start, 1.0, level, CLIMB_ROOMY, max_iterations, addressing);
     t.depthmap_fetches = t.depthmap_fetches + 1u;
     return t;
 }

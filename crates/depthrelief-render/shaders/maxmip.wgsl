@@ -85,16 +85,41 @@ fn cell_corners(pos: CellPos, n: i32, wrap: bool) -> CellCorners {
     return CellCorners(clamp(c - 1, 0, n - 1), clamp(c, 0, n - 1), c >= 1 && c < n, f32(c - 1));
 }
 
-/// The smallest depth in [d, d + t_max] where the ray meets the bilinear patch h = (h00, h10,
-/// h01, h11), the ray at local (lx, ly) at depth d moving (qx, qy) per unit depth; negative when
-/// it does not. Twin of `solve_cell`.
-fn solve_cell(h: vec4<f32>, lx: f32, ly: f32, qx: f32, qy: f32, d: f32, t_max: f32) -> f32 {
+/// The relief depth of a ray bent by `bend` at parameter s (bend 0: the flat ray, whose
+/// parameter is its depth). Twin of `bent_depth`.
+fn bent_depth(s: f32, bend: f32) -> f32 {
+    return s - bend * s * s;
+}
+
+/// The first parameter at or after which a ray bent by `bend`, now at s, is at least m deep: m
+/// for the flat ray, else the smaller root of s - bend s^2 = m, or CELL_FAR where it never gets
+/// that deep or is past its deep stretch. Twin of `reach_depth`.
+fn reach_depth(m: f32, s: f32, bend: f32) -> f32 {
+    if bend == 0.0 {
+        return m;
+    }
+    let disc = 1.0 - 4.0 * bend * m;
+    if disc < 0.0 {
+        return CELL_FAR;
+    }
+    let root = sqrt(disc);
+    if bend > 0.0 && 2.0 * bend * s > 1.0 + root {
+        return CELL_FAR;
+    }
+    return 2.0 * m / (1.0 + root);
+}
+
+/// The smallest parameter in [s, s + t_max] where the ray meets the bilinear patch h = (h00,
+/// h10, h01, h11), the ray at local (lx, ly) at parameter s moving (qx, qy) per unit of it, its
+/// depth bent_depth(s + t, bend); negative when it does not. Twin of `solve_cell`.
+fn solve_cell(h: vec4<f32>, lx: f32, ly: f32, qx: f32, qy: f32, s: f32, t_max: f32, bend: f32) -> f32 {
+    let d = s;
     let e1 = h.y - h.x;
     let e2 = h.z - h.x;
     let k = h.x - h.y - h.z + h.w;
-    let a = k * qx * qy;
-    let b = e1 * qx + e2 * qy + k * (lx * qy + qx * ly) - 1.0;
-    let c = h.x + e1 * lx + e2 * ly + k * lx * ly - d;
+    let a = k * qx * qy + bend;
+    let b = e1 * qx + e2 * qy + k * (lx * qy + qx * ly) - (1.0 - 2.0 * bend * s);
+    let c = h.x + e1 * lx + e2 * ly + k * lx * ly - bent_depth(s, bend);
     if c <= 0.0 {
         return d;
     }
@@ -228,12 +253,14 @@ fn resume_level(rule: u32, coarsest: u32, left_level: u32, roomy: bool) -> u32 {
 /// As trace_maxmip, from d_start, known to be in front of the first hit, the walk starting at
 /// start_level (clamped to the top), with Tevs et al.'s climbing. Twin of `trace_maxmip_from`.
 fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, start_level: u32, max_iterations: u32, addressing: u32) -> Trace {
-    return walk_pyramid(height, pyramid, ray, d_start, 1.0, start_level, CLIMB_COARSEST, max_iterations, addressing);
+    return walk_pyramid(height, pyramid, ray, 0.0, d_start, 1.0, start_level, CLIMB_COARSEST, max_iterations, addressing);
 }
 
 /// The pyramid walk over [d_start, d_limit] with the climbing rule climb: the first hit there,
-/// or d_limit when there is none; at most max_iterations fetches. Twin of `walk_pyramid`.
-fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, d_limit: f32, start_level: u32, climb: u32, max_iterations: u32, addressing: u32) -> Trace {
+/// or d_limit when there is none; at most max_iterations fetches. With bend not 0 the ray is
+/// curved: the span and the result are its parameter, its depth bent_depth. Twin of
+/// `walk_pyramid`.
+fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, bend: f32, d_start: f32, d_limit: f32, start_level: u32, climb: u32, max_iterations: u32, addressing: u32) -> Trace {
     let size = vec2<i32>(textureDimensions(height));
     let wrap = addressing == ADDRESS_WRAP;
     let x0 = ray.entry.x * f32(size.x) - 0.5;
@@ -271,7 +298,7 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
         if level == 0u {
             leaf_fetches = leaf_fetches + 1u;
             let cell = fetch_cell(height, px, py, x, y, sx, sy, size, wrap);
-            let hit = solve_cell(cell.h, cell.local.x, cell.local.y, cell.local.z, cell.local.w, d, d_exit - d);
+            let hit = solve_cell(cell.h, cell.local.x, cell.local.y, cell.local.z, cell.local.w, d, d_exit - d, bend);
             if hit >= 0.0 {
                 hit_d = hit;
                 break;
@@ -281,7 +308,8 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
                 break;
             }
             let m = min(min(cell.h.x, cell.h.y), min(cell.h.z, cell.h.w));
-            roomy = m - d_exit >= d_exit - d;
+            let depth_exit = bent_depth(d_exit, bend);
+            roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
             left_level = 0u;
             d = d_exit;
             left = true;
@@ -290,19 +318,21 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
         } else {
             node_fetches = node_fetches + 1u;
             let m = fetch_pyramid(pyramid, level, bx, by);
-            if m > d_exit {
+            let reach = reach_depth(m, d, bend);
+            if reach > d_exit {
                 if d_exit >= d_limit {
                     hit_d = d_limit;
                     break;
                 }
-                roomy = m - d_exit >= d_exit - d;
+                let depth_exit = bent_depth(d_exit, bend);
+                roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
                 left_level = level;
                 d = d_exit;
                 left = true;
                 left_x = px;
                 left_y = py;
             } else {
-                d = max(d, m);
+                d = max(d, reach);
                 level = level - 1u;
             }
         }

@@ -113,6 +113,6 @@ fn shadow_depthmap_exact(height: texture_2d<f32>, pyramid: texture_2d<f32>, star
     }
     let size = vec2<f32>(textureDimensions(height));
     let level = exact_start_level(ray.slope.x * size.x, ray.slope.y * size.y, textureNumLevels(pyramid) - 1u);
-    let t = walk_pyramid(height, pyramid, ray, d_start, d_end, level, CLIMB_ROOMY, SHADOW_MAX_ITERATIONS, addressing);
+    let t = walk_pyramid(height, pyramid, ray, 0.0, d_start, d_end, level, CLIMB_ROOMY, SHADOW_MAX_ITERATIONS, addressing);
     return ShadowTrace(t.hit_d >= d_end, t.height_fetches, t.depthmap_fetches + 1u);
 }

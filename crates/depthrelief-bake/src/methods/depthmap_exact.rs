@@ -78,6 +78,7 @@ pub fn trace_depthmap_exact(
         field,
         pyramid,
         ray,
+        0.0,
         (d_start, 1.0),
         level,
         Climb::Roomy,

@@ -71,21 +71,65 @@ pub(crate) fn check_max_iterations(method: &str, n: u32) -> Result<(), MethodErr
     Ok(())
 }
 
-/// The smallest `d` in `[d, d + t_max]` where the ray meets the bilinear patch with corners
-/// `h = [h00, h10, h01, h11]`, the ray being at local `(lx, ly)` at depth `d` and moving
-/// `(qx, qy)` cells per unit depth; negative when it does not. `f(t) = H(p(d + t)) − (d + t)` is
-/// the quadratic `a t² + b t + c`, solved the stable way. WGSL twin: `solve_cell`.
+/// The relief depth of a ray bent by `bend` at parameter `s`: `s − bend s²` (`bend` 0: the
+/// flat ray, whose parameter is its depth; see [`crate::curved::ShellRay`]). WGSL twin:
+/// `bent_depth`.
+#[inline]
+#[must_use]
+pub fn bent_depth(s: f32, bend: f32) -> f32 {
+    s - bend * s * s
+}
+
+/// The first parameter at or after which a ray bent by `bend`, now at `s`, is at least `m`
+/// deep: `m` itself for the flat ray; for a bent one the smaller root of `s − bend s² = m`
+/// (`2m / (1 + √(1 − 4 bend m))`, exactly `m` at `bend` 0), or [`CELL_FAR`] where the ray
+/// never gets that deep (a convex ray's peak `1 / (4 bend)` above `m`) or is already past its
+/// deep stretch (beyond the larger root, on its way back up). The walk skips a block whose
+/// shallowest depth the ray does not reach before leaving it. WGSL twin: `reach_depth`.
+#[inline]
+#[must_use]
+pub fn reach_depth(m: f32, s: f32, bend: f32) -> f32 {
+    if bend == 0.0 {
+        return m;
+    }
+    let disc = 1.0 - 4.0 * bend * m;
+    if disc < 0.0 {
+        return CELL_FAR;
+    }
+    let root = disc.sqrt();
+    if bend > 0.0 && 2.0 * bend * s > 1.0 + root {
+        return CELL_FAR;
+    }
+    2.0 * m / (1.0 + root)
+}
+
+/// The smallest parameter in `[s, s + t_max]` where the ray meets the bilinear patch with
+/// corners `h = [h00, h10, h01, h11]`, the ray being at local `(lx, ly)` at parameter `s` and
+/// moving `(qx, qy)` cells per unit of it, its depth [`bent_depth`]`(s + t, bend)`; negative
+/// when it does not. `f(t) = H(p(s + t)) − bent_depth(s + t)` is the quadratic `a t² + b t + c`
+/// (the bend adds `bend` to `a` and `2 bend s` to `b`), solved the stable way; for the flat ray
+/// (`bend` 0) the parameter is the depth. WGSL twin: `solve_cell`.
 #[inline]
 #[must_use]
 #[allow(clippy::too_many_arguments)]
-pub fn solve_cell(h: [f32; 4], lx: f32, ly: f32, qx: f32, qy: f32, d: f32, t_max: f32) -> f32 {
+pub fn solve_cell(
+    h: [f32; 4],
+    lx: f32,
+    ly: f32,
+    qx: f32,
+    qy: f32,
+    s: f32,
+    t_max: f32,
+    bend: f32,
+) -> f32 {
     let [h00, h10, h01, h11] = h;
+    let d = s;
     let e1 = h10 - h00;
     let e2 = h01 - h00;
     let k = h00 - h10 - h01 + h11;
-    let a = k * qx * qy;
-    let b = e1 * qx + e2 * qy + k * (lx * qy + qx * ly) - 1.0;
-    let c = h00 + e1 * lx + e2 * ly + k * lx * ly - d;
+    let a = k * qx * qy + bend;
+    let b = e1 * qx + e2 * qy + k * (lx * qy + qx * ly) - (1.0 - 2.0 * bend * s);
+    let c = h00 + e1 * lx + e2 * ly + k * lx * ly - bent_depth(s, bend);
     if c <= 0.0 {
         return d;
     }
@@ -266,6 +310,7 @@ pub fn trace_maxmip_from(
         field,
         pyramid,
         ray,
+        0.0,
         (d_start, 1.0),
         start_level,
         Climb::Coarsest,
@@ -277,11 +322,19 @@ pub fn trace_maxmip_from(
 /// (`d_limit <= 1`; a view ray's is 1, a shadow ray's the depth just in front of the hit it
 /// tests) with the climbing rule `climb`: the first hit in the span, or `d_limit` when there is
 /// none; at most `max_iterations` fetches, each one iteration. WGSL twin: `walk_pyramid`.
+///
+/// With `bend` not 0 the ray is curved (silhouettes, [`crate::curved`]): the span and the
+/// result are its parameter `s` (its uv `entry + slope · s` as the flat ray's), its depth
+/// [`bent_depth`]; a block is skipped where the ray does not reach its shallowest depth before
+/// leaving it ([`reach_depth`]), and the leaf solve meets the patch with the bent depth. With
+/// `bend` 0 every operation is the flat walk's.
 #[must_use]
+#[allow(clippy::too_many_arguments)]
 pub fn walk_pyramid(
     field: &HeightField,
     pyramid: &MinPyramid,
     ray: &ViewRay,
+    bend: f32,
     span: (f32, f32),
     start_level: u32,
     climb: Climb,
@@ -328,7 +381,7 @@ pub fn walk_pyramid(
         if level == 0 {
             leaf_fetches += 1;
             let (corners, lx, ly, qx, qy) = fetch_cell(field, ax, ay, px, py, x, y, sx, sy);
-            let hit = solve_cell(corners, lx, ly, qx, qy, d, d_exit - d);
+            let hit = solve_cell(corners, lx, ly, qx, qy, d, d_exit - d, bend);
             if hit >= 0.0 {
                 hit_d = hit;
                 break;
@@ -338,24 +391,27 @@ pub fn walk_pyramid(
                 break;
             }
             let m = corners[0].min(corners[1]).min(corners[2]).min(corners[3]);
-            roomy = m - d_exit >= d_exit - d;
+            let depth_exit = bent_depth(d_exit, bend);
+            roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
             left_level = 0;
             d = d_exit;
             left = Some((px, py));
         } else {
             node_fetches += 1;
             let m = pyramid.node(level, bx, by);
-            if m > d_exit {
+            let reach = reach_depth(m, d, bend);
+            if reach > d_exit {
                 if d_exit >= d_limit {
                     hit_d = d_limit;
                     break;
                 }
-                roomy = m - d_exit >= d_exit - d;
+                let depth_exit = bent_depth(d_exit, bend);
+                roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
                 left_level = level;
                 d = d_exit;
                 left = Some((px, py));
             } else {
-                d = d.max(m);
+                d = d.max(reach);
                 level -= 1;
             }
         }
