@@ -292,11 +292,8 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
     }
 }
 
-/// Issue 11 on the GPU: depthmap-exact is exact in the 24 grazing cases of
-/// `tests/stability.rs` (thin walls, spikes, terraces, pyramids at 256², depth scale 0.1, the
-/// plane at θ 80°, 85°, 88° from azimuths 0° and 30°), as on the CPU: wrong surface <= 0.1 %
-/// against the exact intersector on the GPU's own record.
-/// Curved silhouettes on the GPU against the CPU's `trace_relief_shell`: the flat frame's ray
+/// Curved silhouettes on the GPU against each method's curved CPU reference
+/// (`trace_relief_shell`, `trace_maxmip_shell`, …): the flat frame's ray
 /// record gives every pixel's ray (the same rays: the curved pass changes the trace, not the
 /// ray), the sphere's curvature is `sphere_shell_curvature` everywhere; the covered pixels and
 /// the hits of the curved frame must be the CPU's. Perturbed (the CPU with 1.25 × the
@@ -304,17 +301,25 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
 #[test]
 fn curved_silhouettes_match_the_cpu_reference() {
     use depthrelief::bake::curved::{
-        shell_curvature, trace_depthmap_shell, trace_pom_shell, trace_relief_shell, ShellRay,
+        shell_curvature, trace_cone_shell, trace_depthmap_exact_shell, trace_depthmap_shell,
+        trace_maxmip_shell, trace_pom_shell, trace_relaxed_cone_shell, trace_relief_shell,
+        ShellRay,
     };
     let ctx = context();
     let field = Builtin::Pyramids.build(256);
     let maps = Bake::new(DEPTH_SCALE).build(&field).unwrap();
+    let pyramid = MinPyramid::build(&field);
+    let starts = safe_starts_of(&field);
     let size = (240, 180);
     let k = std::f32::consts::FRAC_PI_4;
     for method in [
         Method::Relief(ReliefParams::default()),
         Method::Pom(PomParams::default()),
         Method::DepthMap(DepthMapParams::default()),
+        Method::MaxMip(MaxMipParams::default()),
+        Method::DepthMapExact(DepthMapExactParams::default()),
+        Method::Cone(ConeParams::default()),
+        Method::RelaxedCone(ConeParams::default()),
     ] {
         let at = |silhouettes| {
             render_with(
@@ -353,6 +358,27 @@ fn curved_silhouettes_match_the_cpu_reference() {
                         trace_depthmap_shell(&field, &maps, &shell, DEPTH_SCALE, p)
                     }
                     Method::Pom(p) => trace_pom_shell(&field, &shell, DEPTH_SCALE, p),
+                    Method::MaxMip(p) => trace_maxmip_shell(&field, &pyramid, &shell, p),
+                    Method::DepthMapExact(p) => trace_depthmap_exact_shell(
+                        &field,
+                        &pyramid,
+                        &starts,
+                        &shell,
+                        DEPTH_SCALE,
+                        p,
+                    ),
+                    Method::Cone(p) => trace_cone_shell(
+                        &field,
+                        &cone_map_of(&field, ConeKind::Conservative),
+                        &shell,
+                        p,
+                    ),
+                    Method::RelaxedCone(p) => trace_relaxed_cone_shell(
+                        &field,
+                        &cone_map_of(&field, ConeKind::Relaxed),
+                        &shell,
+                        p,
+                    ),
                     _ => trace_relief_shell(&field, &shell, ReliefParams::default()),
                 };
                 let gpu = curved.is_relief(i);
@@ -415,6 +441,10 @@ fn curved_silhouettes_match_the_cpu_reference() {
     }
 }
 
+/// Issue 11 on the GPU: depthmap-exact is exact in the 24 grazing cases of
+/// `tests/stability.rs` (thin walls, spikes, terraces, pyramids at 256², depth scale 0.1, the
+/// plane at θ 80°, 85°, 88° from azimuths 0° and 30°), as on the CPU: wrong surface <= 0.1 %
+/// against the exact intersector on the GPU's own record.
 #[test]
 fn depthmap_exact_is_exact_on_the_gpu_in_the_grazing_cases() {
     let ctx = context();

@@ -637,22 +637,65 @@ fn silhouettes_cut_the_outline_and_report_it() {
     assert!((0.0..0.5).contains(&share), "{share}");
 }
 
+/// Every GPU method traces the curved ray, and `--compare` takes `--silhouettes`: both methods
+/// curved, each with its band figure against the displaced sphere. Light rays from the curved
+/// hit are refused in `render` (their CPU reference starts at the flat depth).
 #[test]
-fn silhouettes_are_refused_for_other_methods() {
+fn silhouettes_for_every_method_and_in_compare() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     let o = run(
         &out,
-        &["--method", "maxmip", "--silhouettes", "--size", "8x8"],
+        &[
+            "--method",
+            "maxmip",
+            "--silhouettes",
+            "--size",
+            "64x64",
+            "--depth-scale",
+            "0.2",
+        ],
         None,
     );
-    assert!(!o.status.success());
-    assert!(
-        text(&o.stderr).contains("--method relief, pom and depthmap only"),
-        "{}",
-        text(&o.stderr)
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = stats(&out);
+    assert_eq!(s["silhouettes"], true);
+    let (covered, truth) = (
+        s["covered_pixels"].as_u64().unwrap(),
+        s["truth_covered_pixels"].as_u64().unwrap(),
     );
-    assert!(files_in(&out).is_empty());
+    assert!(
+        covered.abs_diff(truth) * 20 < truth,
+        "maxmip {covered}, truth {truth}"
+    );
+    let cmp = tmp.path().join("cmp");
+    let o = run(
+        &cmp,
+        &[
+            "--compare",
+            "relief,depthmap-exact",
+            "--silhouettes",
+            "--frames",
+            "1",
+            "--size",
+            "64x64",
+            "--depth-scale",
+            "0.2",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let c: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(cmp.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(c["silhouettes"], true);
+    assert_eq!(c["error_reference"], "displaced-sphere");
+    for k in [
+        "a_silhouette_band_disagree_share",
+        "b_silhouette_band_disagree_share",
+    ] {
+        let share = c[k].as_f64().unwrap();
+        assert!((0.0..0.5).contains(&share), "{k} {share}");
+    }
     let o = run(
         &out,
         &[
@@ -672,7 +715,6 @@ fn silhouettes_are_refused_for_other_methods() {
         "{}",
         text(&o.stderr)
     );
-    assert!(files_in(&out).is_empty());
 }
 
 #[test]

@@ -1146,20 +1146,22 @@ fn conservative_cones_without_the_minimum_step_never_pass_the_exact_hit() {
 
 #[test]
 fn the_silhouettes_toggle_cuts_the_outline() {
-    let mut h = harness(options(MethodChoice::Relief, ViewMode::Shaded));
-    settle(&mut h);
-    let flat = h.state().side_stats()[0].clone();
-    h.get_by_label("curved silhouettes (relief, pom, depthmap)")
-        .click();
-    settle(&mut h);
-    assert!(h.state().settings.silhouettes);
-    let curved = h.state().side_stats()[0].clone();
-    // Near the outline the curved rays leave the shell: fewer pixels, but most of the sphere.
-    assert!(
-        curved.relief_pixels < flat.relief_pixels
-            && curved.relief_pixels * 10 > flat.relief_pixels * 8,
-        "curved {} flat {}",
-        curved.relief_pixels,
-        flat.relief_pixels
-    );
+    for method in [MethodChoice::Relief, MethodChoice::DepthmapExact] {
+        let mut h = harness(options(method, ViewMode::Shaded));
+        settle(&mut h);
+        let flat = h.state().side_stats()[0].clone();
+        h.get_by_label("curved silhouettes").click();
+        settle(&mut h);
+        assert!(h.state().settings.silhouettes);
+        let curved = h.state().side_stats()[0].clone();
+        // Near the outline the curved rays leave the shell: fewer pixels, but most of the
+        // sphere.
+        assert!(
+            curved.relief_pixels < flat.relief_pixels
+                && curved.relief_pixels * 10 > flat.relief_pixels * 8,
+            "{method:?}: curved {} flat {}",
+            curved.relief_pixels,
+            flat.relief_pixels
+        );
+    }
 }

@@ -288,6 +288,15 @@ pub struct CompareReport {
     pub b_mean_depthmap_fetches: f64,
     pub a_wrong_surface_share: f64,
     pub b_wrong_surface_share: f64,
+    /// Curved silhouettes on (`--silhouettes`): both methods trace the curved ray.
+    pub silhouettes: bool,
+    /// What the wrong-surface shares are measured against: `exact` (the flat exact hit) or,
+    /// with `--silhouettes` on the sphere, `displaced-sphere`.
+    pub error_reference: &'static str,
+    /// With `--silhouettes` on the sphere: each method's share of the outline band whose
+    /// coverage differs from the displaced sphere's.
+    pub a_silhouette_band_disagree_share: Option<f64>,
+    pub b_silhouette_band_disagree_share: Option<f64>,
 }
 
 /// Methods A and B alternately, frame by frame, after a warm-up of each.
@@ -307,13 +316,28 @@ pub fn compare(
         ta.push(gpu.frame(&a)?);
         tb.push(gpu.frame(&b)?);
     }
-    let figures = |gpu: &mut Gpu<'_>, m: &Method| -> Result<(f64, f64, f64)> {
+    let curved_truth = args.silhouettes
+        && args.scene.analytic() == Some(depthrelief::bake::scene::SceneKind::Sphere);
+    let figures = |gpu: &mut Gpu<'_>, m: &Method| -> Result<(f64, f64, f64, Option<f64>)> {
         let rec = gpu.read(m)?.to_ray_record();
-        let err = metrics::compare_to_exact(&prep.field, &rec);
+        let (wrong, band) = if curved_truth {
+            let mask: Vec<bool> = (0..rec.pixels()).map(|i| rec.is_relief(i)).collect();
+            let c = crate::curved_figures(args, view, &prep.field, &rec, &mask, m)?;
+            (
+                c.errors.wrong_surface_share,
+                Some(c.silhouette.silhouette_band_disagree_share),
+            )
+        } else {
+            (
+                metrics::compare_to_exact(&prep.field, &rec).wrong_surface_share,
+                None,
+            )
+        };
         Ok((
             crate::mean_count(&rec, &rec.height_fetches),
             crate::mean_count(&rec, &rec.depthmap_fetches),
-            err.wrong_surface_share,
+            wrong,
+            band,
         ))
     };
     let fa = figures(&mut gpu, &a)?;
@@ -341,5 +365,13 @@ pub fn compare(
         b_mean_depthmap_fetches: fb.1,
         a_wrong_surface_share: fa.2,
         b_wrong_surface_share: fb.2,
+        silhouettes: args.silhouettes,
+        error_reference: if curved_truth {
+            "displaced-sphere"
+        } else {
+            "exact"
+        },
+        a_silhouette_band_disagree_share: fa.3,
+        b_silhouette_band_disagree_share: fb.3,
     })
 }

@@ -254,12 +254,12 @@ struct Args {
     #[arg(long, value_enum, default_value_t = MethodArg::Depthmap)]
     method: MethodArg,
 
-    /// GPU, relief, pom and depthmap: curved silhouettes (with --method exact: the displaced-sphere
-    /// ground truth itself, on the CPU, sphere only). The ray bends with the mesh's per-vertex curvature
+    /// GPU, every method: curved silhouettes (with --method exact: the displaced-sphere ground
+    /// truth itself, on the CPU, sphere only). The ray bends with the mesh's per-vertex curvature
     /// (exact on the sphere, estimated on the teapot and glTF meshes) and pixels whose ray
     /// leaves the relief's shell are not drawn. On the sphere, stats.json gets the silhouette
     /// figures against the displaced-sphere ground truth.
-    #[arg(long, conflicts_with_all = ["cpu", "compare"])]
+    #[arg(long, conflicts_with = "cpu")]
     silhouettes: bool,
 
     /// Height map: a PNG (8/16-bit) or OpenEXR file, or `builtin:NAME` (pyramids, bricks,
@@ -604,22 +604,6 @@ fn main() -> Result<()> {
             )
             .exit();
     }
-    if args.silhouettes
-        && !matches!(
-            args.method,
-            MethodArg::Relief | MethodArg::Pom | MethodArg::Depthmap | MethodArg::Exact
-        )
-    {
-        Args::command()
-            .error(
-                clap::error::ErrorKind::ArgumentConflict,
-                format!(
-                    "--silhouettes: curved silhouettes are built for --method relief, pom and depthmap only so far (and exact: the ground truth), not {:?}",
-                    args.method
-                ),
-            )
-            .exit();
-    }
     if args.silhouettes && (args.shadows != ShadowArg::Off || args.ao != AoArg::Off) {
         Args::command()
             .error(
@@ -764,14 +748,19 @@ fn main() -> Result<()> {
         json.push(b'\n');
         let p = args.out.join("compare.json");
         write_bytes_atomic(&p, &json).with_context(|| format!("writing {}", p.display()))?;
+        let band = |share: Option<f64>| {
+            share.map_or(String::new(), |d| format!(" (band {:.2} %)", 100.0 * d))
+        };
         println!(
-            "compare on {} ({}): {} {:.3} ms, {} {:.3} ms, ratio {:.3} -> {}",
+            "compare on {} ({}): {} {:.3} ms{}, {} {:.3} ms{}, ratio {:.3} -> {}",
             report.adapter,
             report.timing,
             report.a,
             report.a_ms_median,
+            band(report.a_silhouette_band_disagree_share),
             report.b,
             report.b_ms_median,
+            band(report.b_silhouette_band_disagree_share),
             report.ratio_a_over_b,
             p.display()
         );

@@ -1,6 +1,7 @@
 // depthrelief: relief mapping along a curved ray (silhouettes). WGSL twin of
 // `depthrelief_bake::curved` (`shell_curvature`, `ShellRay`, `trace_relief_shell`; same names,
-// same f32 arithmetic). Needs common.wgsl and depthmap.wgsl.
+// same f32 arithmetic; the methods that skip space are twins of `curved::accelerated`). Needs
+// common.wgsl, depthmap.wgsl, maxmip.wgsl, depthmap_exact.wgsl and cone.wgsl.
 //
 // The ray moves in uv as the flat ray does, entry + slope * s, but its relief depth is
 // d(s) = s - c |slope|^2 s^2: the surface curves away under it by c per square uv unit (the
@@ -22,6 +23,18 @@ fn shell_curvature(k: vec2<f32>, slope: vec2<f32>, depth_scale: f32) -> f32 {
 /// The relief depth of the curved ray at parameter s. Twin of `ShellRay::depth_at`.
 fn shell_depth_at(ray: ViewRay, c: f32, s: f32) -> f32 {
     return s - c * dot(ray.slope, ray.slope) * s * s;
+}
+
+/// The ray's bend: depth lost per square unit of its parameter, c |slope|^2 (its depth is
+/// bent_depth(s, bend)). Twin of `ShellRay::bend`.
+fn shell_bend(ray: ViewRay, c: f32) -> f32 {
+    return c * dot(ray.slope, ray.slope);
+}
+
+/// Where the ray first reaches depth 1 (CELL_FAR for a convex ray that rises back out first).
+/// Twin of `ShellRay::bottom`.
+fn shell_bottom(ray: ViewRay, c: f32) -> f32 {
+    return reach_depth(1.0, 0.0, shell_bend(ray, c));
 }
 
 /// Where a convex ray is back at depth 0 (1e30 for a flat or concave one). Twin of
@@ -185,4 +198,128 @@ fn trace_pom_shell(height: texture_2d<f32>, ray: ViewRay, c: f32, depth_scale: f
     }
     let hit = clamp(s + (previous - s) * weight, 0.0, 1.0);
     return ShellTrace(Trace(hit, count, 0u), shell_depth_at(ray, c, hit), true);
+}
+
+/// The pyramid walk along the curved ray from s_start (known free) at start_level with the
+/// climbing rule climb: the first hit before the bottom, not covered where the ray reaches its
+/// exit first; map_fetches added to the block fetches. Twin of `shell_walk`.
+fn shell_walk(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, c: f32, s_start: f32, start_level: u32, climb: u32, max_iterations: u32, map_fetches: u32, addressing: u32) -> ShellTrace {
+    let bend = shell_bend(ray, c);
+    let exit = shell_exit(ray, c);
+    let limit = min(shell_bottom(ray, c), exit);
+    var t = walk_pyramid(height, pyramid, ray, bend, s_start, limit, start_level, climb, max_iterations, addressing);
+    t.depthmap_fetches = t.depthmap_fetches + map_fetches;
+    if t.hit_d >= exit {
+        return ShellTrace(t, 0.0, false);
+    }
+    return ShellTrace(t, shell_depth_at(ray, c, t.hit_d), true);
+}
+
+/// Maximum-mipmap tracing along the curved ray: maxmip's walk from the entry. Twin of
+/// `trace_maxmip_shell`.
+fn trace_maxmip_shell(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, c: f32, max_iterations: u32, addressing: u32) -> ShellTrace {
+    let size = vec2<f32>(textureDimensions(height));
+    let level = maxmip_start_level(ray.slope.x * size.x, ray.slope.y * size.y, textureNumLevels(pyramid) - 1u);
+    return shell_walk(height, pyramid, ray, c, 0.0, level, CLIMB_COARSEST, max_iterations, 0u, addressing);
+}
+
+/// depthmap-exact along the curved ray: the flat ray's safe start where the surface is convex
+/// (or flat), maxmip's walk from the entry where it is concave. Twin of
+/// `trace_depthmap_exact_shell`.
+fn trace_depthmap_exact_shell(height: texture_2d<f32>, pyramid: texture_2d<f32>, starts: texture_2d_array<u32>, ray: ViewRay, c: f32, depth_scale: f32, max_iterations: u32, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> ShellTrace {
+    if shell_bend(ray, c) < 0.0 {
+        return trace_maxmip_shell(height, pyramid, ray, c, max_iterations, addressing);
+    }
+    let v = ray_tangent_dir(ray, depth_scale);
+    let s_start = fetch_safe_start(starts, ray.entry, v, azimuth, polar, max_code, addressing);
+    let size = vec2<f32>(textureDimensions(height));
+    let level = exact_start_level(ray.slope.x * size.x, ray.slope.y * size.y, textureNumLevels(pyramid) - 1u);
+    return shell_walk(height, pyramid, ray, c, s_start, level, CLIMB_ROOMY, max_iterations, 1u, addressing);
+}
+
+/// The parameter advance to the boundary of the cone of ratio `ratio` whose apex lies `gap`
+/// below the curved ray's point (the ray moving `speed` texels per unit of its parameter,
+/// descending at `rate`, bending by `bend`): the first positive root of
+/// ratio bend t^2 - (speed + ratio rate) t + ratio gap = 0, CELL_FAR where there is none;
+/// cone_step's for the flat ray. Twin of `shell_cone_step`.
+fn shell_cone_step(ratio: f32, gap: f32, speed: f32, rate: f32, bend: f32) -> f32 {
+    if bend == 0.0 {
+        return cone_step(ratio, gap, speed);
+    }
+    let p = speed + ratio * rate;
+    let q = ratio * bend;
+    let r = ratio * gap;
+    let disc = p * p - 4.0 * q * r;
+    if disc < 0.0 {
+        return CELL_FAR;
+    }
+    let den = p + sqrt(disc);
+    if den <= 0.0 {
+        return CELL_FAR;
+    }
+    return 2.0 * r / den;
+}
+
+/// The cone march along the curved ray: at most max_steps fetches of the cone texture at uv(s),
+/// compared with the ray's depth there, stepping by shell_cone_step (at least to the next cell
+/// border with min_step); the bottom is solid without a fetch; has_inside false and
+/// reached >= exit where the ray leaves the shell first. Twin of `shell_cone_march`.
+fn shell_cone_march(cones: texture_2d<f32>, ray: ViewRay, c: f32, max_steps: u32, min_step: bool, addressing: u32) -> ConeMarch {
+    let speed = cone_speed(cones, ray);
+    let bend = shell_bend(ray, c);
+    let exit = shell_exit(ray, c);
+    let bottom = shell_bottom(ray, c);
+    let limit = min(bottom, exit);
+    var s = 0.0;
+    var outside = 0.0;
+    var fetches = 0u;
+    for (var k = 0u; k < max_steps; k = k + 1u) {
+        if s >= bottom {
+            return ConeMarch(outside, true, s, s, fetches);
+        }
+        if s >= exit {
+            return ConeMarch(outside, false, s, s, fetches);
+        }
+        let d = shell_depth_at(ray, c, s);
+        let hc = sample_cone(cones, ray, s, addressing);
+        fetches = fetches + 1u;
+        if d >= hc.x {
+            return ConeMarch(outside, true, s, s, fetches);
+        }
+        outside = s;
+        var step = shell_cone_step(hc.y, hc.x - d, speed, 1.0 - 2.0 * bend * s, bend);
+        if min_step {
+            step = max(step, cone_min_step(cones, ray, s));
+        }
+        s = min(s + step, limit);
+    }
+    return ConeMarch(outside, false, s, s, fetches);
+}
+
+/// The march followed by the binary search along the curved ray; not covered where the march
+/// left the shell. Twin of `shell_cone_finish` (and the `None` of `shell_cone_march`).
+fn shell_cone_finish(height: texture_2d<f32>, ray: ViewRay, c: f32, m: ConeMarch, binary_steps: u32, addressing: u32) -> ShellTrace {
+    if !m.has_inside && m.reached >= shell_exit(ray, c) {
+        return ShellTrace(Trace(m.reached, m.fetches, 0u), 0.0, false);
+    }
+    var s = m.reached;
+    var count = m.fetches;
+    if m.has_inside && m.inside > m.outside {
+        s = shell_binary_search(height, ray, c, m.outside, m.inside, binary_steps, addressing, &count);
+    } else if m.has_inside {
+        s = m.inside;
+    }
+    return ShellTrace(Trace(s, count, 0u), shell_depth_at(ray, c, s), true);
+}
+
+/// Conservative cone stepping along the curved ray, then binary_steps halvings. Twin of
+/// `trace_cone_shell`.
+fn trace_cone_shell(height: texture_2d<f32>, cones: texture_2d<f32>, ray: ViewRay, c: f32, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> ShellTrace {
+    return shell_cone_finish(height, ray, c, shell_cone_march(cones, ray, c, max_steps, min_step, addressing), binary_steps, addressing);
+}
+
+/// Relaxed cone stepping along the curved ray, then binary_steps halvings. Twin of
+/// `trace_relaxed_cone_shell`.
+fn trace_relaxed_cone_shell(height: texture_2d<f32>, cones: texture_2d<f32>, ray: ViewRay, c: f32, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> ShellTrace {
+    return shell_cone_finish(height, ray, c, shell_cone_march(cones, ray, c, max_steps, min_step, addressing), binary_steps, addressing);
 }

@@ -150,8 +150,19 @@ struct Lighting {
 /// alone cost about 130 ms of a 512² frame (register pressure), half of the relief frame.
 override LIGHTING: bool = true;
 
+/// The relief depth of the hit: its parameter hit_d for the flat ray; with SILHOUETTES the
+/// curved ray's depth there (shell_depth_at), where shading and the light rays start.
+fn relief_depth(f: Fragment, trace: Trace) -> f32 {
+    if SILHOUETTES {
+        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+        return shell_depth_at(f.ray, c, trace.hit_d);
+    }
+    return trace.hit_d;
+}
+
 fn lighting(f: Fragment, trace: Trace) -> Lighting {
     let hit_uv = f.ray.entry + f.ray.slope * trace.hit_d;
+    let hit_depth = relief_depth(f, trace);
     let l = uniforms.light_dir.xyz;
     var g: Lighting;
     g.light_t = vec3<f32>(dot(l, f.t), dot(l, f.b), dot(l, f.n));
@@ -173,11 +184,11 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
         } else {
             var st: ShadowTrace;
             if uniforms.shadow_mode == SHADOW_DEPTHMAP {
-                st = shadow_depthmap(height_map, depth_maps, hit_uv, trace.hit_d, ls.slope, uniforms.depth_scale, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.map_max_code, uniforms.addressing);
+                st = shadow_depthmap(height_map, depth_maps, hit_uv, hit_depth, ls.slope, uniforms.depth_scale, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.map_max_code, uniforms.addressing);
             } else if uniforms.shadow_mode == SHADOW_DEPTHMAP_EXACT {
-                st = shadow_depthmap_exact(height_map, pyramid, safe_starts, hit_uv, trace.hit_d, ls.slope, uniforms.depth_scale, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
+                st = shadow_depthmap_exact(height_map, pyramid, safe_starts, hit_uv, hit_depth, ls.slope, uniforms.depth_scale, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
             } else {
-                st = shadow_relief(height_map, hit_uv, trace.hit_d, ls.slope, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.addressing);
+                st = shadow_relief(height_map, hit_uv, hit_depth, ls.slope, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.addressing);
             }
             g.lit = select(0.0, 1.0, st.lit);
             g.lit_code = g.lit;
@@ -185,7 +196,7 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
         }
     }
     if uniforms.ao_mode == AO_RUNTIME {
-        let a = ao_runtime(height_map, depth_maps, hit_uv, trace.hit_d, uniforms.depth_scale, uniforms.ao_rings, uniforms.ao_azimuth_stride, uniforms.ao_tolerance, uniforms.ao_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.map_max_code, uniforms.addressing);
+        let a = ao_runtime(height_map, depth_maps, hit_uv, hit_depth, uniforms.depth_scale, uniforms.ao_rings, uniforms.ao_azimuth_stride, uniforms.ao_tolerance, uniforms.ao_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.map_max_code, uniforms.addressing);
         g.ao = a.ao;
         g.ao_fetches = a.height_fetches + a.map_fetches;
     } else if uniforms.ao_mode == AO_BAKED {
@@ -209,12 +220,12 @@ fn shaded(f: Fragment, trace: Trace, hit_uv: vec2<f32>) -> vec3<f32> {
         if uniforms.ao_mode != AO_OFF {
             ambient = AO_AMBIENT;
         }
-        return shade_with(albedo(trace.hit_d), normal, g.light_t, g.lit, g.ao, ambient);
+        return shade_with(albedo(relief_depth(f, trace)), normal, g.light_t, g.lit, g.ao, ambient);
     }
     // Unshadowed and without AO, with none of that code compiled.
     let l = uniforms.light_dir.xyz;
     let light_t = vec3<f32>(dot(l, f.t), dot(l, f.b), dot(l, f.n));
-    return shade(albedo(trace.hit_d), normal, light_t);
+    return shade(albedo(relief_depth(f, trace)), normal, light_t);
 }
 
 fn finish(f: Fragment, trace: Trace) -> FragOut {
@@ -281,9 +292,9 @@ fn world_per_uv(in: VertexOut) -> f32 {
     return dw / max(du, 1e-12);
 }
 
-/// Whether the pipeline traces the curved ray (`ReliefPipelineKey::silhouettes`): relief
-/// mapping, POM or the depth maps along it, the fragment discarded where the ray leaves the relief's
-/// shell.
+/// Whether the pipeline traces the curved ray (`ReliefPipelineKey::silhouettes`): every
+/// marching method along it (relief, POM, the depth maps, maxmip, depthmap-exact, both cone
+/// kinds), the fragment discarded where the ray leaves the relief's shell.
 override SILHOUETTES: bool = false;
 
 fn run_relief(f: Fragment) -> Trace {
@@ -332,18 +343,50 @@ fn run_depthmap(f: Fragment) -> Trace {
 }
 
 fn run_maxmip(f: Fragment) -> Trace {
+    if SILHOUETTES {
+        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+        let st = trace_maxmip_shell(height_map, pyramid, f.ray, c, uniforms.max_iterations, uniforms.addressing);
+        if !st.covered {
+            discard;
+        }
+        return st.trace;
+    }
     return trace_maxmip(height_map, pyramid, f.ray, uniforms.max_iterations, uniforms.addressing);
 }
 
 fn run_depthmap_exact(f: Fragment) -> Trace {
+    if SILHOUETTES {
+        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+        let st = trace_depthmap_exact_shell(height_map, pyramid, safe_starts, f.ray, c, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
+        if !st.covered {
+            discard;
+        }
+        return st.trace;
+    }
     return trace_depthmap_exact(height_map, pyramid, safe_starts, f.ray, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
 }
 
 fn run_cone(f: Fragment) -> Trace {
+    if SILHOUETTES {
+        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+        let st = trace_cone_shell(height_map, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
+        if !st.covered {
+            discard;
+        }
+        return st.trace;
+    }
     return trace_cone(height_map, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
 }
 
 fn run_relaxed_cone(f: Fragment) -> Trace {
+    if SILHOUETTES {
+        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+        let st = trace_relaxed_cone_shell(height_map, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
+        if !st.covered {
+            discard;
+        }
+        return st.trace;
+    }
     return trace_relaxed_cone(height_map, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
 }
 

@@ -54,6 +54,13 @@ impl MethodKind {
         MethodKind::Reference,
     ];
 
+    /// Whether the kind traces the curved ray with silhouettes on
+    /// ([`ReliefPipelineKey::silhouettes`]): every marching method, not the reference march.
+    #[must_use]
+    pub fn has_curved_ray(self) -> bool {
+        self != MethodKind::Reference
+    }
+
     /// The kind of `method` ([`Method::Exact`] is drawn with the reference march).
     #[must_use]
     pub fn of(method: &Method) -> Self {
@@ -141,10 +148,10 @@ pub struct ReliefPipelineKey {
     /// ignored and only the paper's single bin is compiled (about 20 ms of a 512² lavapipe
     /// frame). On in the constructors; `HeadlessTarget` sets it from the method.
     pub bracket_start: bool,
-    /// Curved silhouettes (the WGSL override `SILHOUETTES`): relief mapping traces the curved
-    /// ray of the mesh's per-vertex curvature (`Vertex::curvature`) and discards the fragments
-    /// whose ray leaves the relief's shell. Relief, POM and the depth maps so far
-    /// ([`GpuError::Invalid`] for another method); off in the constructors.
+    /// Curved silhouettes (the WGSL override `SILHOUETTES`): the method traces the curved ray
+    /// of the mesh's per-vertex curvature (`Vertex::curvature`) and discards the fragments
+    /// whose ray leaves the relief's shell. Every method but the reference march
+    /// ([`MethodKind::has_curved_ray`]; [`GpuError::Invalid`] for it); off in the constructors.
     pub silhouettes: bool,
 }
 
@@ -562,14 +569,9 @@ impl ReliefRenderer {
                 "a pipeline that writes frag_depth needs a depth format".into(),
             ));
         }
-        if key.silhouettes
-            && !matches!(
-                key.method,
-                MethodKind::Relief | MethodKind::Pom | MethodKind::DepthMap
-            )
-        {
+        if key.silhouettes && !key.method.has_curved_ray() {
             return Err(GpuError::Invalid(format!(
-                "curved silhouettes are built for relief, pom and depthmap only, not {:?}",
+                "curved silhouettes: {:?} has no curved ray (the reference march is drawn flat; the curved ground truth is the CPU's)",
                 key.method
             )));
         }
@@ -628,14 +630,9 @@ impl ReliefRenderer {
                 })
             })
             .collect();
-        if silhouettes
-            && !matches!(
-                method,
-                MethodKind::Relief | MethodKind::Pom | MethodKind::DepthMap
-            )
-        {
+        if silhouettes && !method.has_curved_ray() {
             return Err(GpuError::Invalid(format!(
-                "curved silhouettes are built for relief, pom and depthmap only, not {method:?}"
+                "curved silhouettes: {method:?} has no curved ray (the reference march is drawn flat)"
             )));
         }
         // The light record always carries the lighting code (the other overrides' defaults).

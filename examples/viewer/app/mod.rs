@@ -336,8 +336,8 @@ pub struct Settings {
     /// Depth-map method: the bracket start (shallowest over the four directions around the
     /// view) instead of the paper's single bin.
     pub bracket_start: bool,
-    /// Curved silhouettes (relief and the depth maps): the ray bends with the mesh's
-    /// curvature and leaves the shell near the outline.
+    /// Curved silhouettes (every method but the exact reference): the ray bends with the
+    /// mesh's curvature and leaves the shell near the outline.
     pub silhouettes: bool,
     /// Relief depth in uv units.
     pub depth_scale: f32,
@@ -2078,11 +2078,8 @@ impl Viewer {
             let Some(material) = self.material_of(&method) else {
                 continue;
             };
-            let silhouettes = self.settings.silhouettes
-                && matches!(
-                    method,
-                    Method::Relief(_) | Method::Pom(_) | Method::DepthMap(_)
-                );
+            // Every GPU method traces the curved ray; the exact reference is drawn flat.
+            let silhouettes = self.settings.silhouettes && !matches!(method, Method::Exact);
             self.sides[k].render(
                 &self.gpu,
                 &mut self.renderer,
@@ -2334,15 +2331,13 @@ impl Viewer {
             &mut self.settings.polar_nearest,
             "depthmap: nearest polar bin",
         );
-        ui.checkbox(
-            &mut self.settings.silhouettes,
-            "curved silhouettes (relief, pom, depthmap)",
-        )
-        .on_hover_text(
-            "The ray bends with the mesh's per-vertex curvature and the pixels whose ray \
-             leaves the relief's shell are not drawn: the outline shows the relief \
-             (docs/method.md §10)",
-        );
+        ui.checkbox(&mut self.settings.silhouettes, "curved silhouettes")
+            .on_hover_text(
+                "Every method but the exact reference: the ray bends with the mesh's per-vertex \
+             curvature and the pixels whose ray leaves the relief's shell are not drawn, so \
+             the outline shows the relief. Shadow and AO rays start at the curved hit and \
+             go straight (docs/method.md §10)",
+            );
         ui.checkbox(
             &mut self.settings.bracket_start,
             "depthmap: bracket start (4 map fetches)",
