@@ -13,10 +13,14 @@
 //! the CPU's recording and submitting are not counted. Without a GPU adapter the bench fails
 //! with the error, which names the package that brings lavapipe; it never skips.
 //!
-//! Flat sampling, 10 samples, 4 s each method: on the 2-core machine with lavapipe that is 1 or 2
+//! Each method but exact runs twice: flat (`sphere-pyramids-512`) and with curved silhouettes
+//! (`sphere-pyramids-512-silhouettes`, [`HeadlessTarget::silhouettes`]: the curved ray of the
+//! sphere's exact per-vertex curvature).
+//!
+//! Flat sampling, 10 samples, 4 s each method and case: on the 2-core machine with lavapipe that is 1 or 2
 //! frames a sample for relief, POM, the depth-map methods, maxmip and the cone methods, and one for exact (seconds
 //! a frame; criterion warns that it cannot complete the samples in 4 s, which is expected), about
-//! two minutes in all.
+//! four minutes in all.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
 use depthrelief::bake::baked::ConeKind;
@@ -89,6 +93,10 @@ fn gpu_frame(c: &mut Criterion) {
     let buffers =
         MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices).unwrap_or_else(|e| fail(e));
     let target = HeadlessTarget::new(&ctx, SIZE, SIZE).unwrap_or_else(|e| fail(e));
+    // The same frame with curved silhouettes (every method but exact, whose reference march is
+    // drawn flat).
+    let mut curved = HeadlessTarget::new(&ctx, SIZE, SIZE).unwrap_or_else(|e| fail(e));
+    curved.silhouettes = true;
     let mut uniforms = ReliefUniforms {
         depth_scale: DEPTH_SCALE,
         ..ReliefUniforms::default()
@@ -127,18 +135,31 @@ fn gpu_frame(c: &mut Criterion) {
         let mut uniforms = uniforms;
         uniforms.set_method(&method);
         let material = material_of(&method);
-        group.bench_function(BenchmarkId::new(name, "sphere-pyramids-512"), |b| {
-            b.iter_custom(|iters| {
-                let mut gpu = Duration::ZERO;
-                for _ in 0..iters {
-                    let t = target
-                        .render_timed(&ctx, &mut renderer, &material, &buffers, &method, &uniforms)
-                        .unwrap_or_else(|e| fail(e));
-                    gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
-                }
-                gpu
+        let mut runs = vec![("sphere-pyramids-512", &target)];
+        if !matches!(method, depthrelief::bake::methods::Method::Exact) {
+            runs.push(("sphere-pyramids-512-silhouettes", &curved));
+        }
+        for (case, target) in runs {
+            group.bench_function(BenchmarkId::new(name, case), |b| {
+                b.iter_custom(|iters| {
+                    let mut gpu = Duration::ZERO;
+                    for _ in 0..iters {
+                        let t = target
+                            .render_timed(
+                                &ctx,
+                                &mut renderer,
+                                &material,
+                                &buffers,
+                                &method,
+                                &uniforms,
+                            )
+                            .unwrap_or_else(|e| fail(e));
+                        gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
+                    }
+                    gpu
+                });
             });
-        });
+        }
     }
     group.finish();
 }

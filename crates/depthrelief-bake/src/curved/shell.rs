@@ -459,4 +459,48 @@ mod depthmap_shell_tests {
         }
         assert!(agree * 100 >= n * 95, "{agree} of {n}");
     }
+
+    /// Concave surfaces (the ray bends below the flat one): the flat bake's start can lie past
+    /// the curved hit (measured on these 400 rays: 2–25 % of them, from Bumps at half the
+    /// sphere's curvature to Pyramids at 3 ×), and the backward march from a solid start is the
+    /// fallback. It finds the exact curved hit (within 0.02) as often as relief mapping along
+    /// the same ray does, less at most 3 % of the rays (thin walls, where relief's 32 steps
+    /// miss walls themselves: 339–345 of 400 against relief's 349–350).
+    #[test]
+    fn the_concave_fallback_is_as_good_as_relief() {
+        let mut any_past = false;
+        for b in [Builtin::Bumps, Builtin::Pyramids, Builtin::ThinWalls] {
+            let field = b.build(64);
+            let maps = Bake::new(0.1).build(&field).unwrap();
+            let p = DepthMapParams::default();
+            for scale in [-0.5f32, -1.0, -3.0] {
+                let (mut n, mut dm_ok, mut rel_ok, mut past) = (0, 0, 0, 0);
+                for ray in rays() {
+                    let shell = ShellRay {
+                        ray,
+                        curvature: scale * sphere_shell_curvature(0.1),
+                    };
+                    let truth = shell_exact_hit(&field, &shell).expect("a concave ray hits");
+                    let start = crate::methods::depthmap::start_of(&maps, &ray, 0.1, p);
+                    past += usize::from(start > truth.s);
+                    let dm = trace_depthmap_shell(&field, &maps, &shell, 0.1, p)
+                        .expect("a concave ray hits");
+                    let rel = trace_relief_shell(&field, &shell, ReliefParams::default())
+                        .expect("a concave ray hits");
+                    n += 1;
+                    dm_ok += usize::from((dm.s - truth.s).abs() < 0.02);
+                    rel_ok += usize::from((rel.s - truth.s).abs() < 0.02);
+                }
+                any_past |= past > 0;
+                assert!(
+                    (dm_ok + n * 3 / 100) >= rel_ok,
+                    "{b:?} × {scale}: depth maps {dm_ok}, relief {rel_ok} of {n} (start past the hit on {past})"
+                );
+            }
+        }
+        assert!(
+            any_past,
+            "no concave start lay past the hit: the fallback is untested"
+        );
+    }
 }
