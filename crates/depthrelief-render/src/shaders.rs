@@ -9,11 +9,11 @@
 //! | `relief.wgsl` | `trace_relief` | `methods::relief` |
 //! | `pom.wgsl` | `trace_pom` | `methods::pom` |
 //! | `depthmap.wgsl` | `select_direction`, `bracket_directions`, `direction_of_layer`, `fetch_depth_map`, `depthmap_start`, `bracket_start`, `trace_depthmap` | `methods::depthmap`, `directions` |
-//! | `maxmip.wgsl` | `cell_count`, `locate_cell`, `cell_extent`, `cell_corners`, `solve_cell`, `maxmip_start_level`, `axis_exit`, `fetch_pyramid`, `fetch_cell`, `trace_maxmip` | `methods::maxmip`, `baked::pyramid` |
+//! | `maxmip.wgsl` | `cell_count`, `locate_cell`, `cell_extent`, `cell_corners`, `bent_depth`, `reach_depth`, `solve_cell`, `maxmip_start_level`, `axis_exit`, `fetch_pyramid`, `fetch_cell`, `trace_maxmip` | `methods::maxmip`, `baked::pyramid` |
 //! | `depthmap_exact.wgsl` | `exact_start_level`, `safe_cell`, `fetch_safe_start`, `trace_depthmap_exact` (and in `maxmip.wgsl`: `resume_level`, `walk_pyramid`) | `methods::depthmap_exact`, `baked::safe_start` |
 //! | `cone.wgsl` | `sample_cone`, `cone_speed`, `cone_step`, `border_step`, `cone_min_step`, `ConeMarch`, `cone_march`, `cone_finish`, `trace_cone`, `trace_relaxed_cone` | `methods::cone` |
 //! | `shadow.wgsl` | `light_slope`, `shadow_ray`, `shadow_march`, `shadow_relief`, `shadow_depthmap` | `depthrelief_bake::shadow` |
-//! | `curved.wgsl` | `shell_curvature`, `shell_depth_at`, `shell_exit`, `shell_inside`, `ShellMarch`, `shell_march`, `shell_binary_search`, `ShellTrace`, `trace_relief_shell`, `trace_pom_shell`, `trace_depthmap_shell` | `depthrelief_bake::curved` |
+//! | `curved.wgsl` | `shell_curvature`, `shell_depth_at`, `shell_exit`, `shell_inside`, `ShellMarch`, `shell_march`, `shell_binary_search`, `ShellTrace`, `trace_relief_shell`, `trace_pom_shell`, `trace_depthmap_shell`, `shell_bend`, `shell_bottom`, `shell_walk`, `trace_maxmip_shell`, `trace_depthmap_exact_shell`, `shell_cone_step`, `shell_cone_march`, `shell_cone_finish`, `trace_cone_shell`, `trace_relaxed_cone_shell` | `depthrelief_bake::curved` (`shell`, `accelerated`) |
 //! | `ao.wgsl` | `ao_band_ring`, `ao_band_layer`, `layer_slope`, `ao_visible`, `ao_runtime`, `ao_baked` | `depthrelief_bake::ao` |
 //! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade`, `shade_with` | `depthrelief_bake::shade` |
 //! | `heatmap.wgsl` | `heatmap_color` (the table is generated from `depthrelief_bake::heatmap::HEATMAP_STOPS`) | `depthrelief_bake::heatmap` |

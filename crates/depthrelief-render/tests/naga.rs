@@ -64,12 +64,12 @@ fn every_shader_file_validates() {
             shaders::AO_WGSL
         ),
     );
+    // The curved traces on every method they bend: the depth maps, the pyramid walks, the cones.
     validate(
         "curved.wgsl",
         &format!(
-            "{}\n{}\n{}",
-            shaders::COMMON_WGSL,
-            shaders::DEPTHMAP_WGSL,
+            "{shadow_needs}\n{}\n{}",
+            shaders::CONE_WGSL,
             shaders::CURVED_WGSL
         ),
     );
