@@ -316,13 +316,25 @@ pub fn compare(
         ta.push(gpu.frame(&a)?);
         tb.push(gpu.frame(&b)?);
     }
-    let curved_truth = args.silhouettes
-        && args.scene.analytic() == Some(depthrelief::bake::scene::SceneKind::Sphere);
+    // The displaced-sphere truth, traced once for both methods.
+    let truth = if args.silhouettes
+        && args.scene.analytic() == Some(depthrelief::bake::scene::SceneKind::Sphere)
+    {
+        Some(crate::curved_truth(
+            args,
+            view,
+            &prep.field,
+            args.size.width,
+            args.size.height,
+        )?)
+    } else {
+        None
+    };
     let figures = |gpu: &mut Gpu<'_>, m: &Method| -> Result<(f64, f64, f64, Option<f64>)> {
         let rec = gpu.read(m)?.to_ray_record();
-        let (wrong, band) = if curved_truth {
+        let (wrong, band) = if let Some(truth) = &truth {
             let mask: Vec<bool> = (0..rec.pixels()).map(|i| rec.is_relief(i)).collect();
-            let c = crate::curved_figures(args, view, &prep.field, &rec, &mask, m)?;
+            let c = crate::curved_figures(args, &prep.field, truth, &rec, &mask, m);
             (
                 c.errors.wrong_surface_share,
                 Some(c.silhouette.silhouette_band_disagree_share),
@@ -366,7 +378,7 @@ pub fn compare(
         a_wrong_surface_share: fa.2,
         b_wrong_surface_share: fb.2,
         silhouettes: args.silhouettes,
-        error_reference: if curved_truth {
+        error_reference: if truth.is_some() {
             "displaced-sphere"
         } else {
             "exact"

@@ -1331,9 +1331,8 @@ fn outputs(
     let (w, h) = (record.width, record.height);
     let mask: Vec<bool> = (0..record.pixels()).map(|i| record.is_relief(i)).collect();
     let curved = if args.silhouettes && args.scene.analytic() == Some(SceneKind::Sphere) {
-        Some(curved_figures(
-            args, info.view, field, &record, &mask, method,
-        )?)
+        let truth = curved_truth(args, info.view, field, w, h)?;
+        Some(curved_figures(args, field, &truth, &record, &mask, method))
     } else {
         None
     };
@@ -1535,22 +1534,33 @@ struct CurvedFigures {
     errors: metrics::ErrorStats,
 }
 
-/// Traces the displaced-sphere ground truth of the run's view (`depthrelief_bake::curved`) and
-/// compares the record with it: coverage near the outline, and on the pixels both cover the
-/// hit's texel distance and depth (the record's `hit_d` is the curved ray's parameter; its
-/// depth follows from the sphere's curvature, as the GPU computed it).
-fn curved_figures(
+/// The displaced-sphere ground truth of the run's view at `width × height`
+/// (`depthrelief_bake::curved`).
+fn curved_truth(
     args: &Args,
     view: (f32, f32),
     field: &HeightField,
+    width: u32,
+    height: u32,
+) -> Result<Vec<Option<curved::CurvedHit>>> {
+    let params = SceneParams::new(SceneKind::Sphere, width, height)
+        .with_view(view.0, view.1)
+        .with_depth_scale(args.depth_scale);
+    curved::displaced_sphere_frame(&params, field).context("ground truth")
+}
+
+/// Compares the record with the displaced-sphere ground truth `truth` ([`curved_truth`]):
+/// coverage near the outline, and on the pixels both cover the hit's texel distance and depth
+/// (the record's `hit_d` is the curved ray's parameter; its depth follows from the sphere's
+/// curvature, as the GPU computed it).
+fn curved_figures(
+    args: &Args,
+    field: &HeightField,
+    truth: &[Option<curved::CurvedHit>],
     record: &RayRecord,
     mask: &[bool],
     method: &Method,
-) -> Result<CurvedFigures> {
-    let params = SceneParams::new(SceneKind::Sphere, record.width, record.height)
-        .with_view(view.0, view.1)
-        .with_depth_scale(args.depth_scale);
-    let truth = curved::displaced_sphere_frame(&params, field).context("ground truth")?;
+) -> CurvedFigures {
     let truth_mask: Vec<bool> = truth.iter().map(Option::is_some).collect();
     let silhouette = curved::silhouette_stats(
         mask,
@@ -1562,13 +1572,13 @@ fn curved_figures(
     if *method == Method::Exact {
         // The ground truth itself (render_truth): no error by definition.
         let n = mask.iter().filter(|&&m| m).count();
-        return Ok(CurvedFigures {
+        return CurvedFigures {
             silhouette,
             errors: metrics::ErrorStats {
                 relief_pixels: n,
                 ..metrics::ErrorStats::default()
             },
-        });
+        };
     }
     let k = std::f32::consts::FRAC_PI_4;
     let (fw, fh) = (f64::from(field.width()), f64::from(field.height()));
@@ -1616,7 +1626,7 @@ fn curved_figures(
             over_one_texel_share: over as f64 / n as f64,
         }
     };
-    Ok(CurvedFigures { silhouette, errors })
+    CurvedFigures { silhouette, errors }
 }
 
 /// The shaded colour of a relief pixel: normal and albedo at the hit, the light in the

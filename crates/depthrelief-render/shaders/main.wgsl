@@ -154,8 +154,7 @@ override LIGHTING: bool = true;
 /// curved ray's depth there (shell_depth_at), where shading and the light rays start.
 fn relief_depth(f: Fragment, trace: Trace) -> f32 {
     if SILHOUETTES {
-        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
-        return shell_depth_at(f.ray, c, trace.hit_d);
+        return shell_depth_at(f.ray, fragment_curvature(f), trace.hit_d);
     }
     return trace.hit_d;
 }
@@ -297,26 +296,31 @@ fn world_per_uv(in: VertexOut) -> f32 {
 /// kinds), the fragment discarded where the ray leaves the relief's shell.
 override SILHOUETTES: bool = false;
 
+/// c of the fragment's curved ray: its mesh curvature along its direction of travel.
+fn fragment_curvature(f: Fragment) -> f32 {
+    return shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
+}
+
+/// The trace of a curved method, the fragment discarded where its ray left the relief's shell.
+fn covered_or_discard(st: ShellTrace) -> Trace {
+    if !st.covered {
+        discard;
+    }
+    return st.trace;
+}
+
 fn run_relief(f: Fragment) -> Trace {
     if SILHOUETTES {
-        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
-        let st = trace_relief_shell(height_map, f.ray, c, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing);
-        if !st.covered {
-            discard;
-        }
-        return st.trace;
+        let c = fragment_curvature(f);
+        return covered_or_discard(trace_relief_shell(height_map, f.ray, c, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing));
     }
     return trace_relief(height_map, f.ray, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing);
 }
 
 fn run_pom(f: Fragment) -> Trace {
     if SILHOUETTES {
-        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
-        let st = trace_pom_shell(height_map, f.ray, c, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing);
-        if !st.covered {
-            discard;
-        }
-        return st.trace;
+        let c = fragment_curvature(f);
+        return covered_or_discard(trace_pom_shell(height_map, f.ray, c, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing));
     }
     return trace_pom(height_map, f.ray, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing);
 }
@@ -332,60 +336,40 @@ fn run_depthmap(f: Fragment) -> Trace {
         start_filter = START_SINGLE;
     }
     if SILHOUETTES {
-        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
-        let st = trace_depthmap_shell(height_map, depth_maps, f.ray, c, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, start_filter, uniforms.map_max_code, uniforms.addressing);
-        if !st.covered {
-            discard;
-        }
-        return st.trace;
+        let c = fragment_curvature(f);
+        return covered_or_discard(trace_depthmap_shell(height_map, depth_maps, f.ray, c, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, start_filter, uniforms.map_max_code, uniforms.addressing));
     }
     return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, start_filter, uniforms.map_max_code, uniforms.addressing);
 }
 
 fn run_maxmip(f: Fragment) -> Trace {
     if SILHOUETTES {
-        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
-        let st = trace_maxmip_shell(height_map, pyramid, f.ray, c, uniforms.max_iterations, uniforms.addressing);
-        if !st.covered {
-            discard;
-        }
-        return st.trace;
+        let c = fragment_curvature(f);
+        return covered_or_discard(trace_maxmip_shell(height_map, pyramid, f.ray, c, uniforms.max_iterations, uniforms.addressing));
     }
     return trace_maxmip(height_map, pyramid, f.ray, uniforms.max_iterations, uniforms.addressing);
 }
 
 fn run_depthmap_exact(f: Fragment) -> Trace {
     if SILHOUETTES {
-        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
-        let st = trace_depthmap_exact_shell(height_map, pyramid, safe_starts, f.ray, c, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
-        if !st.covered {
-            discard;
-        }
-        return st.trace;
+        let c = fragment_curvature(f);
+        return covered_or_discard(trace_depthmap_exact_shell(height_map, pyramid, safe_starts, f.ray, c, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing));
     }
     return trace_depthmap_exact(height_map, pyramid, safe_starts, f.ray, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
 }
 
 fn run_cone(f: Fragment) -> Trace {
     if SILHOUETTES {
-        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
-        let st = trace_cone_shell(height_map, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
-        if !st.covered {
-            discard;
-        }
-        return st.trace;
+        let c = fragment_curvature(f);
+        return covered_or_discard(trace_cone_shell(height_map, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing));
     }
     return trace_cone(height_map, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
 }
 
 fn run_relaxed_cone(f: Fragment) -> Trace {
     if SILHOUETTES {
-        let c = shell_curvature(f.curvature, f.ray.slope, uniforms.depth_scale);
-        let st = trace_relaxed_cone_shell(height_map, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
-        if !st.covered {
-            discard;
-        }
-        return st.trace;
+        let c = fragment_curvature(f);
+        return covered_or_discard(trace_relaxed_cone_shell(height_map, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing));
     }
     return trace_relaxed_cone(height_map, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
 }
