@@ -258,8 +258,10 @@ fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: Vie
 
 /// The pyramid walk over [d_start, d_limit] with the climbing rule climb: the first hit there,
 /// or d_limit when there is none; at most max_iterations fetches. With bend not 0 the ray is
-/// curved: the span and the result are its parameter, its depth bent_depth. Twin of
-/// `walk_pyramid`.
+/// curved: the span and the result are its parameter, its depth bent_depth. Two nested loops,
+/// a node phase down to a leaf cell and then one leaf solve: the decisions and fetches of a
+/// single loop branching on the level, but a SIMD group runs the leaf body only when its lanes
+/// have reached their leaves, not on every iteration (see the twin). Twin of `walk_pyramid`.
 fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, bend: f32, d_start: f32, d_limit: f32, start_level: u32, climb: u32, max_iterations: u32, addressing: u32) -> Trace {
     let size = vec2<i32>(textureDimensions(height));
     let wrap = addressing == ADDRESS_WRAP;
@@ -280,48 +282,45 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
     var roomy = false;
     var left_x = CellPos(0, 0);
     var left_y = CellPos(0, 0);
-    for (var it = 0u; it < max_iterations; it = it + 1u) {
-        let x = x0 + sx * d;
-        let y = y0 + sy * d;
-        let px = locate_cell(x, sx, size.x, wrap);
-        let py = locate_cell(y, sy, size.y, wrap);
-        if left {
-            let coarsest = max(climb_level(left_x, px, top), climb_level(left_y, py, top));
-            level = resume_level(climb, coarsest, left_level, roomy);
-            left = false;
-        }
-        let bx = px.cell >> level;
-        let by = py.cell >> level;
-        let ex = cell_extent(bx << level, min((bx + 1) << level, cells_x), px.base, size.x, wrap);
-        let ey = cell_extent(by << level, min((by + 1) << level, cells_y), py.base, size.y, wrap);
-        let d_exit = max(min(min(axis_exit(x0, sx, ex.x, ex.y), axis_exit(y0, sy, ey.x, ey.y)), d_limit), d);
-        if level == 0u {
-            leaf_fetches = leaf_fetches + 1u;
-            let cell = fetch_cell(height, px, py, x, y, sx, sy, size, wrap);
-            let hit = solve_cell(cell.h, cell.local.x, cell.local.y, cell.local.z, cell.local.w, d, d_exit - d, bend);
-            if hit >= 0.0 {
-                hit_d = hit;
+    var it = 0u;
+    var done = false;
+    loop {
+        // Node phase: skip and descend until the walk reaches a leaf cell (or ends).
+        var x = 0.0;
+        var y = 0.0;
+        var px = CellPos(0, 0);
+        var py = CellPos(0, 0);
+        var d_exit = 0.0;
+        loop {
+            if it >= max_iterations {
+                done = true;
                 break;
             }
-            if d_exit >= d_limit {
-                hit_d = d_limit;
+            x = x0 + sx * d;
+            y = y0 + sy * d;
+            px = locate_cell(x, sx, size.x, wrap);
+            py = locate_cell(y, sy, size.y, wrap);
+            if left {
+                let coarsest = max(climb_level(left_x, px, top), climb_level(left_y, py, top));
+                level = resume_level(climb, coarsest, left_level, roomy);
+                left = false;
+            }
+            let bx = px.cell >> level;
+            let by = py.cell >> level;
+            let ex = cell_extent(bx << level, min((bx + 1) << level, cells_x), px.base, size.x, wrap);
+            let ey = cell_extent(by << level, min((by + 1) << level, cells_y), py.base, size.y, wrap);
+            d_exit = max(min(min(axis_exit(x0, sx, ex.x, ex.y), axis_exit(y0, sy, ey.x, ey.y)), d_limit), d);
+            if level == 0u {
                 break;
             }
-            let m = min(min(cell.h.x, cell.h.y), min(cell.h.z, cell.h.w));
-            let depth_exit = bent_depth(d_exit, bend);
-            roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
-            left_level = 0u;
-            d = d_exit;
-            left = true;
-            left_x = px;
-            left_y = py;
-        } else {
+            it = it + 1u;
             node_fetches = node_fetches + 1u;
             let m = fetch_pyramid(pyramid, level, bx, by);
             let reach = reach_depth(m, d, bend);
             if reach > d_exit {
                 if d_exit >= d_limit {
                     hit_d = d_limit;
+                    done = true;
                     break;
                 }
                 let depth_exit = bent_depth(d_exit, bend);
@@ -336,6 +335,30 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
                 level = level - 1u;
             }
         }
+        if done {
+            break;
+        }
+        // Leaf phase: the lanes of the group that reached a leaf solve their cells together.
+        it = it + 1u;
+        leaf_fetches = leaf_fetches + 1u;
+        let cell = fetch_cell(height, px, py, x, y, sx, sy, size, wrap);
+        let hit = solve_cell(cell.h, cell.local.x, cell.local.y, cell.local.z, cell.local.w, d, d_exit - d, bend);
+        if hit >= 0.0 {
+            hit_d = hit;
+            break;
+        }
+        if d_exit >= d_limit {
+            hit_d = d_limit;
+            break;
+        }
+        let m = min(min(cell.h.x, cell.h.y), min(cell.h.z, cell.h.w));
+        let depth_exit = bent_depth(d_exit, bend);
+        roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
+        left_level = 0u;
+        d = d_exit;
+        left = true;
+        left_x = px;
+        left_y = py;
     }
     if hit_d < 0.0 {
         hit_d = d;

@@ -328,6 +328,14 @@ pub fn trace_maxmip_from(
 /// [`bent_depth`]; a block is skipped where the ray does not reach its shallowest depth before
 /// leaving it ([`reach_depth`]), and the leaf solve meets the patch with the bent depth. With
 /// `bend` 0 every operation is the flat walk's.
+///
+/// The walk is two nested loops: a node phase that skips and descends through blocks until it
+/// reaches a leaf cell, then one leaf solve. The decisions and fetches are those of a single
+/// loop that branches on the level; the nesting is for SIMD hardware. In the single loop a
+/// group of lanes (8 on lavapipe, 32 on most GPUs) whose lanes stand at different levels runs
+/// both the node and the leaf body on every iteration; nested, the lanes that reached a leaf
+/// wait for the others to reach theirs and then solve together, so the costly leaf body runs
+/// about as often as the group's leaves, not as often as its iterations.
 #[must_use]
 #[allow(clippy::too_many_arguments)]
 pub fn walk_pyramid(
@@ -361,49 +369,41 @@ pub fn walk_pyramid(
     let mut left: Option<(CellPos, CellPos)> = None;
     let mut left_level = 0u32;
     let mut roomy = false;
-    for _ in 0..max_iterations {
-        let x = x0 + sx * d;
-        let y = y0 + sy * d;
-        let px = ax.locate(x, sx);
-        let py = ay.locate(y, sy);
-        if let Some((ox, oy)) = left.take() {
-            let coarsest = climb_level(ox, px, top).max(climb_level(oy, py, top));
-            level = resume_level(climb, coarsest, left_level, roomy);
-        }
-        let bx = px.cell >> level;
-        let by = py.cell >> level;
-        let (xlo, xhi) = ax.extent(bx << level, ((bx + 1) << level).min(cells_x), px.base);
-        let (ylo, yhi) = ay.extent(by << level, ((by + 1) << level).min(cells_y), py.base);
-        let d_exit = axis_exit(x0, sx, xlo, xhi)
-            .min(axis_exit(y0, sy, ylo, yhi))
-            .min(d_limit)
-            .max(d);
-        if level == 0 {
-            leaf_fetches += 1;
-            let (corners, lx, ly, qx, qy) = fetch_cell(field, ax, ay, px, py, x, y, sx, sy);
-            let hit = solve_cell(corners, lx, ly, qx, qy, d, d_exit - d, bend);
-            if hit >= 0.0 {
-                hit_d = hit;
-                break;
+    let mut iterations = 0u32;
+    'walk: loop {
+        // Node phase: skip and descend through the pyramid's blocks until the walk reaches a
+        // leaf cell, the span's end or the cap.
+        let (x, y, px, py, d_exit) = loop {
+            if iterations >= max_iterations {
+                break 'walk;
             }
-            if d_exit >= d_limit {
-                hit_d = d_limit;
-                break;
+            let x = x0 + sx * d;
+            let y = y0 + sy * d;
+            let px = ax.locate(x, sx);
+            let py = ay.locate(y, sy);
+            if let Some((ox, oy)) = left.take() {
+                let coarsest = climb_level(ox, px, top).max(climb_level(oy, py, top));
+                level = resume_level(climb, coarsest, left_level, roomy);
             }
-            let m = corners[0].min(corners[1]).min(corners[2]).min(corners[3]);
-            let depth_exit = bent_depth(d_exit, bend);
-            roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
-            left_level = 0;
-            d = d_exit;
-            left = Some((px, py));
-        } else {
+            let bx = px.cell >> level;
+            let by = py.cell >> level;
+            let (xlo, xhi) = ax.extent(bx << level, ((bx + 1) << level).min(cells_x), px.base);
+            let (ylo, yhi) = ay.extent(by << level, ((by + 1) << level).min(cells_y), py.base);
+            let d_exit = axis_exit(x0, sx, xlo, xhi)
+                .min(axis_exit(y0, sy, ylo, yhi))
+                .min(d_limit)
+                .max(d);
+            if level == 0 {
+                break (x, y, px, py, d_exit);
+            }
+            iterations += 1;
             node_fetches += 1;
             let m = pyramid.node(level, bx, by);
             let reach = reach_depth(m, d, bend);
             if reach > d_exit {
                 if d_exit >= d_limit {
                     hit_d = d_limit;
-                    break;
+                    break 'walk;
                 }
                 let depth_exit = bent_depth(d_exit, bend);
                 roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
@@ -414,7 +414,27 @@ pub fn walk_pyramid(
                 d = d.max(reach);
                 level -= 1;
             }
+        };
+        // Leaf phase: the cell's exact solve (on the GPU every lane of a SIMD group that
+        // reached a leaf solves it together).
+        iterations += 1;
+        leaf_fetches += 1;
+        let (corners, lx, ly, qx, qy) = fetch_cell(field, ax, ay, px, py, x, y, sx, sy);
+        let hit = solve_cell(corners, lx, ly, qx, qy, d, d_exit - d, bend);
+        if hit >= 0.0 {
+            hit_d = hit;
+            break;
         }
+        if d_exit >= d_limit {
+            hit_d = d_limit;
+            break;
+        }
+        let m = corners[0].min(corners[1]).min(corners[2]).min(corners[3]);
+        let depth_exit = bent_depth(d_exit, bend);
+        roomy = m - depth_exit >= depth_exit - bent_depth(d, bend);
+        left_level = 0;
+        d = d_exit;
+        left = Some((px, py));
     }
     if hit_d < 0.0 {
         // The iteration cap: the depth reached, in front of the true hit.
