@@ -5,6 +5,7 @@ use anyhow::{Context, Result};
 use depthrelief::bake::baked::ConeKind;
 use depthrelief::bake::methods::Method;
 use depthrelief::bake::metrics;
+use depthrelief::bake::record::SIMD_GROUP_8;
 use depthrelief::bake::scene::{Camera, SceneParams};
 use depthrelief::render::{
     set_camera, AoMode, AoTexture, ConeTexture, DepthMapTexture, GpuContext, HeadlessFrame,
@@ -286,6 +287,10 @@ pub struct CompareReport {
     pub b_mean_height_fetches: f64,
     pub a_mean_depthmap_fetches: f64,
     pub b_mean_depthmap_fetches: f64,
+    /// Fetches per relief pixel when each pays for the slowest lane of its 4 x 2 SIMD group
+    /// (lavapipe's 8 lanes; `RayRecord::group_fetches`): the work the frame time follows.
+    pub a_simd8_fetches: f64,
+    pub b_simd8_fetches: f64,
     pub a_wrong_surface_share: f64,
     pub b_wrong_surface_share: f64,
     /// Curved silhouettes on (`--silhouettes`): both methods trace the curved ray.
@@ -330,7 +335,7 @@ pub fn compare(
     } else {
         None
     };
-    let figures = |gpu: &mut Gpu<'_>, m: &Method| -> Result<(f64, f64, f64, Option<f64>)> {
+    let figures = |gpu: &mut Gpu<'_>, m: &Method| -> Result<(f64, f64, f64, Option<f64>, f64)> {
         let rec = gpu.read(m)?.to_ray_record();
         let (wrong, band) = if let Some(truth) = &truth {
             let mask: Vec<bool> = (0..rec.pixels()).map(|i| rec.is_relief(i)).collect();
@@ -350,6 +355,7 @@ pub fn compare(
             crate::mean_count(&rec, &rec.depthmap_fetches),
             wrong,
             band,
+            rec.group_fetches(SIMD_GROUP_8),
         ))
     };
     let fa = figures(&mut gpu, &a)?;
@@ -375,6 +381,8 @@ pub fn compare(
         b_mean_height_fetches: fb.0,
         a_mean_depthmap_fetches: fa.1,
         b_mean_depthmap_fetches: fb.1,
+        a_simd8_fetches: fa.4,
+        b_simd8_fetches: fb.4,
         a_wrong_surface_share: fa.2,
         b_wrong_surface_share: fb.2,
         silhouettes: args.silhouettes,

@@ -50,7 +50,7 @@ use depthrelief::bake::{
         Precomputed, ReliefParams, StartFilter, Trace, Tracer,
     },
     metrics,
-    record::RayRecord,
+    record::{RayRecord, SIMD_GROUP_32, SIMD_GROUP_8},
     scene::{self, PixelRay, SceneKind, SceneParams},
     shade,
     shadow::{light_slope, ShadowMethod, ShadowParams, ShadowTracer},
@@ -475,6 +475,11 @@ struct Stats {
     mean_height_fetches: f64,
     max_height_fetches: u32,
     mean_depthmap_fetches: f64,
+    /// Mean fetches (height + depth-map) per relief pixel when each pays for the slowest lane
+    /// of its SIMD group, 4 x 2 pixels (lavapipe's 8 lanes) and 8 x 4 (a 32-lane warp):
+    /// `RayRecord::group_fetches`.
+    simd8_fetches: f64,
+    simd32_fetches: f64,
     depthmap_bytes: usize,
     bake_ms: f64,
     /// GPU bytes of the method's own baked data beside the height map: the depth maps
@@ -1394,6 +1399,8 @@ fn outputs(
         mean_height_fetches: mean_count(&record, &record.height_fetches),
         max_height_fetches,
         mean_depthmap_fetches: mean_count(&record, &record.depthmap_fetches),
+        simd8_fetches: record.group_fetches(SIMD_GROUP_8),
+        simd32_fetches: record.group_fetches(SIMD_GROUP_32),
         depthmap_bytes: maps.as_ref().map_or(0, DepthMapSet::byte_size),
         bake_ms: prep.bake_ms,
         method_data_bytes: match method {

@@ -64,6 +64,12 @@ pub const OPTIONAL_CHANNELS: [&str; 6] = [
     "ao_fetches",
 ];
 
+/// [`RayRecord::group_fetches`]' model of lavapipe's SIMD group: 8 lanes (256-bit vectors of
+/// `f32`) as 4 × 2 pixels.
+pub const SIMD_GROUP_8: (u32, u32) = (4, 2);
+/// [`RayRecord::group_fetches`]' model of a 32-lane GPU warp as 8 × 4 pixels.
+pub const SIMD_GROUP_32: (u32, u32) = (8, 4);
+
 /// The ray record of a render: per pixel, row-major, row 0 at the top of the image.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RayRecord {
@@ -118,6 +124,69 @@ impl RayRecord {
     #[must_use]
     pub fn is_relief(&self, i: usize) -> bool {
         !self.hit_d[i].is_nan()
+    }
+
+    /// Mean fetches (height + depth-map) per relief pixel when each pixel pays for the slowest
+    /// lane of its SIMD group: the image cut into tiles of `group = (width, height)` pixels,
+    /// every relief pixel charged the most fetches of any relief pixel in its tile. A GPU runs
+    /// a group of fragments in lock step, so a loop costs the group its longest trip: this is
+    /// the per-pixel work the hardware does, where [`RayRecord::mean_fetches`] is the work the
+    /// rays ask for. Its ratio to the mean says how much a method's fetch savings shrink to
+    /// divergence. [`SIMD_GROUP_8`] models lavapipe's 8 lanes, [`SIMD_GROUP_32`] a 32-lane GPU
+    /// warp; the tile shapes are models, not what a given driver packs. 0 without relief.
+    ///
+    /// # Panics
+    /// If either side of `group` is 0.
+    #[must_use]
+    pub fn group_fetches(&self, group: (u32, u32)) -> f64 {
+        let (gw, gh) = group;
+        assert!(
+            gw > 0 && gh > 0,
+            "SIMD group {gw} x {gh}: both sides must be at least 1"
+        );
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (gw, gh) = (gw as usize, gh as usize);
+        let (mut charged, mut relief) = (0u64, 0u64);
+        for ty in (0..h).step_by(gh) {
+            for tx in (0..w).step_by(gw) {
+                let (mut most, mut n) = (0u32, 0u64);
+                for y in ty..(ty + gh).min(h) {
+                    for x in tx..(tx + gw).min(w) {
+                        let i = y * w + x;
+                        if self.is_relief(i) {
+                            most = most.max(self.height_fetches[i] + self.depthmap_fetches[i]);
+                            n += 1;
+                        }
+                    }
+                }
+                charged += u64::from(most) * n;
+                relief += n;
+            }
+        }
+        if relief == 0 {
+            0.0
+        } else {
+            charged as f64 / relief as f64
+        }
+    }
+
+    /// Mean fetches (height + depth-map) per relief pixel; 0 without relief.
+    #[must_use]
+    pub fn mean_fetches(&self) -> f64 {
+        let (sum, n) =
+            (0..self.pixels())
+                .filter(|&i| self.is_relief(i))
+                .fold((0u64, 0u64), |(s, n), i| {
+                    (
+                        s + u64::from(self.height_fetches[i] + self.depthmap_fetches[i]),
+                        n + 1,
+                    )
+                });
+        if n == 0 {
+            0.0
+        } else {
+            sum as f64 / n as f64
+        }
     }
 
     /// The view ray of pixel `i`.
@@ -307,5 +376,36 @@ mod tests {
         assert_eq!(back.height_fetches, r.height_fetches);
         assert!(back.hit_d[0].is_nan() && back.hit_d[4] == 0.75);
         assert_eq!(back.optional, r.optional);
+    }
+
+    #[test]
+    fn group_fetches_charge_each_tile_its_slowest_relief_pixel() {
+        // 5 x 3 pixels in 2 x 2 tiles: the last column and row make partial tiles.
+        let mut r = RayRecord::new(5, 3);
+        let ray = ViewRay::new(Vec2::ZERO, Vec2::ZERO);
+        let fetches = [
+            (0, 3, 1),
+            (1, 7, 0),
+            (5, 1, 0),
+            (2, 4, 4),
+            (4, 9, 0),
+            (14, 2, 0),
+        ];
+        for (i, h, m) in fetches {
+            r.set(i, &ray, 0.5, h, m);
+        }
+        // Pixel 6 (tile 0) shows no relief: it is neither charged nor counts as a lane.
+        // Tile (0, 0): pixels 0, 1, 5 -> most 7, 3 pixels; tile (1, 0): pixel 2 -> 8;
+        // tile (2, 0): pixel 4 -> 9; tile (2, 1): pixel 14 -> 2.
+        let expected = (7.0 * 3.0 + 8.0 + 9.0 + 2.0) / 6.0;
+        assert!((r.group_fetches((2, 2)) - expected).abs() < 1e-12);
+        let mean = (4.0 + 7.0 + 1.0 + 8.0 + 9.0 + 2.0) / 6.0;
+        assert!((r.mean_fetches() - mean).abs() < 1e-12);
+        // One-pixel groups pay exactly what each ray asks for.
+        assert!((r.group_fetches((1, 1)) - mean).abs() < 1e-12);
+        // A changed count changes the charge.
+        r.set(5, &ray, 0.5, 12, 0);
+        assert!(r.group_fetches((2, 2)) > expected + 1.0);
+        assert_eq!(RayRecord::new(4, 4).group_fetches(SIMD_GROUP_8), 0.0);
     }
 }
