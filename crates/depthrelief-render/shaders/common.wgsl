@@ -31,10 +31,11 @@ const ADDRESS_CLAMP: u32 = 1u;
 
 /// i mod n in 0..n (the Euclidean remainder, `i32::rem_euclid`), without an integer division:
 /// SIMD CPU drivers such as lavapipe run integer division lane by lane, and this runs once per
-/// texel read. The quotient from an f32 division is off by at most one for |i| < 2^24 and is
-/// corrected, so the result is exact there.
+/// texel read. The quotient, i times the f32 reciprocal of n (a reciprocal the compiler can
+/// hoist out of a loop: no division per read either), is off by at most one for |i| < 2^24 and
+/// is corrected, so the result is exact there.
 fn wrap_index(i: i32, n: i32) -> i32 {
-    let q = i32(floor(f32(i) / f32(n)));
+    let q = i32(floor(f32(i) * (1.0 / f32(n))));
     var r = i - q * n;
     r = select(r, r + n, r < 0);
     r = select(r, r - n, r >= n);

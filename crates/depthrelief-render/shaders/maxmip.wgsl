@@ -184,15 +184,12 @@ fn climb_level(left: CellPos, entered: CellPos, top: u32) -> u32 {
     return min(firstLeadingBit(diff), top);
 }
 
-/// The depth at which x0 + sx d leaves [lo, hi] (CELL_FAR when not moving). Twin of `axis_exit`.
+/// The depth at which x0 + sx d leaves [lo, hi] (CELL_FAR when not moving). Twin of `axis_exit`:
+/// the same quotient, the border chosen before the one division (a SIMD group whose lanes move
+/// both ways would otherwise divide twice).
 fn axis_exit(x0: f32, sx: f32, lo: f32, hi: f32) -> f32 {
-    if sx > 0.0 {
-        return (hi - x0) / sx;
-    }
-    if sx < 0.0 {
-        return (lo - x0) / sx;
-    }
-    return CELL_FAR;
+    let t = (select(lo, hi, sx > 0.0) - x0) / select(1.0, sx, sx != 0.0);
+    return select(CELL_FAR, t, sx != 0.0);
 }
 
 /// One pyramid fetch: the shallowest depth of block (bx, by) at level. Twin of
