@@ -130,7 +130,7 @@ impl RayRecord {
     /// lane of its SIMD group: the image cut into tiles of `group = (width, height)` pixels,
     /// every relief pixel charged the most fetches of any relief pixel in its tile. A GPU runs
     /// a group of fragments in lock step, so a loop costs the group its longest trip: this is
-    /// the per-pixel work the hardware does, where [`RayRecord::mean_fetches`] is the work the
+    /// the per-pixel work the hardware does, where the mean over relief pixels is the work the
     /// rays ask for. Its ratio to the mean says how much a method's fetch savings shrink to
     /// divergence. [`SIMD_GROUP_8`] models lavapipe's 8 lanes, [`SIMD_GROUP_32`] a 32-lane GPU
     /// warp; the tile shapes are models, not what a given driver packs. 0 without relief.
@@ -167,25 +167,6 @@ impl RayRecord {
             0.0
         } else {
             charged as f64 / relief as f64
-        }
-    }
-
-    /// Mean fetches (height + depth-map) per relief pixel; 0 without relief.
-    #[must_use]
-    pub fn mean_fetches(&self) -> f64 {
-        let (sum, n) =
-            (0..self.pixels())
-                .filter(|&i| self.is_relief(i))
-                .fold((0u64, 0u64), |(s, n), i| {
-                    (
-                        s + u64::from(self.height_fetches[i] + self.depthmap_fetches[i]),
-                        n + 1,
-                    )
-                });
-        if n == 0 {
-            0.0
-        } else {
-            sum as f64 / n as f64
         }
     }
 
@@ -400,7 +381,6 @@ mod tests {
         let expected = (7.0 * 3.0 + 8.0 + 9.0 + 2.0) / 6.0;
         assert!((r.group_fetches((2, 2)) - expected).abs() < 1e-12);
         let mean = (4.0 + 7.0 + 1.0 + 8.0 + 9.0 + 2.0) / 6.0;
-        assert!((r.mean_fetches() - mean).abs() < 1e-12);
         // One-pixel groups pay exactly what each ray asks for.
         assert!((r.group_fetches((1, 1)) - mean).abs() < 1e-12);
         // A changed count changes the charge.

@@ -279,7 +279,6 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
     var roomy = false;
     var left_x = CellPos(0, 0);
     var left_y = CellPos(0, 0);
-    var it = 0u;
     var done = false;
     loop {
         // Node phase: skip and descend until the walk reaches a leaf cell (or ends).
@@ -289,7 +288,7 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
         var py = CellPos(0, 0);
         var d_exit = 0.0;
         loop {
-            if it >= max_iterations {
+            if leaf_fetches + node_fetches >= max_iterations {
                 done = true;
                 break;
             }
@@ -310,7 +309,6 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
             if level == 0u {
                 break;
             }
-            it = it + 1u;
             node_fetches = node_fetches + 1u;
             let m = fetch_pyramid(pyramid, level, bx, by);
             let reach = reach_depth(m, d, bend);
@@ -336,7 +334,6 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
             break;
         }
         // Leaf phase: the lanes of the group that reached a leaf solve their cells together.
-        it = it + 1u;
         leaf_fetches = leaf_fetches + 1u;
         let cell = fetch_cell(height, px, py, x, y, sx, sy, size, wrap);
         let hit = solve_cell(cell.h, cell.local.x, cell.local.y, cell.local.z, cell.local.w, d, d_exit - d, bend);

@@ -369,12 +369,11 @@ pub fn walk_pyramid(
     let mut left: Option<(CellPos, CellPos)> = None;
     let mut left_level = 0u32;
     let mut roomy = false;
-    let mut iterations = 0u32;
     'walk: loop {
         // Node phase: skip and descend through the pyramid's blocks until the walk reaches a
         // leaf cell, the span's end or the cap.
         let (x, y, px, py, d_exit) = loop {
-            if iterations >= max_iterations {
+            if leaf_fetches + node_fetches >= max_iterations {
                 break 'walk;
             }
             let x = x0 + sx * d;
@@ -396,7 +395,6 @@ pub fn walk_pyramid(
             if level == 0 {
                 break (x, y, px, py, d_exit);
             }
-            iterations += 1;
             node_fetches += 1;
             let m = pyramid.node(level, bx, by);
             let reach = reach_depth(m, d, bend);
@@ -417,7 +415,6 @@ pub fn walk_pyramid(
         };
         // Leaf phase: the cell's exact solve (on the GPU every lane of a SIMD group that
         // reached a leaf solves it together).
-        iterations += 1;
         leaf_fetches += 1;
         let (corners, lx, ly, qx, qy) = fetch_cell(field, ax, ay, px, py, x, y, sx, sy);
         let hit = solve_cell(corners, lx, ly, qx, qy, d, d_exit - d, bend);
