@@ -279,18 +279,20 @@ impl HeightField {
         let y = v * self.height as f32 - 0.5;
         let x0 = x.floor();
         let y0 = y.floor();
-        let i = x0 as i64;
-        let j = y0 as i64;
-        (
-            [
-                self.texel(i, j),
-                self.texel(i + 1, j),
-                self.texel(i, j + 1),
-                self.texel(i + 1, j + 1),
-            ],
-            x - x0,
-            y - y0,
-        )
+        (self.corners(x0 as i64, y0 as i64), x - x0, y - y0)
+    }
+
+    /// The depths of texels `(i, j)`, `(i + 1, j)`, `(i, j + 1)`, `(i + 1, j + 1)`, addressed:
+    /// the four texels one `textureGather` reads. Mirrors `gather_corners` in the WGSL.
+    #[inline]
+    #[must_use]
+    pub fn corners(&self, i: i64, j: i64) -> [f32; 4] {
+        [
+            self.texel(i, j),
+            self.texel(i + 1, j),
+            self.texel(i, j + 1),
+            self.texel(i + 1, j + 1),
+        ]
     }
 
     /// Bilinear depth at `(u, v)` in `f32`, as a GPU linear sampler computes it, and as the

@@ -96,8 +96,15 @@ pub struct DepthReliefExtension {
     /// Depth in `[0, 1]`, `R8Unorm` or `R32Float` ([`crate::textures::height_image`]).
     #[texture(101, sample_type = "float", filterable = false)]
     pub height: Handle<Image>,
-    /// The depth maps, `R8Uint`/`R16Uint` array ([`crate::textures::depth_map_image`]).
+    /// The depth maps, `R8Uint`/`R16Uint` array ([`crate::textures::depth_map_image`]). Its
+    /// sampler is also the shader's `gather_sampler` (binding 106), through which every bilinear
+    /// read of the height and cone textures is one `textureGather`: repeat on u and v, nearest
+    /// ([`crate::textures::gather_sampler`], set by `depth_map_image` and the placeholder). It
+    /// rides on the depth maps because Bevy binds a non-filtering sampler only from an image
+    /// whose format is not filterable on the device, which an integer format never is and the
+    /// height's `R8Unorm` (or `R32Float`, where the device filters it) is.
     #[texture(102, dimension = "2d_array", sample_type = "u_int")]
+    #[sampler(106, sampler_type = "non_filtering")]
     pub depth_maps: Handle<Image>,
     /// The min pyramid ([`crate::textures::pyramid_image`]).
     #[texture(103, sample_type = "float", filterable = false)]

@@ -3,7 +3,7 @@
 //! in, and the way back from a loaded height image to a [`HeightField`].
 
 use bevy::asset::{Assets, Handle, RenderAssetUsages};
-use bevy::image::Image;
+use bevy::image::{Image, ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::render::render_resource::{
     Extent3d, TextureDimension, TextureFormat, TextureViewDescriptor, TextureViewDimension,
 };
@@ -158,6 +158,7 @@ fn placeholder(format: TextureFormat, texel_bytes: usize) -> Image {
 fn placeholder_u32_array() -> Image {
     let mut image = placeholder(TextureFormat::R8Uint, 1);
     image.texture_view_descriptor = Some(array_view());
+    image.sampler = gather_sampler();
     image
 }
 
@@ -168,7 +169,8 @@ fn array_view() -> TextureViewDescriptor<'static> {
     }
 }
 
-/// The height field as an image of depths, read with `textureLoad` (no sampler): `R8Unorm`
+/// The height field as an image of depths, read with `textureGather` through
+/// [`gather_sampler`]: `R8Unorm`
 /// when every depth is exactly `k / 255` (an 8-bit source: a quarter of the bytes, the same
 /// values), else `R32Float`; `depthrelief-render` chooses the same way.
 #[must_use]
@@ -189,8 +191,23 @@ pub fn height_image(field: &HeightField) -> Image {
     image_2d(field.width(), field.height(), 1, data, format)
 }
 
+/// The sampler of the library's gathers (`gather_sampler` in the WGSL), set on the depth-map
+/// images (the material binds it from its depth maps): repeat on u, v and w, nearest filtering. The shader wraps or clamps by the layout's
+/// addressing itself; a gather reads texels as stored.
+#[must_use]
+pub fn gather_sampler() -> ImageSampler {
+    ImageSampler::Descriptor(ImageSamplerDescriptor {
+        label: Some("depthrelief gather".to_owned()),
+        address_mode_u: ImageAddressMode::Repeat,
+        address_mode_v: ImageAddressMode::Repeat,
+        address_mode_w: ImageAddressMode::Repeat,
+        ..ImageSamplerDescriptor::nearest()
+    })
+}
+
 /// A depth-map set (or the safe starts' maps) as a 2D-array image, `R8Uint` or `R16Uint` by its
-/// bit depth, one layer per direction, viewed as an array even with one layer.
+/// bit depth, one layer per direction, viewed as an array even with one layer, with the
+/// [`gather_sampler`] (which the material binds from its depth maps).
 #[must_use]
 pub fn depth_map_image(set: &DepthMapSet) -> Image {
     let format = match set.bits {
@@ -205,6 +222,7 @@ pub fn depth_map_image(set: &DepthMapSet) -> Image {
         format,
     );
     image.texture_view_descriptor = Some(array_view());
+    image.sampler = gather_sampler();
     image
 }
 

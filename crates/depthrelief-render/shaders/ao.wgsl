@@ -47,7 +47,7 @@ fn layer_slope(layer: u32, azimuth: u32, polar: u32, depth_scale: f32) -> vec2<f
 
 /// One visibility test (one depth-map fetch, plus the march's height fetches in `count`).
 /// Twin of `ao_visible`.
-fn ao_visible(height: texture_2d<f32>, maps: texture_2d_array<u32>, layer: u32, slope: vec2<f32>, p_uv: vec2<f32>, p_d: f32, tolerance: f32, linear_steps: u32, max_code: f32, addressing: u32, count: ptr<function, u32>) -> bool {
+fn ao_visible(height: texture_2d<f32>, gather_sampler: sampler, maps: texture_2d_array<u32>, layer: u32, slope: vec2<f32>, p_uv: vec2<f32>, p_d: f32, tolerance: f32, linear_steps: u32, max_code: f32, addressing: u32, count: ptr<function, u32>) -> bool {
     let c = p_uv - slope * p_d;
     let h = fetch_depth_map(maps, layer, c, max_code, addressing);
     let d_end = p_d - tolerance;
@@ -55,12 +55,12 @@ fn ao_visible(height: texture_2d<f32>, maps: texture_2d_array<u32>, layer: u32, 
         return true;
     }
     let ray = ViewRay(c, slope);
-    return shadow_march(height, ray, h, d_end, 1.0 / f32(linear_steps), addressing, count);
+    return shadow_march(height, gather_sampler, ray, h, d_end, 1.0 / f32(linear_steps), addressing, count);
 }
 
 /// The run-time form: the share of the subset's directions (rings bands x azimuth /
 /// azimuth_stride, equal weights) p is seen from. Twin of `ao_runtime`.
-fn ao_runtime(height: texture_2d<f32>, maps: texture_2d_array<u32>, p_uv: vec2<f32>, p_d: f32, depth_scale: f32, rings: u32, azimuth_stride: u32, tolerance: f32, linear_steps: u32, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> AoTrace {
+fn ao_runtime(height: texture_2d<f32>, gather_sampler: sampler, maps: texture_2d_array<u32>, p_uv: vec2<f32>, p_d: f32, depth_scale: f32, rings: u32, azimuth_stride: u32, tolerance: f32, linear_steps: u32, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> AoTrace {
     let per_ring = azimuth / azimuth_stride;
     let weight = 1.0 / f32(rings * per_ring);
     var ao = 0.0;
@@ -69,7 +69,7 @@ fn ao_runtime(height: texture_2d<f32>, maps: texture_2d_array<u32>, p_uv: vec2<f
         for (var m = 0u; m < per_ring; m = m + 1u) {
             let layer = ao_band_layer(azimuth, polar, rings, azimuth_stride, i, m);
             let slope = layer_slope(layer, azimuth, polar, depth_scale);
-            if ao_visible(height, maps, layer, slope, p_uv, p_d, tolerance, linear_steps, max_code, addressing, &count) {
+            if ao_visible(height, gather_sampler, maps, layer, slope, p_uv, p_d, tolerance, linear_steps, max_code, addressing, &count) {
                 ao = ao + weight;
             }
         }
@@ -78,6 +78,6 @@ fn ao_runtime(height: texture_2d<f32>, maps: texture_2d_array<u32>, p_uv: vec2<f
 }
 
 /// The baked form: one bilinear fetch of the AO texture at uv. Twin of `BakedAo::sample`.
-fn ao_baked(ao_map: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> AoTrace {
-    return AoTrace(sample_height(ao_map, uv, addressing), 0u, 1u);
+fn ao_baked(ao_map: texture_2d<f32>, gather_sampler: sampler, uv: vec2<f32>, addressing: u32) -> AoTrace {
+    return AoTrace(sample_height(ao_map, gather_sampler, uv, addressing), 0u, 1u);
 }

@@ -3,13 +3,15 @@
 //
 // Conventions (docs/method.md): the height texture stores DEPTH in [0, 1] (0 = the polygon,
 // 1 = the bottom), texel centres at (i + 0.5) / W, row 0 first, v down. A view ray is
-// p(d) = (entry + slope * d, d). One height fetch is one bilinear sample, computed by hand from
-// four textureLoad()s exactly as a GPU linear sampler computes it (so the CPU reference
-// reproduces it bit for bit); no sampler and no implicit derivatives, so every function here
-// may be called inside loops and non-uniform control flow.
+// p(d) = (entry + slope * d, d). One height fetch is one bilinear sample: one textureGather of
+// the four texels, interpolated by hand exactly as a GPU linear sampler weights them (so the
+// CPU reference reproduces it bit for bit). No implicit derivatives, so every function here may
+// be called inside loops and non-uniform control flow.
 //
 // Every function takes its textures as parameters: this file binds nothing and can be pasted
-// into another engine's shader.
+// into another engine's shader. gather_sampler is any sampler with repeat addressing on u and v
+// (the filter is unused: a gather reads texels as stored); the functions do the wrap or clamp
+// of `addressing` themselves.
 
 /// A view ray in height-field space.
 struct ViewRay {
@@ -50,6 +52,53 @@ fn address(i: i32, n: i32, addressing: u32) -> i32 {
     return clamp(i, 0, n - 1);
 }
 
+/// The uv at which one textureGather under a repeat sampler reads the 2 x 2 texels from (i, j)
+/// (wrapped into the texture first, or clamped to -1..n-1): the texel corner between their
+/// centres, half a texel from every footprint boundary, so no rounding of the coordinate can
+/// move the footprint.
+fn gather_uv(i: i32, j: i32, size: vec2<i32>, addressing: u32) -> vec2<f32> {
+    var ij = vec2<i32>(clamp(i, -1, size.x - 1), clamp(j, -1, size.y - 1));
+    if addressing == ADDRESS_WRAP {
+        ij = vec2<i32>(wrap_index(i, size.x), wrap_index(j, size.y));
+    }
+    return vec2<f32>(ij + vec2<i32>(1)) * (1.0 / vec2<f32>(size));
+}
+
+/// A gather's four texels in corner order (h00, h10, h01, h11) for the texels from (i, j), as
+/// `address` maps them: a gather returns (i0 j1, i1 j1, i1 j0, i0 j0), and with clamp a corner
+/// outside the texture takes its neighbour inside (the repeat sampler read the far side).
+fn gathered_corners(g: vec4<f32>, i: i32, j: i32, size: vec2<i32>, addressing: u32) -> vec4<f32> {
+    var h = vec4<f32>(g.w, g.z, g.x, g.y);
+    if addressing != ADDRESS_WRAP {
+        if i < 0 {
+            h.x = h.y;
+            h.z = h.w;
+        }
+        if i >= size.x - 1 {
+            h.y = h.x;
+            h.w = h.z;
+        }
+        if j < 0 {
+            h.x = h.z;
+            h.y = h.w;
+        }
+        if j >= size.y - 1 {
+            h.z = h.x;
+            h.w = h.y;
+        }
+    }
+    return h;
+}
+
+/// The depths of texels (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1), addressed: one
+/// textureGather. gather_sampler must repeat (its filter is unused). Twin of
+/// `HeightField::corners`.
+fn gather_corners(height: texture_2d<f32>, gather_sampler: sampler, i: i32, j: i32, addressing: u32) -> vec4<f32> {
+    let size = vec2<i32>(textureDimensions(height));
+    let g = textureGather(0, height, gather_sampler, gather_uv(i, j, size, addressing));
+    return gathered_corners(g, i, j, size, addressing);
+}
+
 /// The bilinear cell under uv: corner depths h00, h10, h01, h11 and the position in it.
 struct BilinearCell {
     h: vec4<f32>,
@@ -57,29 +106,20 @@ struct BilinearCell {
 }
 
 /// Twin of `HeightField::bilinear_cell`: x = u W - 0.5, i = floor(x), weights x - i, the four
-/// texels by textureLoad with the addressing mode.
-fn bilinear_cell(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> BilinearCell {
+/// texels by one gather with the addressing mode.
+fn bilinear_cell(height: texture_2d<f32>, gather_sampler: sampler, uv: vec2<f32>, addressing: u32) -> BilinearCell {
     let size = vec2<i32>(textureDimensions(height));
     let x = uv.x * f32(size.x) - 0.5;
     let y = uv.y * f32(size.y) - 0.5;
     let x0 = floor(x);
     let y0 = floor(y);
-    let i0 = address(i32(x0), size.x, addressing);
-    let i1 = address(i32(x0) + 1, size.x, addressing);
-    let j0 = address(i32(y0), size.y, addressing);
-    let j1 = address(i32(y0) + 1, size.y, addressing);
-    let h = vec4<f32>(
-        textureLoad(height, vec2<i32>(i0, j0), 0).r,
-        textureLoad(height, vec2<i32>(i1, j0), 0).r,
-        textureLoad(height, vec2<i32>(i0, j1), 0).r,
-        textureLoad(height, vec2<i32>(i1, j1), 0).r,
-    );
+    let h = gather_corners(height, gather_sampler, i32(x0), i32(y0), addressing);
     return BilinearCell(h, vec2<f32>(x - x0, y - y0));
 }
 
 /// Bilinear depth at uv (not counted). Twin of `HeightField::sample`.
-fn sample_height(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> f32 {
-    let c = bilinear_cell(height, uv, addressing);
+fn sample_height(height: texture_2d<f32>, gather_sampler: sampler, uv: vec2<f32>, addressing: u32) -> f32 {
+    let c = bilinear_cell(height, gather_sampler, uv, addressing);
     let top = c.h.x + (c.h.y - c.h.x) * c.f.x;
     let bottom = c.h.z + (c.h.w - c.h.z) * c.f.x;
     return top + (bottom - top) * c.f.y;
@@ -87,8 +127,8 @@ fn sample_height(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> f32
 
 /// Bilinear depth at uv and its exact gradient (d/du, d/dv) on the cell containing uv, as
 /// vec3(depth, dH/du, dH/dv) (not counted). Twin of `HeightField::sample_with_gradient`.
-fn sample_height_gradient(height: texture_2d<f32>, uv: vec2<f32>, addressing: u32) -> vec3<f32> {
-    let c = bilinear_cell(height, uv, addressing);
+fn sample_height_gradient(height: texture_2d<f32>, gather_sampler: sampler, uv: vec2<f32>, addressing: u32) -> vec3<f32> {
+    let c = bilinear_cell(height, gather_sampler, uv, addressing);
     let size = vec2<f32>(textureDimensions(height));
     let top = c.h.x + (c.h.y - c.h.x) * c.f.x;
     let bottom = c.h.z + (c.h.w - c.h.z) * c.f.x;
@@ -100,27 +140,27 @@ fn sample_height_gradient(height: texture_2d<f32>, uv: vec2<f32>, addressing: u3
 
 /// One counted fetch: the relief depth under the ray at depth d. Twin of
 /// `Fetcher::fetch_height`.
-fn fetch_height(height: texture_2d<f32>, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> f32 {
+fn fetch_height(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> f32 {
     *count = *count + 1u;
-    return sample_height(height, ray.entry + ray.slope * d, addressing);
+    return sample_height(height, gather_sampler, ray.entry + ray.slope * d, addressing);
 }
 
 /// Whether the ray point at depth d is solid (d >= H); depths >= 1 are solid without a fetch.
 /// Twin of `Fetcher::is_inside`.
-fn is_inside(height: texture_2d<f32>, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> bool {
+fn is_inside(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> bool {
     if d >= 1.0 {
         return true;
     }
-    return d >= fetch_height(height, ray, d, addressing, count);
+    return d >= fetch_height(height, gather_sampler, ray, d, addressing, count);
 }
 
 /// From d_start (free), step deeper until the first solid sample: (last free, first solid).
 /// Twin of `linear_search`.
-fn linear_search(height: texture_2d<f32>, ray: ViewRay, d_start: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+fn linear_search(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d_start: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
     var outside = d_start;
     loop {
         let d = min(outside + step, 1.0);
-        if is_inside(height, ray, d, addressing, count) {
+        if is_inside(height, gather_sampler, ray, d, addressing, count) {
             return vec2<f32>(outside, d);
         }
         outside = d;
@@ -133,7 +173,7 @@ fn linear_search(height: texture_2d<f32>, ray: ViewRay, d_start: f32, step: f32,
 /// ways share it): (free, solid). Forward with grid_aligned, the samples are relief's own,
 /// k / linear_steps after d_start; without, d_start + k / linear_steps (the paper). Twin of
 /// `search_from`.
-fn search_from(height: texture_2d<f32>, ray: ViewRay, d_start: f32, start_inside: bool, linear_steps: u32, grid_aligned: bool, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+fn search_from(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d_start: f32, start_inside: bool, linear_steps: u32, grid_aligned: bool, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
     let forward = !start_inside;
     let n = f32(linear_steps);
     let step = 1.0 / n;
@@ -149,7 +189,7 @@ fn search_from(height: texture_2d<f32>, ray: ViewRay, d_start: f32, start_inside
         } else {
             next = min(d + step, 1.0);
         }
-        let inside = next > 0.0 && is_inside(height, ray, next, addressing, count);
+        let inside = next > 0.0 && is_inside(height, gather_sampler, ray, next, addressing, count);
         if forward && inside {
             return vec2<f32>(d, next);
         }
@@ -163,12 +203,12 @@ fn search_from(height: texture_2d<f32>, ray: ViewRay, d_start: f32, start_inside
 
 /// Binary search between a free and a solid depth, `steps` halvings; the final solid bound.
 /// Twin of `binary_search`.
-fn binary_search(height: texture_2d<f32>, ray: ViewRay, outside: f32, inside: f32, steps: u32, addressing: u32, count: ptr<function, u32>) -> f32 {
+fn binary_search(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, outside: f32, inside: f32, steps: u32, addressing: u32, count: ptr<function, u32>) -> f32 {
     var lo = outside;
     var hi = inside;
     for (var k = 0u; k < steps; k = k + 1u) {
         let mid = 0.5 * (lo + hi);
-        if is_inside(height, ray, mid, addressing, count) {
+        if is_inside(height, gather_sampler, ray, mid, addressing, count) {
             hi = mid;
         } else {
             lo = mid;

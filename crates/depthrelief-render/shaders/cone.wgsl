@@ -5,28 +5,30 @@
 //
 // The cone texture is one Rg32Float texture_2d<f32> of the height field's size: per texel its
 // depth H and its cone ratio c (texels of horizontal distance per unit of depth), read
-// bilinearly by hand from four textureLoad()s exactly as sample_height does: one fetch gives
-// both, as Policarpo packs them in one texture. Every fetch counts in height_fetches.
+// bilinearly by hand exactly as sample_height does, from two textureGathers (one per channel):
+// one fetch gives both, as Policarpo packs them in one texture and an engine samples them with
+// one filtered read. Every fetch counts in height_fetches.
 
 /// One fetch of the cone texture: vec2(H, c) at the ray's point of depth d. Twin of
 /// `sample_cone`.
-fn sample_cone(cones: texture_2d<f32>, ray: ViewRay, d: f32, addressing: u32) -> vec2<f32> {
+fn sample_cone(cones: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d: f32, addressing: u32) -> vec2<f32> {
     let uv = ray.entry + ray.slope * d;
     let size = vec2<i32>(textureDimensions(cones));
     let x = uv.x * f32(size.x) - 0.5;
     let y = uv.y * f32(size.y) - 0.5;
     let x0 = floor(x);
     let y0 = floor(y);
-    let i0 = address(i32(x0), size.x, addressing);
-    let i1 = address(i32(x0) + 1, size.x, addressing);
-    let j0 = address(i32(y0), size.y, addressing);
-    let j1 = address(i32(y0) + 1, size.y, addressing);
+    let i = i32(x0);
+    let j = i32(y0);
+    let g_uv = gather_uv(i, j, size, addressing);
+    let depth = gathered_corners(textureGather(0, cones, gather_sampler, g_uv), i, j, size, addressing);
+    let ratio = gathered_corners(textureGather(1, cones, gather_sampler, g_uv), i, j, size, addressing);
     let fx = x - x0;
     let fy = y - y0;
-    let c00 = textureLoad(cones, vec2<i32>(i0, j0), 0).rg;
-    let c10 = textureLoad(cones, vec2<i32>(i1, j0), 0).rg;
-    let c01 = textureLoad(cones, vec2<i32>(i0, j1), 0).rg;
-    let c11 = textureLoad(cones, vec2<i32>(i1, j1), 0).rg;
+    let c00 = vec2<f32>(depth.x, ratio.x);
+    let c10 = vec2<f32>(depth.y, ratio.y);
+    let c01 = vec2<f32>(depth.z, ratio.z);
+    let c11 = vec2<f32>(depth.w, ratio.w);
     let top = c00 + (c10 - c00) * fx;
     let bottom = c01 + (c11 - c01) * fx;
     return top + (bottom - top) * fy;
@@ -94,7 +96,7 @@ struct ConeMarch {
 /// The march both methods share: at most max_steps fetches, stepping to the cone's boundary
 /// (and at least to the next cell border with min_step) until a solid sample. Twin of
 /// `cone_march`.
-fn cone_march(cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, min_step: bool, addressing: u32) -> ConeMarch {
+fn cone_march(cones: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, max_steps: u32, min_step: bool, addressing: u32) -> ConeMarch {
     let speed = cone_speed(cones, ray);
     var d = 0.0;
     var outside = 0.0;
@@ -103,7 +105,7 @@ fn cone_march(cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, min_step: bo
         if d >= 1.0 {
             return ConeMarch(outside, true, 1.0, 1.0, fetches);
         }
-        let hc = sample_cone(cones, ray, d, addressing);
+        let hc = sample_cone(cones, gather_sampler, ray, d, addressing);
         fetches = fetches + 1u;
         if d >= hc.x {
             return ConeMarch(outside, true, d, d, fetches);
@@ -120,10 +122,10 @@ fn cone_march(cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, min_step: bo
 
 /// The march followed by the binary search on the height texture (or not, where no solid point
 /// was found). Twin of `finish` in `methods::cone`.
-fn cone_finish(height: texture_2d<f32>, ray: ViewRay, m: ConeMarch, binary_steps: u32, addressing: u32) -> Trace {
+fn cone_finish(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, m: ConeMarch, binary_steps: u32, addressing: u32) -> Trace {
     if m.has_inside && m.inside > m.outside {
         var count = m.fetches;
-        let hit = binary_search(height, ray, m.outside, m.inside, binary_steps, addressing, &count);
+        let hit = binary_search(height, gather_sampler, ray, m.outside, m.inside, binary_steps, addressing, &count);
         return Trace(hit, count, 0u);
     }
     if m.has_inside {
@@ -133,11 +135,11 @@ fn cone_finish(height: texture_2d<f32>, ray: ViewRay, m: ConeMarch, binary_steps
 }
 
 /// Conservative cone stepping of one ray (a conservative cone texture). Twin of `trace_cone`.
-fn trace_cone(height: texture_2d<f32>, cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> Trace {
-    return cone_finish(height, ray, cone_march(cones, ray, max_steps, min_step, addressing), binary_steps, addressing);
+fn trace_cone(height: texture_2d<f32>, gather_sampler: sampler, cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> Trace {
+    return cone_finish(height, gather_sampler, ray, cone_march(cones, gather_sampler, ray, max_steps, min_step, addressing), binary_steps, addressing);
 }
 
 /// Relaxed cone stepping of one ray (a relaxed cone texture). Twin of `trace_relaxed_cone`.
-fn trace_relaxed_cone(height: texture_2d<f32>, cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> Trace {
-    return cone_finish(height, ray, cone_march(cones, ray, max_steps, min_step, addressing), binary_steps, addressing);
+fn trace_relaxed_cone(height: texture_2d<f32>, gather_sampler: sampler, cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> Trace {
+    return cone_finish(height, gather_sampler, ray, cone_march(cones, gather_sampler, ray, max_steps, min_step, addressing), binary_steps, addressing);
 }

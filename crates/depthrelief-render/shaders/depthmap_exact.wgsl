@@ -31,12 +31,12 @@ fn fetch_safe_start(starts: texture_2d_array<u32>, entry: vec2<f32>, v: vec3<f32
 }
 
 /// depthmap-exact for one ray. Twin of `trace_depthmap_exact`.
-fn trace_depthmap_exact(height: texture_2d<f32>, pyramid: texture_2d<f32>, starts: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, max_iterations: u32, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> Trace {
+fn trace_depthmap_exact(height: texture_2d<f32>, gather_sampler: sampler, pyramid: texture_2d<f32>, starts: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, max_iterations: u32, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> Trace {
     let v = ray_tangent_dir(ray, depth_scale);
     let d_start = fetch_safe_start(starts, ray.entry, v, azimuth, polar, max_code, addressing);
     let size = vec2<f32>(textureDimensions(height));
     let level = exact_start_level(ray.slope.x * size.x, ray.slope.y * size.y, textureNumLevels(pyramid) - 1u);
-    var t = walk_pyramid(height, pyramid, ray, 0.0, d_start, 1.0, level, CLIMB_ROOMY, max_iterations, addressing);
+    var t = walk_pyramid(height, gather_sampler, pyramid, ray, 0.0, d_start, 1.0, level, CLIMB_ROOMY, max_iterations, addressing);
     t.depthmap_fetches = t.depthmap_fetches + 1u;
     return t;
 }

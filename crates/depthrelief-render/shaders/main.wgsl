@@ -56,6 +56,9 @@ const DISPLAY_SHADOW_FETCHES: u32 = 3u;
 @group(0) @binding(5) var cone_map: texture_2d<f32>;
 /// The safe starts (depthmap-exact): one layer per direction cell, laid out as the depth maps.
 @group(0) @binding(6) var safe_starts: texture_2d_array<u32>;
+/// The sampler of every textureGather (height, cone texture, baked AO): repeat addressing,
+/// nearest filtering (a gather ignores the filter); the functions wrap or clamp themselves.
+@group(0) @binding(7) var gather_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -183,11 +186,11 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
         } else {
             var st: ShadowTrace;
             if uniforms.shadow_mode == SHADOW_DEPTHMAP {
-                st = shadow_depthmap(height_map, depth_maps, hit_uv, hit_depth, ls.slope, uniforms.depth_scale, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.map_max_code, uniforms.addressing);
+                st = shadow_depthmap(height_map, gather_sampler, depth_maps, hit_uv, hit_depth, ls.slope, uniforms.depth_scale, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.map_max_code, uniforms.addressing);
             } else if uniforms.shadow_mode == SHADOW_DEPTHMAP_EXACT {
-                st = shadow_depthmap_exact(height_map, pyramid, safe_starts, hit_uv, hit_depth, ls.slope, uniforms.depth_scale, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
+                st = shadow_depthmap_exact(height_map, gather_sampler, pyramid, safe_starts, hit_uv, hit_depth, ls.slope, uniforms.depth_scale, uniforms.shadow_tolerance, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
             } else {
-                st = shadow_relief(height_map, hit_uv, hit_depth, ls.slope, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.addressing);
+                st = shadow_relief(height_map, gather_sampler, hit_uv, hit_depth, ls.slope, uniforms.shadow_steps, uniforms.shadow_tolerance, uniforms.addressing);
             }
             g.lit = select(0.0, 1.0, st.lit);
             g.lit_code = g.lit;
@@ -195,11 +198,11 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
         }
     }
     if uniforms.ao_mode == AO_RUNTIME {
-        let a = ao_runtime(height_map, depth_maps, hit_uv, hit_depth, uniforms.depth_scale, uniforms.ao_rings, uniforms.ao_azimuth_stride, uniforms.ao_tolerance, uniforms.ao_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.map_max_code, uniforms.addressing);
+        let a = ao_runtime(height_map, gather_sampler, depth_maps, hit_uv, hit_depth, uniforms.depth_scale, uniforms.ao_rings, uniforms.ao_azimuth_stride, uniforms.ao_tolerance, uniforms.ao_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.map_max_code, uniforms.addressing);
         g.ao = a.ao;
         g.ao_fetches = a.height_fetches + a.map_fetches;
     } else if uniforms.ao_mode == AO_BAKED {
-        let a = ao_baked(ao_map, hit_uv, uniforms.addressing);
+        let a = ao_baked(ao_map, gather_sampler, hit_uv, uniforms.addressing);
         g.ao = a.ao;
         g.ao_fetches = a.height_fetches + a.map_fetches;
     }
@@ -209,7 +212,7 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
 /// The shaded colour of the hit (or, with the lighting code, the shadow-fetch heatmap when the
 /// display asks for it).
 fn shaded(f: Fragment, trace: Trace, hit_uv: vec2<f32>) -> vec3<f32> {
-    let normal = tangent_normal(height_map, hit_uv, uniforms.depth_scale, uniforms.addressing);
+    let normal = tangent_normal(height_map, gather_sampler, hit_uv, uniforms.depth_scale, uniforms.addressing);
     if LIGHTING {
         let g = lighting(f, trace);
         if uniforms.display == DISPLAY_SHADOW_FETCHES {
@@ -312,17 +315,17 @@ fn covered_or_discard(st: ShellTrace) -> Trace {
 fn run_relief(f: Fragment) -> Trace {
     if SILHOUETTES {
         let c = fragment_curvature(f);
-        return covered_or_discard(trace_relief_shell(height_map, f.ray, c, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing));
+        return covered_or_discard(trace_relief_shell(height_map, gather_sampler, f.ray, c, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing));
     }
-    return trace_relief(height_map, f.ray, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing);
+    return trace_relief(height_map, gather_sampler, f.ray, uniforms.linear_steps, uniforms.binary_steps, uniforms.addressing);
 }
 
 fn run_pom(f: Fragment) -> Trace {
     if SILHOUETTES {
         let c = fragment_curvature(f);
-        return covered_or_discard(trace_pom_shell(height_map, f.ray, c, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing));
+        return covered_or_discard(trace_pom_shell(height_map, gather_sampler, f.ray, c, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing));
     }
-    return trace_pom(height_map, f.ray, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing);
+    return trace_pom(height_map, gather_sampler, f.ray, uniforms.depth_scale, uniforms.pom_max_layers, uniforms.addressing);
 }
 
 /// Whether the pipeline carries the bracket start (`ReliefPipelineKey::bracket_start`); off,
@@ -337,45 +340,45 @@ fn run_depthmap(f: Fragment) -> Trace {
     }
     if SILHOUETTES {
         let c = fragment_curvature(f);
-        return covered_or_discard(trace_depthmap_shell(height_map, depth_maps, f.ray, c, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, start_filter, uniforms.map_max_code, uniforms.addressing));
+        return covered_or_discard(trace_depthmap_shell(height_map, gather_sampler, depth_maps, f.ray, c, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, start_filter, uniforms.map_max_code, uniforms.addressing));
     }
-    return trace_depthmap(height_map, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, start_filter, uniforms.map_max_code, uniforms.addressing);
+    return trace_depthmap(height_map, gather_sampler, depth_maps, f.ray, uniforms.depth_scale, uniforms.linear_steps, uniforms.binary_steps, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.polar_choice, uniforms.grid_aligned != 0u, start_filter, uniforms.map_max_code, uniforms.addressing);
 }
 
 fn run_maxmip(f: Fragment) -> Trace {
     if SILHOUETTES {
         let c = fragment_curvature(f);
-        return covered_or_discard(trace_maxmip_shell(height_map, pyramid, f.ray, c, uniforms.max_iterations, uniforms.addressing));
+        return covered_or_discard(trace_maxmip_shell(height_map, gather_sampler, pyramid, f.ray, c, uniforms.max_iterations, uniforms.addressing));
     }
-    return trace_maxmip(height_map, pyramid, f.ray, uniforms.max_iterations, uniforms.addressing);
+    return trace_maxmip(height_map, gather_sampler, pyramid, f.ray, uniforms.max_iterations, uniforms.addressing);
 }
 
 fn run_depthmap_exact(f: Fragment) -> Trace {
     if SILHOUETTES {
         let c = fragment_curvature(f);
-        return covered_or_discard(trace_depthmap_exact_shell(height_map, pyramid, safe_starts, f.ray, c, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing));
+        return covered_or_discard(trace_depthmap_exact_shell(height_map, gather_sampler, pyramid, safe_starts, f.ray, c, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing));
     }
-    return trace_depthmap_exact(height_map, pyramid, safe_starts, f.ray, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
+    return trace_depthmap_exact(height_map, gather_sampler, pyramid, safe_starts, f.ray, uniforms.depth_scale, uniforms.max_iterations, uniforms.dirs_azimuth, uniforms.dirs_polar, uniforms.safe_max_code, uniforms.addressing);
 }
 
 fn run_cone(f: Fragment) -> Trace {
     if SILHOUETTES {
         let c = fragment_curvature(f);
-        return covered_or_discard(trace_cone_shell(height_map, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing));
+        return covered_or_discard(trace_cone_shell(height_map, gather_sampler, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing));
     }
-    return trace_cone(height_map, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
+    return trace_cone(height_map, gather_sampler, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
 }
 
 fn run_relaxed_cone(f: Fragment) -> Trace {
     if SILHOUETTES {
         let c = fragment_curvature(f);
-        return covered_or_discard(trace_relaxed_cone_shell(height_map, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing));
+        return covered_or_discard(trace_relaxed_cone_shell(height_map, gather_sampler, cone_map, f.ray, c, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing));
     }
-    return trace_relaxed_cone(height_map, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
+    return trace_relaxed_cone(height_map, gather_sampler, cone_map, f.ray, uniforms.cone_steps, uniforms.binary_steps, uniforms.cone_min_step != 0u, uniforms.addressing);
 }
 
 fn run_reference(f: Fragment) -> Trace {
-    return trace_relief(height_map, f.ray, uniforms.reference_steps, 16u, uniforms.addressing);
+    return trace_relief(height_map, gather_sampler, f.ray, uniforms.reference_steps, 16u, uniforms.addressing);
 }
 
 @fragment

@@ -8,7 +8,7 @@
 // cell is the bilinear patch between texel centres: with wrap W x H per period, with clamp
 // (W + 1) x (H + 1), the first and last being the half-lines outside the texel centres.
 // Every texture instruction counts as one fetch: a pyramid block read (depthmap_fetches, the
-// baked data's counter) or a leaf cell's four texels (height_fetches: one gather's worth).
+// baked data's counter) or a leaf cell's four texels (height_fetches: one textureGather).
 
 /// A boundary reached within this many texels counts as crossed. Twin of `CELL_SNAP`.
 const CELL_SNAP: f32 = 0.00390625;
@@ -198,22 +198,17 @@ fn fetch_pyramid(pyramid: texture_2d<f32>, level: u32, bx: i32, by: i32) -> f32 
     return textureLoad(pyramid, vec2<i32>(bx, by), i32(level)).r;
 }
 
-/// A leaf cell's four corner texels (one fetch, a gather's worth) and the ray's local position
+/// A leaf cell's four corner texels (one fetch: one textureGather) and the ray's local position
 /// and rate in it: (h, vec4(lx, ly, qx, qy)). Twin of `fetch_cell`.
 struct LeafCell {
     h: vec4<f32>,
     local: vec4<f32>,
 }
 
-fn fetch_cell(height: texture_2d<f32>, px: CellPos, py: CellPos, x: f32, y: f32, sx: f32, sy: f32, size: vec2<i32>, wrap: bool) -> LeafCell {
+fn fetch_cell(height: texture_2d<f32>, gather_sampler: sampler, px: CellPos, py: CellPos, x: f32, y: f32, sx: f32, sy: f32, size: vec2<i32>, wrap: bool) -> LeafCell {
     let cx = cell_corners(px, size.x, wrap);
     let cy = cell_corners(py, size.y, wrap);
-    let h = vec4<f32>(
-        textureLoad(height, vec2<i32>(cx.t0, cy.t0), 0).r,
-        textureLoad(height, vec2<i32>(cx.t1, cy.t0), 0).r,
-        textureLoad(height, vec2<i32>(cx.t0, cy.t1), 0).r,
-        textureLoad(height, vec2<i32>(cx.t1, cy.t1), 0).r,
-    );
+    let h = gather_corners(height, gather_sampler, select(px.cell - 1, px.cell, wrap), select(py.cell - 1, py.cell, wrap), select(ADDRESS_CLAMP, ADDRESS_WRAP, wrap));
     var local = vec4<f32>(0.0);
     if cx.has_origin {
         local.x = x - cx.origin;
@@ -228,10 +223,10 @@ fn fetch_cell(height: texture_2d<f32>, px: CellPos, py: CellPos, x: f32, y: f32,
 
 /// Maximum-mipmap tracing of one ray: at most max_iterations fetches; at the cap, the depth
 /// reached (in front of the true hit). Twin of `trace_maxmip`.
-fn trace_maxmip(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, max_iterations: u32, addressing: u32) -> Trace {
+fn trace_maxmip(height: texture_2d<f32>, gather_sampler: sampler, pyramid: texture_2d<f32>, ray: ViewRay, max_iterations: u32, addressing: u32) -> Trace {
     let size = vec2<f32>(textureDimensions(height));
     let level = maxmip_start_level(ray.slope.x * size.x, ray.slope.y * size.y, textureNumLevels(pyramid) - 1u);
-    return trace_maxmip_from(height, pyramid, ray, 0.0, level, max_iterations, addressing);
+    return trace_maxmip_from(height, gather_sampler, pyramid, ray, 0.0, level, max_iterations, addressing);
 }
 
 /// Climbing rules after a block is left (twin of `Climb`): Tevs et al.'s coarsest newly entered
@@ -249,8 +244,8 @@ fn resume_level(rule: u32, coarsest: u32, left_level: u32, roomy: bool) -> u32 {
 
 /// As trace_maxmip, from d_start, known to be in front of the first hit, the walk starting at
 /// start_level (clamped to the top), with Tevs et al.'s climbing. Twin of `trace_maxmip_from`.
-fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, start_level: u32, max_iterations: u32, addressing: u32) -> Trace {
-    return walk_pyramid(height, pyramid, ray, 0.0, d_start, 1.0, start_level, CLIMB_COARSEST, max_iterations, addressing);
+fn trace_maxmip_from(height: texture_2d<f32>, gather_sampler: sampler, pyramid: texture_2d<f32>, ray: ViewRay, d_start: f32, start_level: u32, max_iterations: u32, addressing: u32) -> Trace {
+    return walk_pyramid(height, gather_sampler, pyramid, ray, 0.0, d_start, 1.0, start_level, CLIMB_COARSEST, max_iterations, addressing);
 }
 
 /// The pyramid walk over [d_start, d_limit] with the climbing rule climb: the first hit there,
@@ -259,7 +254,7 @@ fn trace_maxmip_from(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: Vie
 /// a node phase down to a leaf cell and then one leaf solve: the decisions and fetches of a
 /// single loop branching on the level, but a SIMD group runs the leaf body only when its lanes
 /// have reached their leaves, not on every iteration (see the twin). Twin of `walk_pyramid`.
-fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay, bend: f32, d_start: f32, d_limit: f32, start_level: u32, climb: u32, max_iterations: u32, addressing: u32) -> Trace {
+fn walk_pyramid(height: texture_2d<f32>, gather_sampler: sampler, pyramid: texture_2d<f32>, ray: ViewRay, bend: f32, d_start: f32, d_limit: f32, start_level: u32, climb: u32, max_iterations: u32, addressing: u32) -> Trace {
     let size = vec2<i32>(textureDimensions(height));
     let wrap = addressing == ADDRESS_WRAP;
     let x0 = ray.entry.x * f32(size.x) - 0.5;
@@ -335,7 +330,7 @@ fn walk_pyramid(height: texture_2d<f32>, pyramid: texture_2d<f32>, ray: ViewRay,
         }
         // Leaf phase: the lanes of the group that reached a leaf solve their cells together.
         leaf_fetches = leaf_fetches + 1u;
-        let cell = fetch_cell(height, px, py, x, y, sx, sy, size, wrap);
+        let cell = fetch_cell(height, gather_sampler, px, py, x, y, sx, sy, size, wrap);
         let hit = solve_cell(cell.h, cell.local.x, cell.local.y, cell.local.z, cell.local.w, d, d_exit - d, bend);
         if hit >= 0.0 {
             hit_d = hit;

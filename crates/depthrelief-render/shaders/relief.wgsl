@@ -3,10 +3,10 @@
 
 /// Relief mapping of one ray: samples at depths k / linear_steps until the first solid one, then
 /// binary_steps halvings. Twin of `trace_relief`.
-fn trace_relief(height: texture_2d<f32>, ray: ViewRay, linear_steps: u32, binary_steps: u32, addressing: u32) -> Trace {
+fn trace_relief(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, linear_steps: u32, binary_steps: u32, addressing: u32) -> Trace {
     var count = 0u;
     let step = 1.0 / f32(linear_steps);
-    let bracket = linear_search(height, ray, 0.0, step, addressing, &count);
-    let hit_d = binary_search(height, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
+    let bracket = linear_search(height, gather_sampler, ray, 0.0, step, addressing, &count);
+    let hit_d = binary_search(height, gather_sampler, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
     return Trace(hit_d, count, 0u);
 }

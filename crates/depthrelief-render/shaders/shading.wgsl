@@ -9,8 +9,8 @@ const ALBEDO_DEPTH_DARKENING: f32 = 0.4;
 /// The unit tangent-space normal (z out of the surface) of the relief at uv: the exact
 /// gradient of the bilinear cell that contains uv (its four texels, one fetch's worth, not
 /// counted). Twin of `tangent_normal`.
-fn tangent_normal(height: texture_2d<f32>, uv: vec2<f32>, depth_scale: f32, addressing: u32) -> vec3<f32> {
-    let g = sample_height_gradient(height, uv, addressing);
+fn tangent_normal(height: texture_2d<f32>, gather_sampler: sampler, uv: vec2<f32>, depth_scale: f32, addressing: u32) -> vec3<f32> {
+    let g = sample_height_gradient(height, gather_sampler, uv, addressing);
     return normalize(vec3<f32>(depth_scale * g.y, depth_scale * g.z, 1.0));
 }
 

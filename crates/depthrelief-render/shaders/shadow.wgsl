@@ -54,7 +54,7 @@ fn shadow_ray(hit_uv: vec2<f32>, hit_d: f32, slope: vec2<f32>) -> ViewRay {
 
 /// Samples d_from, d_from + step, ... while shallower than d_end, then d_end; depth <= 0 is
 /// free without a fetch. true: every sample free (lit). Twin of `shadow_march`.
-fn shadow_march(height: texture_2d<f32>, ray: ViewRay, d_from: f32, d_end: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> bool {
+fn shadow_march(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d_from: f32, d_end: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> bool {
     var d = d_from;
     loop {
         let last = d >= d_end;
@@ -62,7 +62,7 @@ fn shadow_march(height: texture_2d<f32>, ray: ViewRay, d_from: f32, d_end: f32, 
         if last {
             s = d_end;
         }
-        if s > 0.0 && is_inside(height, ray, s, addressing, count) {
+        if s > 0.0 && is_inside(height, gather_sampler, ray, s, addressing, count) {
             return false;
         }
         if last {
@@ -75,17 +75,17 @@ fn shadow_march(height: texture_2d<f32>, ray: ViewRay, d_from: f32, d_end: f32, 
 
 /// Relief mapping's shadow test: samples k / linear_steps from the light ray's entry. Twin of
 /// `shadow_relief`.
-fn shadow_relief(height: texture_2d<f32>, hit_uv: vec2<f32>, hit_d: f32, slope: vec2<f32>, linear_steps: u32, tolerance: f32, addressing: u32) -> ShadowTrace {
+fn shadow_relief(height: texture_2d<f32>, gather_sampler: sampler, hit_uv: vec2<f32>, hit_d: f32, slope: vec2<f32>, linear_steps: u32, tolerance: f32, addressing: u32) -> ShadowTrace {
     let ray = shadow_ray(hit_uv, hit_d, slope);
     var count = 0u;
     let step = 1.0 / f32(linear_steps);
-    let lit = shadow_march(height, ray, step, hit_d - tolerance, step, addressing, &count);
+    let lit = shadow_march(height, gather_sampler, ray, step, hit_d - tolerance, step, addressing, &count);
     return ShadowTrace(lit, count, 0u);
 }
 
 /// The paper's shadow test: the light ray's direction bin, its stored depth at the entry, eq. 1,
 /// then the march from the start toward the hit. Twin of `shadow_depthmap`.
-fn shadow_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, hit_uv: vec2<f32>, hit_d: f32, slope: vec2<f32>, depth_scale: f32, linear_steps: u32, tolerance: f32, azimuth: u32, polar: u32, polar_choice: u32, max_code: f32, addressing: u32) -> ShadowTrace {
+fn shadow_depthmap(height: texture_2d<f32>, gather_sampler: sampler, maps: texture_2d_array<u32>, hit_uv: vec2<f32>, hit_d: f32, slope: vec2<f32>, depth_scale: f32, linear_steps: u32, tolerance: f32, azimuth: u32, polar: u32, polar_choice: u32, max_code: f32, addressing: u32) -> ShadowTrace {
     let ray = shadow_ray(hit_uv, hit_d, slope);
     let v = ray_tangent_dir(ray, depth_scale);
     let layer = select_direction(v, azimuth, polar, polar_choice);
@@ -94,13 +94,13 @@ fn shadow_depthmap(height: texture_2d<f32>, maps: texture_2d_array<u32>, hit_uv:
     let d_start = depthmap_start(h, s, v);
     var count = 0u;
     let step = 1.0 / f32(linear_steps);
-    let lit = shadow_march(height, ray, d_start, hit_d - tolerance, step, addressing, &count);
+    let lit = shadow_march(height, gather_sampler, ray, d_start, hit_d - tolerance, step, addressing, &count);
     return ShadowTrace(lit, count, 1u);
 }
 
 /// Ours: the light ray's safe start (one fetch), then the pyramid walk of depthmap-exact up to
 /// hit_d - tolerance; lit when it finds no hit before. Twin of `shadow_depthmap_exact`.
-fn shadow_depthmap_exact(height: texture_2d<f32>, pyramid: texture_2d<f32>, starts: texture_2d_array<u32>, hit_uv: vec2<f32>, hit_d: f32, slope: vec2<f32>, depth_scale: f32, tolerance: f32, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> ShadowTrace {
+fn shadow_depthmap_exact(height: texture_2d<f32>, gather_sampler: sampler, pyramid: texture_2d<f32>, starts: texture_2d_array<u32>, hit_uv: vec2<f32>, hit_d: f32, slope: vec2<f32>, depth_scale: f32, tolerance: f32, azimuth: u32, polar: u32, max_code: f32, addressing: u32) -> ShadowTrace {
     let ray = shadow_ray(hit_uv, hit_d, slope);
     let d_end = hit_d - tolerance;
     if d_end <= 0.0 {
@@ -113,6 +113,6 @@ fn shadow_depthmap_exact(height: texture_2d<f32>, pyramid: texture_2d<f32>, star
     }
     let size = vec2<f32>(textureDimensions(height));
     let level = exact_start_level(ray.slope.x * size.x, ray.slope.y * size.y, textureNumLevels(pyramid) - 1u);
-    let t = walk_pyramid(height, pyramid, ray, 0.0, d_start, d_end, level, CLIMB_ROOMY, SHADOW_MAX_ITERATIONS, addressing);
+    let t = walk_pyramid(height, gather_sampler, pyramid, ray, 0.0, d_start, d_end, level, CLIMB_ROOMY, SHADOW_MAX_ITERATIONS, addressing);
     return ShadowTrace(t.hit_d >= d_end, t.height_fetches, t.depthmap_fetches + 1u);
 }

@@ -36,8 +36,8 @@ pub use vertex::Vertex;
 pub use context::{with_error_scopes, GpuContext, GpuError};
 pub use headless::{set_camera, view_proj_for, HeadlessFrame, HeadlessTarget};
 pub use pipeline::{
-    MaterialTextures, MeshBuffers, MethodKind, ReliefMaterial, ReliefPipelineKey, ReliefRenderer,
-    LIGHT_FORMATS,
+    gather_sampler_descriptor, MaterialTextures, MeshBuffers, MethodKind, ReliefMaterial,
+    ReliefPipelineKey, ReliefRenderer, LIGHT_FORMATS,
 };
 pub use timing::{FrameTiming, PassTimer, TimingSource};
 pub use upload::{

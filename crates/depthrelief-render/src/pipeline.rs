@@ -310,8 +310,25 @@ impl ReliefMaterial {
     }
 }
 
+/// The sampler that `gather_sampler` (binding 7 of [`ReliefRenderer`]'s group 0, and the
+/// parameter of that name in the WGSL library) must be: repeat addressing on u and v, nearest
+/// filtering. Every bilinear read of the height field, the cone texture and the baked AO is one
+/// `textureGather` through it; a gather reads the texels as stored, so the result is the CPU
+/// reference's bit for bit, and the WGSL does the wrap or clamp of
+/// [`ReliefUniforms::addressing`](crate::ReliefUniforms) itself.
+#[must_use]
+pub fn gather_sampler_descriptor() -> wgpu::SamplerDescriptor<'static> {
+    wgpu::SamplerDescriptor {
+        label: Some("depthrelief gather"),
+        address_mode_u: wgpu::AddressMode::Repeat,
+        address_mode_v: wgpu::AddressMode::Repeat,
+        address_mode_w: wgpu::AddressMode::Repeat,
+        ..wgpu::SamplerDescriptor::default()
+    }
+}
+
 /// The relief renderer: the shader module of [`shaders::pipeline_wgsl`], the bind group layout
-/// of group 0 and a cache of pipelines.
+/// of group 0, the gather sampler ([`gather_sampler_descriptor`]) and a cache of pipelines.
 ///
 /// ```no_run
 /// # use depthrelief_render::*;
@@ -333,6 +350,7 @@ impl ReliefMaterial {
 pub struct ReliefRenderer {
     module: wgpu::ShaderModule,
     bind_group_layout: wgpu::BindGroupLayout,
+    gather_sampler: wgpu::Sampler,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<ReliefPipelineKey, wgpu::RenderPipeline>,
     light_pipelines:
@@ -360,18 +378,22 @@ impl ReliefRenderer {
                 source: wgpu::ShaderSource::Wgsl(wgsl.into()),
             })
         })?;
-        let (bind_group_layout, pipeline_layout) = with_error_scopes(device, || {
-            let bind_group_layout = device.create_bind_group_layout(&Self::layout_descriptor());
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("depthrelief"),
-                bind_group_layouts: &[Some(&bind_group_layout)],
-                immediate_size: 0,
-            });
-            (bind_group_layout, pipeline_layout)
-        })?;
+        let (bind_group_layout, gather_sampler, pipeline_layout) =
+            with_error_scopes(device, || {
+                let bind_group_layout = device.create_bind_group_layout(&Self::layout_descriptor());
+                let gather_sampler = device.create_sampler(&gather_sampler_descriptor());
+                let pipeline_layout =
+                    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some("depthrelief"),
+                        bind_group_layouts: &[Some(&bind_group_layout)],
+                        immediate_size: 0,
+                    });
+                (bind_group_layout, gather_sampler, pipeline_layout)
+            })?;
         Ok(Self {
             module,
             bind_group_layout,
+            gather_sampler,
             pipeline_layout,
             pipelines: HashMap::new(),
             light_pipelines: HashMap::new(),
@@ -413,7 +435,7 @@ impl ReliefRenderer {
         const UINT: wgpu::TextureSampleType = wgpu::TextureSampleType::Uint;
         const D2: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2;
         const D2_ARRAY: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2Array;
-        const ENTRIES: [wgpu::BindGroupLayoutEntry; 7] = [
+        const ENTRIES: [wgpu::BindGroupLayoutEntry; 8] = [
             wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -432,6 +454,13 @@ impl ReliefRenderer {
             texture(4, FLOAT, D2),
             texture(5, FLOAT, D2),
             texture(6, UINT, D2_ARRAY),
+            // The sampler of the gathers (gather_sampler_descriptor).
+            wgpu::BindGroupLayoutEntry {
+                binding: 7,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
+                count: None,
+            },
         ];
         wgpu::BindGroupLayoutDescriptor {
             label: Some("depthrelief group 0"),
@@ -538,6 +567,10 @@ impl ReliefRenderer {
                     wgpu::BindGroupEntry {
                         binding: 6,
                         resource: wgpu::BindingResource::TextureView(&safe_starts.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 7,
+                        resource: wgpu::BindingResource::Sampler(&self.gather_sampler),
                     },
                 ],
             });

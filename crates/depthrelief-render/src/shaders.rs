@@ -31,13 +31,15 @@
 //!
 //! ```wgsl
 //! let ray = view_ray_from_tangent(uv, v, depth_scale);
-//! let t = trace_depthmap(height, maps, ray, depth_scale, 32u, 6u, 32u, 16u, 0u, false, 0u, 255.0, 0u);
+//! let t = trace_depthmap(height, gather_sampler, maps, ray, depth_scale, 32u, 6u, 32u, 16u, 0u, false, 0u, 255.0, 0u);
 //! let parallaxed_uv = ray.entry + ray.slope * t.hit_d;   // shade here
 //! // t.height_fetches, t.depthmap_fetches: the cost
 //! ```
 //!
 //! `height` is a `texture_2d<f32>` of **depth** (0 = the polygon, 1 = the bottom; an `R32Float`,
-//! `R16Float` or `R8Unorm` texture read with `textureLoad`), `maps` the baked
+//! `R16Float` or `R8Unorm` texture, every bilinear read of it one `textureGather`),
+//! `gather_sampler` a `sampler` with repeat addressing ([`crate::gather_sampler_descriptor`]; the
+//! functions wrap or clamp by their `addressing` argument themselves), `maps` the baked
 //! `texture_2d_array<u32>`; see the doc comments in the WGSL for every parameter.
 
 /// `shaders/common.wgsl`.

@@ -93,8 +93,9 @@ fn one_texel(
 }
 
 /// The height field as a texture of depths (0 = the polygon, 1 = the bottom), read in the shader
-/// with `textureLoad` (bilinear filtering is done by `sample_height` in `common.wgsl`, exactly
-/// as the CPU reference does it), in the smallest format that holds the field's values
+/// with one `textureGather` per bilinear read (the interpolation is done by `sample_height` in
+/// `common.wgsl`, exactly as the CPU reference does it; the sampler is
+/// [`gather_sampler_descriptor`](crate::gather_sampler_descriptor)), in the smallest format that holds the field's values
 /// exactly: `R8Unorm` when every depth is a multiple of 1/255 (8-bit sources), `R32Float`
 /// otherwise (16-bit PNG, EXR, procedural fields). `R16Unorm` would need an optional device
 /// feature, so 16-bit sources take `R32Float`.
@@ -294,7 +295,7 @@ impl DepthMapTexture {
 }
 
 /// A baked ambient-occlusion texture ([`BakedAo`]): `R32Float`, one accessibility per height
-/// texel, read in the shader with `textureLoad` and sampled bilinearly by hand
+/// texel, read in the shader with `textureGather` and interpolated by hand
 /// (`ao_baked` in `ao.wgsl`, the height field's own sampling), bound at group 0, binding 3.
 #[derive(Debug, Clone)]
 pub struct AoTexture {
@@ -458,7 +459,8 @@ impl PyramidTexture {
 }
 
 /// The cone texture of a [`ConeMap`]: `Rg32Float`, per height texel its depth and cone ratio
-/// (`sample_cone` in `cone.wgsl`, read bilinearly by hand from four `textureLoad`s: one fetch),
+/// (`sample_cone` in `cone.wgsl`, read bilinearly by hand from two `textureGather`s, one per
+/// channel: one fetch, an engine's one filtered read),
 /// bound at group 0, binding 5.
 #[derive(Debug, Clone)]
 pub struct ConeTexture {

@@ -6,7 +6,7 @@
 //! depth `m` (one fetch); if the ray leaves the block still shallower than `m` the whole block is
 //! skipped and the walk goes up a level, otherwise the ray is advanced to depth `m` (it cannot
 //! hit anything in the block before) and the walk goes down. At level 0, instead of the cell's
-//! minimum, it reads the cell's four corner texels (one fetch: one gather's worth) and solves the
+//! minimum, it reads the cell's four corner texels (one fetch: one `textureGather` in the WGSL) and solves the
 //! bilinear patch along the segment exactly ([`solve_cell`]): the hit is the exact
 //! intersector's, in `f32`. Every iteration is one fetch.
 //!
@@ -210,7 +210,8 @@ pub fn axis_exit(x0: f32, sx: f32, lo: f32, hi: f32) -> f32 {
     }
 }
 
-/// The four corner texels of the cell at `(px, py)` (one fetch): `[h00, h10, h01, h11]` and the
+/// The four corner texels of the cell at `(px, py)` (one fetch: the WGSL reads them with one
+/// `gather_corners`, the texels of [`HeightField::corners`]): `[h00, h10, h01, h11]` and the
 /// ray's local position and rate in it. WGSL twin: `fetch_cell`.
 #[inline]
 #[must_use]
@@ -241,7 +242,7 @@ pub fn fetch_cell(
 }
 
 /// Maximum-mipmap tracing of one ray. `height_fetches` counts the leaf cells read (four texels,
-/// one gather each), `depthmap_fetches` the pyramid blocks read (the baked data's fetches).
+/// one `textureGather` each), `depthmap_fetches` the pyramid blocks read (the baked data's fetches).
 #[must_use]
 pub fn trace_maxmip(
     field: &HeightField,

@@ -59,7 +59,7 @@ const DISPLAY_ALL_FETCHES: u32 = 3u;
 const DISPLAY_HIT: u32 = 4u;
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(100) var<uniform> relief: DepthReliefUniform;
-/// Depth in [0, 1] (0 = the polygon), R32Float, read with textureLoad.
+/// Depth in [0, 1] (0 = the polygon), R8Unorm or R32Float, read with textureGather.
 @group(#{MATERIAL_BIND_GROUP}) @binding(101) var relief_height: texture_2d<f32>;
 /// The baked depth maps (R8Uint or R16Uint), one layer per direction.
 @group(#{MATERIAL_BIND_GROUP}) @binding(102) var relief_depth_maps: texture_2d_array<u32>;
@@ -69,10 +69,12 @@ const DISPLAY_HIT: u32 = 4u;
 @group(#{MATERIAL_BIND_GROUP}) @binding(104) var relief_cone_map: texture_2d<f32>;
 /// The safe starts of depthmap-exact, laid out as the depth maps.
 @group(#{MATERIAL_BIND_GROUP}) @binding(105) var relief_safe_starts: texture_2d_array<u32>;
+/// The height image's sampler (repeat, nearest): every textureGather of the library goes through it.
+@group(#{MATERIAL_BIND_GROUP}) @binding(106) var gather_sampler: sampler;
 
 fn run_trace(ray: ViewRay) -> Trace {
 #ifdef DEPTHRELIEF_POM
-    return trace_pom(relief_height, ray, relief.depth_scale, relief.pom_max_layers, relief.addressing);
+    return trace_pom(relief_height, gather_sampler, ray, relief.depth_scale, relief.pom_max_layers, relief.addressing);
 #else ifdef DEPTHRELIEF_DEPTHMAP
     // Without the bracket start in the key, the paper's single bin is compiled alone (as
     // depthrelief-render's BRACKET_START override does).
@@ -81,19 +83,19 @@ fn run_trace(ray: ViewRay) -> Trace {
 #else
     let start_filter = 0u;
 #endif
-    return trace_depthmap(relief_height, relief_depth_maps, ray, relief.depth_scale, relief.linear_steps, relief.binary_steps, relief.dirs_azimuth, relief.dirs_polar, relief.polar_choice, relief.grid_aligned != 0u, start_filter, relief.map_max_code, relief.addressing);
+    return trace_depthmap(relief_height, gather_sampler, relief_depth_maps, ray, relief.depth_scale, relief.linear_steps, relief.binary_steps, relief.dirs_azimuth, relief.dirs_polar, relief.polar_choice, relief.grid_aligned != 0u, start_filter, relief.map_max_code, relief.addressing);
 #else ifdef DEPTHRELIEF_MAXMIP
-    return trace_maxmip(relief_height, relief_pyramid, ray, relief.max_iterations, relief.addressing);
+    return trace_maxmip(relief_height, gather_sampler, relief_pyramid, ray, relief.max_iterations, relief.addressing);
 #else ifdef DEPTHRELIEF_DEPTHMAP_EXACT
-    return trace_depthmap_exact(relief_height, relief_pyramid, relief_safe_starts, ray, relief.depth_scale, relief.max_iterations, relief.dirs_azimuth, relief.dirs_polar, relief.safe_max_code, relief.addressing);
+    return trace_depthmap_exact(relief_height, gather_sampler, relief_pyramid, relief_safe_starts, ray, relief.depth_scale, relief.max_iterations, relief.dirs_azimuth, relief.dirs_polar, relief.safe_max_code, relief.addressing);
 #else ifdef DEPTHRELIEF_CONE
-    return trace_cone(relief_height, relief_cone_map, ray, relief.cone_steps, relief.binary_steps, relief.cone_min_step != 0u, relief.addressing);
+    return trace_cone(relief_height, gather_sampler, relief_cone_map, ray, relief.cone_steps, relief.binary_steps, relief.cone_min_step != 0u, relief.addressing);
 #else ifdef DEPTHRELIEF_RELAXED_CONE
-    return trace_relaxed_cone(relief_height, relief_cone_map, ray, relief.cone_steps, relief.binary_steps, relief.cone_min_step != 0u, relief.addressing);
+    return trace_relaxed_cone(relief_height, gather_sampler, relief_cone_map, ray, relief.cone_steps, relief.binary_steps, relief.cone_min_step != 0u, relief.addressing);
 #else ifdef DEPTHRELIEF_REFERENCE
-    return trace_relief(relief_height, ray, relief.reference_steps, 16u, relief.addressing);
+    return trace_relief(relief_height, gather_sampler, ray, relief.reference_steps, 16u, relief.addressing);
 #else
-    return trace_relief(relief_height, ray, relief.linear_steps, relief.binary_steps, relief.addressing);
+    return trace_relief(relief_height, gather_sampler, ray, relief.linear_steps, relief.binary_steps, relief.addressing);
 #endif
 }
 
@@ -132,7 +134,7 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
         let ray = view_ray_from_tangent(in.uv, normalize(v_t), relief.depth_scale);
         trace = run_trace(ray);
         hit_uv = ray.entry + ray.slope * trace.hit_d;
-        let nt = tangent_normal(relief_height, hit_uv, relief.depth_scale, relief.addressing);
+        let nt = tangent_normal(relief_height, gather_sampler, hit_uv, relief.depth_scale, relief.addressing);
         normal_world = normalize(t * nt.x + b * nt.y + n * nt.z);
         let dist = trace.hit_d * relief.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
         world_hit = in.world_position.xyz + v_world * dist;
