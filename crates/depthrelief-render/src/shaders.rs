@@ -5,7 +5,7 @@
 //!
 //! | file | what | CPU twin |
 //! | --- | --- | --- |
-//! | `common.wgsl` | `ViewRay`, `Trace`, `bilinear_cell`, `sample_height`, `fetch_height`, `is_inside`, `linear_search`, `search_from`, `binary_search`, `sample_height_gradient`, `ray_tangent_dir`, `view_ray_from_tangent` | `depthrelief_bake::methods::common` |
+//! | `common.wgsl` | `ViewRay`, `Trace`, `gather_uv`, `gathered_corners`, `gather_corners`, `bilinear_cell`, `sample_height`, `fetch_height`, `is_inside`, `linear_search`, `search_from`, `binary_search`, `sample_height_gradient`, `ray_tangent_dir`, `view_ray_from_tangent` | `depthrelief_bake::methods::common` |
 //! | `relief.wgsl` | `trace_relief` | `methods::relief` |
 //! | `pom.wgsl` | `trace_pom` | `methods::pom` |
 //! | `depthmap.wgsl` | `select_direction`, `bracket_directions`, `direction_of_layer`, `fetch_depth_map`, `depthmap_start`, `bracket_start`, `trace_depthmap` | `methods::depthmap`, `directions` |
