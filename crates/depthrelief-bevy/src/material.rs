@@ -102,7 +102,10 @@ pub struct DepthReliefExtension {
     /// ([`crate::textures::gather_sampler`], set by `depth_map_image` and the placeholder). It
     /// rides on the depth maps because Bevy binds a non-filtering sampler only from an image
     /// whose format is not filterable on the device, which an integer format never is and the
-    /// height's `R8Unorm` (or `R32Float`, where the device filters it) is.
+    /// height's `R8Unorm` (or `R32Float`, where the device filters it) is. An image of your own
+    /// here must carry `gather_sampler()` too, whatever the method: with a filtering sampler the
+    /// bind group fails, and with a clamping one the wrapped relief shows a seam at the last
+    /// texel row and column.
     #[texture(102, dimension = "2d_array", sample_type = "u_int")]
     #[sampler(106, sampler_type = "non_filtering")]
     pub depth_maps: Handle<Image>,

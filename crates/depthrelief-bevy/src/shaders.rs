@@ -12,7 +12,7 @@
 //! #import depthrelief::library::{view_ray_from_tangent, trace_depthmap}
 //!
 //! let ray = view_ray_from_tangent(uv, v_tangent, depth_scale);
-//! let t = trace_depthmap(height, maps, ray, depth_scale, 32u, 6u, 32u, 16u, 0u, false, 1u, 255.0, 0u);
+//! let t = trace_depthmap(height, gather_sampler, maps, ray, depth_scale, 32u, 6u, 32u, 16u, 0u, false, 1u, 255.0, 0u);
 //! let parallaxed_uv = ray.entry + ray.slope * t.hit_d;
 //! ```
 //!

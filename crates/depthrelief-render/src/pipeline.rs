@@ -414,7 +414,8 @@ impl ReliefRenderer {
     }
 
     fn layout_descriptor() -> wgpu::BindGroupLayoutDescriptor<'static> {
-        /// A fragment-stage texture of group 0, read with `textureLoad`.
+        /// A fragment-stage texture of group 0 (read with `textureLoad`, or gathered through
+        /// binding 7).
         const fn texture(
             binding: u32,
             sample_type: wgpu::TextureSampleType,
