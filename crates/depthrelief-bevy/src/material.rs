@@ -96,18 +96,8 @@ pub struct DepthReliefExtension {
     /// Depth in `[0, 1]`, `R8Unorm` or `R32Float` ([`crate::textures::height_image`]).
     #[texture(101, sample_type = "float", filterable = false)]
     pub height: Handle<Image>,
-    /// The depth maps, `R8Uint`/`R16Uint` array ([`crate::textures::depth_map_image`]). Its
-    /// sampler is also the shader's `gather_sampler` (binding 106), through which every bilinear
-    /// read of the height and cone textures is one `textureGather`: repeat on u and v, nearest
-    /// ([`crate::textures::gather_sampler`], set by `depth_map_image` and the placeholder). It
-    /// rides on the depth maps because Bevy binds a non-filtering sampler only from an image
-    /// whose format is not filterable on the device, which an integer format never is and the
-    /// height's `R8Unorm` (or `R32Float`, where the device filters it) is. An image of your own
-    /// here must carry `gather_sampler()` too, whatever the method: with a filtering sampler the
-    /// bind group fails, and with a clamping one the wrapped relief shows a seam at the last
-    /// texel row and column.
+    /// The depth maps, `R8Uint`/`R16Uint` array ([`crate::textures::depth_map_image`]).
     #[texture(102, dimension = "2d_array", sample_type = "u_int")]
-    #[sampler(106, sampler_type = "non_filtering")]
     pub depth_maps: Handle<Image>,
     /// The min pyramid ([`crate::textures::pyramid_image`]).
     #[texture(103, sample_type = "float", filterable = false)]
@@ -119,6 +109,18 @@ pub struct DepthReliefExtension {
     /// `SafeStarts::maps`).
     #[texture(105, dimension = "2d_array", sample_type = "u_int")]
     pub safe_starts: Handle<Image>,
+    /// The image whose sampler is the shader's `gather_sampler` (binding 106), through which
+    /// every bilinear read of the height and cone textures is one `textureGather`
+    /// ([`crate::textures::gather_image`]: one `R8Uint` texel with
+    /// [`crate::textures::gather_sampler`], repeat and nearest). Its texel is never read. It is
+    /// an image of its own because Bevy binds a non-filtering sampler only from an image whose
+    /// format the device does not filter, which the height's `R8Unorm` (or `R32Float`, where
+    /// the device filters it) is not; so any of the textures above may be swapped for images of
+    /// your own with any sampler. (Bevy binds a sampler only beside its texture: that is
+    /// binding 107, which the shader does not read.)
+    #[texture(107, sample_type = "u_int")]
+    #[sampler(106, sampler_type = "non_filtering")]
+    pub gather: Handle<Image>,
 }
 
 impl DepthReliefExtension {
@@ -139,6 +141,7 @@ impl DepthReliefExtension {
             pyramid: textures.pyramid.clone(),
             cone_map: textures.cone_map.clone(),
             safe_starts: textures.safe_starts.clone(),
+            gather: textures.gather.clone(),
         }
     }
 
@@ -150,6 +153,7 @@ impl DepthReliefExtension {
         self.pyramid = textures.pyramid.clone();
         self.cone_map = textures.cone_map.clone();
         self.safe_starts = textures.safe_starts.clone();
+        self.gather = textures.gather.clone();
     }
 }
 

@@ -54,6 +54,8 @@ pub struct ReliefTextures {
     pub cone_map: Handle<Image>,
     /// The safe starts (as the depth maps).
     pub safe_starts: Handle<Image>,
+    /// The carrier of the gather sampler ([`gather_image`]).
+    pub gather: Handle<Image>,
     /// Their layout.
     pub layout: ReliefLayout,
 }
@@ -119,6 +121,7 @@ impl ReliefTextures {
                     .as_ref()
                     .map_or_else(placeholder_u32_array, |s| depth_map_image(&s.maps)),
             ),
+            gather: images.add(gather_image()),
             layout: data.layout(),
         }
     }
@@ -131,6 +134,7 @@ impl ReliefTextures {
             pyramid: images.add(placeholder(TextureFormat::R32Float, 4)),
             cone_map: images.add(placeholder(TextureFormat::Rg32Float, 8)),
             safe_starts: images.add(placeholder_u32_array()),
+            gather: images.add(gather_image()),
             layout: ReliefLayout::default(),
         }
     }
@@ -158,7 +162,6 @@ fn placeholder(format: TextureFormat, texel_bytes: usize) -> Image {
 fn placeholder_u32_array() -> Image {
     let mut image = placeholder(TextureFormat::R8Uint, 1);
     image.texture_view_descriptor = Some(array_view());
-    image.sampler = gather_sampler();
     image
 }
 
@@ -191,8 +194,19 @@ pub fn height_image(field: &HeightField) -> Image {
     image_2d(field.width(), field.height(), 1, data, format)
 }
 
-/// The sampler of the library's gathers (`gather_sampler` in the WGSL), set on the depth-map
-/// images (the material binds it from its depth maps): repeat on u, v and w, nearest filtering. The shader wraps or clamps by the layout's
+/// One `R8Uint` texel whose only use is its sampler, [`gather_sampler`]: the material binds it
+/// as the shader's `gather_sampler` ([`crate::DepthReliefExtension::gather`]). An integer
+/// format, because Bevy binds a non-filtering sampler only from an image the device cannot
+/// filter.
+#[must_use]
+pub fn gather_image() -> Image {
+    let mut image = placeholder(TextureFormat::R8Uint, 1);
+    image.sampler = gather_sampler();
+    image
+}
+
+/// The sampler of the library's gathers (`gather_sampler` in the WGSL), carried by
+/// [`gather_image`]: repeat on u, v and w, nearest filtering. The shader wraps or clamps by the layout's
 /// addressing itself; a gather reads texels as stored.
 #[must_use]
 pub fn gather_sampler() -> ImageSampler {
@@ -206,8 +220,7 @@ pub fn gather_sampler() -> ImageSampler {
 }
 
 /// A depth-map set (or the safe starts' maps) as a 2D-array image, `R8Uint` or `R16Uint` by its
-/// bit depth, one layer per direction, viewed as an array even with one layer, with the
-/// [`gather_sampler`] (which the material binds from its depth maps).
+/// bit depth, one layer per direction, viewed as an array even with one layer.
 #[must_use]
 pub fn depth_map_image(set: &DepthMapSet) -> Image {
     let format = match set.bits {
@@ -222,7 +235,6 @@ pub fn depth_map_image(set: &DepthMapSet) -> Image {
         format,
     );
     image.texture_view_descriptor = Some(array_view());
-    image.sampler = gather_sampler();
     image
 }
 

@@ -69,7 +69,7 @@ const DISPLAY_HIT: u32 = 4u;
 @group(#{MATERIAL_BIND_GROUP}) @binding(104) var relief_cone_map: texture_2d<f32>;
 /// The safe starts of depthmap-exact, laid out as the depth maps.
 @group(#{MATERIAL_BIND_GROUP}) @binding(105) var relief_safe_starts: texture_2d_array<u32>;
-/// The depth-map image's sampler (repeat, nearest; textures::gather_sampler): every textureGather
+/// The gather image's sampler (repeat, nearest; textures::gather_sampler): every textureGather
 /// of the library goes through it.
 @group(#{MATERIAL_BIND_GROUP}) @binding(106) var gather_sampler: sampler;
 
