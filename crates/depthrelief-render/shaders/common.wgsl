@@ -68,24 +68,14 @@ fn gather_uv(i: i32, j: i32, size: vec2<i32>, addressing: u32) -> vec2<f32> {
 /// `address` maps them: a gather returns (i0 j1, i1 j1, i1 j0, i0 j0), and with clamp a corner
 /// outside the texture takes its neighbour inside (the repeat sampler read the far side).
 fn gathered_corners(g: vec4<f32>, i: i32, j: i32, size: vec2<i32>, addressing: u32) -> vec4<f32> {
-    var h = vec4<f32>(g.w, g.z, g.x, g.y);
+    var h = g.wzxy;
     if addressing != ADDRESS_WRAP {
-        if i < 0 {
-            h.x = h.y;
-            h.z = h.w;
-        }
-        if i >= size.x - 1 {
-            h.y = h.x;
-            h.w = h.z;
-        }
-        if j < 0 {
-            h.x = h.z;
-            h.y = h.w;
-        }
-        if j >= size.y - 1 {
-            h.z = h.x;
-            h.w = h.y;
-        }
+        // A corner past an edge takes its neighbour across the cell: the left pair the right
+        // pair's texels, and so on.
+        h = select(h, h.yyww, i < 0);
+        h = select(h, h.xxzz, i >= size.x - 1);
+        h = select(h, h.zwzw, j < 0);
+        h = select(h, h.xyxy, j >= size.y - 1);
     }
     return h;
 }
