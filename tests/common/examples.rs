@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 
-/// The `bake`, `render` and `tradeoff` executables, located through `cargo build --example …` in the
+/// The `bake`, `render`, `tradeoff` and `start_bound` executables, located through `cargo build --example …` in the
 /// profile this test was built with: `cargo test` has already built the examples there, so
 /// this is a no-op instead of a second full build.
 pub fn example_bins() -> &'static HashMap<String, PathBuf> {
@@ -19,7 +19,7 @@ pub fn example_bins() -> &'static HashMap<String, PathBuf> {
         let out = Command::new(env!("CARGO"))
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .args(["build", "--example", "bake", "--example", "render"])
-            .args(["--example", "tradeoff"])
+            .args(["--example", "tradeoff", "--example", "start_bound"])
             .args([
                 "--profile",
                 profile,
@@ -30,7 +30,7 @@ pub fn example_bins() -> &'static HashMap<String, PathBuf> {
             .expect("run cargo build");
         assert!(
             out.status.success(),
-            "cargo build --example bake --example render --example tradeoff failed:\n{}",
+            "cargo build --example bake --example render --example tradeoff --example start_bound failed:\n{}",
             String::from_utf8_lossy(&out.stderr)
         );
         let bins: HashMap<String, PathBuf> = String::from_utf8_lossy(&out.stdout)
