@@ -15,10 +15,9 @@ use depthrelief::render::{
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 
-use crate::{
-    ao_params, light_world, method_of, outputs, shadow_params, AoArg, Args, GpuInfo, Outputs,
-    Prepared, RunInfo, SceneChoice, ShadowArg,
-};
+use crate::output::{outputs, GpuInfo, Outputs, RunInfo};
+use crate::setup::{ao_params, light_world, method_of, shadow_params, Prepared};
+use crate::{AoArg, Args, SceneChoice, ShadowArg};
 
 /// Half extent of the plane mesh in uv units: beyond what the plane camera sees at 88°.
 const PLANE_HALF_EXTENT: f32 = 400.0;
@@ -255,7 +254,7 @@ pub fn render(args: &Args, ctx: &GpuContext, view: (f32, f32), prep: &Prepared) 
         view,
         pixels: gpu.pixels,
         // Submit to idle, median over the timed frames.
-        wall_ms: crate::frame_stats(&wall).0,
+        wall_ms: crate::output::frame_stats(&wall).0,
         gpu: Some(GpuInfo {
             adapter,
             backend,
@@ -325,7 +324,7 @@ pub fn compare(
     let truth = if args.silhouettes
         && args.scene.analytic() == Some(depthrelief::bake::scene::SceneKind::Sphere)
     {
-        Some(crate::curved_truth(
+        Some(crate::cpu::curved_truth(
             args,
             view,
             &prep.field,
@@ -339,7 +338,7 @@ pub fn compare(
         let rec = gpu.read(m)?.to_ray_record();
         let (wrong, band) = if let Some(truth) = &truth {
             let mask: Vec<bool> = (0..rec.pixels()).map(|i| rec.is_relief(i)).collect();
-            let c = crate::curved_figures(args, &prep.field, truth, &rec, &mask, m);
+            let c = crate::cpu::curved_figures(args, &prep.field, truth, &rec, &mask, m);
             (
                 c.errors.wrong_surface_share,
                 Some(c.silhouette.silhouette_band_disagree_share),
@@ -351,8 +350,8 @@ pub fn compare(
             )
         };
         Ok((
-            crate::mean_count(&rec, &rec.height_fetches),
-            crate::mean_count(&rec, &rec.depthmap_fetches),
+            crate::output::mean_count(&rec, &rec.height_fetches),
+            crate::output::mean_count(&rec, &rec.depthmap_fetches),
             wrong,
             band,
             rec.group_fetches(SIMD_GROUP_8),
@@ -360,8 +359,8 @@ pub fn compare(
     };
     let fa = figures(&mut gpu, &a)?;
     let fb = figures(&mut gpu, &b)?;
-    let (am, amin, _) = crate::frame_stats(&ta);
-    let (bm, bmin, _) = crate::frame_stats(&tb);
+    let (am, amin, _) = crate::output::frame_stats(&ta);
+    let (bm, bmin, _) = crate::output::frame_stats(&tb);
     let (adapter, backend) = gpu.info();
     Ok(CompareReport {
         a: a.name(),
