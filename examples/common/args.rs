@@ -1,6 +1,6 @@
-//! Command-line parsing shared by the `render` and `bake` examples (included by each with
-//! `#[path]`): the height-map source, `--dirs AxP`, `--depth-scale`, `--bits` and the default
-//! oversampled bake resolution, so both read the same flags the same way.
+//! Command-line parsing shared by the examples (included by each with `#[path]`): the
+//! height-map source, `--dirs AxP`, `--depth-scale`, `--bits` and the default oversampled bake
+//! resolution, so they all read the same flags the same way.
 
 use std::path::PathBuf;
 

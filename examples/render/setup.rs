@@ -55,7 +55,7 @@ pub(crate) struct Prepared {
 }
 
 impl Prepared {
-    /// The baked data, for a [`Tracer`].
+    /// The baked data, for a `Tracer`.
     pub(crate) fn precomputed(&self, method: &Method) -> Precomputed<'_> {
         Precomputed {
             maps: self.maps.as_ref(),

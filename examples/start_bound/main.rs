@@ -12,7 +12,8 @@
 //! ```
 //!
 //! See `examples/start_bound/README.md`. Every walk is exact (a start in front of the hit), so
-//! the rows differ only in cost: they bound what any start, however it is baked, can save.
+//! the rows differ only in cost: they price starts at a given closeness to the hit, however
+//! they were found.
 
 #[path = "../common/args.rs"]
 #[allow(dead_code)]
@@ -89,8 +90,9 @@ fn parse_view(s: &str) -> Result<(f32, f32)> {
     Ok((az, th))
 }
 
-/// The walk's cost over every pixel: rays, their exact hit depths and the starts chosen by
-/// `start` (start depth, start level) per ray.
+/// The walk's cost over every pixel: `walk` traces a ray given its exact hit depth and returns
+/// the trace and the depth it started from. Returns the mean fetches, the fetches charged by
+/// 8-lane groups and the mean start / hit over the rays that hit below depth 0.
 fn measure(
     rays: &[Option<ViewRay>],
     size: u32,
@@ -141,7 +143,12 @@ fn main() -> Result<()> {
         .with_view(view.0, view.1)
         .with_depth_scale(args.depth_scale);
     let rays: Vec<Option<ViewRay>> = scene::pixel_rays(&params)
-        .context("scene")?
+        .with_context(|| {
+            format!(
+                "--size {} --view {},{} --depth-scale {}",
+                args.size, view.0, view.1, args.depth_scale
+            )
+        })?
         .into_iter()
         .map(|p| p.map(|p| p.ray))
         .collect();

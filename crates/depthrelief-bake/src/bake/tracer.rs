@@ -1,7 +1,7 @@
-//! The bake's tracer: every first hit found exactly (the cell solver of [`crate::exact`], in
-//! `f64`) through a min-depth mip pyramid of the height field's cells, rays of a direction
-//! bundled so that neighbours share their block skips (see the parent module's "How the first
-//! hits are found").
+//! The bake's tracer (the parent module's "How the first hits are found"): exact first hits
+//! (the cell solver of [`crate::exact`], in `f64`) through a min-depth mip pyramid of the height
+//! field's cells, and lower bounds of the first hits of bundles of parallel rays (`Leaf::Bound`
+//! over the dilated pyramids of [`Bundles`]) that the downscaled bake starts its rays from.
 
 use crate::exact::CellPatch;
 use crate::height::{Addressing, HeightField};
