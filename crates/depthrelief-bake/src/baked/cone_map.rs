@@ -4,8 +4,9 @@
 //! min pyramid of the cells ([`MinPyramid`]) in the spirit of Valasek & Bán, "Quick cone map
 //! generation on the GPU" (EG 2022 short paper). Read by [`crate::methods::cone`]; on the GPU
 //! the depth and the ratio are the two channels of one `Rg32Float` texture, read bilinearly by
-//! hand from four loads exactly as [`HeightField::sample`] does (WGSL twin: `sample_cone` in
-//! `shaders/cone.wgsl`), so one cone step is one fetch, as Policarpo packs both in one texture.
+//! hand from two `textureGather`s (one per channel) exactly as [`HeightField::sample`] does
+//! (WGSL twin: `sample_cone` in `shaders/cone.wgsl`). One cone step counts as one fetch, as
+//! Policarpo packs both in one texture that an engine reads with one filtered sample.
 //!
 //! ## Units and conventions
 //!
