@@ -12,6 +12,7 @@
 //! the bake has succeeded, so a failed run leaves no file (and never a partial one).
 
 #[path = "../common/args.rs"]
+#[allow(dead_code)] // --view parsing is the renderers'
 mod args;
 
 use std::io::{IsTerminal, Write};

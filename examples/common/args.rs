@@ -75,6 +75,20 @@ pub fn parse_pair<'a>(s: &'a str, sep: char, what: &str) -> Result<(&'a str, &'a
         .ok_or_else(|| format!("expected {what}"))
 }
 
+/// `AZ,THETA`: two finite angles in degrees (`--view`, `--light`), as given (each flag checks
+/// its own range).
+pub fn parse_angles(s: &str) -> Result<(f32, f32), String> {
+    let (a, t) = parse_pair(s, ',', "AZ,THETA in degrees, e.g. 0,45")?;
+    let angle = |x: &str| -> Result<f32, String> {
+        let v: f32 = x.parse().map_err(|_| format!("'{x}' is not a number"))?;
+        if !v.is_finite() {
+            return Err(format!("'{x}' is not finite"));
+        }
+        Ok(v)
+    };
+    Ok((angle(a)?, angle(t)?))
+}
+
 pub fn parse_dirs(s: &str) -> Result<Dirs, String> {
     let (a, p) = parse_pair(&s.to_ascii_lowercase(), 'x', "AxP, e.g. 32x16")
         .map(|(a, b)| (a.to_owned(), b.to_owned()))?;

@@ -37,7 +37,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use args::{
-    parse_bits, parse_depth_scale, parse_dirs, parse_height, parse_pair, Dirs, HeightSource,
+    parse_angles, parse_bits, parse_depth_scale, parse_dirs, parse_height, parse_pair, Dirs,
+    HeightSource,
 };
 use clap::{CommandFactory, Parser, ValueEnum};
 use cpu::render_cpu;
@@ -416,18 +417,8 @@ fn parse_size(s: &str) -> Result<Size, String> {
 }
 
 fn parse_view(s: &str) -> Result<View, String> {
-    let (a, t) = parse_pair(s, ',', "AZ,THETA in degrees, e.g. 0,45")?;
-    let angle = |x: &str| -> Result<f32, String> {
-        let v: f32 = x.parse().map_err(|_| format!("'{x}' is not a number"))?;
-        if !v.is_finite() {
-            return Err(format!("'{x}' is not finite"));
-        }
-        Ok(v)
-    };
-    Ok(View {
-        azimuth: angle(a)?,
-        theta: angle(t)?,
-    })
+    let (azimuth, theta) = parse_angles(s)?;
+    Ok(View { azimuth, theta })
 }
 
 fn parse_light(s: &str) -> Result<View, String> {

@@ -46,8 +46,8 @@ struct Args {
     #[arg(long, default_value = "sphere")]
     scene: String,
     /// View angles in degrees, AZ,THETA (the scene's default when absent).
-    #[arg(long, value_name = "AZ,THETA")]
-    view: Option<String>,
+    #[arg(long, value_name = "AZ,THETA", value_parser = args::parse_angles, allow_hyphen_values = true)]
+    view: Option<(f32, f32)>,
     /// Image side in pixels (square).
     #[arg(long, default_value_t = 512)]
     size: u32,
@@ -73,21 +73,6 @@ struct Row {
     mean: f64,
     charged: f64,
     start_share: f64,
-}
-
-fn parse_view(s: &str) -> Result<(f32, f32)> {
-    let (a, t) = s
-        .split_once(',')
-        .with_context(|| format!("--view {s}: expected AZ,THETA"))?;
-    let az: f32 = a
-        .trim()
-        .parse()
-        .with_context(|| format!("--view {s}: azimuth"))?;
-    let th: f32 = t
-        .trim()
-        .parse()
-        .with_context(|| format!("--view {s}: theta"))?;
-    Ok((az, th))
 }
 
 /// The walk's cost over every pixel: `walk` traces a ray given its exact hit depth and returns
@@ -134,10 +119,7 @@ fn main() -> Result<()> {
     }
     let kind = SceneKind::from_name(&args.scene)
         .with_context(|| format!("--scene {}: expected plane or sphere", args.scene))?;
-    let view = match &args.view {
-        Some(v) => parse_view(v)?,
-        None => kind.default_view(),
-    };
+    let view = args.view.unwrap_or_else(|| kind.default_view());
     let field: HeightField = args.height.load(args.depth_input)?;
     let params = SceneParams::new(kind, args.size, args.size)
         .with_view(view.0, view.1)

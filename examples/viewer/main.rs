@@ -22,8 +22,8 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{Context as _, Result};
 use app::args::{
-    default_oversample, parse_bits, parse_depth_scale, parse_dirs, parse_height, parse_pair, Dirs,
-    HeightSource,
+    default_oversample, parse_angles, parse_bits, parse_depth_scale, parse_dirs, parse_height,
+    parse_pair, Dirs, HeightSource,
 };
 use app::camera::{parse_scene, SceneChoice};
 use app::{BakeSettings, CountKind, MethodChoice, Options, ViewMode, Viewer};
@@ -75,18 +75,6 @@ fn parse_display(s: &str) -> Result<DisplayArg, String> {
 
 fn parse_method(s: &str) -> Result<MethodChoice, String> {
     MethodChoice::parse(s)
-}
-
-fn parse_view(s: &str) -> Result<(f32, f32), String> {
-    let (a, t) = parse_pair(s, ',', "AZ,THETA in degrees, e.g. 0,45")?;
-    let angle = |x: &str| -> Result<f32, String> {
-        let v: f32 = x.parse().map_err(|_| format!("'{x}' is not a number"))?;
-        if !v.is_finite() {
-            return Err(format!("'{x}' is not finite"));
-        }
-        Ok(v)
-    };
-    Ok((angle(a)?, angle(t)?))
 }
 
 fn parse_window(s: &str) -> Result<(f32, f32), String> {
@@ -151,7 +139,7 @@ struct Args {
 
     /// View angles in degrees, as in `render` (plane: azimuth and polar angle 0..=88; sphere:
     /// longitude and latitude; teapot and glTF: orbit).
-    #[arg(long, value_name = "AZ,THETA", value_parser = parse_view, allow_hyphen_values = true)]
+    #[arg(long, value_name = "AZ,THETA", value_parser = parse_angles, allow_hyphen_values = true)]
     view: Option<(f32, f32)>,
 
     /// Relief depth in uv units (> 0).
@@ -279,7 +267,7 @@ fn parse_ao(s: &str) -> Result<AoMode, String> {
 }
 
 fn parse_light(s: &str) -> Result<(f32, f32), String> {
-    let (az, theta) = parse_view(s)?;
+    let (az, theta) = parse_angles(s)?;
     if !(0.0..=90.0).contains(&theta) {
         return Err(format!("THETA must lie in 0..=90, got {theta}"));
     }
