@@ -1,8 +1,8 @@
 //! Ambient occlusion from the depth maps (paper 4.2) on the CPU reference, measured against
-//! the exact reference (256 stratified exact rays per point): the acceptance figures of issue 5
-//! for the run-time form at the default subset and the baked form, on the rocks plane and the
-//! default scene; why the visibility test marches after the lookup; the exact reference's own
-//! noise; and tests of the test (perturbed records must fail).
+//! the exact reference (256 stratified exact rays per point): the acceptance floor (mean
+//! absolute error at most 0.05) for the run-time form at the default subset and the baked form,
+//! on the rocks plane and the default scene; why the visibility test marches after the lookup;
+//! the exact reference's own noise; and tests of the test (perturbed records must fail).
 //!
 //! The `ao` values are compared from a ray record (`metrics::compare_ao_to_exact` traces the
 //! exact rays at the record's own hits).

@@ -266,7 +266,10 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
                     | Method::Cone(_)
                     | Method::RelaxedCone(_)
             ) {
-                // The new methods are held to 99.9 % (issues 10 and 11).
+                // The pyramid walks and the cone methods are held to 99.9 % of hits and of
+                // fetch counts, tighter than `passes`: each WGSL twin takes its CPU reference's
+                // decisions step for step, so the GPU's record must replay to the same hit and
+                // the same count on all but the pixels where f32 rounding tips a decision.
                 assert!(
                     s.hit_within_share >= 0.999 && s.counts_equal_share >= 0.999,
                     "{name} {}: {s:?}",
@@ -441,10 +444,10 @@ fn curved_silhouettes_match_the_cpu_reference() {
     }
 }
 
-/// Issue 11 on the GPU: depthmap-exact is exact in the 24 grazing cases of
-/// `tests/stability.rs` (thin walls, spikes, terraces, pyramids at 256², depth scale 0.1, the
-/// plane at θ 80°, 85°, 88° from azimuths 0° and 30°), as on the CPU: wrong surface <= 0.1 %
-/// against the exact intersector on the GPU's own record.
+/// depthmap-exact's exactness holds on the GPU, not only in the CPU reference: in the 24 grazing
+/// cases of `tests/stability.rs` (thin walls, spikes, terraces, pyramids at 256², depth scale
+/// 0.1, the plane at θ 80°, 85°, 88° from azimuths 0° and 30°) the GPU's own record is asserted
+/// within 0.1 % wrong surface against the exact intersector, as on the CPU.
 #[test]
 fn depthmap_exact_is_exact_on_the_gpu_in_the_grazing_cases() {
     let ctx = context();

@@ -1,6 +1,7 @@
 //! Self-shadows from the depth maps (paper 4.1) on the CPU reference, measured against the
-//! exact shadow test: the acceptance figures of issue 5 (the rocks plane and the default
-//! scene, light at θ = 45° and 70°), the step-size sweep behind the default, the exact test
+//! exact shadow test: the acceptance floor (on the rocks plane and the default scene, light at
+//! θ = 45° and 70°, at most 1 % wrong lit/shadow verdicts with at least 40 % fewer shadow
+//! fetches than relief's march), the step-size sweep behind the default, the exact test
 //! against a dense march, and tests of the tests (a perturbed record, a wrong light, shuffled
 //! verdicts must fail).
 //!
@@ -218,10 +219,11 @@ fn depthmap_shadows_meet_the_acceptance_floor() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// Issue 11: `--shadows depthmap-exact` gives the exact test's verdict on >= 99.9 % of the
-/// tested pixels at light θ 45° and 70°, on the rocks plane and the default scene, the same
-/// scenes and view rays as above; its shadow fetches printed beside the depth-map test's (the
-/// closing note of issue 11 quotes them).
+/// `--shadows depthmap-exact` gives the exact test's verdict on >= 99.9 % of the tested pixels
+/// at light θ 45° and 70°, on the rocks plane and the default scene, the same scenes and view
+/// rays as above: its safe start and exact walk make it a replacement for the exact test, not
+/// an approximation of it. Its shadow fetches are printed beside the depth-map test's so the
+/// cost of that exactness can be read off the output.
 #[test]
 fn depthmap_exact_shadows_agree_with_the_exact_test() {
     let mut failures = Vec::new();
@@ -257,9 +259,11 @@ fn depthmap_exact_shadows_agree_with_the_exact_test() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// Issue 14.1's view: the rocks plane seen from (30°, 50°), light from (120°, 70°), at the
-/// default step: wrong verdicts on 3.3 % of the pixels at the old default 1/32, within 1 % at
-/// `DEFAULT_SHADOW_LINEAR` (measured 200 × 200: see the output).
+/// A view off the acceptance scenes that once exposed a too-coarse default step: the rocks
+/// plane seen from (30°, 50°), light from (120°, 70°). At `DEFAULT_SHADOW_LINEAR` the wrong
+/// verdicts stay within 1 % (asserted), while the old default step of 1/32 is asserted to be
+/// measurably worse (over 1.5 %), so the default cannot silently drift back (measured
+/// 200 × 200: see the output).
 #[test]
 fn default_step_is_within_one_percent_on_the_rocks_seen_from_30_50() {
     let field = rocks();

@@ -11,8 +11,8 @@
 //! 10.9 s alone (3.8, 3.3, 1.3, 2.6 s) against 4.9 s at oversample 256, and the whole file
 //! about 28 s, so the default is kept.
 //!
-//! What the data says about the issue's claim "the accelerated method is never worse than
-//! relief at equal linear step": for the paper's method it does not hold at grazing angles.
+//! What the data says about the claim "the accelerated method is never worse than relief at
+//! equal linear step": for the paper's method it does not hold at grazing angles.
 //! Depthmap's wrong-surface share exceeds relief's by more than 0.5 pp in 11 of the 24 cases
 //! (max +2.51 pp: pyramids, az 0°, θ 85°; mean over the cases +0.645 pp). Most of those extra
 //! failures start in front of the true hit: the forward 1/32 step from the depth-map start,
@@ -34,9 +34,9 @@
 //!
 //! The bracket start lies past the exact hit on 0.141 % of pixels instead of 1.638 %, and with
 //! the grid-aligned march a start in front of the hit finds exactly relief's hit. `dm-safe` is
-//! asserted never worse than relief by more than the issue's 0.5 pp. In the popping sweeps
-//! (test 3) it pops as often as relief itself (+0.02 pp of frame pairs in each sweep), while the
-//! paper's variant pops measurably more in the polar sweeps (+0.18 and +0.42 pp).
+//! asserted never worse than relief by more than 0.5 pp ([`ISSUE_TOLERANCE`]). In the popping
+//! sweeps (test 3) it pops as often as relief itself (+0.02 pp of frame pairs in each sweep),
+//! while the paper's variant pops measurably more in the polar sweeps (+0.18 and +0.42 pp).
 
 use depthrelief::bake::baked::pyramid::CELL_SNAP;
 use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
@@ -82,13 +82,17 @@ const N_METHODS: usize = 8;
 const RELIEF: usize = 0;
 const POM: usize = 2;
 const EXACT: usize = 3;
-/// `depthmap-exact` (issue 11).
+/// `depthmap-exact` (safe start, then the exact min-pyramid walk): held to no back-surface hole
+/// beyond `CELL_SNAP` and to no more pops than [`DM_EXACT_POP_BOUND_PP`].
 const DM_EXACT: usize = 7;
 /// The depth-map variants, in [`METHOD_NAMES`] order: the paper (`depthmap`), the grid-aligned
 /// march, the bracket start, and both (`dm-safe`, the conservative variant).
 const DM_VARIANTS: [usize; 4] = [1, 4, 5, 6];
 
-/// The issue's tolerance: depthmap's wrong-surface share may exceed relief's by this much.
+/// The "never worse than relief" tolerance: a depth-map variant's wrong-surface share may exceed
+/// relief's at equal steps by at most this much (0.5 pp). The conservative variant is held to it;
+/// the paper's method is not (it breaks it at grazing views) and is held to the measured bounds
+/// below instead.
 const ISSUE_TOLERANCE: f64 = 0.005;
 /// What the data supports instead (see `grazing_views_wrong_surface`): the largest measured
 /// excess of depthmap's wrong-surface share over relief's is +2.510 pp (pyramids, az 0°, θ 85°,
@@ -253,7 +257,7 @@ fn grazing_views_wrong_surface() {
     let mut table = String::new();
     let mut relief_fails = Vec::new();
     // Per depth-map variant (DM_VARIANTS): excess over relief, summed and worst, and the
-    // cases where it exceeds the issue's tolerance.
+    // cases where it exceeds ISSUE_TOLERANCE.
     let mut excess_sum = [0.0f64; DM_VARIANTS.len()];
     let mut excess_max = [f64::NEG_INFINITY; DM_VARIANTS.len()];
     let mut worse: Vec<Vec<String>> = vec![Vec::new(); DM_VARIANTS.len()];
@@ -396,7 +400,8 @@ fn grazing_views_wrong_surface() {
     .unwrap();
     writeln!(table, "test time {:.2} s", t0.elapsed().as_secs_f64()).unwrap();
     eprintln!("{table}");
-    // The paper's variant: the measured relation (the issue's "never worse" does not hold).
+    // The paper's variant: held to the measured relation, since "never worse than relief"
+    // does not hold for it at grazing views.
     let paper = 0;
     assert!(
         excess_max[paper] <= MEASURED_EXCESS_BOUND,
@@ -409,7 +414,7 @@ fn grazing_views_wrong_surface() {
         excess_sum[paper] / n
     );
     // The conservative variant (bracket start, grid-aligned march): never worse than relief by
-    // more than the issue's tolerance.
+    // more than ISSUE_TOLERANCE in any case.
     let safe = DM_VARIANTS.len() - 1;
     assert!(
         worse[safe].is_empty(),
@@ -831,9 +836,10 @@ fn popping_across_bin_boundaries() {
     eprintln!("{table}");
 }
 
-/// Test 4: the peers of issue 10 on the same grazing cases, asserting what each guarantees and
-/// printing the rest beside relief's and the paper's:
-/// - `maxmip` and `depthmap-exact` (issue 11) are exact: wrong-surface share <= 0.1 % against
+/// Test 4: the peer methods (maximum mipmaps, cone stepping) and `depthmap-exact` on the same
+/// grazing cases, asserting what each guarantees by construction and printing the rest beside
+/// relief's and the paper's:
+/// - `maxmip` and `depthmap-exact` are exact: wrong-surface share <= 0.1 % against
 ///   the exact intersector in every case, no ray reaching the iteration cap (measured: at most
 ///   0.010 %, spikes 88° az 30°, for both; `depthmap-exact` spends fewer fetches than `maxmip` in
 ///   all 24 cases, 12.5 to 99.7 against 17.2 to 120.5);

@@ -1,6 +1,7 @@
-//! Per-vertex curvature of a mesh in its tangent frame: the data a curved view ray needs
-//! (issue 13, `docs/method.md` §10), estimated from the triangles alone so that any mesh a user
-//! brings gets it (the teapot, glTF files), and known exactly for the UV sphere.
+//! Per-vertex curvature of a mesh in its tangent frame: the data a curved view ray needs to
+//! bend with the surface and show the relief at the silhouette (`docs/method.md` §10),
+//! estimated from the triangles alone so that any mesh a user brings gets it (the teapot, glTF
+//! files), and known exactly for the UV sphere.
 //!
 //! ## The estimator
 //!
