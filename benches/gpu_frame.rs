@@ -40,7 +40,7 @@ use methods::{methods, Baked};
 
 const DEPTH_SCALE: f32 = 0.1;
 const SIZE: u32 = 512;
-/// Near and far planes of the analytic scenes (as `examples/render`).
+/// Near and far planes of the analytic scenes (as the `render` tool).
 const NEAR: f32 = 0.01;
 const FAR: f32 = 1600.0;
 

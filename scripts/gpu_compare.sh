@@ -8,7 +8,7 @@
 #   scripts/gpu_compare.sh [OUT_DIR]      (env: RUNS=3, FRAMES=30, SIZE=512x512, RENDER=path)
 #
 # Writes each run's compare.json under OUT_DIR (default /tmp/depthrelief-gpu-compare) and prints
-# the table. Needs only the render example (built here unless RENDER names one) and the rocks
+# the table. Needs only the render tool (built here unless RENDER names one) and the rocks
 # height map of assets/. A render that fails stops the script with its own message.
 set -euo pipefail
 abs() { case "$1" in /*) echo "$1" ;; *) echo "$PWD/$1" ;; esac; }
@@ -25,8 +25,8 @@ if [ -n "${RENDER:-}" ]; then
 fi
 cd "$(dirname "$0")/.."
 if [ -z "${RENDER:-}" ]; then
-    cargo build --release --example render
-    render="${CARGO_TARGET_DIR:-target}/release/examples/render"
+    cargo build --release -p depthrelief-tools --bin render
+    render="${CARGO_TARGET_DIR:-target}/release/render"
 fi
 rocks="--scene plane --height assets/gray_rocks_disp_512.png"
 # label|folder|flags

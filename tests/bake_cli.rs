@@ -1,9 +1,9 @@
-//! End-to-end tests of the `bake` example and of `render --bake`: a small bake saved and read
+//! End-to-end tests of the `bake` tool and of `render --bake`: a small bake saved and read
 //! back with the asked parameters, renders from the file (identical to renders that bake), bakes
 //! refused for another depth scale, height map or addressing, and bad flags that write nothing.
 //!
-//! Both examples are built once per test run with `cargo build --example bake --example render
-//! --profile test` (a no-op when `cargo test` has already built the examples), and their
+//! Both tools are built once per test run with `cargo build -p depthrelief-tools --bin bake
+//! --bin render` in the test's own profile (a no-op once they are up to date), and their
 //! executables are found from cargo's JSON messages, so the tests run them directly.
 
 mod common;
@@ -36,16 +36,16 @@ const FILES: [&str; 5] = [
 ];
 
 fn bins() -> &'static HashMap<String, PathBuf> {
-    common::examples::example_bins()
+    common::tools::tool_bins()
 }
 
-fn run(example: &str, args: &[&str]) -> Output {
-    Command::new(&bins()[example])
+fn run(tool: &str, args: &[&str]) -> Output {
+    Command::new(&bins()[tool])
         .args(args)
         .env_remove("RUST_BACKTRACE")
         .env_remove("RUST_LIB_BACKTRACE")
         .output()
-        .unwrap_or_else(|e| panic!("run the {example} example: {e}"))
+        .unwrap_or_else(|e| panic!("run the {tool} tool: {e}"))
 }
 
 fn text(b: &[u8]) -> String {

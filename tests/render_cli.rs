@@ -1,9 +1,9 @@
-//! End-to-end tests of the `render` example: tiny renders with every method, the outputs and
+//! End-to-end tests of the `render` tool: tiny renders with every method, the outputs and
 //! their keys, bad flags, missing inputs, and determinism across thread counts.
 //!
-//! The example is located through `cargo build --example render` in the test's own profile (already built by `cargo test`, so a no-op)
-//! (a no-op when `cargo test` has already built the examples), and its executable is found
-//! from cargo's JSON messages, so the tests run it directly.
+//! The tool is located through `cargo build -p depthrelief-tools --bin render` in the test's
+//! own profile (a no-op once it is up to date), and its executable is found from cargo's JSON
+//! messages, so the tests run it directly.
 
 mod common;
 
@@ -15,7 +15,7 @@ use depthrelief::bake::record::RayRecord;
 /// Image size of the tiny renders.
 const W: u32 = 48;
 const H: u32 = 32;
-/// Height of the legend band under the heatmap (`LEGEND_HEIGHT` of the example).
+/// Height of the legend band under the heatmap (`LEGEND_HEIGHT` of the tool).
 const LEGEND: u32 = 40;
 /// Flags that keep a render (and its bake) small.
 const TINY: [&str; 8] = [
@@ -66,7 +66,7 @@ const FILES: [&str; 5] = [
 ];
 
 fn render_bin() -> &'static Path {
-    &common::examples::example_bins()["render"]
+    &common::tools::tool_bins()["render"]
 }
 
 fn run(out: &Path, args: &[&str], threads: Option<usize>) -> Output {
@@ -75,7 +75,7 @@ fn run(out: &Path, args: &[&str], threads: Option<usize>) -> Output {
     if let Some(t) = threads {
         cmd.env("RAYON_NUM_THREADS", t.to_string());
     }
-    cmd.output().expect("run the render example")
+    cmd.output().expect("run the render tool")
 }
 
 fn text(b: &[u8]) -> String {

@@ -1,4 +1,4 @@
-//! End-to-end tests of the `start_bound` example: its table on a small scene (the oracle starts
+//! End-to-end tests of the `start_bound` tool: its table on a small scene (the oracle starts
 //! sit at their fractions of the hit, a start close to the hit is cheaper than the baked one,
 //! no group is charged less than its mean) and its errors on bad flags.
 
@@ -8,14 +8,14 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn bin() -> &'static Path {
-    &common::examples::example_bins()["start_bound"]
+    &common::tools::tool_bins()["start_bound"]
 }
 
 fn run(args: &[&str]) -> Output {
     Command::new(bin())
         .args(args)
         .output()
-        .expect("run the start_bound example")
+        .expect("run the start_bound tool")
 }
 
 /// The table's rows: (start, level, start / hit, fetches, charged).

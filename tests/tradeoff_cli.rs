@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::examples::example_bins;
+use common::tools::tool_bins;
 use std::collections::{BTreeMap, HashSet};
 use std::process::Command;
 
@@ -49,7 +49,7 @@ fn texels(scene: &str) -> f64 {
 }
 
 fn tradeoff() -> Command {
-    let mut c = Command::new(&example_bins()["tradeoff"]);
+    let mut c = Command::new(&tool_bins()["tradeoff"]);
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
     c
 }

@@ -1,8 +1,8 @@
 //! Shared pieces of the integration tests.
 #![allow(dead_code)]
 
-pub mod examples;
 pub mod snapshot;
+pub mod tools;
 
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::load::{load, Convention};

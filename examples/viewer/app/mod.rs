@@ -11,9 +11,8 @@
 //! This file holds the state, the options and the rendering; `baking.rs` the jobs and how their
 //! results are installed, `panels.rs` the panels' egui code.
 
-#[path = "../../common/args.rs"]
-#[allow(dead_code)]
-pub mod args;
+/// The flags the viewer shares with the command-line tools.
+pub use depthrelief_tools::args;
 mod baking;
 pub mod camera;
 pub mod jobs;

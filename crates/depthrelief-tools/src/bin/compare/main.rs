@@ -5,10 +5,10 @@
 //! same pixels, memory and build time of the method's baked data.
 //!
 //! ```text
-//! cargo run --release --example compare -- --out docs/comparison
+//! cargo run --release -p depthrelief-tools --bin compare -- --out docs/comparison
 //! ```
 //!
-//! See `examples/compare/README.md`. The cheapest setting is searched on the CPU reference at
+//! See this tool's `README.md`. The cheapest setting is searched on the CPU reference at
 //! `--search-size` (each method's ladder of steps, cheapest first, the first at ≤ 1 %), then
 //! measured like the defaults at `--size`. Writes `comparison.csv` and `comparison.md`
 //! (all-or-nothing).
@@ -80,7 +80,7 @@ struct SceneSpec {
 }
 
 fn scenes(only: &[String]) -> Result<Vec<SceneSpec>> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = depthrelief_tools::repo_root();
     let file = |rel: &str, c: Convention| {
         let p = root.join(rel);
         load::load(&p, c).with_context(|| p.display().to_string())
@@ -615,7 +615,7 @@ fn bytes_label(b: usize) -> String {
 
 fn to_markdown(rows: &[Row], args: &Args, adapter: &str, secs: f64) -> String {
     let mut s = format!(
-        "# Every method on the same pixels\n\n`cargo run --release --example compare -- --out DIR` \
+        "# Every method on the same pixels\n\n`cargo run --release -p depthrelief-tools --bin compare -- --out DIR` \
          ({}² pixels, search for the cheapest setting at {}², GPU: {adapter}, median of {} \
          alternated rounds; {secs:.0} s). Fetches: every texture instruction (docs/method.md §5). \
          Wrong: share of relief pixels more than one texel or 0.05 in depth from the exact hit. \

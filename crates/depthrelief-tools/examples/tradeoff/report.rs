@@ -104,7 +104,7 @@ pub fn markdown(rows: &[Row], info: &RunInfo) -> String {
     let _ = writeln!(s, "# Speed against accuracy\n");
     let _ = writeln!(
         s,
-        "Made by `cargo run --release --example tradeoff -- {}` ({} sweep) in {:.0} s (bakes \
+        "Made by `cargo run --release -p depthrelief-tools --example tradeoff -- {}` ({} sweep) in {:.0} s (bakes \
          {:.0} s, CPU traces {:.0} s, GPU {:.0} s, `Bake::auto` {:.0} s): {} points, {}×{} pixels per view, depth scale {}. Fetches and errors are the CPU \
          reference's on every relief pixel of the view, against the exact intersector; GPU ms \
          is the median of {} alternated rounds on {} (timestamp queries). Memory is the bytes \

@@ -283,7 +283,7 @@ where
 
 /// Registers the bundled font: plotters measures text with it for both backends.
 fn register_font() -> Result<()> {
-    static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+    static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
     // Registering twice is harmless (the map entry is replaced).
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| anyhow!("the bundled font assets/fonts/DejaVuSans.ttf is not a font"))

@@ -1,6 +1,7 @@
-//! Command-line parsing shared by the examples (included by each with `#[path]`): the
-//! height-map source, `--dirs AxP`, `--depth-scale`, `--bits` and the default oversampled bake
-//! resolution, so they all read the same flags the same way.
+//! Command-line parsing shared by the tools and the viewer: the height-map source, `--dirs AxP`,
+//! `--view`/`--light AZ,THETA`, `--depth-scale`, `--bits` and the default oversampled bake
+//! resolution, so they all read the same flags the same way. The `parse_*` functions are clap
+//! value parsers: each returns the value or the message clap prints after the flag's name.
 
 use std::path::PathBuf;
 
@@ -17,7 +18,9 @@ pub const OVERSAMPLE_TARGET: u32 = 512;
 /// Where the height field comes from (`--height`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum HeightSource {
+    /// `builtin:NAME`: a built-in height field, built at its default size.
     Builtin(Builtin),
+    /// Any other value: an image file, read in the height convention unless asked otherwise.
     File(PathBuf),
 }
 
@@ -52,10 +55,13 @@ impl HeightSource {
 /// Depth-map sampling directions (`--dirs AxP`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dirs {
+    /// Directions around the normal (`A`), at least 1.
     pub azimuth: u32,
+    /// Directions from the normal to the horizon (`P`), at least 1.
     pub polar: u32,
 }
 
+/// `--height`: `builtin:NAME` (one of [`Builtin::ALL`]) or a non-empty path.
 pub fn parse_height(s: &str) -> Result<HeightSource, String> {
     if let Some(name) = s.strip_prefix("builtin:") {
         let names: Vec<&str> = Builtin::ALL.iter().map(|b| b.name()).collect();
@@ -69,6 +75,8 @@ pub fn parse_height(s: &str) -> Result<HeightSource, String> {
     Ok(HeightSource::File(PathBuf::from(s)))
 }
 
+/// `s` split at the first `sep`, each side trimmed; without `sep`, the error "expected
+/// {what}".
 pub fn parse_pair<'a>(s: &'a str, sep: char, what: &str) -> Result<(&'a str, &'a str), String> {
     s.split_once(sep)
         .map(|(a, b)| (a.trim(), b.trim()))
@@ -89,6 +97,8 @@ pub fn parse_angles(s: &str) -> Result<(f32, f32), String> {
     Ok((angle(a)?, angle(t)?))
 }
 
+/// `--dirs AxP` (`x` in either case): two whole numbers of at least 1, at most 65536
+/// directions in all.
 pub fn parse_dirs(s: &str) -> Result<Dirs, String> {
     let (a, p) = parse_pair(&s.to_ascii_lowercase(), 'x', "AxP, e.g. 32x16")
         .map(|(a, b)| (a.to_owned(), b.to_owned()))?;
@@ -111,6 +121,7 @@ pub fn parse_dirs(s: &str) -> Result<Dirs, String> {
     Ok(Dirs { azimuth, polar })
 }
 
+/// `--depth-scale`: a finite number above 0.
 pub fn parse_depth_scale(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
     if !(v.is_finite() && v > 0.0) {
@@ -119,6 +130,7 @@ pub fn parse_depth_scale(s: &str) -> Result<f32, String> {
     Ok(v)
 }
 
+/// `--bits`: 8 or 16.
 pub fn parse_bits(s: &str) -> Result<BitDepth, String> {
     s.trim()
         .parse::<u32>()

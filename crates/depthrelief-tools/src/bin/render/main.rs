@@ -4,18 +4,18 @@
 //! record (AOV), the traced height field and a JSON of the figures.
 //!
 //! ```text
-//! cargo run --release --example render                      # GPU, default scene
-//! cargo run --release --example render -- --cpu             # CPU reference, same scene
-//! cargo run --release --example render -- --compare relief,depthmap --frames 30
+//! cargo run --release -p depthrelief-tools --bin render                      # GPU, default scene
+//! cargo run --release -p depthrelief-tools --bin render -- --cpu             # CPU reference, same scene
+//! cargo run --release -p depthrelief-tools --bin render -- --compare relief,depthmap --frames 30
 //! ```
 //!
 //! Where no GPU adapter is found, the main job says so, names the package that brings lavapipe
 //! (`mesa-vulkan-drivers`) and renders the analytic scenes on the CPU instead.
 //!
-//! With `--bake FILE` the depth maps come from a file the `bake` example wrote, refused unless
+//! With `--bake FILE` the depth maps come from a file the `bake` tool wrote, refused unless
 //! it was baked for this very height map and depth scale.
 //!
-//! See `examples/render/README.md` for the flags and the outputs. Everything is computed
+//! See this tool's `README.md` for the flags and the outputs. Everything is computed
 //! before anything is written, and every file is written atomically, so a failed run leaves no
 //! partial output. Pixels are traced in parallel (rayon), each from its own ray alone, so the
 //! images and the AOV are byte-identical whatever the thread count (`stats.json` differs only
@@ -25,8 +25,6 @@
 //! the method's parameters, `cpu.rs` and `gpu.rs` are the two renderers, `output.rs` computes
 //! and writes what a run writes, `legend.rs` draws the heatmap's legend.
 
-#[path = "../common/args.rs"]
-mod args;
 mod cpu;
 mod gpu;
 mod legend;
@@ -36,10 +34,6 @@ mod setup;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use args::{
-    parse_angles, parse_bits, parse_depth_scale, parse_dirs, parse_height, parse_pair, Dirs,
-    HeightSource,
-};
 use clap::{CommandFactory, Parser, ValueEnum};
 use cpu::render_cpu;
 use depthrelief::bake::ao::AoMethod;
@@ -47,6 +41,10 @@ use depthrelief::bake::baked::ConeGenerator;
 use depthrelief::bake::{
     atomic::write_bytes_atomic, methods::StartFilter, scene::SceneKind, shadow::ShadowMethod,
     BitDepth,
+};
+use depthrelief_tools::args::{
+    parse_angles, parse_bits, parse_depth_scale, parse_dirs, parse_height, parse_pair, Dirs,
+    HeightSource,
 };
 use output::write_outputs;
 use setup::{bake_of, method_of, prepare, run_methods};
@@ -341,7 +339,7 @@ struct Args {
     #[arg(long, value_name = "8|16", default_value = "8", value_parser = parse_bits)]
     bits: BitDepth,
 
-    /// Use the depth maps saved in FILE by the `bake` example instead of baking (--method
+    /// Use the depth maps saved in FILE by the `bake` tool instead of baking (--method
     /// depthmap only). The file must have been baked for this height map (and --depth-input)
     /// and this --depth-scale; its directions, resolution, oversample and bits are used, so
     /// --dirs, --maps, --oversample and --bits may not be given with it.

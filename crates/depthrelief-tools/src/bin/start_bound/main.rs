@@ -7,20 +7,15 @@
 //! 8-lane groups (`RayRecord::group_fetches`), the figure its time follows.
 //!
 //! ```text
-//! cargo run --release --example start_bound -- --scene plane \
+//! cargo run --release -p depthrelief-tools --bin start_bound -- --scene plane \
 //!     --height assets/gray_rocks_disp_512.png --view 30,60
 //! ```
 //!
-//! See `examples/start_bound/README.md`. Every walk is exact (a start in front of the hit), so
+//! See this tool's `README.md`. Every walk is exact (a start in front of the hit), so
 //! the rows differ only in cost: they price starts at a given closeness to the hit, however
 //! they were found.
 
-#[path = "../common/args.rs"]
-#[allow(dead_code)]
-mod args;
-
 use anyhow::{bail, Context, Result};
-use args::{parse_dirs, HeightSource};
 use clap::Parser;
 use depthrelief::bake::baked::{MinPyramid, SafeStarts};
 use depthrelief::bake::exact;
@@ -30,6 +25,7 @@ use depthrelief::bake::methods::{DepthMapExactParams, Trace};
 use depthrelief::bake::record::{RayRecord, SIMD_GROUP_8};
 use depthrelief::bake::scene::{self, SceneKind, SceneParams};
 use depthrelief::bake::{BitDepth, Directions, HeightField, ViewRay};
+use depthrelief_tools::args::{self, parse_dirs, HeightSource};
 use rayon::prelude::*;
 
 /// What a better start could save the `depthmap-exact` walk (CPU, oracle starts).

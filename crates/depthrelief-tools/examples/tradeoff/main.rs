@@ -6,11 +6,8 @@
 //! headless wgpu device, bake time and memory of its baked data), and writes `tradeoff.csv`, the
 //! charts
 //! `tradeoff.svg` / `tradeoff.png` and `report.md`.
-//! See `examples/tradeoff/README.md`.
+//! See this tool's `README.md`.
 
-#[path = "../common/args.rs"]
-#[allow(dead_code)]
-mod args;
 mod chart;
 mod gpu;
 mod report;
@@ -25,6 +22,7 @@ use depthrelief::bake::metrics::{pixel_error_from, summarise};
 use depthrelief::bake::scene::{self, SceneParams};
 use depthrelief::bake::{exact, Bake, BitDepth, DepthMapSet, Directions, ViewRay};
 use depthrelief::render::{GpuContext, GpuError};
+use depthrelief_tools::args;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;

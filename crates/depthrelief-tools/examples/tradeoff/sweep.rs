@@ -35,7 +35,7 @@ impl SceneSpec {
         match &self.source {
             Source::Builtin(b) => Ok(b.build(b.default_size())),
             Source::File(rel, convention) => {
-                let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
+                let path = depthrelief_tools::repo_root().join(rel);
                 load::load(&path, *convention).with_context(|| format!("{}", path.display()))
             }
         }

@@ -5,15 +5,11 @@
 //! (`depthrelief::bake::baked::file`), for `render --baked FILE`.
 //!
 //! ```text
-//! cargo run --release --example bake -- --height builtin:pyramids --out pyramids.drdm
+//! cargo run --release -p depthrelief-tools --bin bake -- --height builtin:pyramids --out pyramids.drdm
 //! ```
 //!
-//! See `examples/bake/README.md` for the flags. The file is written atomically and only once
+//! See this tool's `README.md` for the flags. The file is written atomically and only once
 //! the bake has succeeded, so a failed run leaves no file (and never a partial one).
-
-#[path = "../common/args.rs"]
-#[allow(dead_code)] // --view parsing is the renderers'
-mod args;
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -21,13 +17,13 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use args::{
-    default_oversample, parse_bits, parse_depth_scale, parse_dirs, parse_height, Dirs, HeightSource,
-};
 use clap::Parser;
 use depthrelief::bake::auto::AutoBudget;
 use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid};
 use depthrelief::bake::{format, Addressing, Bake, BitDepth, HeightField};
+use depthrelief_tools::args::{
+    default_oversample, parse_bits, parse_depth_scale, parse_dirs, parse_height, Dirs, HeightSource,
+};
 
 /// Progress updates on a terminal (`\r`-rewritten line) and in a log (one line each).
 const TERMINAL_UPDATES: usize = 20;

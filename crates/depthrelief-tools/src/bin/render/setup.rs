@@ -2,7 +2,6 @@
 //! data (depth maps, safe starts, min pyramid, cone maps, baked AO), and the method, shadow and
 //! AO parameters.
 
-use crate::args::default_oversample;
 use crate::{AoArg, Args, MethodArg, ShadowArg};
 use anyhow::{Context, Result};
 use depthrelief::bake::ao::{AoParams, AoTracer, BakedAo};
@@ -19,6 +18,7 @@ use depthrelief::bake::{
     shadow::{ShadowParams, ShadowTracer},
     Bake, BakeError, DepthMapSet, HeightField,
 };
+use depthrelief_tools::args::default_oversample;
 use std::path::Path;
 use std::time::Instant;
 
@@ -299,7 +299,7 @@ pub(crate) fn load_bake(path: &Path, field: &HeightField, depth_scale: f32) -> R
         let hint = match &e {
             FormatError::Incompatible { source, .. } => match source {
                 BakeError::HeightMismatch { .. } => {
-                    ": not baked for this height map; bake it again (`--example bake`) with the \
+                    ": not baked for this height map; bake it again (the `bake` tool) with the \
                      same --height and --depth-input"
                         .to_owned()
                 }
