@@ -22,7 +22,7 @@ use std::time::Duration;
 
 #[path = "common/methods.rs"]
 mod methods;
-use methods::{methods, Baked};
+use methods::{baked, methods};
 
 const DEPTH_SCALE: f32 = 0.1;
 const SIZE: u32 = 256;
@@ -60,7 +60,7 @@ fn cpu_trace(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(5));
     for (scene, field, params) in &scenes {
         let rays = rays_of(params);
-        let baked = Baked::new(field, DEPTH_SCALE);
+        let baked = baked(field, DEPTH_SCALE);
         group.throughput(Throughput::Elements(rays.len() as u64));
         for (name, method) in methods() {
             let tracer =

@@ -103,10 +103,9 @@ fn render_with(
     let mut target = HeadlessTarget::new(ctx, size.0, size.1).unwrap();
     target.silhouettes = silhouettes;
     let mut u = ReliefUniforms {
-        depth_scale: DEPTH_SCALE,
         display: display.code(),
         heatmap_max: 40.0,
-        ..ReliefUniforms::default()
+        ..ReliefUniforms::with_depth_scale(DEPTH_SCALE)
     };
     let l = shade::default_light();
     u.light_dir = [l.x, l.y, l.z, 0.0];
@@ -704,10 +703,7 @@ fn render_light(
         .unwrap();
     let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices).unwrap();
     let target = HeadlessTarget::new(ctx, size.0, size.1).unwrap();
-    let mut u = ReliefUniforms {
-        depth_scale: DEPTH_SCALE,
-        ..ReliefUniforms::default()
-    };
+    let mut u = ReliefUniforms::with_depth_scale(DEPTH_SCALE);
     u.set_light(toward_light);
     u.set_depth_maps(maps);
     u.set_safe_starts(&starts);

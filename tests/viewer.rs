@@ -22,7 +22,7 @@ use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap};
 use depthrelief::bake::methods::{ConeParams, Method, Precomputed, Tracer};
 use depthrelief::bake::metrics::{replay, ReplayStats};
 use depthrelief::bake::{builtin::Builtin, exact, format, heatmap, Bake, BitDepth, HeightField};
-use depthrelief::render::uniforms::{AoMode, ShadowMode};
+use depthrelief::render::{AoMode, ShadowMode};
 use egui_kittest::kittest::Queryable as _;
 use egui_kittest::Harness;
 use rayon::prelude::*;
@@ -117,7 +117,7 @@ fn toggling_the_method_changes_what_is_drawn() {
 
     h.get_by_label("depthmap").click();
     settle(&mut h);
-    assert_eq!(h.state().settings.method, MethodChoice::Depthmap);
+    assert_eq!(h.state().settings.method, MethodChoice::DepthMap);
     let after_screen = h.render().expect("harness renders");
     let after = h.state().side_pixels();
     let depthmap = h.state().side_stats()[0].clone();
@@ -238,7 +238,7 @@ const GLTF_WITHOUT_UVS: &str = r#"{
 #[test]
 fn bad_files_show_an_error_and_keep_what_the_viewer_had() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let mut h = harness(options(MethodChoice::Depthmap, ViewMode::Shaded));
+    let mut h = harness(options(MethodChoice::DepthMap, ViewMode::Shaded));
     settle(&mut h);
     assert!(h.state().messages().is_empty());
     let pixels = h.state().side_pixels();
@@ -318,7 +318,7 @@ fn bad_files_show_an_error_and_keep_what_the_viewer_had() {
 
 #[test]
 fn the_window_keeps_drawing_while_it_re_bakes_and_then_uses_the_new_maps() {
-    let mut h = harness(options(MethodChoice::Depthmap, ViewMode::Shaded));
+    let mut h = harness(options(MethodChoice::DepthMap, ViewMode::Shaded));
     settle(&mut h);
     let old = h.state().depth_maps().cloned().expect("baked");
     let pixels = h.state().side_pixels();
@@ -366,7 +366,7 @@ fn the_window_keeps_drawing_while_it_re_bakes_and_then_uses_the_new_maps() {
 fn the_error_view_measures_against_the_exact_intersector() {
     let mut h = harness(Options {
         split: true,
-        ..options(MethodChoice::Depthmap, ViewMode::Shaded)
+        ..options(MethodChoice::DepthMap, ViewMode::Shaded)
     });
     settle(&mut h);
     assert!(h.query_by_label(app::LEGEND_ERROR).is_none());
@@ -572,7 +572,7 @@ fn pixels_showing_shadow_fetches(
 fn the_shadow_fetch_heatmap_shows_its_legend_and_the_shadow_rays_counts() {
     let mut h = harness(Options {
         shadows: ShadowMode::DepthMap,
-        ..options(MethodChoice::Depthmap, ViewMode::Heatmap)
+        ..options(MethodChoice::DepthMap, ViewMode::Heatmap)
     });
     settle(&mut h);
     assert!(h.query_by_label(app::LEGEND_HEIGHT_FETCHES).is_some());
@@ -664,7 +664,7 @@ fn baked_ao_is_computed_in_the_background_and_then_changes_the_picture() {
             polar: 8,
             ..small_bake()
         },
-        ..options(MethodChoice::Depthmap, ViewMode::Shaded)
+        ..options(MethodChoice::DepthMap, ViewMode::Shaded)
     });
     settle(&mut h);
     let no_ao = h.state().side_pixels();
@@ -780,7 +780,7 @@ fn maxmip_on_either_side_is_exact_counts_pyramid_blocks_and_follows_the_height_m
     let mut h = harness(Options {
         split: true,
         height: HeightSource::Builtin(Builtin::ThinWalls),
-        ..options(MethodChoice::Depthmap, ViewMode::Heatmap)
+        ..options(MethodChoice::DepthMap, ViewMode::Heatmap)
     });
     settle(&mut h);
     let depthmap_view = h.state().side_pixels();
@@ -791,7 +791,7 @@ fn maxmip_on_either_side_is_exact_counts_pyramid_blocks_and_follows_the_height_m
     settle(&mut h);
     assert_eq!(
         h.state().settings.side_methods(),
-        vec![MethodChoice::Relief, MethodChoice::Maxmip]
+        vec![MethodChoice::Relief, MethodChoice::MaxMip]
     );
     let stats = h.state().side_stats().to_vec();
     let (relief, maxmip) = (&stats[0], &stats[1]);
@@ -881,7 +881,7 @@ fn depthmap_exact_bakes_its_starts_and_stays_exact_with_fewer_fetches() {
         let st = h.state().side_stats()[0].clone();
         (h, st.mean_height + st.mean_depthmap)
     };
-    let (mut h, ours) = run(MethodChoice::DepthmapExact);
+    let (mut h, ours) = run(MethodChoice::DepthMapExact);
     // The starts were baked in a job on the depth maps' grid and are bound.
     assert!(h.state().starts_current(), "no safe starts bound");
     assert!(
@@ -889,7 +889,7 @@ fn depthmap_exact_bakes_its_starts_and_stays_exact_with_fewer_fetches() {
         "no safe-start line"
     );
     let wrong = wrong_shares(&mut h)[0];
-    let (_, theirs) = run(MethodChoice::Maxmip);
+    let (_, theirs) = run(MethodChoice::MaxMip);
     eprintln!(
         "depthmap-exact: {:.4} % wrong, {ours:.2} fetches; maxmip {theirs:.2}",
         100.0 * wrong
@@ -903,7 +903,7 @@ fn maxmip_s_iteration_cap_stops_rays_in_front_of_the_hit() {
     let capped = |max_iterations| {
         let mut h = harness(Options {
             max_iterations,
-            ..options(MethodChoice::Maxmip, ViewMode::Error)
+            ..options(MethodChoice::MaxMip, ViewMode::Error)
         });
         settle(&mut h);
         let st = h.state().side_stats()[0].clone();
@@ -974,7 +974,7 @@ fn cone_methods_on_either_side_match_the_cpu_reference_and_follow_their_maps() {
     let mut h = harness(Options {
         split: true,
         cone_steps: 24,
-        ..options(MethodChoice::Depthmap, ViewMode::Heatmap)
+        ..options(MethodChoice::DepthMap, ViewMode::Heatmap)
     });
     settle(&mut h);
     // No cone map is built before a side shows a cone method.
@@ -1011,7 +1011,9 @@ fn cone_methods_on_either_side_match_the_cpu_reference_and_follow_their_maps() {
     assert_eq!(stats[0].relief_pixels, stats[1].relief_pixels);
     // Every fetch is of the cone or the height texture: the second counter stays 0.
     assert_eq!((stats[0].mean_depthmap, stats[1].mean_depthmap), (0.0, 0.0));
-    let params = h.state().settings.cone_params();
+    let Method::Cone(params) = h.state().settings.method_of(MethodChoice::Cone) else {
+        panic!("the viewer's cone method is not a cone method");
+    };
     assert_eq!(params.max_steps, 24);
     let methods = [Method::Cone(params), Method::RelaxedCone(params)];
     let s = replay_sides(&h, &field, &methods, &[&conservative, &relaxed]);
@@ -1146,7 +1148,7 @@ fn conservative_cones_without_the_minimum_step_never_pass_the_exact_hit() {
 
 #[test]
 fn the_silhouettes_toggle_cuts_the_outline() {
-    for method in [MethodChoice::Relief, MethodChoice::DepthmapExact] {
+    for method in [MethodChoice::Relief, MethodChoice::DepthMapExact] {
         let mut h = harness(options(method, ViewMode::Shaded));
         settle(&mut h);
         let flat = h.state().side_stats()[0].clone();

@@ -26,13 +26,13 @@ use app::args::{
     parse_pair, Dirs, HeightSource,
 };
 use app::camera::{parse_scene, SceneChoice};
-use app::{BakeSettings, CountKind, MethodChoice, Options, ViewMode, Viewer};
+use app::{parse_method, BakeSettings, CountKind, MethodChoice, Options, ViewMode, Viewer};
 use clap::{CommandFactory, Parser};
 use depthrelief::bake::atomic::write_bytes_atomic;
 use depthrelief::bake::baked::ConeGenerator;
 use depthrelief::bake::methods::{ConeParams, MaxMipParams};
 use depthrelief::bake::BitDepth;
-use depthrelief::render::uniforms::{AoMode, ShadowMode};
+use depthrelief::render::{AoMode, ShadowMode};
 
 /// Frames drawn after everything settled, before the screenshot is taken.
 const SETTLE_FRAMES: u32 = 3;
@@ -73,10 +73,6 @@ fn parse_display(s: &str) -> Result<DisplayArg, String> {
     })
 }
 
-fn parse_method(s: &str) -> Result<MethodChoice, String> {
-    MethodChoice::parse(s)
-}
-
 fn parse_window(s: &str) -> Result<(f32, f32), String> {
     let (w, h) = parse_pair(&s.to_ascii_lowercase(), 'x', "WxH, e.g. 1280x800")
         .map(|(a, b)| (a.to_owned(), b.to_owned()))?;
@@ -103,15 +99,15 @@ fn parse_window(s: &str) -> Result<(f32, f32), String> {
 #[command(name = "viewer", version)]
 struct Args {
     /// Method of the single view (the split view shows --baseline against --accelerated).
-    #[arg(long, value_name = "relief|pom|depthmap|depthmap-exact|maxmip|cone|relaxed-cone", default_value = "depthmap", value_parser = parse_method)]
+    #[arg(long, value_name = "METHOD", default_value = "depthmap", value_parser = parse_method)]
     method: MethodChoice,
 
     /// Baseline (left side) of the split view.
-    #[arg(long, value_name = "relief|pom|depthmap|depthmap-exact|maxmip|cone|relaxed-cone", default_value = "relief", value_parser = parse_method)]
+    #[arg(long, value_name = "METHOD", default_value = "relief", value_parser = parse_method)]
     baseline: MethodChoice,
 
     /// Accelerated method (right side) of the split view.
-    #[arg(long, value_name = "relief|pom|depthmap|depthmap-exact|maxmip|cone|relaxed-cone", default_value = "depthmap", value_parser = parse_method)]
+    #[arg(long, value_name = "METHOD", default_value = "depthmap", value_parser = parse_method)]
     accelerated: MethodChoice,
 
     /// What the window shows: shaded, heatmap (fetches per pixel), split (baseline |

@@ -390,6 +390,28 @@ impl Bake {
         Ok(())
     }
 
+    /// The relief depth the bake is made for, uv units.
+    #[must_use]
+    pub fn depth_scale(&self) -> f32 {
+        self.depth_scale
+    }
+
+    /// The safe starts of `depthmap-exact` in this bake's layout: one cell per sampling
+    /// direction, one block per stored texel, at this bake's bit depth
+    /// ([`crate::baked::SafeStarts::build`]).
+    ///
+    /// # Errors
+    /// [`BakeError::Invalid`] for bad parameters.
+    pub fn safe_starts(&self, field: &HeightField) -> Result<crate::baked::SafeStarts, BakeError> {
+        crate::baked::SafeStarts::build(
+            field,
+            self.depth_scale,
+            self.directions,
+            self.resolution,
+            self.bits,
+        )
+    }
+
     /// Bakes `field`.
     ///
     /// # Errors

@@ -14,9 +14,8 @@ use bevy::render::render_resource::{
     AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
 };
 use bevy::shader::{ShaderDefVal, ShaderRef};
-use depthrelief_bake::directions::PolarChoice;
-use depthrelief_bake::methods::{DepthMapParams, Method, StartFilter};
-use depthrelief_bake::Addressing;
+use depthrelief_bake::methods::{DepthMapParams, Method, MethodId, StartFilter};
+use depthrelief_shaders::MethodUniforms;
 
 use crate::shaders::MATERIAL_SHADER;
 use crate::textures::ReliefLayout;
@@ -205,60 +204,65 @@ pub struct DepthReliefUniform {
 }
 
 impl DepthReliefUniform {
-    /// The uniform of `method` at `depth_scale` over textures of `layout`.
+    /// The uniform of `method` at `depth_scale` over textures of `layout`: the method block is
+    /// `depthrelief_shaders::MethodUniforms`, the one mapping from a method to what the GPU
+    /// reads, shared with `depthrelief-render`.
     #[must_use]
     pub fn of(method: &Method, depth_scale: f32, layout: &ReliefLayout) -> Self {
-        let mut u = Self {
+        let mut m = MethodUniforms::new(method, depth_scale);
+        m.dirs_azimuth = layout.dirs_azimuth;
+        m.dirs_polar = layout.dirs_polar;
+        m.map_max_code = layout.map_max_code;
+        m.safe_max_code = layout.safe_max_code;
+        m.set_addressing(layout.addressing);
+        Self::from_method(m)
+    }
+
+    /// The method block `m` with the shaded display and the default heatmap scale. Every field
+    /// of `MethodUniforms` is named here (no `..`), so a field added there is a compile error
+    /// here until it is carried over.
+    #[must_use]
+    pub fn from_method(m: MethodUniforms) -> Self {
+        let MethodUniforms {
             depth_scale,
-            linear_steps: 32,
-            binary_steps: 6,
-            pom_max_layers: 16.0,
-            dirs_azimuth: layout.dirs_azimuth,
-            dirs_polar: layout.dirs_polar,
-            polar_choice: 0,
-            map_max_code: layout.map_max_code,
-            addressing: match layout.addressing {
-                Addressing::Wrap => 0,
-                Addressing::Clamp => 1,
-            },
-            grid_aligned: 0,
-            start_filter: 0,
-            max_iterations: 4096,
-            cone_steps: 64,
-            cone_min_step: 1,
-            safe_max_code: layout.safe_max_code,
-            reference_steps: 512,
+            linear_steps,
+            binary_steps,
+            pom_max_layers,
+            dirs_azimuth,
+            dirs_polar,
+            polar_choice,
+            map_max_code,
+            addressing,
+            grid_aligned,
+            start_filter,
+            max_iterations,
+            cone_steps,
+            cone_min_step,
+            safe_max_code,
+            reference_steps,
+        } = m;
+        Self {
+            depth_scale,
+            linear_steps,
+            binary_steps,
+            pom_max_layers,
+            dirs_azimuth,
+            dirs_polar,
+            polar_choice,
+            map_max_code,
+            addressing,
+            grid_aligned,
+            start_filter,
+            max_iterations,
+            cone_steps,
+            cone_min_step,
+            safe_max_code,
+            reference_steps,
             display: 0,
             heatmap_max: 64.0,
             _pad0: 0,
             _pad1: 0,
-        };
-        match method {
-            Method::Relief(p) => {
-                u.linear_steps = p.linear;
-                u.binary_steps = p.binary;
-            }
-            Method::Pom(p) => u.pom_max_layers = p.max_layers,
-            Method::DepthMap(p) => {
-                u.linear_steps = p.linear;
-                u.binary_steps = p.binary;
-                u.polar_choice = match p.polar_choice {
-                    PolarChoice::ZenithSide => 0,
-                    PolarChoice::Nearest => 1,
-                };
-                u.grid_aligned = u32::from(p.grid_aligned);
-                u.start_filter = p.start_filter.code();
-            }
-            Method::MaxMip(p) => u.max_iterations = p.max_iterations,
-            Method::DepthMapExact(p) => u.max_iterations = p.max_iterations,
-            Method::Cone(p) | Method::RelaxedCone(p) => {
-                u.cone_steps = p.max_steps;
-                u.binary_steps = p.binary;
-                u.cone_min_step = u32::from(p.min_step);
-            }
-            Method::Exact => {}
         }
-        u
     }
 }
 
@@ -275,8 +279,8 @@ impl From<&DepthReliefExtension> for DepthReliefUniform {
 /// The pipeline key of [`DepthReliefExtension`]: the method's shader def and depth write.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct DepthReliefKey {
-    /// The method's shader def ([`method_shader_def`]).
-    pub method: &'static str,
+    /// The method ([`method_shader_def`] names its shader def).
+    pub method: MethodId,
     /// `DEPTHRELIEF_DEPTH_WRITE`.
     pub depth_write: bool,
     /// `DEPTHRELIEF_BRACKET_START`: the depth maps' bracket start is compiled (only with
@@ -287,7 +291,7 @@ pub struct DepthReliefKey {
 impl From<&DepthReliefExtension> for DepthReliefKey {
     fn from(e: &DepthReliefExtension) -> Self {
         Self {
-            method: method_shader_def(&e.method),
+            method: e.method.id(),
             depth_write: e.depth_write,
             bracket_start: matches!(
                 e.method,
@@ -300,19 +304,15 @@ impl From<&DepthReliefExtension> for DepthReliefKey {
     }
 }
 
-/// The shader def that selects `method` in the material shader.
+/// The shader def that selects `method` in the material shader: `DEPTHRELIEF_` and the
+/// registry name in upper case, `-` as `_` (`DEPTHRELIEF_RELIEF`, `DEPTHRELIEF_DEPTHMAP_EXACT`,
+/// ..., `DEPTHRELIEF_EXACT` for the exact intersector's dense-march stand-in).
 #[must_use]
-pub fn method_shader_def(method: &Method) -> &'static str {
-    match method {
-        Method::Relief(_) => "DEPTHRELIEF_RELIEF",
-        Method::Pom(_) => "DEPTHRELIEF_POM",
-        Method::DepthMap(_) => "DEPTHRELIEF_DEPTHMAP",
-        Method::MaxMip(_) => "DEPTHRELIEF_MAXMIP",
-        Method::DepthMapExact(_) => "DEPTHRELIEF_DEPTHMAP_EXACT",
-        Method::Cone(_) => "DEPTHRELIEF_CONE",
-        Method::RelaxedCone(_) => "DEPTHRELIEF_RELAXED_CONE",
-        Method::Exact => "DEPTHRELIEF_REFERENCE",
-    }
+pub fn method_shader_def(method: MethodId) -> String {
+    format!(
+        "DEPTHRELIEF_{}",
+        method.name().replace('-', "_").to_ascii_uppercase()
+    )
 }
 
 impl MaterialExtension for DepthReliefExtension {
@@ -333,7 +333,7 @@ impl MaterialExtension for DepthReliefExtension {
         if let Some(fragment) = descriptor.fragment.as_mut() {
             fragment
                 .shader_defs
-                .push(ShaderDefVal::from(key.bind_group_data.method));
+                .push(ShaderDefVal::from(method_shader_def(key.bind_group_data.method)));
             if key.bind_group_data.depth_write {
                 fragment
                     .shader_defs
@@ -393,31 +393,31 @@ mod tests {
             &crate::ReliefTextures::default(),
         );
         e.layout = layout;
-        assert_eq!(DepthReliefKey::from(&e).method, "DEPTHRELIEF_RELIEF");
+        assert_eq!(
+            method_shader_def(DepthReliefKey::from(&e).method),
+            "DEPTHRELIEF_RELIEF"
+        );
         e.method = Method::DepthMap(DepthMapParams {
             start_filter: StartFilter::Bracket,
             ..DepthMapParams::default()
         });
         let key = DepthReliefKey::from(&e);
-        assert_eq!(key.method, "DEPTHRELIEF_DEPTHMAP");
+        assert_eq!(method_shader_def(key.method), "DEPTHRELIEF_DEPTHMAP");
         assert!(key.bracket_start);
         let u = DepthReliefUniform::from(&e);
         assert_eq!((u.linear_steps, u.binary_steps, u.start_filter), (32, 6, 1));
-        // Every shader def named here is one the shader tests.
-        for m in [
-            "DEPTHRELIEF_POM",
-            "DEPTHRELIEF_DEPTHMAP",
-            "DEPTHRELIEF_MAXMIP",
-            "DEPTHRELIEF_DEPTHMAP_EXACT",
-            "DEPTHRELIEF_CONE",
-            "DEPTHRELIEF_RELAXED_CONE",
-            "DEPTHRELIEF_REFERENCE",
-            "DEPTHRELIEF_DEPTH_WRITE",
-            "DEPTHRELIEF_BRACKET_START",
-        ] {
+        // Every method's shader def is one the shader tests (relief is its `#else`).
+        for id in MethodId::ALL.into_iter().filter(|m| *m != MethodId::Relief) {
+            let def = method_shader_def(id);
             assert!(
-                crate::shaders::MATERIAL_WGSL.contains(&format!("ifdef {m}")),
-                "{m}"
+                crate::shaders::MATERIAL_WGSL.contains(&format!("ifdef {def}\n")),
+                "{def}"
+            );
+        }
+        for def in ["DEPTHRELIEF_DEPTH_WRITE", "DEPTHRELIEF_BRACKET_START"] {
+            assert!(
+                crate::shaders::MATERIAL_WGSL.contains(&format!("ifdef {def}")),
+                "{def}"
             );
         }
     }

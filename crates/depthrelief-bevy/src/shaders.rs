@@ -1,18 +1,17 @@
 //! The WGSL of the plugin: depthrelief's own library, composed as the naga_oil module
 //! `depthrelief::library`, and the material's fragment shader.
 //!
-//! The library is **the same files** as `depthrelief-render` uses
-//! (`crates/depthrelief-render/shaders/*.wgsl`, also reachable as the repository's `shaders/`),
-//! concatenated in the renderer's order with the heatmap table generated from
-//! [`depthrelief_bake::heatmap::HEATMAP_STOPS`], under one `#define_import_path` line: every
-//! function of those files takes its textures as parameters and binds nothing, so they need no
-//! change to be imported. From your own Bevy shader:
+//! The library is the WGSL of the shader-contract crate `depthrelief-shaders`
+//! ([`depthrelief_shaders::library_wgsl`], the same files `depthrelief-render` draws with),
+//! under one `#define_import_path` line: every function takes its textures as parameters and
+//! binds nothing, so the files need no change to be imported. From your own Bevy shader, with
+//! a `MethodUniforms` filled on the Rust side by `depthrelief_shaders::MethodUniforms::for_data`:
 //!
 //! ```wgsl
-//! #import depthrelief::library::{view_ray_from_tangent, trace_depthmap}
+//! #import depthrelief::library::{MethodUniforms, view_ray_from_tangent, method_depthmap}
 //!
-//! let ray = view_ray_from_tangent(uv, v_tangent, depth_scale);
-//! let t = trace_depthmap(height, gather_sampler, maps, ray, depth_scale, 32u, 6u, 32u, 16u, 0u, false, 1u, 255.0, 0u);
+//! let ray = view_ray_from_tangent(uv, v_tangent, params.depth_scale);
+//! let t = method_depthmap(height, gather_sampler, maps, ray, params);
 //! let parallaxed_uv = ray.entry + ray.slope * t.hit_d;
 //! ```
 //!
@@ -32,77 +31,18 @@ pub const LIBRARY_SHADER: Handle<Shader> = uuid_handle!("4f0c5a8e-3d21-4a77-9b1e
 /// The handle of the material's fragment shader.
 pub const MATERIAL_SHADER: Handle<Shader> = uuid_handle!("9a6e2b14-7c3f-4d58-8e09-1b5f3c7d2a41");
 
-/// The library files, in the order `depthrelief-render` concatenates them (its
-/// `RELIEF_LIBRARY_WGSL`, then `shading.wgsl`, the generated heatmap table and `heatmap.wgsl`).
-pub const LIBRARY_FILES: [(&str, &str); 12] = [
-    (
-        "common.wgsl",
-        include_str!("../../depthrelief-render/shaders/common.wgsl"),
-    ),
-    (
-        "relief.wgsl",
-        include_str!("../../depthrelief-render/shaders/relief.wgsl"),
-    ),
-    (
-        "pom.wgsl",
-        include_str!("../../depthrelief-render/shaders/pom.wgsl"),
-    ),
-    (
-        "depthmap.wgsl",
-        include_str!("../../depthrelief-render/shaders/depthmap.wgsl"),
-    ),
-    (
-        "maxmip.wgsl",
-        include_str!("../../depthrelief-render/shaders/maxmip.wgsl"),
-    ),
-    (
-        "depthmap_exact.wgsl",
-        include_str!("../../depthrelief-render/shaders/depthmap_exact.wgsl"),
-    ),
-    (
-        "cone.wgsl",
-        include_str!("../../depthrelief-render/shaders/cone.wgsl"),
-    ),
-    (
-        "shadow.wgsl",
-        include_str!("../../depthrelief-render/shaders/shadow.wgsl"),
-    ),
-    (
-        "ao.wgsl",
-        include_str!("../../depthrelief-render/shaders/ao.wgsl"),
-    ),
-    (
-        "curved.wgsl",
-        include_str!("../../depthrelief-render/shaders/curved.wgsl"),
-    ),
-    (
-        "shading.wgsl",
-        include_str!("../../depthrelief-render/shaders/shading.wgsl"),
-    ),
-    (
-        "heatmap.wgsl",
-        include_str!("../../depthrelief-render/shaders/heatmap.wgsl"),
-    ),
-];
-
 /// The material's fragment shader source.
 pub const MATERIAL_WGSL: &str = include_str!("shaders/depthrelief_material.wgsl");
 
-/// The source of the `depthrelief::library` module: the import path line, then the library
-/// files (the heatmap table just before `heatmap.wgsl`).
+/// The source of the `depthrelief::library` module: the import path line, then
+/// [`depthrelief_shaders::library_wgsl`] (every library file of `depthrelief-shaders`, the
+/// heatmap table generated just before `heatmap.wgsl`).
 #[must_use]
 pub fn library_wgsl() -> String {
-    let mut out = format!("#define_import_path {LIBRARY_IMPORT_PATH}\n\n");
-    for (name, source) in LIBRARY_FILES {
-        if name == "heatmap.wgsl" {
-            out.push_str(&depthrelief_bake::heatmap::heatmap_table_wgsl());
-            out.push('\n');
-        }
-        out.push_str(&format!("// ---- {name}\n"));
-        out.push_str(source);
-        out.push('\n');
-    }
-    out
+    format!(
+        "#define_import_path {LIBRARY_IMPORT_PATH}\n\n{}",
+        depthrelief_shaders::library_wgsl()
+    )
 }
 
 /// The library as a Bevy [`Shader`] (WGSL, with its import path).
@@ -121,27 +61,12 @@ pub fn material_shader() -> Shader {
 mod tests {
     use super::*;
 
-    /// Every library file of the renderer is in the module (only the renderer's pipeline shader
-    /// `main.wgsl` is not), each once, so a new method's WGSL cannot be left out.
+    /// Every library file of `depthrelief-shaders` is in the module, under its import path.
     #[test]
     fn the_module_holds_every_library_file() {
-        let dir =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../depthrelief-render/shaders");
-        let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| n.ends_with(".wgsl") && n != "main.wgsl")
-            .collect();
-        on_disk.sort();
-        let mut listed: Vec<String> = LIBRARY_FILES
-            .iter()
-            .map(|(n, _)| (*n).to_string())
-            .collect();
-        listed.sort();
-        assert_eq!(listed, on_disk);
         let wgsl = library_wgsl();
         assert!(wgsl.starts_with("#define_import_path depthrelief::library\n"));
-        for (name, source) in LIBRARY_FILES {
+        for (name, source) in depthrelief_shaders::LIBRARY_FILES {
             assert!(wgsl.contains(source), "{name}");
         }
     }

@@ -3,13 +3,13 @@
 //! view-projection matrix.
 
 use crate::context::{map_read, with_error_scopes, GpuContext, GpuError};
-use crate::pipeline::{MeshBuffers, MethodKind, ReliefMaterial, ReliefPipelineKey, ReliefRenderer};
+use crate::pipeline::{MeshBuffers, ReliefMaterial, ReliefPipelineKey, ReliefRenderer};
 use crate::timing::{FrameTiming, PassTimer, TimingSource};
-use crate::uniforms::ReliefUniforms;
 use crate::upload::check_size;
 use depthrelief_bake::methods::{Method, StartFilter};
 use depthrelief_bake::record::RayRecord;
 use depthrelief_bake::scene::Camera;
+use depthrelief_shaders::ReliefUniforms;
 use std::time::Instant;
 
 /// The view-projection matrix of a CPU scene camera: right-handed `look_to` from
@@ -226,7 +226,7 @@ impl HeadlessTarget {
         let device = &ctx.device;
         let pipeline = renderer.light_pipeline(
             device,
-            MethodKind::of(method),
+            method.id(),
             self.frag_depth,
             Some(Self::DEPTH_FORMAT),
             self.silhouettes,
@@ -340,7 +340,7 @@ impl HeadlessTarget {
                     Method::DepthMap(p) if p.start_filter == StartFilter::Bracket
                 ),
                 silhouettes: self.silhouettes,
-                ..ReliefPipelineKey::headless(MethodKind::of(method))
+                ..ReliefPipelineKey::headless(method.id())
             },
         )?;
         let mut u = *uniforms;

@@ -1,42 +1,43 @@
 //! # depthrelief-render
 //!
-//! The wgpu half of depthrelief: upload a height field and its [`DepthMapSet`], and draw
-//! relief-mapped meshes with relief mapping, parallax occlusion mapping or the paper's
-//! depth-map method, with exact fetch counts per pixel and the per-pixel ray record; the
-//! relief's own shadows ([`ShadowMode`]) and ambient occlusion ([`AoMode`], [`AoTexture`])
-//! from the same depth maps.
+//! The wgpu half of depthrelief: draw relief-mapped meshes with every method of the registry
+//! (`depthrelief_bake::methods::MethodId::ALL`), with exact fetch counts per pixel and the
+//! per-pixel ray record; the relief's own shadows ([`ShadowMode`]) and ambient occlusion
+//! ([`AoMode`], [`AoTexture`]) from the same baked data.
 //!
-//! - [`shaders`]: the WGSL (`shaders/*.wgsl`), and [`shaders::RELIEF_LIBRARY_WGSL`], the
-//!   engine-agnostic functions another engine can paste or import without our pipeline.
+//! - [`ReliefRenderer::material`]: a [`Material`] from a method and its baked data
+//!   ([`MethodData`]); [`Material::pipeline_key`] the pipeline that draws it.
+//! - [`shaders`]: the GPU contract (`depthrelief-shaders`): the WGSL, the engine library
+//!   ([`shaders::library_wgsl`]) another engine can prepend to its own shader, the uniforms.
 //! - [`ReliefUniforms`]: the one uniform, shared by CPU and GPU.
 //! - [`Vertex`]: the vertex layout of every mesh.
 //! - [`orbit_view`]: the orbit camera that frames a mesh (a glTF scene after its node
 //!   transforms) whole at every view.
 //!
-//! [`DepthMapSet`]: depthrelief_bake::DepthMapSet
+//! [`MethodData`]: depthrelief_bake::methods::MethodData
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod context;
 pub mod framing;
 pub mod headless;
+pub mod material;
 pub mod mesh;
 pub mod pipeline;
-pub mod shaders;
 pub mod timing;
-pub mod uniforms;
 pub mod upload;
 pub mod vertex;
 
+pub use depthrelief_shaders::{AoMode, Display, MethodUniforms, ReliefUniforms, ShadowMode};
 pub use framing::{orbit_view, OrbitView};
+pub use material::Material;
 pub use mesh::{Mesh, MeshError};
-pub use uniforms::{AoMode, Display, ReliefUniforms, ShadowMode};
 pub use vertex::Vertex;
 
 pub use context::{with_error_scopes, GpuContext, GpuError};
 pub use headless::{set_camera, view_proj_for, HeadlessFrame, HeadlessTarget};
 pub use pipeline::{
-    gather_sampler_descriptor, MaterialTextures, MeshBuffers, MethodKind, ReliefMaterial,
+    gather_sampler_descriptor, has_curved_ray, MaterialTextures, MeshBuffers, ReliefMaterial,
     ReliefPipelineKey, ReliefRenderer, LIGHT_FORMATS,
 };
 pub use timing::{FrameTiming, PassTimer, TimingSource};
@@ -51,6 +52,8 @@ pub use bytemuck;
 /// [`DepthMapSet`](bake::DepthMapSet), [`Camera`](bake::scene::Camera), ...) appear in public
 /// signatures of this crate.
 pub use depthrelief_bake as bake;
+/// The GPU contract, `depthrelief-shaders`: the WGSL, the uniforms and the method dispatch.
+pub use depthrelief_shaders as shaders;
 /// The `glam` this crate is built with (the same as [`bake::glam`]): [`view_proj_for`] returns
 /// its `Mat4`, [`Mesh::bounds`] its `Vec3`.
 ///

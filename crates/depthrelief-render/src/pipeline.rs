@@ -4,104 +4,22 @@
 //! own).
 
 use crate::context::{with_error_scopes, GpuError};
-use crate::shaders;
-use crate::uniforms::ReliefUniforms;
 use crate::upload::{AoTexture, ConeTexture, DepthMapTexture, HeightTexture, PyramidTexture};
 use crate::vertex::Vertex;
-use depthrelief_bake::methods::{
-    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams,
-};
+use depthrelief_bake::methods::MethodId;
+use depthrelief_shaders::{self as shaders, ReliefUniforms};
 use std::collections::HashMap;
 use wgpu::util::DeviceExt as _;
 
 /// Size of [`ReliefUniforms`] in bytes.
 const UNIFORM_SIZE: u64 = std::mem::size_of::<ReliefUniforms>() as u64;
 
-/// The method a pipeline runs: its fragment entry point. The method's parameters live in
-/// [`ReliefUniforms`], so one pipeline serves every parameter set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum MethodKind {
-    /// Relief mapping (`fs_relief`).
-    Relief,
-    /// Parallax occlusion mapping (`fs_pom`).
-    Pom,
-    /// The paper's depth-map method (`fs_depthmap`).
-    DepthMap,
-    /// Ours: the safe start, then the pyramid walk with the exact leaf solve
-    /// (`fs_depthmap_exact`).
-    DepthMapExact,
-    /// Maximum-mipmap tracing through the min pyramid (`fs_maxmip`).
-    MaxMip,
-    /// Conservative cone stepping (`fs_cone`).
-    Cone,
-    /// Relaxed cone stepping (`fs_relaxed_cone`).
-    RelaxedCone,
-    /// The dense reference march (`fs_reference`), the GPU's stand-in for
-    /// [`Method::Exact`].
-    Reference,
-}
-
-impl MethodKind {
-    /// Every kind.
-    pub const ALL: [MethodKind; 8] = [
-        MethodKind::Relief,
-        MethodKind::Pom,
-        MethodKind::DepthMap,
-        MethodKind::DepthMapExact,
-        MethodKind::MaxMip,
-        MethodKind::Cone,
-        MethodKind::RelaxedCone,
-        MethodKind::Reference,
-    ];
-
-    /// Whether the kind traces the curved ray with silhouettes on
-    /// ([`ReliefPipelineKey::silhouettes`]): every marching method, not the reference march.
-    #[must_use]
-    pub fn has_curved_ray(self) -> bool {
-        self != MethodKind::Reference
-    }
-
-    /// The kind of `method` ([`Method::Exact`] is drawn with the reference march).
-    #[must_use]
-    pub fn of(method: &Method) -> Self {
-        match method {
-            Method::Relief(_) => MethodKind::Relief,
-            Method::Pom(_) => MethodKind::Pom,
-            Method::DepthMap(_) => MethodKind::DepthMap,
-            Method::DepthMapExact(_) => MethodKind::DepthMapExact,
-            Method::MaxMip(_) => MethodKind::MaxMip,
-            Method::Cone(_) => MethodKind::Cone,
-            Method::RelaxedCone(_) => MethodKind::RelaxedCone,
-            Method::Exact => MethodKind::Reference,
-        }
-    }
-
-    /// A method of this kind with default parameters.
-    #[must_use]
-    pub fn default_method(self) -> Method {
-        match self {
-            MethodKind::Relief => Method::Relief(ReliefParams::default()),
-            MethodKind::Pom => Method::Pom(PomParams::default()),
-            MethodKind::DepthMap => Method::DepthMap(DepthMapParams::default()),
-            MethodKind::DepthMapExact => Method::DepthMapExact(DepthMapExactParams::default()),
-            MethodKind::MaxMip => Method::MaxMip(MaxMipParams::default()),
-            MethodKind::Cone => Method::Cone(ConeParams::default()),
-            MethodKind::RelaxedCone => Method::RelaxedCone(ConeParams::default()),
-            MethodKind::Reference => Method::Exact,
-        }
-    }
-
-    /// The fragment entry point ([`shaders::fragment_entry`]).
-    #[must_use]
-    pub fn fragment_entry(self, write_depth: bool) -> &'static str {
-        shaders::fragment_entry(&self.default_method(), write_depth)
-    }
-}
-
-impl From<&Method> for MethodKind {
-    fn from(method: &Method) -> Self {
-        MethodKind::of(method)
-    }
+/// Whether `method` can trace the curved ray with silhouettes on
+/// ([`ReliefPipelineKey::silhouettes`]): every method the GPU draws itself, not the dense march
+/// that stands in for the exact intersector ([`depthrelief_bake::methods::GpuEntry::stand_in`]).
+#[must_use]
+pub fn has_curved_ray(method: MethodId) -> bool {
+    !method.info().gpu.stand_in
 }
 
 /// The formats of the targets after the colour one, at locations 1 to 3 (the ray record).
@@ -123,7 +41,7 @@ pub const LIGHT_FORMATS: [wgpu::TextureFormat; 2] = [
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ReliefPipelineKey {
     /// The method (fragment entry point).
-    pub method: MethodKind,
+    pub method: MethodId,
     /// Whether the fragment writes the relief hit's depth (`frag_depth`), so relief intersects
     /// other geometry correctly; needs `depth_format`.
     pub write_depth: bool,
@@ -151,7 +69,7 @@ pub struct ReliefPipelineKey {
     /// Curved silhouettes (the WGSL override `SILHOUETTES`): the method traces the curved ray
     /// of the mesh's per-vertex curvature (`Vertex::curvature`) and discards the fragments
     /// whose ray leaves the relief's shell. Every method but the reference march
-    /// ([`MethodKind::has_curved_ray`]; [`GpuError::Invalid`] for it); off in the constructors.
+    /// ([`has_curved_ray`]; [`GpuError::Invalid`] for it); off in the constructors.
     pub silhouettes: bool,
 }
 
@@ -160,7 +78,7 @@ impl ReliefPipelineKey {
     /// ray-record targets, `frag_depth` written (`HeadlessTarget` turns that off unless its
     /// `frag_depth` is set).
     #[must_use]
-    pub fn headless(method: MethodKind) -> Self {
+    pub fn headless(method: MethodId) -> Self {
         Self {
             method,
             write_depth: true,
@@ -177,7 +95,7 @@ impl ReliefPipelineKey {
     /// depth buffer (`frag_depth` written when there is one).
     #[must_use]
     pub fn color_only(
-        method: MethodKind,
+        method: MethodId,
         color_format: wgpu::TextureFormat,
         depth_format: Option<wgpu::TextureFormat>,
     ) -> Self {
@@ -338,7 +256,7 @@ pub fn gather_sampler_descriptor() -> wgpu::SamplerDescriptor<'static> {
 /// let material = renderer.bind(&ctx.device, h, m)?;
 /// material.set_uniforms(&ctx.queue, u);
 /// let key = ReliefPipelineKey::color_only(
-///     MethodKind::DepthMap,
+///     MethodId::DepthMap,
 ///     wgpu::TextureFormat::Bgra8UnormSrgb,
 ///     Some(wgpu::TextureFormat::Depth32Float),
 /// );
@@ -354,7 +272,7 @@ pub struct ReliefRenderer {
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<ReliefPipelineKey, wgpu::RenderPipeline>,
     light_pipelines:
-        HashMap<(MethodKind, bool, Option<wgpu::TextureFormat>, bool), wgpu::RenderPipeline>,
+        HashMap<(MethodId, bool, Option<wgpu::TextureFormat>, bool), wgpu::RenderPipeline>,
 }
 
 impl ReliefRenderer {
@@ -603,7 +521,7 @@ impl ReliefRenderer {
                 "a pipeline that writes frag_depth needs a depth format".into(),
             ));
         }
-        if key.silhouettes && !key.method.has_curved_ray() {
+        if key.silhouettes && !has_curved_ray(key.method) {
             return Err(GpuError::Invalid(format!(
                 "curved silhouettes: {:?} has no curved ray (the reference march is drawn flat; the curved ground truth is the CPU's)",
                 key.method
@@ -611,13 +529,14 @@ impl ReliefRenderer {
         }
         let targets = key.targets();
         let constants = [
+            shaders::method_constant(key.method),
             ("LIGHTING", f64::from(u8::from(key.lighting))),
             ("BRACKET_START", f64::from(u8::from(key.bracket_start))),
             ("SILHOUETTES", f64::from(u8::from(key.silhouettes))),
         ];
         let pipeline = self.create(
             device,
-            key.method.fragment_entry(key.write_depth),
+            shaders::fragment_entry(key.write_depth),
             &targets,
             key.depth_format,
             &constants,
@@ -639,7 +558,7 @@ impl ReliefRenderer {
     pub fn light_pipeline(
         &mut self,
         device: &wgpu::Device,
-        method: MethodKind,
+        method: MethodId,
         write_depth: bool,
         depth_format: Option<wgpu::TextureFormat>,
         silhouettes: bool,
@@ -653,7 +572,7 @@ impl ReliefRenderer {
                 "a pipeline that writes frag_depth needs a depth format".into(),
             ));
         }
-        let entry = shaders::light_fragment_entry(&method.default_method(), write_depth);
+        let entry = shaders::light_fragment_entry(write_depth);
         let targets: Vec<Option<wgpu::ColorTargetState>> = LIGHT_FORMATS
             .iter()
             .map(|&format| {
@@ -664,13 +583,16 @@ impl ReliefRenderer {
                 })
             })
             .collect();
-        if silhouettes && !method.has_curved_ray() {
+        if silhouettes && !has_curved_ray(method) {
             return Err(GpuError::Invalid(format!(
                 "curved silhouettes: {method:?} has no curved ray (the reference march is drawn flat)"
             )));
         }
         // The light record always carries the lighting code (the other overrides' defaults).
-        let constants = [("SILHOUETTES", f64::from(u8::from(silhouettes)))];
+        let constants = [
+            shaders::method_constant(method),
+            ("SILHOUETTES", f64::from(u8::from(silhouettes))),
+        ];
         let pipeline = self.create(device, entry, &targets, depth_format, &constants)?;
         self.light_pipelines.insert(key, pipeline.clone());
         Ok(pipeline)

@@ -2,7 +2,9 @@
 //! when no adapter is found.
 
 use depthrelief_bake::builtin::Builtin;
-use depthrelief_bake::methods::{DepthMapParams, Method, PomParams, ReliefParams, Tracer};
+use depthrelief_bake::methods::{
+    DepthMapParams, Method, MethodId, PomParams, ReliefParams, Tracer,
+};
 use depthrelief_bake::scene::{pixel_ray, Camera, SceneKind, SceneParams};
 use depthrelief_bake::{Bake, BitDepth, DepthMapSet, HeightField};
 use depthrelief_render::headless::padded_bytes_per_row;
@@ -90,10 +92,10 @@ fn scene(width: u32, height: u32, bits: BitDepth) -> Scene {
     let mesh = MeshBuffers::new(&ctx.device, &vertices, &indices).expect("mesh");
     let target = HeadlessTarget::new(&ctx, width, height).expect("target");
     let mut uniforms = ReliefUniforms {
-        depth_scale: DEPTH_SCALE,
         light_dir: [0.3, 0.9, 0.3, 0.0],
         ..Default::default()
     };
+    uniforms.method.depth_scale = DEPTH_SCALE;
     uniforms.set_depth_maps(&set);
     uniforms.set_addressing(field.addressing());
     set_camera(&mut uniforms, &camera, NEAR, FAR);
@@ -410,7 +412,7 @@ fn engine_pass_with_one_colour_target() {
     let color_view = color.create_view(&Default::default());
     let depth_view = depth.create_view(&Default::default());
     for depth_format in [None, Some(wgpu::TextureFormat::Depth32Float)] {
-        for kind in [MethodKind::Relief, MethodKind::Pom] {
+        for kind in [MethodId::Relief, MethodId::Pom] {
             let key = ReliefPipelineKey::color_only(kind, format, depth_format);
             let pipeline = renderer.pipeline(&ctx.device, key).expect("pipeline");
             let again = renderer
@@ -543,19 +545,26 @@ fn bad_meshes_are_typed_errors() {
 #[test]
 fn broken_shaders_and_pipelines_are_errors_not_panics() {
     let ctx = ctx();
-    // A pipeline shader without `fs_pom_depth`: the module compiles, the POM pipeline does not.
-    let src = shaders::pipeline_wgsl().replace("fn fs_pom_depth(", "fn fs_pom_depth_renamed(");
+    // A pipeline shader without `fs_main_depth`: the module compiles, the pipelines that write
+    // frag_depth do not.
+    let src = shaders::pipeline_wgsl().replace("fn fs_main_depth(", "fn fs_main_depth_renamed(");
     let mut renderer = ReliefRenderer::from_wgsl(&ctx.device, &src).expect("module");
-    let key = ReliefPipelineKey::headless(MethodKind::Pom);
+    let key = ReliefPipelineKey::headless(MethodId::Pom);
     match renderer.pipeline(&ctx.device, key) {
         Err(GpuError::Wgpu(text)) => println!("missing entry point: {text}"),
         other => panic!("a pipeline without its entry point: {other:?}"),
     }
-    // Still an error the second time (nothing cached), and the other methods still work.
+    // Still an error the second time (nothing cached), and the other entry point still works.
     assert!(renderer.pipeline(&ctx.device, key).is_err());
     renderer
-        .pipeline(&ctx.device, ReliefPipelineKey::headless(MethodKind::Relief))
-        .expect("relief pipeline");
+        .pipeline(
+            &ctx.device,
+            ReliefPipelineKey {
+                write_depth: false,
+                ..key
+            },
+        )
+        .expect("pipeline without frag_depth");
     // WGSL that does not compile.
     let bad = shaders::pipeline_wgsl().replace("f32(linear_steps)", "linear_steps");
     match ReliefRenderer::from_wgsl(&ctx.device, &bad) {
@@ -566,7 +575,7 @@ fn broken_shaders_and_pipelines_are_errors_not_panics() {
     let mut renderer = ReliefRenderer::new(&ctx.device).expect("renderer");
     let key = ReliefPipelineKey {
         depth_format: None,
-        ..ReliefPipelineKey::headless(MethodKind::Relief)
+        ..ReliefPipelineKey::headless(MethodId::Relief)
     };
     assert!(matches!(
         renderer.pipeline(&ctx.device, key),
@@ -588,7 +597,7 @@ fn ray_record_targets_fit_the_default_limits() {
         .expect("device with default limits");
     assert_eq!(device.limits().max_color_attachment_bytes_per_sample, 32);
     let mut renderer = ReliefRenderer::new(&device).expect("renderer");
-    for kind in MethodKind::ALL {
+    for kind in MethodId::ALL {
         renderer
             .pipeline(&device, ReliefPipelineKey::headless(kind))
             .expect("ray-record pipeline under default limits");
@@ -596,7 +605,7 @@ fn ray_record_targets_fit_the_default_limits() {
     // A 16-byte colour format does not fit: a typed error, not a panic.
     let key = ReliefPipelineKey {
         color_format: wgpu::TextureFormat::Rgba32Float,
-        ..ReliefPipelineKey::headless(MethodKind::Relief)
+        ..ReliefPipelineKey::headless(MethodId::Relief)
     };
     match renderer.pipeline(&device, key) {
         Err(GpuError::Wgpu(text)) => println!("Rgba32Float colour + ray record: {text}"),

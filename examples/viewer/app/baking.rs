@@ -19,8 +19,8 @@ use depthrelief::bake::{
     DepthMapSet,
 };
 use depthrelief::render::{
-    uniforms::AoMode, uniforms::ShadowMode, AoTexture, ConeTexture, DepthMapTexture, HeightTexture,
-    MaterialTextures, MeshBuffers, ReliefMaterial,
+    AoMode, AoTexture, ConeTexture, DepthMapTexture, HeightTexture, MaterialTextures, MeshBuffers,
+    ReliefMaterial, ShadowMode,
 };
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

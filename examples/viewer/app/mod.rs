@@ -3,7 +3,7 @@
 //!
 //! [`Viewer::ui`] draws the whole window: settings on the left, statistics on the right, the
 //! 3D view (one side, or two methods side by side with the same camera: a baseline on the left,
-//! an accelerated method on the right, any of [`MethodChoice::ALL`] on either) in the middle.
+//! an accelerated method on the right, any of [`viewer_methods`] on either) in the middle.
 //! The relief is drawn on the device egui draws with (eframe's or the harness's) into a
 //! [`view::SideView`] whose colour egui shows as a texture; bakes, the baked AO, the cone maps
 //! and error maps run in [`jobs`] on their own threads, so the window never waits for them.
@@ -36,18 +36,15 @@ use depthrelief::bake::{
     format::{self, FormatError},
     heatmap,
     load::{self, Convention},
-    methods::{
-        ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams,
-        ReliefParams, StartFilter,
-    },
+    methods::{Method, MethodId, MethodSettings, StartFilter},
     metrics::{ErrorStats, PixelError},
     record::RayRecord,
     shade, Bake, BakeError, BitDepth, DepthMapSet, HeightField,
 };
 use depthrelief::render::{
-    set_camera, uniforms::AoMode, uniforms::ShadowMode, AoTexture, ConeTexture, DepthMapTexture,
-    Display, GpuContext, HeightTexture, MaterialTextures, MeshBuffers, PyramidTexture,
-    ReliefMaterial, ReliefRenderer, ReliefUniforms,
+    set_camera, AoMode, AoTexture, ConeTexture, DepthMapTexture, Display, GpuContext,
+    HeightTexture, MaterialTextures, MeshBuffers, PyramidTexture, ReliefMaterial, ReliefRenderer,
+    ReliefUniforms, ShadowMode,
 };
 use jobs::Job;
 use panels::bytes;
@@ -75,96 +72,45 @@ pub const CONE_MAP_JOB: &str = "building the";
 /// The title of the error heatmap's legend.
 pub const LEGEND_ERROR: &str = "distance from the exact hit, texels";
 
-/// A relief method of the GPU renderer. Adding one: a variant here, its name and counter
-/// label below, its parameters in [`Settings::method_of`] (and a control in the settings
-/// panel); the menus, the flags and the sides take it from [`MethodChoice::ALL`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum MethodChoice {
-    /// Relief mapping (linear then binary search).
-    Relief,
-    /// Parallax occlusion mapping.
-    Pom,
-    /// The paper's depth-map method.
-    Depthmap,
-    /// Ours: the safe start of the ray's direction cell, then the exact pyramid walk (exact).
-    DepthmapExact,
-    /// Maximum-mipmap tracing through the min pyramid (exact).
-    Maxmip,
-    /// Conservative cone stepping (Dummer 2006; Bán et al.'s minimum step unless turned off)
-    /// over the conservative cone map, then binary search.
-    Cone,
-    /// Relaxed cone stepping (Policarpo & Oliveira 2007) over the relaxed cone map, then
-    /// binary search.
-    RelaxedCone,
+/// A relief method the viewer draws: an id of the method registry
+/// (`depthrelief::bake::methods::REGISTRY`). The menus, the flags and the sides take them from
+/// [`viewer_methods`]; the parameters from [`Settings::method_of`].
+pub type MethodChoice = MethodId;
+
+/// Every method the viewer draws, in menu order: the registry's methods the GPU draws itself
+/// ([`MethodId::gpu_methods`]).
+pub fn viewer_methods() -> Vec<MethodChoice> {
+    MethodId::gpu_methods()
 }
 
-impl MethodChoice {
-    /// Every method, in menu order.
-    pub const ALL: [MethodChoice; 7] = [
-        MethodChoice::Relief,
-        MethodChoice::Pom,
-        MethodChoice::Depthmap,
-        MethodChoice::DepthmapExact,
-        MethodChoice::Maxmip,
-        MethodChoice::Cone,
-        MethodChoice::RelaxedCone,
-    ];
-
-    /// `relief`, `pom`, `depthmap`, `depthmap-exact`, `maxmip`, `cone` or `relaxed-cone` (as
-    /// `--method`).
-    pub fn name(self) -> &'static str {
-        match self {
-            MethodChoice::Relief => "relief",
-            MethodChoice::Pom => "pom",
-            MethodChoice::Depthmap => "depthmap",
-            MethodChoice::DepthmapExact => "depthmap-exact",
-            MethodChoice::Maxmip => "maxmip",
-            MethodChoice::Cone => "cone",
-            MethodChoice::RelaxedCone => "relaxed-cone",
-        }
+/// The viewer's method named `s` (`--method`), with the names it knows in the error.
+pub fn parse_method(s: &str) -> Result<MethodChoice, String> {
+    let names = || {
+        viewer_methods()
+            .iter()
+            .map(|m| m.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let id: MethodId = s
+        .parse()
+        .map_err(|_| format!("'{s}' is not a method ({})", names()))?;
+    if id.info().gpu.stand_in {
+        return Err(format!(
+            "'{s}' has no GPU drawing of its own; the viewer draws {}",
+            names()
+        ));
     }
-
-    /// What the frame's second fetch counter (`depthmap_fetches`, the reads of baked data)
-    /// counts for this method: `depth-map` (depthmap), `pyramid-block` (maxmip),
-    /// `safe-start + pyramid-block` (depthmap-exact: one safe start, then blocks); `None` where
-    /// it stays 0: relief and POM read no baked data, and the cone methods count each fetch of
-    /// their cone texture (depth and ratio in one texel) as a height fetch (`docs/method.md`
-    /// §5).
-    pub fn baked_fetches(self) -> Option<&'static str> {
-        match self {
-            MethodChoice::Relief
-            | MethodChoice::Pom
-            | MethodChoice::Cone
-            | MethodChoice::RelaxedCone => None,
-            MethodChoice::Depthmap => Some("depth-map"),
-            MethodChoice::Maxmip => Some("pyramid-block"),
-            MethodChoice::DepthmapExact => Some("safe-start + pyramid-block"),
-        }
-    }
-
-    /// The names of every method, comma-separated.
-    pub fn names() -> String {
-        Self::ALL.map(Self::name).join(", ")
-    }
-
-    /// The method named `s`.
-    pub fn parse(s: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|m| m.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| format!("'{s}' is not a method ({})", Self::names()))
-    }
+    Ok(id)
 }
 
 /// What the second fetch counter counts over the sides showing `methods`: each method's
-/// [`MethodChoice::baked_fetches`], distinct, in menu order, joined with ` / ` (`depth-map`
+/// baked-data counter (the registry's `Counters::baked`), distinct, in menu order, joined with ` / ` (`depth-map`
 /// when none reads baked data, where the counter is 0).
 pub fn baked_fetch_label(methods: &[MethodChoice]) -> String {
     let mut labels: Vec<&'static str> = Vec::new();
-    let shown = MethodChoice::ALL
-        .into_iter()
-        .filter(|m| methods.contains(m));
-    for l in shown.filter_map(MethodChoice::baked_fetches) {
+    let shown = viewer_methods().into_iter().filter(|m| methods.contains(m));
+    for l in shown.filter_map(|m| m.info().counters.baked) {
         if !labels.contains(&l) {
             labels.push(l);
         }
@@ -366,48 +312,25 @@ pub struct Settings {
 impl Settings {
     /// The method `m` with the current parameters.
     pub fn method_of(&self, m: MethodChoice) -> Method {
-        match m {
-            MethodChoice::Relief => Method::Relief(ReliefParams {
-                linear: self.linear,
-                binary: self.binary,
-            }),
-            MethodChoice::Pom => Method::Pom(PomParams {
-                max_layers: self.layers as f32,
-            }),
-            MethodChoice::Depthmap => Method::DepthMap(DepthMapParams {
-                linear: self.linear,
-                binary: self.binary,
-                grid_aligned: self.grid_aligned,
-                start_filter: if self.bracket_start {
-                    StartFilter::Bracket
-                } else {
-                    StartFilter::Single
-                },
-                polar_choice: if self.polar_nearest {
-                    PolarChoice::Nearest
-                } else {
-                    PolarChoice::ZenithSide
-                },
-            }),
-            MethodChoice::DepthmapExact => Method::DepthMapExact(DepthMapExactParams {
-                max_iterations: self.max_iterations,
-            }),
-            MethodChoice::Maxmip => Method::MaxMip(MaxMipParams {
-                max_iterations: self.max_iterations,
-            }),
-            MethodChoice::Cone => Method::Cone(self.cone_params()),
-            MethodChoice::RelaxedCone => Method::RelaxedCone(self.cone_params()),
-        }
-    }
-
-    /// The parameters of both cone methods: the cone steps, the binary steps (shared with
-    /// relief and depthmap, as `render --binary`) and the minimum step.
-    pub fn cone_params(&self) -> ConeParams {
-        ConeParams {
-            max_steps: self.cone_steps,
+        m.with_settings(&MethodSettings {
+            linear: self.linear,
             binary: self.binary,
+            layers: self.layers as f32,
+            grid_aligned: self.grid_aligned,
+            start_filter: if self.bracket_start {
+                StartFilter::Bracket
+            } else {
+                StartFilter::Single
+            },
+            polar_choice: if self.polar_nearest {
+                PolarChoice::Nearest
+            } else {
+                PolarChoice::ZenithSide
+            },
+            max_iterations: self.max_iterations,
+            cone_steps: self.cone_steps,
             min_step: self.cone_min_step,
-        }
+        })
     }
 
     /// The generator the cone map of `kind` is built with: the chosen one for relaxed cones;
@@ -508,18 +431,18 @@ impl Default for Options {
             height: HeightSource::Builtin(Builtin::Pyramids),
             depth_input: false,
             depth_scale: 0.1,
-            method: MethodChoice::Depthmap,
+            method: MethodChoice::DepthMap,
             baseline: MethodChoice::Relief,
-            accelerated: MethodChoice::Depthmap,
+            accelerated: MethodChoice::DepthMap,
             view: None,
             display: ViewMode::Shaded,
             split: false,
             linear: 32,
             binary: 6,
             layers: 16,
-            max_iterations: MaxMipParams::default().max_iterations,
-            cone_steps: ConeParams::default().max_steps,
-            cone_min_step: ConeParams::default().min_step,
+            max_iterations: MethodSettings::default().max_iterations,
+            cone_steps: MethodSettings::default().cone_steps,
+            cone_min_step: MethodSettings::default().min_step,
             cone_generator: ConeGenerator::Exact,
             grid_aligned: false,
             bracket_start: false,
@@ -1348,14 +1271,12 @@ impl Viewer {
         far: f32,
     ) -> ReliefUniforms {
         let s = &self.settings;
-        let mut u = ReliefUniforms {
-            depth_scale: s.depth_scale,
-            ..ReliefUniforms::default()
-        };
+        let mut u = ReliefUniforms::default();
+        u.method.depth_scale = s.depth_scale;
         let l = shade::light_direction(s.light_azimuth, s.light_elevation);
         u.light_dir = [l.x, l.y, l.z, 0.0];
         // Every method's parameters; the side's own method is applied again when drawn.
-        for m in MethodChoice::ALL {
+        for m in viewer_methods() {
             u.set_method(&s.method_of(m));
         }
         u.set_addressing(self.field.addressing());

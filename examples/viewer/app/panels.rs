@@ -4,8 +4,9 @@
 use super::args::{default_oversample, HeightSource};
 use super::camera::{Orbit, SceneChoice};
 use super::{
-    baked_fetch_label, cone_index, BakeSettings, CountKind, ErrorOutcome, ErrorView, MethodChoice,
-    Settings, SideErrors, ViewMode, Viewer, CONE_KINDS, ERROR_SCALE_TEXELS, LEGEND_ERROR,
+    baked_fetch_label, cone_index, viewer_methods, BakeSettings, CountKind, ErrorOutcome,
+    ErrorView, MethodChoice, Settings, SideErrors, ViewMode, Viewer, CONE_KINDS,
+    ERROR_SCALE_TEXELS, LEGEND_ERROR,
 };
 use depthrelief::bake::{
     baked::{ConeGenerator, ConeKind},
@@ -14,7 +15,7 @@ use depthrelief::bake::{
     metrics::{self},
     BitDepth,
 };
-use depthrelief::render::{uniforms::AoMode, uniforms::ShadowMode};
+use depthrelief::render::{AoMode, ShadowMode};
 use egui::{Color32, RichText};
 use std::path::{Path, PathBuf};
 
@@ -182,7 +183,7 @@ impl Viewer {
             method_menu(ui, "accelerated", &mut self.settings.accelerated);
         } else {
             ui.horizontal_wrapped(|ui| {
-                for m in MethodChoice::ALL {
+                for m in viewer_methods() {
                     ui.radio_value(&mut self.settings.method, m, m.name());
                 }
             });
@@ -843,7 +844,7 @@ fn method_menu(ui: &mut egui::Ui, label: &str, choice: &mut MethodChoice) {
     egui::ComboBox::from_label(label)
         .selected_text(choice.name())
         .show_ui(ui, |ui| {
-            for m in MethodChoice::ALL {
+            for m in viewer_methods() {
                 ui.selectable_value(choice, m, m.name());
             }
         });

@@ -7,6 +7,9 @@
 //! [`cone`] (`cone.wgsl`, both cone methods);
 //! [`common`] holds the searches they share (`common.wgsl`).
 //!
+//! [`registry`] lists every method once ([`MethodId`], [`MethodInfo`]): its name, parameters,
+//! baked data, counters and GPU entry. [`MethodData`] builds the baked data a method reads.
+//!
 //! Arithmetic is `f32`, as on the GPU. One height fetch is one bilinear sample of the height
 //! field ([`HeightField::sample`]); one depth-map fetch is one nearest-texel read of a depth map
 //! ([`DepthMapSet::fetch`]). A search sample at depth `d >= 1` is solid by definition (`H <= 1`)
@@ -18,7 +21,10 @@ pub mod depthmap;
 pub mod depthmap_exact;
 pub mod maxmip;
 pub mod pom;
+pub mod registry;
 pub mod relief;
+
+mod data;
 
 use crate::bake::{BakeError, DepthMapSet};
 use crate::baked::{BakedError, ConeKind, ConeMap, MinPyramid, SafeStarts};
@@ -29,10 +35,15 @@ use thiserror::Error;
 
 pub use common::Trace;
 pub use cone::ConeParams;
+pub use data::{DataSettings, MethodData};
 pub use depthmap::{DepthMapParams, StartFilter};
 pub use depthmap_exact::DepthMapExactParams;
 pub use maxmip::MaxMipParams;
 pub use pom::PomParams;
+pub use registry::{
+    BakedData, Counters, GpuEntry, MethodId, MethodInfo, MethodSettings, Param, UnknownMethod,
+    REGISTRY,
+};
 pub use relief::ReliefParams;
 
 /// A method and its parameters: the pipeline key of the renderer.
@@ -64,38 +75,29 @@ pub enum Method {
 }
 
 impl Method {
-    /// Stable name: `relief`, `pom`, `depthmap`, `depthmap-exact`, `maxmip`, `cone`,
-    /// `relaxed-cone` or `exact`.
+    /// Stable name: [`MethodInfo::name`] of its registry row (`relief`, `pom`, `depthmap`,
+    /// `depthmap-exact`, `maxmip`, `cone`, `relaxed-cone`, `exact`).
     #[must_use]
     pub fn name(&self) -> &'static str {
-        match self {
-            Method::Relief(_) => "relief",
-            Method::Pom(_) => "pom",
-            Method::DepthMap(_) => "depthmap",
-            Method::DepthMapExact(_) => "depthmap-exact",
-            Method::MaxMip(_) => "maxmip",
-            Method::Cone(_) => "cone",
-            Method::RelaxedCone(_) => "relaxed-cone",
-            Method::Exact => "exact",
-        }
+        self.info().name
     }
 
-    /// Whether the method needs a [`DepthMapSet`].
+    /// Whether the method needs a [`DepthMapSet`] ([`BakedData::depth_maps`]).
     #[must_use]
     pub fn needs_depth_maps(&self) -> bool {
-        matches!(self, Method::DepthMap(_))
+        self.info().reads.depth_maps
     }
 
-    /// Whether the method needs a [`MinPyramid`].
+    /// Whether the method needs a [`MinPyramid`] ([`BakedData::pyramid`]).
     #[must_use]
     pub fn needs_pyramid(&self) -> bool {
-        matches!(self, Method::MaxMip(_) | Method::DepthMapExact(_))
+        self.info().reads.pyramid
     }
 
-    /// Whether the method needs [`SafeStarts`].
+    /// Whether the method needs [`SafeStarts`] ([`BakedData::safe_starts`]).
     #[must_use]
     pub fn needs_safe_starts(&self) -> bool {
-        matches!(self, Method::DepthMapExact(_))
+        self.info().reads.safe_starts
     }
 
     /// Whether the method needs a [`ConeMap`] (of the kind [`Method::cone_kind`] says).
@@ -104,15 +106,11 @@ impl Method {
         self.cone_kind().is_some()
     }
 
-    /// The kind of cone map the method reads: conservative for [`Method::Cone`], relaxed for
-    /// [`Method::RelaxedCone`], `None` for the others.
+    /// The kind of cone map the method reads ([`BakedData::cones`]): conservative for
+    /// [`Method::Cone`], relaxed for [`Method::RelaxedCone`], `None` for the others.
     #[must_use]
     pub fn cone_kind(&self) -> Option<ConeKind> {
-        match self {
-            Method::Cone(_) => Some(ConeKind::Conservative),
-            Method::RelaxedCone(_) => Some(ConeKind::Relaxed),
-            _ => None,
-        }
+        self.info().reads.cones
     }
 }
 

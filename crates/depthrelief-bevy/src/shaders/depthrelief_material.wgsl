@@ -1,13 +1,14 @@
 // depthrelief-bevy: the fragment shader of `DepthReliefMaterial`
 // (`ExtendedMaterial<StandardMaterial, DepthReliefExtension>`). It finds the relief hit with
-// one of depthrelief's methods (imported from `depthrelief::library`, the same WGSL files as
-// depthrelief-render), moves the fragment there (uv, normal, world position, optionally depth)
+// one of depthrelief's methods (imported from `depthrelief::library`: the WGSL of
+// depthrelief-shaders, which depthrelief-render draws with too), moves the fragment there (uv, normal, world position, optionally depth)
 // and hands it to Bevy's own PBR: lights, shadows of other objects, fog and tonemapping keep
 // working.
 //
 // The method is a pipeline key: one of the shader defs DEPTHRELIEF_RELIEF, DEPTHRELIEF_POM,
 // DEPTHRELIEF_DEPTHMAP, DEPTHRELIEF_MAXMIP, DEPTHRELIEF_DEPTHMAP_EXACT, DEPTHRELIEF_CONE,
-// DEPTHRELIEF_RELAXED_CONE, DEPTHRELIEF_REFERENCE; DEPTHRELIEF_DEPTH_WRITE adds frag_depth,
+// DEPTHRELIEF_RELAXED_CONE, DEPTHRELIEF_EXACT (`depthrelief_bevy::method_shader_def`, named
+// after the method registry); DEPTHRELIEF_DEPTH_WRITE adds frag_depth,
 // DEPTHRELIEF_BRACKET_START compiles the depth maps' bracket start.
 // Needs vertex normals, uvs and tangents (`Mesh::generate_tangents`).
 
@@ -93,7 +94,7 @@ fn run_trace(ray: ViewRay) -> Trace {
     return trace_cone(relief_height, gather_sampler, relief_cone_map, ray, relief.cone_steps, relief.binary_steps, relief.cone_min_step != 0u, relief.addressing);
 #else ifdef DEPTHRELIEF_RELAXED_CONE
     return trace_relaxed_cone(relief_height, gather_sampler, relief_cone_map, ray, relief.cone_steps, relief.binary_steps, relief.cone_min_step != 0u, relief.addressing);
-#else ifdef DEPTHRELIEF_REFERENCE
+#else ifdef DEPTHRELIEF_EXACT
     return trace_relief(relief_height, gather_sampler, ray, relief.reference_steps, 16u, relief.addressing);
 #else
     return trace_relief(relief_height, gather_sampler, ray, relief.linear_steps, relief.binary_steps, relief.addressing);

@@ -90,10 +90,7 @@ impl<'a> GpuScene<'a> {
             SceneKind::Sphere => Mesh::scene_sphere(128, 64),
         };
         let mesh = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
-        let mut base = ReliefUniforms {
-            depth_scale,
-            ..ReliefUniforms::default()
-        };
+        let mut base = ReliefUniforms::with_depth_scale(depth_scale);
         let l = shade::default_light();
         base.light_dir = [l.x, l.y, l.z, 0.0];
         base.set_addressing(field.addressing());

@@ -433,10 +433,8 @@ impl<'a> GpuScene<'a> {
         methods: &[Method],
         rounds: u32,
     ) -> Result<Vec<f64>> {
-        let mut u = ReliefUniforms {
-            depth_scale: DEPTH_SCALE,
-            ..ReliefUniforms::default()
-        };
+        let mut u = ReliefUniforms::default();
+        u.method.depth_scale = DEPTH_SCALE;
         let l = shade::default_light();
         u.light_dir = [l.x, l.y, l.z, 0.0];
         u.set_addressing(field.addressing());

@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use depthrelief::bake::baked::ConeKind;
-use depthrelief::bake::methods::Method;
+use depthrelief::bake::methods::{Method, MethodId};
 use depthrelief::bake::metrics;
 use depthrelief::bake::record::SIMD_GROUP_8;
 use depthrelief::bake::scene::{Camera, SceneParams};
@@ -119,10 +119,7 @@ fn setup<'a>(
     let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
     let mut target = HeadlessTarget::new(ctx, w, h)?;
     target.silhouettes = args.silhouettes;
-    let mut uniforms = ReliefUniforms {
-        depth_scale: args.depth_scale,
-        ..ReliefUniforms::default()
-    };
+    let mut uniforms = ReliefUniforms::with_depth_scale(args.depth_scale);
     uniforms.set_light(light_world(args));
     let shadows = match args.shadows {
         ShadowArg::Depthmap => ShadowMode::DepthMap,
@@ -138,12 +135,9 @@ fn setup<'a>(
     };
     uniforms.set_shadows(shadows, &shadow_params(args));
     uniforms.set_ao(ao, &ao_params(args));
-    uniforms.set_method(&method_of(args, crate::MethodArg::Relief));
-    uniforms.set_method(&method_of(args, crate::MethodArg::Pom));
-    uniforms.set_method(&method_of(args, crate::MethodArg::Depthmap));
-    uniforms.set_method(&method_of(args, crate::MethodArg::Maxmip));
-    uniforms.set_method(&method_of(args, crate::MethodArg::DepthmapExact));
-    uniforms.set_method(&method_of(args, crate::MethodArg::Cone));
+    for id in MethodId::ALL {
+        uniforms.set_method(&method_of(args, id));
+    }
     uniforms.set_addressing(prep.field.addressing());
     if let Some(set) = &prep.maps {
         uniforms.set_depth_maps(set);

@@ -39,7 +39,10 @@ use cpu::render_cpu;
 use depthrelief::bake::ao::AoMethod;
 use depthrelief::bake::baked::ConeGenerator;
 use depthrelief::bake::{
-    atomic::write_bytes_atomic, methods::StartFilter, scene::SceneKind, shadow::ShadowMethod,
+    atomic::write_bytes_atomic,
+    methods::{MethodId, StartFilter},
+    scene::SceneKind,
+    shadow::ShadowMethod,
     BitDepth,
 };
 use depthrelief_tools::args::{
@@ -51,30 +54,6 @@ use setup::{bake_of, method_of, prepare, run_methods};
 
 /// Largest image side accepted by `--size`.
 const MAX_SIDE: u32 = 8192;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum MethodArg {
-    /// Relief mapping: linear then binary search (Policarpo et al. 2005).
-    Relief,
-    /// Parallax occlusion mapping as Bevy ships it.
-    Pom,
-    /// The paper's method: depth-map start, then linear and binary search.
-    Depthmap,
-    /// Ours beyond the paper: a safe start per direction cell and entry block (baked like the
-    /// depth maps: --dirs, --maps, --bits), then the min-pyramid walk with the exact leaf solve:
-    /// exact, fewer fetches than maxmip.
-    DepthmapExact,
-    /// Maximum-mipmap tracing (Tevs et al. 2008) through the min pyramid, with the exact leaf
-    /// solve: exact.
-    Maxmip,
-    /// Cone step mapping (Dummer 2006) over conservative cones, with the robust minimum step of
-    /// Bán et al. 2024 (--no-min-step: Dummer's), then binary search.
-    Cone,
-    /// Relaxed cone stepping (Policarpo & Oliveira 2007), then binary search.
-    RelaxedCone,
-    /// The exact ground-truth intersector (CPU only: renders on the CPU reference).
-    Exact,
-}
 
 /// `--shadows`: the relief's self-shadows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -181,23 +160,23 @@ fn parse_scene(s: &str) -> Result<SceneChoice, String> {
     }
 }
 
-/// The names `--method` and `--compare` take.
-fn method_names() -> String {
-    MethodArg::value_variants()
-        .iter()
-        .filter_map(|m| m.to_possible_value())
-        .map(|v| v.get_name().to_owned())
-        .collect::<Vec<_>>()
-        .join(", ")
+/// `--method`: a name of the method registry.
+fn parse_method(s: &str) -> Result<MethodId, String> {
+    s.parse::<MethodId>().map_err(|e| e.to_string())
 }
 
-fn parse_compare(s: &str) -> Result<(MethodArg, MethodArg), String> {
+/// The help of `--method`: every method of the registry with its summary.
+fn method_help() -> String {
+    let mut help = String::from("Relief method, a name of the method registry:");
+    for id in MethodId::ALL {
+        help.push_str(&format!("\n  {}: {}", id.name(), id.info().summary));
+    }
+    help
+}
+
+fn parse_compare(s: &str) -> Result<(MethodId, MethodId), String> {
     let (a, b) = parse_pair(s, ',', "A,B, e.g. relief,depthmap")?;
-    let m = |x: &str| {
-        MethodArg::from_str(x, true)
-            .map_err(|_| format!("'{x}' is not a method ({})", method_names()))
-    };
-    Ok((m(a)?, m(b)?))
+    Ok((parse_method(a)?, parse_method(b)?))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -235,11 +214,10 @@ struct Args {
     /// compare.json (a, b, a_ms_median, b_ms_median, ratio_a_over_b, each method's mean fetches
     /// and wrong-surface share) instead of the pictures.
     #[arg(long, value_name = "A,B", value_parser = parse_compare, conflicts_with = "cpu")]
-    compare: Option<(MethodArg, MethodArg)>,
+    compare: Option<(MethodId, MethodId)>,
 
-    /// Relief method.
-    #[arg(long, value_enum, default_value_t = MethodArg::Depthmap)]
-    method: MethodArg,
+    #[arg(long, value_name = "METHOD", value_parser = parse_method, default_value = "depthmap", long_help = method_help(), help = "Relief method (see --help for the registry's names)")]
+    method: MethodId,
 
     /// GPU, every method: curved silhouettes (with --method exact: the displaced-sphere ground
     /// truth itself, on the CPU, sphere only). The ray bends with the mesh's per-vertex curvature
@@ -447,7 +425,7 @@ fn main() -> Result<()> {
     let light_needs_maps =
         args.shadows == ShadowArg::Depthmap || matches!(args.ao, AoArg::Runtime | AoArg::Baked);
     let methods_needing_maps =
-        light_needs_maps || run_methods(&args).contains(&MethodArg::Depthmap);
+        light_needs_maps || run_methods(&args).iter().any(|m| m.info().reads.depth_maps);
     if args.bake.is_some() && !methods_needing_maps {
         Args::command()
             .error(
@@ -465,7 +443,7 @@ fn main() -> Result<()> {
             .exit();
     }
     if args.silhouettes
-        && args.method == MethodArg::Exact
+        && args.method == MethodId::Exact
         && (args.scene.analytic() != Some(SceneKind::Sphere)
             || args.shadows != ShadowArg::Off
             || args.ao != AoArg::Off)
@@ -489,11 +467,11 @@ fn main() -> Result<()> {
             .exit();
     }
     if let Some((a, b)) = args.compare {
-        if a == MethodArg::Exact || b == MethodArg::Exact {
+        if let Some(m) = [a, b].into_iter().find(|m| m.info().gpu.stand_in) {
             Args::command()
                 .error(
                     clap::error::ErrorKind::ArgumentConflict,
-                    "--compare: exact is the CPU ground truth, not a GPU method",
+                    format!("--compare: {m} is the CPU ground truth, not a GPU method"),
                 )
                 .exit();
         }
@@ -520,7 +498,7 @@ fn main() -> Result<()> {
             )
             .exit();
     }
-    if light_exact && args.compare.is_none() && !args.cpu && args.method != MethodArg::Exact {
+    if light_exact && args.compare.is_none() && !args.cpu && args.method != MethodId::Exact {
         eprintln!(
             "note: --shadows exact / --ao exact are the CPU ground truth; rendering on the CPU reference"
         );
@@ -538,7 +516,7 @@ fn main() -> Result<()> {
     }
     // The exact intersector is CPU only: `--method exact` renders on the CPU reference.
     let exact_on_cpu =
-        (args.method == MethodArg::Exact || light_exact) && args.compare.is_none() && !args.cpu;
+        (args.method == MethodId::Exact || light_exact) && args.compare.is_none() && !args.cpu;
     if exact_on_cpu && args.scene.analytic().is_none() {
         Args::command()
             .error(

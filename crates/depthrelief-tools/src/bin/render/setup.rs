@@ -2,7 +2,7 @@
 //! data (depth maps, safe starts, min pyramid, cone maps, baked AO), and the method, shadow and
 //! AO parameters.
 
-use crate::{AoArg, Args, MethodArg, ShadowArg};
+use crate::{AoArg, Args, ShadowArg};
 use anyhow::{Context, Result};
 use depthrelief::bake::ao::{AoParams, AoTracer, BakedAo};
 use depthrelief::bake::baked::{
@@ -10,10 +10,7 @@ use depthrelief::bake::baked::{
 };
 use depthrelief::bake::{
     format::{self, FormatError},
-    methods::{
-        ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams,
-        Precomputed, ReliefParams,
-    },
+    methods::{Method, MethodId, MethodSettings, Precomputed},
     shade,
     shadow::{ShadowParams, ShadowTracer},
     Bake, BakeError, DepthMapSet, HeightField,
@@ -73,7 +70,7 @@ impl Prepared {
 }
 
 /// The methods of the run: `--method`, or both of `--compare`.
-pub(crate) fn run_methods(args: &Args) -> Vec<MethodArg> {
+pub(crate) fn run_methods(args: &Args) -> Vec<MethodId> {
     match args.compare {
         Some((a, b)) => vec![a, b],
         None => vec![args.method],
@@ -163,7 +160,7 @@ pub(crate) fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prep
         None => MinPyramid::build(&field),
     };
     let pyramid_ms = t.elapsed().as_secs_f64() * 1e3;
-    let starts = if run_methods(args).contains(&MethodArg::DepthmapExact)
+    let starts = if run_methods(args).iter().any(|m| m.info().reads.safe_starts)
         || args.shadows == ShadowArg::DepthmapExact
     {
         eprintln!(
@@ -320,38 +317,23 @@ pub(crate) fn load_bake(path: &Path, field: &HeightField, depth_scale: f32) -> R
     })
 }
 
-pub(crate) fn cone_params(args: &Args) -> ConeParams {
-    ConeParams {
-        max_steps: args.cone_steps,
+/// The method parameters of the flags (`--linear`, `--binary`, `--layers`, `--grid-aligned`,
+/// `--start`, `--max-iterations`, `--cone-steps`, `--no-min-step`), for every method.
+pub(crate) fn method_settings(args: &Args) -> MethodSettings {
+    MethodSettings {
+        linear: args.linear,
         binary: args.binary,
+        layers: args.layers as f32,
+        grid_aligned: args.grid_aligned,
+        start_filter: args.start,
+        max_iterations: args.max_iterations,
+        cone_steps: args.cone_steps,
         min_step: !args.no_min_step,
+        ..MethodSettings::default()
     }
 }
 
-pub(crate) fn method_of(args: &Args, method: MethodArg) -> Method {
-    match method {
-        MethodArg::Relief => Method::Relief(ReliefParams {
-            linear: args.linear,
-            binary: args.binary,
-        }),
-        MethodArg::Pom => Method::Pom(PomParams {
-            max_layers: args.layers as f32,
-        }),
-        MethodArg::Depthmap => Method::DepthMap(DepthMapParams {
-            linear: args.linear,
-            binary: args.binary,
-            grid_aligned: args.grid_aligned,
-            start_filter: args.start,
-            ..DepthMapParams::default()
-        }),
-        MethodArg::DepthmapExact => Method::DepthMapExact(DepthMapExactParams {
-            max_iterations: args.max_iterations,
-        }),
-        MethodArg::Maxmip => Method::MaxMip(MaxMipParams {
-            max_iterations: args.max_iterations,
-        }),
-        MethodArg::Cone => Method::Cone(cone_params(args)),
-        MethodArg::RelaxedCone => Method::RelaxedCone(cone_params(args)),
-        MethodArg::Exact => Method::Exact,
-    }
+/// `method` with the parameters of the flags.
+pub(crate) fn method_of(args: &Args, method: MethodId) -> Method {
+    method.with_settings(&method_settings(args))
 }

@@ -1,8 +1,10 @@
-//! The one uniform of the relief pipeline.
+//! The uniforms shared by CPU and GPU: [`MethodUniforms`] (every method's parameters, the one
+//! mapping from a [`Method`]) and the renderer's [`ReliefUniforms`] around it.
 
 use bytemuck::{Pod, Zeroable};
+use depthrelief_bake::baked::SafeStarts;
 use depthrelief_bake::directions::PolarChoice;
-use depthrelief_bake::methods::Method;
+use depthrelief_bake::methods::{Method, MethodData, MethodId};
 use depthrelief_bake::{Addressing, DepthMapSet};
 
 /// What the colour target shows.
@@ -143,33 +145,29 @@ impl AoMode {
     }
 }
 
-/// Every parameter of the relief pipeline, in one uniform buffer. WGSL twin:
-/// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 192 bytes; a test
-/// checks the offsets against naga's layout).
+/// The parameters of every method and the layout of the baked data they read, in one Pod block
+/// (16 scalars, 64 bytes). WGSL twin: `struct MethodUniforms` in `shaders/method.wgsl` (same
+/// fields, same order; a test checks the offsets against naga's layout).
 ///
-/// The method itself is not here: it is the pipeline's key (its fragment entry point), so the
-/// hot loop never branches on it. The parameters of every method are, so one buffer serves all
-/// pipelines.
+/// This is the one mapping from a [`Method`] and its baked data to what the GPU reads
+/// ([`MethodUniforms::set_method`], [`MethodUniforms::set_depth_maps`],
+/// [`MethodUniforms::set_safe_starts`]); the renderer's [`ReliefUniforms`] and the Bevy
+/// material's uniform both embed it. Every method's parameters are here, so one block serves
+/// every pipeline; the method itself is the pipeline's override `METHOD`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
-pub struct ReliefUniforms {
-    /// World to clip space, column-major.
-    pub view_proj: [[f32; 4]; 4],
-    /// Camera position in world space (`w` unused).
-    pub camera_pos: [f32; 4],
-    /// Unit direction toward the directional light, world space (`w` unused).
-    pub light_dir: [f32; 4],
+pub struct MethodUniforms {
     /// Relief depth in uv units.
     pub depth_scale: f32,
     /// Linear search steps over the full depth (relief, depthmap).
     pub linear_steps: u32,
-    /// Binary search halvings (relief, depthmap).
+    /// Binary search halvings (relief, depthmap, both cone kinds).
     pub binary_steps: u32,
     /// POM layers at grazing incidence.
     pub pom_max_layers: f32,
-    /// Azimuth bins of the depth maps.
+    /// Azimuth bins of the depth maps (and of the safe starts' cells).
     pub dirs_azimuth: u32,
-    /// Polar bins of the depth maps.
+    /// Polar bins of the depth maps (and of the safe starts' cells).
     pub dirs_polar: u32,
     /// 0: the paper's zenith-side polar choice, 1: nearest.
     pub polar_choice: u32,
@@ -177,12 +175,6 @@ pub struct ReliefUniforms {
     pub map_max_code: f32,
     /// 0: wrap (tiling), 1: clamp.
     pub addressing: u32,
-    /// [`Display::code`].
-    pub display: u32,
-    /// Fetch count at the top of the heatmap scale.
-    pub heatmap_max: f32,
-    /// Linear steps of the dense `reference` march (pictures only).
-    pub reference_steps: u32,
     /// 1: the depth-map method marches forward on relief's sample grid
     /// (`DepthMapParams::grid_aligned`), 0: from the projected start (the paper, the default).
     pub grid_aligned: u32,
@@ -190,88 +182,76 @@ pub struct ReliefUniforms {
     /// (`DepthMapParams::start_filter`, `StartFilter::code`): 0 the paper's single selected bin,
     /// 1 the shallowest start over the four bracketing bins.
     pub start_filter: u32,
-    /// Iteration cap of maximum-mipmap tracing (`MaxMipParams::max_iterations`).
+    /// Iteration cap of the pyramid walks (`MaxMipParams::max_iterations`,
+    /// `DepthMapExactParams::max_iterations`).
     pub max_iterations: u32,
     /// Cone steps of both cone methods (`ConeParams::max_steps`).
     pub cone_steps: u32,
-    /// [`ShadowMode::code`]: 0 off, 1 depth-map test, 2 relief march, 3 depthmap-exact.
-    pub shadow_mode: u32,
-    /// Linear steps over the full depth of the shadow marches
-    /// ([`depthrelief_bake::shadow::ShadowParams::linear`]).
-    pub shadow_steps: u32,
-    /// Depth tolerance of the shadow verdict
-    /// ([`depthrelief_bake::shadow::SHADOW_TOLERANCE`]).
-    pub shadow_tolerance: f32,
-    /// [`AoMode::code`]: 0 off, 1 run time, 2 baked.
-    pub ao_mode: u32,
-    /// Bands of the run-time AO subset ([`depthrelief_bake::ao::AoParams::rings`]).
-    pub ao_rings: u32,
-    /// Azimuth stride of the run-time AO subset (a divisor of `dirs_azimuth`).
-    pub ao_azimuth_stride: u32,
-    /// Linear steps of the AO visibility march.
-    pub ao_steps: u32,
-    /// Depth tolerance of the AO visibility test ([`depthrelief_bake::ao::AO_TOLERANCE`]).
-    pub ao_tolerance: f32,
     /// 1: the cone methods take Bán et al.'s minimum step (`ConeParams::min_step`), 0: not.
     pub cone_min_step: u32,
-    /// `max_code` of the safe starts' bit depth (`depthmap-exact`, binding 6).
+    /// `max_code` of the safe starts' bit depth (`depthmap-exact`).
     pub safe_max_code: f32,
-    /// Padding.
-    pub _pad2: u32,
-    /// Padding.
-    pub _pad3: u32,
+    /// Linear steps of the dense march that stands in for [`Method::Exact`] on the GPU.
+    pub reference_steps: u32,
 }
 
-impl Default for ReliefUniforms {
+impl Default for MethodUniforms {
+    /// Every method at its default parameters, depth scale 0.1, one direction, 8-bit codes, wrap.
     fn default() -> Self {
-        Self {
-            view_proj: glam::Mat4::IDENTITY.to_cols_array_2d(),
-            camera_pos: [0.0, 0.0, 1.0, 1.0],
-            light_dir: [0.0, 1.0, 0.0, 0.0],
+        let mut u = Self {
             depth_scale: 0.1,
-            linear_steps: 32,
-            binary_steps: 6,
-            pom_max_layers: 16.0,
+            linear_steps: 0,
+            binary_steps: 0,
+            pom_max_layers: 0.0,
             dirs_azimuth: 1,
             dirs_polar: 1,
             polar_choice: 0,
             map_max_code: 255.0,
             addressing: 0,
-            display: 0,
-            heatmap_max: 64.0,
-            reference_steps: 512,
             grid_aligned: 0,
             start_filter: 0,
-            max_iterations: 4096,
-            cone_steps: 15,
-            shadow_mode: 0,
-            shadow_steps: depthrelief_bake::shadow::DEFAULT_SHADOW_LINEAR,
-            shadow_tolerance: depthrelief_bake::shadow::SHADOW_TOLERANCE,
-            ao_mode: 0,
-            ao_rings: depthrelief_bake::ao::DEFAULT_AO_RINGS,
-            ao_azimuth_stride: depthrelief_bake::ao::DEFAULT_AO_AZIMUTH_STRIDE,
-            ao_steps: depthrelief_bake::ao::DEFAULT_AO_LINEAR,
-            ao_tolerance: depthrelief_bake::ao::AO_TOLERANCE,
-            cone_min_step: 1,
+            max_iterations: 0,
+            cone_steps: 0,
+            cone_min_step: 0,
             safe_max_code: 255.0,
-            _pad2: 0,
-            _pad3: 0,
+            reference_steps: 512,
+        };
+        for id in MethodId::ALL {
+            u.set_method(&id.default_method());
         }
+        u
     }
 }
 
-impl ReliefUniforms {
-    /// Whether shadows or AO are on, or the display is the shadow-fetch heatmap, so the colour
-    /// pass needs the lighting code
-    /// ([`ReliefPipelineKey::lighting`](crate::ReliefPipelineKey::lighting)).
+impl MethodUniforms {
+    /// The block for `method` at `depth_scale` (the other methods at their defaults); set the
+    /// layout of its baked data with [`MethodUniforms::for_data`] or the `set_*` methods.
     #[must_use]
-    pub fn needs_lighting(&self) -> bool {
-        self.shadow_mode != 0 || self.ao_mode != 0 || self.display == Display::ShadowFetches.code()
+    pub fn new(method: &Method, depth_scale: f32) -> Self {
+        let mut u = Self {
+            depth_scale,
+            ..Self::default()
+        };
+        u.set_method(method);
+        u
     }
-}
 
-impl ReliefUniforms {
-    /// Sets the parameters of `method` (the others keep their values).
+    /// The block for `method` and the baked data it reads (`data`'s depth scale, the layout of
+    /// its depth maps and safe starts, the field's addressing).
+    #[must_use]
+    pub fn for_data(method: &Method, data: &MethodData, addressing: Addressing) -> Self {
+        let mut u = Self::new(method, data.depth_scale);
+        if let Some(maps) = &data.maps {
+            u.set_depth_maps(maps);
+        }
+        if let Some(starts) = &data.starts {
+            u.set_safe_starts(starts);
+        }
+        u.set_addressing(addressing);
+        u
+    }
+
+    /// Sets the parameters of `method` (the other methods' keep their values).
     pub fn set_method(&mut self, method: &Method) {
         match method {
             Method::Relief(p) => {
@@ -309,10 +289,122 @@ impl ReliefUniforms {
 
     /// Sets the layout of the safe starts (`depthmap-exact`): their cells are the depth maps'
     /// directions, so this also sets those.
-    pub fn set_safe_starts(&mut self, starts: &depthrelief_bake::baked::SafeStarts) {
+    pub fn set_safe_starts(&mut self, starts: &SafeStarts) {
         self.dirs_azimuth = starts.maps.directions.azimuth;
         self.dirs_polar = starts.maps.directions.polar;
         self.safe_max_code = starts.maps.bits.max_code() as f32;
+    }
+
+    /// Sets the addressing mode.
+    pub fn set_addressing(&mut self, addressing: Addressing) {
+        self.addressing = match addressing {
+            Addressing::Wrap => 0,
+            Addressing::Clamp => 1,
+        };
+    }
+}
+
+/// Every parameter of the relief pipeline, in one uniform buffer. WGSL twin:
+/// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 208 bytes; a test
+/// checks the offsets against naga's layout).
+///
+/// The method itself is not here: it is the pipeline's override `METHOD`, so the hot loop
+/// never branches on it. The parameters of every method are ([`ReliefUniforms::method`]), so
+/// one buffer serves all pipelines.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct ReliefUniforms {
+    /// World to clip space, column-major.
+    pub view_proj: [[f32; 4]; 4],
+    /// Camera position in world space (`w` unused).
+    pub camera_pos: [f32; 4],
+    /// Unit direction toward the directional light, world space (`w` unused).
+    pub light_dir: [f32; 4],
+    /// The method's parameters and the layout of its baked data.
+    pub method: MethodUniforms,
+    /// [`Display::code`].
+    pub display: u32,
+    /// Fetch count at the top of the heatmap scale.
+    pub heatmap_max: f32,
+    /// [`ShadowMode::code`]: 0 off, 1 depth-map test, 2 relief march, 3 depthmap-exact.
+    pub shadow_mode: u32,
+    /// Linear steps over the full depth of the shadow marches
+    /// ([`depthrelief_bake::shadow::ShadowParams::linear`]).
+    pub shadow_steps: u32,
+    /// Depth tolerance of the shadow verdict
+    /// ([`depthrelief_bake::shadow::SHADOW_TOLERANCE`]).
+    pub shadow_tolerance: f32,
+    /// [`AoMode::code`]: 0 off, 1 run time, 2 baked.
+    pub ao_mode: u32,
+    /// Bands of the run-time AO subset ([`depthrelief_bake::ao::AoParams::rings`]).
+    pub ao_rings: u32,
+    /// Azimuth stride of the run-time AO subset (a divisor of the depth maps' azimuth bins).
+    pub ao_azimuth_stride: u32,
+    /// Linear steps of the AO visibility march.
+    pub ao_steps: u32,
+    /// Depth tolerance of the AO visibility test ([`depthrelief_bake::ao::AO_TOLERANCE`]).
+    pub ao_tolerance: f32,
+    /// Padding.
+    pub _pad0: u32,
+    /// Padding.
+    pub _pad1: u32,
+}
+
+impl Default for ReliefUniforms {
+    fn default() -> Self {
+        Self {
+            view_proj: glam::Mat4::IDENTITY.to_cols_array_2d(),
+            camera_pos: [0.0, 0.0, 1.0, 1.0],
+            light_dir: [0.0, 1.0, 0.0, 0.0],
+            method: MethodUniforms::default(),
+            display: 0,
+            heatmap_max: 64.0,
+            shadow_mode: 0,
+            shadow_steps: depthrelief_bake::shadow::DEFAULT_SHADOW_LINEAR,
+            shadow_tolerance: depthrelief_bake::shadow::SHADOW_TOLERANCE,
+            ao_mode: 0,
+            ao_rings: depthrelief_bake::ao::DEFAULT_AO_RINGS,
+            ao_azimuth_stride: depthrelief_bake::ao::DEFAULT_AO_AZIMUTH_STRIDE,
+            ao_steps: depthrelief_bake::ao::DEFAULT_AO_LINEAR,
+            ao_tolerance: depthrelief_bake::ao::AO_TOLERANCE,
+            _pad0: 0,
+            _pad1: 0,
+        }
+    }
+}
+
+impl ReliefUniforms {
+    /// The defaults with a relief `depth_scale` deep (uv units).
+    #[must_use]
+    pub fn with_depth_scale(depth_scale: f32) -> Self {
+        let mut u = Self::default();
+        u.method.depth_scale = depth_scale;
+        u
+    }
+
+    /// Whether shadows or AO are on, or the display is the shadow-fetch heatmap, so the colour
+    /// pass needs the lighting code
+    /// (`depthrelief_render::ReliefPipelineKey::lighting`).
+    #[must_use]
+    pub fn needs_lighting(&self) -> bool {
+        self.shadow_mode != 0 || self.ao_mode != 0 || self.display == Display::ShadowFetches.code()
+    }
+}
+
+impl ReliefUniforms {
+    /// Sets the parameters of `method` ([`MethodUniforms::set_method`]).
+    pub fn set_method(&mut self, method: &Method) {
+        self.method.set_method(method);
+    }
+
+    /// Sets the depth-map layout of `set` ([`MethodUniforms::set_depth_maps`]).
+    pub fn set_depth_maps(&mut self, set: &DepthMapSet) {
+        self.method.set_depth_maps(set);
+    }
+
+    /// Sets the layout of the safe starts ([`MethodUniforms::set_safe_starts`]).
+    pub fn set_safe_starts(&mut self, starts: &SafeStarts) {
+        self.method.set_safe_starts(starts);
     }
 
     /// Sets the shadow test and its parameters (`mode` off leaves the parameters as they are).
@@ -362,12 +454,9 @@ impl ReliefUniforms {
             .unwrap_or_default()
     }
 
-    /// Sets the addressing mode.
+    /// Sets the addressing mode ([`MethodUniforms::set_addressing`]).
     pub fn set_addressing(&mut self, addressing: Addressing) {
-        self.addressing = match addressing {
-            Addressing::Wrap => 0,
-            Addressing::Clamp => 1,
-        };
+        self.method.set_addressing(addressing);
     }
 }
 
@@ -377,6 +466,7 @@ mod tests {
 
     #[test]
     fn size_is_208_bytes() {
+        assert_eq!(std::mem::size_of::<MethodUniforms>(), 64);
         assert_eq!(std::mem::size_of::<ReliefUniforms>(), 208);
         assert_eq!(std::mem::size_of::<ReliefUniforms>() % 16, 0);
     }

@@ -1,0 +1,224 @@
+//! The WGSL of depthrelief, as strings, and the pipeline shader's method dispatch.
+//!
+//! The files in `shaders/` (inside this crate, so it packages with them; the repository's
+//! top-level `shaders/` points here):
+//!
+//! | file | what | CPU twin |
+//! | --- | --- | --- |
+//! | `common.wgsl` | `ViewRay`, `Trace`, the gathers, `sample_height`, `fetch_height`, the linear and binary searches, `view_ray_from_tangent` | `depthrelief_bake::methods::common` |
+//! | `relief.wgsl`, `pom.wgsl`, `depthmap.wgsl`, `maxmip.wgsl`, `depthmap_exact.wgsl`, `cone.wgsl` | each method's `trace_*` (the registry's [`GpuEntry::function`] and [`GpuEntry::file`]) and its helpers | the module of the same name in `depthrelief_bake::methods` |
+//! | `method.wgsl` | `MethodUniforms` and one `method_*` per method ([`GpuEntry::entry`]): the method's textures, the ray and the parameter struct | [`crate::MethodUniforms`] |
+//! | `shadow.wgsl` | `light_slope`, the shadow tests | `depthrelief_bake::shadow` |
+//! | `ao.wgsl` | run-time and baked ambient occlusion | `depthrelief_bake::ao` |
+//! | `curved.wgsl` | every method along the curved ray of a mesh's curvature (`trace_*_shell`) | `depthrelief_bake::curved` |
+//! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade`, `shade_with` | `depthrelief_bake::shade` |
+//! | `heatmap.wgsl` | `heatmap_color` (its table generated from `depthrelief_bake::heatmap::HEATMAP_STOPS`) | `depthrelief_bake::heatmap` |
+//! | `main.wgsl` | the renderer's pipeline: `ReliefUniforms`, bindings, `vs_main`, `fs_main`, `fs_light` and their `_depth` twins; the method is the override `METHOD` ([`method_dispatch_wgsl`]) | `depthrelief-render` |
+//!
+//! [`GpuEntry::function`]: depthrelief_bake::methods::GpuEntry::function
+//! [`GpuEntry::file`]: depthrelief_bake::methods::GpuEntry::file
+//! [`GpuEntry::entry`]: depthrelief_bake::methods::GpuEntry::entry
+
+use depthrelief_bake::methods::MethodId;
+
+/// `shaders/common.wgsl`.
+pub const COMMON_WGSL: &str = include_str!("../shaders/common.wgsl");
+/// `shaders/relief.wgsl`.
+pub const RELIEF_WGSL: &str = include_str!("../shaders/relief.wgsl");
+/// `shaders/pom.wgsl`.
+pub const POM_WGSL: &str = include_str!("../shaders/pom.wgsl");
+/// `shaders/depthmap.wgsl`.
+pub const DEPTHMAP_WGSL: &str = include_str!("../shaders/depthmap.wgsl");
+/// `shaders/maxmip.wgsl`.
+pub const MAXMIP_WGSL: &str = include_str!("../shaders/maxmip.wgsl");
+/// `shaders/depthmap_exact.wgsl`.
+pub const DEPTHMAP_EXACT_WGSL: &str = include_str!("../shaders/depthmap_exact.wgsl");
+/// `shaders/cone.wgsl`.
+pub const CONE_WGSL: &str = include_str!("../shaders/cone.wgsl");
+/// `shaders/method.wgsl`.
+pub const METHOD_WGSL: &str = include_str!("../shaders/method.wgsl");
+/// `shaders/shadow.wgsl`.
+pub const SHADOW_WGSL: &str = include_str!("../shaders/shadow.wgsl");
+/// `shaders/ao.wgsl`.
+pub const AO_WGSL: &str = include_str!("../shaders/ao.wgsl");
+/// `shaders/curved.wgsl`.
+pub const CURVED_WGSL: &str = include_str!("../shaders/curved.wgsl");
+/// `shaders/shading.wgsl`.
+pub const SHADING_WGSL: &str = include_str!("../shaders/shading.wgsl");
+/// `shaders/heatmap.wgsl` (without its table: see [`heatmap_table_wgsl`]).
+pub const HEATMAP_WGSL: &str = include_str!("../shaders/heatmap.wgsl");
+/// `shaders/main.wgsl`.
+pub const MAIN_WGSL: &str = include_str!("../shaders/main.wgsl");
+
+/// The engine-agnostic library, file by file, in the order they are concatenated: plain
+/// functions that bind nothing (textures are parameters) and use no derivatives. Every `.wgsl`
+/// file of this crate is here but `main.wgsl`, the renderer's pipeline (a test checks it).
+pub const LIBRARY_FILES: [(&str, &str); 13] = [
+    ("common.wgsl", COMMON_WGSL),
+    ("relief.wgsl", RELIEF_WGSL),
+    ("pom.wgsl", POM_WGSL),
+    ("depthmap.wgsl", DEPTHMAP_WGSL),
+    ("maxmip.wgsl", MAXMIP_WGSL),
+    ("depthmap_exact.wgsl", DEPTHMAP_EXACT_WGSL),
+    ("cone.wgsl", CONE_WGSL),
+    ("method.wgsl", METHOD_WGSL),
+    ("shadow.wgsl", SHADOW_WGSL),
+    ("ao.wgsl", AO_WGSL),
+    ("curved.wgsl", CURVED_WGSL),
+    ("shading.wgsl", SHADING_WGSL),
+    ("heatmap.wgsl", HEATMAP_WGSL),
+];
+
+/// The heatmap table as WGSL constants: [`depthrelief_bake::heatmap::heatmap_table_wgsl`].
+#[must_use]
+pub fn heatmap_table_wgsl() -> String {
+    depthrelief_bake::heatmap::heatmap_table_wgsl()
+}
+
+/// The whole library as one WGSL source: [`LIBRARY_FILES`] in order, the generated heatmap
+/// table just before `heatmap.wgsl`. Prepend it to a shader of your own, or register it as a
+/// module (the Bevy plugin puts a `#define_import_path` line in front).
+#[must_use]
+pub fn library_wgsl() -> String {
+    let mut out = String::new();
+    for (name, source) in LIBRARY_FILES {
+        if name == "heatmap.wgsl" {
+            out.push_str(&heatmap_table_wgsl());
+            out.push('\n');
+        }
+        out.push_str("// ---- ");
+        out.push_str(name);
+        out.push('\n');
+        out.push_str(source);
+        out.push('\n');
+    }
+    out
+}
+
+/// The name of the pipeline override that selects the method (its value is
+/// [`GpuEntry::code`](depthrelief_bake::methods::GpuEntry::code)).
+pub const METHOD_OVERRIDE: &str = "METHOD";
+
+/// `run_<name>`: the pipeline shader's function that traces a fragment with the method (its
+/// flat or, with `SILHOUETTES`, curved ray).
+#[must_use]
+pub fn run_function(id: MethodId) -> String {
+    format!("run_{}", id.name().replace('-', "_"))
+}
+
+/// The method dispatch of the pipeline shader, generated from the registry: a `METHOD_<NAME>`
+/// constant per method, the override [`METHOD_OVERRIDE`] and `run_method`, a `switch` on it
+/// that calls [`run_function`]. The override is a constant when the pipeline is created, so the
+/// driver compiles the chosen method alone: the hot loop never branches on the method.
+#[must_use]
+pub fn method_dispatch_wgsl() -> String {
+    let mut out = String::from(
+        "// ---- the method dispatch, generated from depthrelief_bake::methods::REGISTRY\n",
+    );
+    for id in MethodId::ALL {
+        out.push_str(&format!(
+            "const METHOD_{}: u32 = {}u;\n",
+            id.name().replace('-', "_").to_ascii_uppercase(),
+            id.info().gpu.code
+        ));
+    }
+    out.push_str(&format!(
+        "override {METHOD_OVERRIDE}: u32 = 0u;\n\nfn run_method(f: Fragment) -> Trace {{\n    var t: Trace;\n    switch {METHOD_OVERRIDE} {{\n"
+    ));
+    let (last, rest) = MethodId::ALL
+        .split_last()
+        .expect("the registry is not empty");
+    for id in rest {
+        out.push_str(&format!(
+            "        case {}u: {{\n            t = {}(f);\n        }}\n",
+            id.info().gpu.code,
+            run_function(*id)
+        ));
+    }
+    out.push_str(&format!(
+        "        case {}u, default: {{\n            t = {}(f);\n        }}\n    }}\n    return t;\n}}\n",
+        last.info().gpu.code,
+        run_function(*last)
+    ));
+    out
+}
+
+/// The whole pipeline shader: the library (shadows and AO included), `main.wgsl` and the
+/// generated method dispatch.
+#[must_use]
+pub fn pipeline_wgsl() -> String {
+    [library_wgsl(), MAIN_WGSL.to_owned(), method_dispatch_wgsl()].join("\n")
+}
+
+/// The fragment entry point of the colour pass: `fs_main`, or `fs_main_depth` when the pipeline
+/// writes `frag_depth`. The method is the override [`METHOD_OVERRIDE`].
+#[must_use]
+pub fn fragment_entry(write_depth: bool) -> &'static str {
+    if write_depth {
+        "fs_main_depth"
+    } else {
+        "fs_main"
+    }
+}
+
+/// The fragment entry point of the light-record pass (`fs_light`, or `fs_light_depth` when it
+/// writes `frag_depth`): the same trace, shadow and AO as the colour pass, written to the light
+/// targets instead.
+#[must_use]
+pub fn light_fragment_entry(write_depth: bool) -> &'static str {
+    if write_depth {
+        "fs_light_depth"
+    } else {
+        "fs_light"
+    }
+}
+
+/// The pipeline-overridable constants for `method` (`METHOD` = its
+/// [`GpuEntry::code`](depthrelief_bake::methods::GpuEntry::code)), as `(name, value)` pairs the
+/// way wgpu's `PipelineCompilationOptions::constants` takes them.
+#[must_use]
+pub fn method_constant(id: MethodId) -> (&'static str, f64) {
+    (METHOD_OVERRIDE, f64::from(id.info().gpu.code))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every `.wgsl` file of the crate is in the library but the pipeline's own, each once.
+    #[test]
+    fn the_library_holds_every_file_but_main() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+        let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+            .expect("shaders/")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".wgsl") && n != "main.wgsl")
+            .collect();
+        on_disk.sort();
+        let mut listed: Vec<String> = LIBRARY_FILES.iter().map(|(n, _)| (*n).to_owned()).collect();
+        listed.sort();
+        assert_eq!(listed, on_disk);
+    }
+
+    /// The dispatch calls every method's run function once, and each registry entry's WGSL
+    /// functions exist in the file the registry names.
+    #[test]
+    fn dispatch_and_entries_follow_the_registry() {
+        let dispatch = method_dispatch_wgsl();
+        for id in MethodId::ALL {
+            let run = format!("{}(f)", run_function(id));
+            assert_eq!(dispatch.matches(&run).count(), 1, "{id}");
+            assert!(
+                MAIN_WGSL.contains(&format!("fn {}(", run_function(id))),
+                "{id}"
+            );
+            let gpu = id.info().gpu;
+            let file = LIBRARY_FILES
+                .iter()
+                .find(|(n, _)| *n == gpu.file)
+                .unwrap_or_else(|| panic!("{id}: no file {}", gpu.file));
+            assert!(file.1.contains(&format!("fn {}(", gpu.function)), "{id}");
+            assert!(METHOD_WGSL.contains(&format!("fn {}(", gpu.entry)), "{id}");
+        }
+    }
+}
