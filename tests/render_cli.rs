@@ -10,6 +10,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use depthrelief::bake::methods::MethodId;
 use depthrelief::bake::record::RayRecord;
 
 /// Image size of the tiny renders.
@@ -181,6 +182,19 @@ fn tiny_render_with(method: &str) {
         assert!(s["method_data_ms"].as_f64().unwrap() > 0.0);
         // 15 steps and 6 halvings at most.
         assert!(max <= 21, "{max}");
+    } else if method == "depthmap-exact" {
+        // The pyramid of 256² cells (as maxmip's) and the safe starts: 8 x 4 cells of 8 x 8
+        // one-byte blocks.
+        assert_eq!(
+            s["method_data_bytes"],
+            4 * ((1u64 << 18) - 1) / 3 + 8 * 4 * 8 * 8
+        );
+        assert_eq!(s["depthmap_bytes"], 0);
+        // One safe start, then pyramid blocks: at least one baked-data fetch per relief pixel.
+        assert!(s["mean_depthmap_fetches"].as_f64().unwrap() >= 1.0, "{s}");
+        assert_eq!(s["max_iterations"], 4096);
+        // Exact on every pixel of this tiny view.
+        assert_eq!(wrong, 0.0);
     } else {
         assert_eq!(s["depthmap_bytes"], 0);
         assert_eq!(s["bake_ms"].as_f64().unwrap(), 0.0);
@@ -192,39 +206,13 @@ fn tiny_render_with(method: &str) {
     }
 }
 
+/// Every method of the registry renders from `--method` with its registry name and writes all
+/// the outputs.
 #[test]
-fn relief_writes_all_outputs() {
-    tiny_render_with("relief");
-}
-
-#[test]
-fn pom_writes_all_outputs() {
-    tiny_render_with("pom");
-}
-
-#[test]
-fn depthmap_writes_all_outputs() {
-    tiny_render_with("depthmap");
-}
-
-#[test]
-fn exact_writes_all_outputs() {
-    tiny_render_with("exact");
-}
-
-#[test]
-fn maxmip_writes_all_outputs() {
-    tiny_render_with("maxmip");
-}
-
-#[test]
-fn cone_writes_all_outputs() {
-    tiny_render_with("cone");
-}
-
-#[test]
-fn relaxed_cone_writes_all_outputs() {
-    tiny_render_with("relaxed-cone");
+fn every_registered_method_writes_all_outputs() {
+    for id in MethodId::ALL {
+        tiny_render_with(id.name());
+    }
 }
 
 #[test]

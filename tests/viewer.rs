@@ -1167,3 +1167,15 @@ fn the_silhouettes_toggle_cuts_the_outline() {
         );
     }
 }
+
+/// The menus, the flags and the sides offer every method of the registry the GPU draws itself
+/// (all but the exact intersector's dense-march stand-in), by its registry name.
+#[test]
+fn the_viewer_offers_every_gpu_method() {
+    let offered = app::viewer_methods();
+    for id in depthrelief::bake::methods::MethodId::ALL {
+        let drawn = !id.info().gpu.stand_in;
+        assert_eq!(offered.contains(&id), drawn, "{id}");
+        assert_eq!(app::parse_method(id.name()).is_ok(), drawn, "{id}");
+    }
+}

@@ -6,12 +6,12 @@ use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 
 /// The tools the CLI tests run: the binaries of `depthrelief-tools`, then its example.
-const BINS: [&str; 3] = ["render", "bake", "start_bound"];
+const BINS: [&str; 4] = ["render", "bake", "compare", "start_bound"];
 const EXAMPLE: &str = "tradeoff";
 
-/// The `render`, `bake`, `start_bound` and `tradeoff` executables by name, located once per
-/// test process by `cargo build -p depthrelief-tools --bin render --bin bake --bin start_bound
-/// --example tradeoff` in the profile this test was built with (a no-op once they are up to
+/// The `render`, `bake`, `compare`, `start_bound` and `tradeoff` executables by name, located
+/// once per test process by `cargo build -p depthrelief-tools --bin render --bin bake --bin
+/// compare --bin start_bound --example tradeoff` in the profile this test was built with (a no-op once they are up to
 /// date) and read from cargo's JSON messages. Panics with cargo's errors if the build fails, or
 /// if cargo reports no executable for one of them.
 pub fn tool_bins() -> &'static HashMap<String, PathBuf> {

@@ -41,8 +41,8 @@ pub use depthmap_exact::DepthMapExactParams;
 pub use maxmip::MaxMipParams;
 pub use pom::PomParams;
 pub use registry::{
-    BakedData, Counters, GpuEntry, MethodId, MethodInfo, MethodSettings, Param, UnknownMethod,
-    REGISTRY,
+    BakedData, Counters, GpuEntry, Ladder, MethodId, MethodInfo, MethodSettings, Param,
+    UnknownMethod, REGISTRY,
 };
 pub use relief::ReliefParams;
 

@@ -143,6 +143,17 @@ pub struct GpuEntry {
     pub stand_in: bool,
 }
 
+/// The ladder of a method: the values of its cost parameter a comparison searches, cheapest
+/// first, for the cheapest setting that meets an error budget (the other parameters at their
+/// defaults).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Ladder {
+    /// The [`MethodSettings`] field it sets (one of the method's [`Param::field`]s).
+    pub param: &'static str,
+    /// Its values, cheapest first.
+    pub steps: &'static [u32],
+}
+
 /// Everything the front ends need to know of a method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MethodInfo {
@@ -168,6 +179,8 @@ pub struct MethodInfo {
     pub counters: Counters,
     /// How the GPU draws it.
     pub gpu: GpuEntry,
+    /// The settings a comparison searches (`None` for the exact intersector, the ground truth).
+    pub ladder: Option<Ladder>,
     /// Its CPU module in [`crate::methods`].
     pub cpu_module: &'static str,
 }
@@ -201,6 +214,12 @@ const CONE_PARAMS: [Param; 3] = [
     },
 ];
 const HEIGHT_FETCHES: &str = "height";
+/// Linear steps or layers of the marching methods.
+const MARCH_LADDER: [u32; 6] = [8, 16, 32, 64, 128, 256];
+/// Iteration caps of the pyramid walks.
+const WALK_LADDER: [u32; 6] = [16, 32, 64, 128, 256, 4096];
+/// Cone steps of both cone kinds.
+const CONE_LADDER: [u32; 7] = [8, 15, 32, 64, 128, 256, 512];
 
 /// Every method, in the order of [`MethodId::ALL`] (a test checks the two agree).
 pub static REGISTRY: [MethodInfo; 8] = [
@@ -224,6 +243,10 @@ pub static REGISTRY: [MethodInfo; 8] = [
             file: "relief.wgsl",
             stand_in: false,
         },
+        ladder: Some(Ladder {
+            param: "linear",
+            steps: &MARCH_LADDER,
+        }),
         cpu_module: "relief",
     },
     MethodInfo {
@@ -250,6 +273,10 @@ pub static REGISTRY: [MethodInfo; 8] = [
             file: "pom.wgsl",
             stand_in: false,
         },
+        ladder: Some(Ladder {
+            param: "max_layers",
+            steps: &MARCH_LADDER,
+        }),
         cpu_module: "pom",
     },
     MethodInfo {
@@ -288,6 +315,10 @@ pub static REGISTRY: [MethodInfo; 8] = [
             file: "depthmap.wgsl",
             stand_in: false,
         },
+        ladder: Some(Ladder {
+            param: "linear",
+            steps: &MARCH_LADDER,
+        }),
         cpu_module: "depthmap",
     },
     MethodInfo {
@@ -316,6 +347,10 @@ pub static REGISTRY: [MethodInfo; 8] = [
             file: "depthmap_exact.wgsl",
             stand_in: false,
         },
+        ladder: Some(Ladder {
+            param: "max_iterations",
+            steps: &WALK_LADDER,
+        }),
         cpu_module: "depthmap_exact",
     },
     MethodInfo {
@@ -342,6 +377,10 @@ pub static REGISTRY: [MethodInfo; 8] = [
             file: "maxmip.wgsl",
             stand_in: false,
         },
+        ladder: Some(Ladder {
+            param: "max_iterations",
+            steps: &WALK_LADDER,
+        }),
         cpu_module: "maxmip",
     },
     MethodInfo {
@@ -368,6 +407,10 @@ pub static REGISTRY: [MethodInfo; 8] = [
             file: "cone.wgsl",
             stand_in: false,
         },
+        ladder: Some(Ladder {
+            param: "max_steps",
+            steps: &CONE_LADDER,
+        }),
         cpu_module: "cone",
     },
     MethodInfo {
@@ -393,6 +436,10 @@ pub static REGISTRY: [MethodInfo; 8] = [
             file: "cone.wgsl",
             stand_in: false,
         },
+        ladder: Some(Ladder {
+            param: "max_steps",
+            steps: &CONE_LADDER,
+        }),
         cpu_module: "cone",
     },
     MethodInfo {
@@ -415,6 +462,7 @@ pub static REGISTRY: [MethodInfo; 8] = [
             file: "relief.wgsl",
             stand_in: true,
         },
+        ladder: None,
         cpu_module: "exact",
     },
 ];
@@ -465,6 +513,27 @@ impl Default for MethodSettings {
 }
 
 impl MethodSettings {
+    /// Sets the field named `field` (a [`Param::field`]: `linear`, `binary`, `max_layers`,
+    /// `max_iterations`, `max_steps`) to `value`.
+    ///
+    /// # Errors
+    /// [`super::MethodError::Invalid`] for a field that is not a whole-number parameter.
+    pub fn set(&mut self, field: &str, value: u32) -> Result<(), super::MethodError> {
+        match field {
+            "linear" => self.linear = value,
+            "binary" => self.binary = value,
+            "max_layers" => self.layers = value as f32,
+            "max_iterations" => self.max_iterations = value,
+            "max_steps" => self.cone_steps = value,
+            _ => {
+                return Err(super::MethodError::Invalid(format!(
+                    "'{field}' is not a whole-number method parameter"
+                )))
+            }
+        }
+        Ok(())
+    }
+
     /// The settings `method` was made with, its own fields taken from it and the others'
     /// defaults: `id.with_settings(&MethodSettings::of(&m)) == m` for every method `m`.
     #[must_use]
@@ -578,6 +647,25 @@ impl MethodId {
         }
     }
 
+    /// The ladder of this method ([`MethodInfo::ladder`]) as methods, cheapest first: each step
+    /// with `base`'s other parameters.
+    #[must_use]
+    pub fn ladder(self, base: &MethodSettings) -> Vec<Method> {
+        let Some(ladder) = self.info().ladder else {
+            return Vec::new();
+        };
+        ladder
+            .steps
+            .iter()
+            .map(|&n| {
+                let mut s = *base;
+                s.set(ladder.param, n)
+                    .expect("a registry ladder names a whole-number parameter");
+                self.with_settings(&s)
+            })
+            .collect()
+    }
+
     /// Every method the GPU draws itself, in registry order (all but the exact intersector,
     /// whose GPU stand-in is a dense march: [`GpuEntry::stand_in`]).
     #[must_use]
@@ -615,6 +703,23 @@ impl Method {
     #[must_use]
     pub fn info(&self) -> &'static MethodInfo {
         self.id().info()
+    }
+}
+
+impl Method {
+    /// A short label of the method's parameters for tables: `32+6` (linear + binary),
+    /// `16 layers`, `cap 4096`, `15+6` (cone steps + binary), empty for the exact intersector.
+    #[must_use]
+    pub fn setting_label(&self) -> String {
+        match self {
+            Method::Relief(p) => format!("{}+{}", p.linear, p.binary),
+            Method::Pom(p) => format!("{} layers", p.max_layers),
+            Method::DepthMap(p) => format!("{}+{}", p.linear, p.binary),
+            Method::DepthMapExact(p) => format!("cap {}", p.max_iterations),
+            Method::MaxMip(p) => format!("cap {}", p.max_iterations),
+            Method::Cone(p) | Method::RelaxedCone(p) => format!("{}+{}", p.max_steps, p.binary),
+            Method::Exact => String::new(),
+        }
     }
 }
 
@@ -700,6 +805,29 @@ mod tests {
                 reads,
                 "{id}"
             );
+        }
+    }
+
+    /// Each ladder sets one of its method's parameters, cheapest first, and its steps reach the
+    /// method (a ladder that set another method's field would give the same method every step).
+    #[test]
+    fn ladders_step_their_own_parameter() {
+        for id in MethodId::ALL {
+            let info = id.info();
+            let Some(ladder) = info.ladder else {
+                assert!(
+                    info.gpu.stand_in,
+                    "{id}: only the ground truth has no ladder"
+                );
+                continue;
+            };
+            assert!(info.params.iter().any(|p| p.field == ladder.param), "{id}");
+            assert!(ladder.steps.windows(2).all(|w| w[0] < w[1]), "{id}");
+            let methods = id.ladder(&MethodSettings::default());
+            assert_eq!(methods.len(), ladder.steps.len(), "{id}");
+            for w in methods.windows(2) {
+                assert_ne!(w[0], w[1], "{id}");
+            }
         }
     }
 

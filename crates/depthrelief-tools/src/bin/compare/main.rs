@@ -19,21 +19,18 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Parser;
 use depthrelief::bake::atomic::write_set_atomic;
-use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
+use depthrelief::bake::baked::ConeKind;
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::exact;
 use depthrelief::bake::load::{self, Convention};
 use depthrelief::bake::methods::{
-    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed,
-    ReliefParams, Tracer,
+    BakedData, DataSettings, Method, MethodData, MethodId, MethodSettings,
 };
 use depthrelief::bake::metrics::pixel_error_from;
 use depthrelief::bake::scene::{self, Camera, SceneKind, SceneParams};
-use depthrelief::bake::{shade, Bake, BitDepth, DepthMapSet, Directions, HeightField, ViewRay};
+use depthrelief::bake::{shade, HeightField, ViewRay};
 use depthrelief::render::{
-    set_camera, AoTexture, ConeTexture, DepthMapTexture, GpuContext, HeadlessTarget, HeightTexture,
-    MaterialTextures, Mesh, MeshBuffers, PyramidTexture, ReliefMaterial, ReliefRenderer,
-    ReliefUniforms,
+    set_camera, GpuContext, HeadlessTarget, Material, Mesh, MeshBuffers, ReliefRenderer,
 };
 use rayon::prelude::*;
 
@@ -113,179 +110,109 @@ fn scenes(only: &[String]) -> Result<Vec<SceneSpec>> {
         .collect())
 }
 
-/// A scene's baked data, each with its GPU bytes and build time (ms).
+/// A scene's baked data ([`MethodData`], every piece a compared method reads) with each
+/// piece's GPU bytes and build time (ms).
 struct Baked {
-    maps: DepthMapSet,
-    maps_cost: (usize, f64),
-    pyramid: MinPyramid,
-    pyramid_cost: (usize, f64),
-    starts: SafeStarts,
-    starts_cost: (usize, f64),
-    conservative: ConeMap,
-    conservative_cost: (usize, f64),
-    relaxed: ConeMap,
-    relaxed_cost: (usize, f64),
+    data: MethodData,
+    /// `(piece, bytes, ms)` for the depth maps, the pyramid, the safe starts and each cone map
+    /// ([`BakedData`] with that piece alone).
+    costs: Vec<(BakedData, usize, f64)>,
 }
 
 impl Baked {
     fn new(field: &HeightField) -> Result<Self> {
-        let t = Instant::now();
-        let maps = Bake::new(DEPTH_SCALE).build(field).context("depth maps")?;
-        let maps_cost = (maps.byte_size(), ms(t));
-        let t = Instant::now();
-        let pyramid = MinPyramid::build(field);
-        let pyramid_cost = (pyramid.byte_size(), ms(t));
-        let t = Instant::now();
-        let starts = SafeStarts::build(
-            field,
-            DEPTH_SCALE,
-            Directions::new(32, 16),
-            32,
-            BitDepth::Eight,
-        )
-        .context("safe starts")?;
-        let starts_cost = (starts.byte_size(), ms(t));
-        let t = Instant::now();
-        let conservative = ConeMap::build(field, ConeKind::Conservative, ConeGenerator::Exact);
-        let conservative_cost = (conservative.byte_size(), ms(t));
-        let t = Instant::now();
-        let relaxed = ConeMap::build(field, ConeKind::Relaxed, ConeGenerator::Exact);
-        let relaxed_cost = (relaxed.byte_size(), ms(t));
-        Ok(Self {
-            maps,
-            maps_cost,
-            pyramid,
-            pyramid_cost,
-            starts,
-            starts_cost,
-            conservative,
-            conservative_cost,
-            relaxed,
-            relaxed_cost,
-        })
-    }
-
-    fn precomputed(&self, method: &Method) -> Precomputed<'_> {
-        Precomputed {
-            maps: Some(&self.maps),
-            pyramid: Some(&self.pyramid),
-            starts: Some(&self.starts),
-            cones: match method.cone_kind() {
-                Some(ConeKind::Conservative) => Some(&self.conservative),
-                Some(ConeKind::Relaxed) => Some(&self.relaxed),
-                None => None,
+        let settings = DataSettings::new(DEPTH_SCALE);
+        let mut data = MethodData {
+            depth_scale: DEPTH_SCALE,
+            ..MethodData::default()
+        };
+        let pieces = [
+            BakedData {
+                depth_maps: true,
+                ..BakedData::NONE
             },
+            BakedData {
+                pyramid: true,
+                ..BakedData::NONE
+            },
+            BakedData {
+                safe_starts: true,
+                ..BakedData::NONE
+            },
+            BakedData {
+                cones: Some(ConeKind::Conservative),
+                ..BakedData::NONE
+            },
+            BakedData {
+                cones: Some(ConeKind::Relaxed),
+                ..BakedData::NONE
+            },
+        ];
+        let mut costs = Vec::new();
+        for piece in pieces {
+            if !compared().any(|m| reads_piece(m.info().reads, piece)) {
+                continue;
+            }
+            let t = Instant::now();
+            data.add(piece, field, &settings)
+                .with_context(|| piece.names().join(", "))?;
+            let ms = ms(t);
+            let bytes = match piece {
+                BakedData {
+                    depth_maps: true, ..
+                } => data.maps.as_ref().map_or(0, |m| m.byte_size()),
+                BakedData { pyramid: true, .. } => {
+                    data.pyramid.as_ref().map_or(0, |p| p.byte_size())
+                }
+                BakedData {
+                    safe_starts: true, ..
+                } => data.starts.as_ref().map_or(0, |s| s.byte_size()),
+                BakedData { cones: Some(k), .. } => data.cone_map(k).map_or(0, |c| c.byte_size()),
+                _ => 0,
+            };
+            costs.push((piece, bytes, ms));
         }
+        Ok(Self { data, costs })
     }
 
     /// GPU bytes and build ms of what `method` reads beside the height map.
     fn cost(&self, method: &Method) -> (usize, f64) {
-        match method {
-            Method::DepthMap(_) => self.maps_cost,
-            Method::MaxMip(_) => self.pyramid_cost,
-            // The safe starts and the pyramid both.
-            Method::DepthMapExact(_) => (
-                self.starts_cost.0 + self.pyramid_cost.0,
-                self.starts_cost.1 + self.pyramid_cost.1,
-            ),
-            Method::Cone(_) => self.conservative_cost,
-            Method::RelaxedCone(_) => self.relaxed_cost,
-            _ => (0, 0.0),
-        }
+        let reads = method.info().reads;
+        self.costs
+            .iter()
+            .filter(|(piece, _, _)| reads_piece(reads, *piece))
+            .fold((0, 0.0), |(b, t), (_, bytes, ms)| (b + bytes, t + ms))
     }
+}
+
+/// Whether `reads` includes the one piece of `piece`.
+fn reads_piece(reads: BakedData, piece: BakedData) -> bool {
+    (piece.depth_maps && reads.depth_maps)
+        || (piece.pyramid && reads.pyramid)
+        || (piece.safe_starts && reads.safe_starts)
+        || (piece.cones.is_some() && piece.cones == reads.cones)
 }
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// The methods compared, with their usual defaults and the ladder searched for the cheapest
-/// setting at ≤ 1 % (cheapest first).
-fn methods() -> Vec<(&'static str, Method, Vec<Method>)> {
-    let relief = |linear| Method::Relief(ReliefParams { linear, binary: 6 });
-    let depthmap = |linear| {
-        Method::DepthMap(DepthMapParams {
-            linear,
-            binary: 6,
-            ..DepthMapParams::default()
-        })
-    };
-    let cone = |max_steps| ConeParams {
-        max_steps,
-        binary: 6,
-        min_step: true,
-    };
-    let ladder = [8u32, 16, 32, 64, 128, 256];
-    vec![
-        (
-            "relief",
-            relief(32),
-            ladder.iter().map(|&n| relief(n)).collect(),
-        ),
-        (
-            "pom",
-            Method::Pom(PomParams::default()),
-            ladder
-                .iter()
-                .map(|&n| {
-                    Method::Pom(PomParams {
-                        max_layers: n as f32,
-                    })
-                })
-                .collect(),
-        ),
-        (
-            "depthmap",
-            depthmap(32),
-            ladder.iter().map(|&n| depthmap(n)).collect(),
-        ),
-        (
-            "depthmap-exact",
-            Method::DepthMapExact(DepthMapExactParams::default()),
-            [16u32, 32, 64, 128, 256, 4096]
-                .iter()
-                .map(|&max_iterations| {
-                    Method::DepthMapExact(DepthMapExactParams { max_iterations })
-                })
-                .collect(),
-        ),
-        (
-            "maxmip",
-            Method::MaxMip(MaxMipParams::default()),
-            [16u32, 32, 64, 128, 256, 4096]
-                .iter()
-                .map(|&max_iterations| Method::MaxMip(MaxMipParams { max_iterations }))
-                .collect(),
-        ),
-        (
-            "cone",
-            Method::Cone(ConeParams::default()),
-            [8u32, 15, 32, 64, 128, 256, 512]
-                .iter()
-                .map(|&n| Method::Cone(cone(n)))
-                .collect(),
-        ),
-        (
-            "relaxed-cone",
-            Method::RelaxedCone(ConeParams::default()),
-            [8u32, 15, 32, 64, 128, 256, 512]
-                .iter()
-                .map(|&n| Method::RelaxedCone(cone(n)))
-                .collect(),
-        ),
-    ]
+/// The methods compared: every method of the registry with a ladder (all but the exact
+/// intersector, the ground truth every figure is measured against).
+fn compared() -> impl Iterator<Item = MethodId> {
+    MethodId::ALL
+        .into_iter()
+        .filter(|m| m.info().ladder.is_some())
 }
 
-/// A short label of a method's setting.
+/// A short label of a method's setting ([`Method::setting_label`], and the layout of the
+/// direction bake where the method reads one).
 fn setting(method: &Method) -> String {
-    match method {
-        Method::Relief(p) => format!("{}+{}", p.linear, p.binary),
-        Method::Pom(p) => format!("{} layers", p.max_layers),
-        Method::DepthMap(p) => format!("{}+{}, 32x16 @ 32²", p.linear, p.binary),
-        Method::MaxMip(p) => format!("cap {}", p.max_iterations),
-        Method::DepthMapExact(p) => format!("cap {}, 32x16 @ 32²", p.max_iterations),
-        Method::Cone(p) | Method::RelaxedCone(p) => format!("{}+{}", p.max_steps, p.binary),
-        Method::Exact => String::new(),
+    let reads = method.info().reads;
+    if reads.depth_maps || reads.safe_starts {
+        format!("{}, 32x16 @ 32²", method.setting_label())
+    } else {
+        method.setting_label()
     }
 }
 
@@ -325,7 +252,7 @@ struct Figures {
 }
 
 fn measure(field: &HeightField, baked: &Baked, method: &Method, view: &View) -> Result<Figures> {
-    let tracer = Tracer::with_precomputed(field, DEPTH_SCALE, *method, baked.precomputed(method))?;
+    let tracer = baked.data.tracer(field, *method)?;
     let per: Vec<(u32, bool, f64)> = view
         .rays
         .par_iter()
@@ -367,11 +294,12 @@ struct Row {
     bake_ms: f64,
 }
 
-/// The GPU side of one scene: one material per cone kind (and none).
+/// The GPU side of one scene: one material per compared method, each from the baked data it
+/// reads.
 struct GpuScene<'a> {
     ctx: &'a GpuContext,
     renderer: ReliefRenderer,
-    materials: Vec<(Option<ConeKind>, ReliefMaterial)>,
+    materials: Vec<(MethodId, Material)>,
     mesh: MeshBuffers,
     target: HeadlessTarget,
 }
@@ -379,35 +307,16 @@ struct GpuScene<'a> {
 impl<'a> GpuScene<'a> {
     fn new(ctx: &'a GpuContext, spec: &SceneSpec, baked: &Baked, size: u32) -> Result<Self> {
         let renderer = ReliefRenderer::new(&ctx.device)?;
-        let height = HeightTexture::new(&ctx.device, &ctx.queue, &spec.field)?;
-        let maps = DepthMapTexture::new(&ctx.device, &ctx.queue, &baked.maps)?;
-        let ao = AoTexture::dummy(&ctx.device)?;
-        let pyramid = PyramidTexture::new(&ctx.device, &ctx.queue, &baked.pyramid)?;
-        let starts = DepthMapTexture::new(&ctx.device, &ctx.queue, &baked.starts.maps)?;
-        let cones = [
-            (
-                Some(ConeKind::Conservative),
-                ConeTexture::new(&ctx.device, &ctx.queue, &baked.conservative, &spec.field)?,
-            ),
-            (
-                Some(ConeKind::Relaxed),
-                ConeTexture::new(&ctx.device, &ctx.queue, &baked.relaxed, &spec.field)?,
-            ),
-        ];
         let mut materials = Vec::new();
-        for (kind, cones) in &cones {
-            let m = renderer.bind_textures(
+        for id in compared() {
+            let m = renderer.material(
                 &ctx.device,
-                MaterialTextures {
-                    height: &height,
-                    maps: &maps,
-                    ao: &ao,
-                    pyramid: &pyramid,
-                    cones,
-                    safe_starts: &starts,
-                },
+                &ctx.queue,
+                &spec.field,
+                &id.default_method(),
+                &baked.data,
             )?;
-            materials.push((*kind, m));
+            materials.push((id, m));
         }
         let mesh = match spec.kind {
             SceneKind::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
@@ -425,42 +334,29 @@ impl<'a> GpuScene<'a> {
     }
 
     /// Median GPU ms of each method over `rounds` alternated rounds (after one warm-up each).
-    fn time(
-        &mut self,
-        params: &SceneParams,
-        field: &HeightField,
-        baked: &Baked,
-        methods: &[Method],
-        rounds: u32,
-    ) -> Result<Vec<f64>> {
-        let mut u = ReliefUniforms::default();
-        u.method.depth_scale = DEPTH_SCALE;
-        let l = shade::default_light();
-        u.light_dir = [l.x, l.y, l.z, 0.0];
-        u.set_addressing(field.addressing());
-        u.set_depth_maps(&baked.maps);
-        // The same 32 x 16 grid as the depth maps: sets only the starts' code range beside.
-        u.set_safe_starts(&baked.starts);
+    fn time(&mut self, params: &SceneParams, methods: &[Method], rounds: u32) -> Result<Vec<f64>> {
         let near_far = match params.kind {
             SceneKind::Plane => (0.01, 4.0 * PLANE_HALF_EXTENT),
             SceneKind::Sphere => (0.01, 4.0 * PLANE_HALF_EXTENT),
         };
-        set_camera(&mut u, &Camera::new(params), near_far.0, near_far.1);
         let mut ms: Vec<Vec<f64>> = vec![Vec::new(); methods.len()];
         for round in 0..=rounds {
             for (k, m) in methods.iter().enumerate() {
-                let kind = m.cone_kind();
-                let material = self
+                let material = &self
                     .materials
                     .iter()
-                    .find(|x| x.0 == kind)
-                    .unwrap_or(&self.materials[0])
-                    .1
-                    .clone();
+                    .find(|x| x.0 == m.id())
+                    .context("a material per compared method")?
+                    .1;
+                // The material's uniforms (its method block from its baked data), the scene's
+                // camera and light; `render_timed` sets `m`'s parameters.
+                let mut u = *material.uniforms();
+                u.set_light(shade::default_light());
+                set_camera(&mut u, &Camera::new(params), near_far.0, near_far.1);
                 let t = self.target.render_timed(
                     self.ctx,
                     &mut self.renderer,
-                    &material,
+                    material.gpu(),
                     &self.mesh,
                     m,
                     &u,
@@ -509,17 +405,17 @@ fn main() -> Result<()> {
             let (_, search) = view_of(spec, theta, args.search_size)?;
             let (params, view) = view_of(spec, theta, args.size)?;
             let mut points: Vec<(&'static str, &'static str, Method)> = Vec::new();
-            for (name, default, ladder) in methods() {
-                points.push((name, "default", default));
+            for id in compared() {
+                points.push((id.name(), "default", id.default_method()));
                 let mut cheapest = None;
-                for m in &ladder {
+                for m in &id.ladder(&MethodSettings::default()) {
                     if measure(&spec.field, &baked, m, &search)?.wrong <= FLOOR {
                         cheapest = Some(*m);
                         break;
                     }
                 }
                 if let Some(m) = cheapest {
-                    points.push((name, "cheapest ≤ 1 %", m));
+                    points.push((id.name(), "cheapest ≤ 1 %", m));
                 }
             }
             let figures: Vec<Figures> = points
@@ -529,7 +425,7 @@ fn main() -> Result<()> {
             let times = match gpu.as_mut() {
                 Some(g) => {
                     let ms: Vec<Method> = points.iter().map(|p| p.2).collect();
-                    g.time(&params, &spec.field, &baked, &ms, args.rounds)?
+                    g.time(&params, &ms, args.rounds)?
                         .into_iter()
                         .map(Some)
                         .collect()
