@@ -67,32 +67,16 @@ impl Gpu {
         let renderer = ReliefRenderer::new(&device)?;
         let mut material = renderer.material(&device, &queue, &field, &method, &data)?;
         material.set_light(Vec3::new(0.4, 1.0, 0.3));
-        let mesh = Mesh::plane(1.0, 1);
-        let mesh = MeshBuffers::new(&device, &mesh.vertices, &mesh.indices)?;
+        let plane = Mesh::plane(1.0, 1);
+        let mesh = MeshBuffers::new(&device, &plane.vertices, &plane.indices)?;
         let key = material.pipeline_key(config.format, Some(DEPTH_FORMAT));
         let mut renderer = renderer;
         let pipeline = renderer.pipeline(&device, key)?;
         let depth = depth_view(&device, &config);
-        Ok(Self {
-            window,
-            surface,
-            config,
-            device,
-            queue,
-            depth,
-            renderer,
-            material,
-            mesh,
-            pipeline,
-            start: Instant::now(),
-        })
-    }
-
-    fn resize(&mut self, width: u32, height: u32) {
-        self.config.width = width.max(1);
-        self.config.height = height.max(1);
-        self.surface.configure(&self.device, &self.config);
-        self.depth = depth_view(&self.device, &self.config);
+        let start = Instant::now();
+        #[rustfmt::skip]
+        let gpu = Self { window, surface, config, device, queue, depth, renderer, material, mesh, pipeline, start };
+        Ok(gpu)
     }
 
     fn draw(&mut self) {
@@ -151,21 +135,16 @@ impl Gpu {
 }
 
 fn depth_view(device: &wgpu::Device, config: &wgpu::SurfaceConfiguration) -> wgpu::TextureView {
+    let size = wgpu::Extent3d {
+        width: config.width,
+        height: config.height,
+        depth_or_array_layers: 1,
+    };
+    #[rustfmt::skip]
+    let desc = wgpu::TextureDescriptor { label: Some("depth"), size, mip_level_count: 1, sample_count: 1,
+        dimension: wgpu::TextureDimension::D2, format: DEPTH_FORMAT, usage: wgpu::TextureUsages::RENDER_ATTACHMENT, view_formats: &[] };
     device
-        .create_texture(&wgpu::TextureDescriptor {
-            label: Some("depth"),
-            size: wgpu::Extent3d {
-                width: config.width,
-                height: config.height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        })
+        .create_texture(&desc)
         .create_view(&Default::default())
 }
 
@@ -192,7 +171,12 @@ impl ApplicationHandler for App {
         let Some(gpu) = self.gpu.as_mut() else { return };
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => gpu.resize(size.width, size.height),
+            WindowEvent::Resized(size) => {
+                gpu.config.width = size.width.max(1);
+                gpu.config.height = size.height.max(1);
+                gpu.surface.configure(&gpu.device, &gpu.config);
+                gpu.depth = depth_view(&gpu.device, &gpu.config);
+            }
             WindowEvent::RedrawRequested => gpu.draw(),
             _ => {}
         }
