@@ -14,6 +14,7 @@ use bevy::pbr::MeshMaterial3d;
 use bevy::tasks::{block_on, poll_once, AsyncComputeTaskPool, Task};
 use depthrelief_bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
 use depthrelief_bake::load::Convention;
+use depthrelief_bake::methods::Method;
 use depthrelief_bake::{format, Addressing, Bake, BitDepth, DepthMapSet, Directions, HeightField};
 
 use crate::textures::{height_field_from_image, ReliefData, ReliefTextures};
@@ -103,6 +104,21 @@ impl BakeRelief {
             safe_starts: true,
             cones: None,
             cache: BakeCache::NextToAsset,
+        }
+    }
+
+    /// Bakes exactly what `method` reads (its registry row's `MethodInfo::reads`: depth maps,
+    /// min pyramid, safe starts, the cone map of its kind), with the defaults of
+    /// [`BakeRelief::new`] otherwise.
+    #[must_use]
+    pub fn for_method(image: Handle<Image>, method: &Method, depth_scale: f32) -> Self {
+        let reads = method.info().reads;
+        Self {
+            depth_maps: reads.depth_maps,
+            pyramid: reads.pyramid,
+            safe_starts: reads.safe_starts,
+            cones: reads.cones,
+            ..Self::new(image, depth_scale)
         }
     }
 

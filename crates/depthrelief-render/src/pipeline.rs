@@ -132,7 +132,8 @@ impl ReliefPipelineKey {
     }
 }
 
-/// The textures of a material, one per binding of group 0 after the uniforms.
+/// The textures of a material, one per binding of group 0 after the uniforms, for
+/// [`ReliefRenderer::bind_textures`] ([`ReliefRenderer::material`] chooses them itself).
 #[derive(Clone, Copy, Debug)]
 pub struct MaterialTextures<'a> {
     /// Binding 1: the height field.
@@ -387,6 +388,9 @@ impl ReliefRenderer {
         }
     }
 
+    /// Lower level than [`ReliefRenderer::material`], which picks the textures and fills the
+    /// method's uniforms itself; kept for tools that share one set of textures between methods.
+    ///
     /// A material: a new uniform buffer (holding [`ReliefUniforms::default`] until
     /// [`ReliefMaterial::set_uniforms`]) bound with `height` and `maps` (use
     /// [`DepthMapTexture::dummy`] for methods without depth maps), and no baked AO (an
@@ -432,7 +436,8 @@ impl ReliefRenderer {
     }
 
     /// A material over every texture of group 0 (use the `dummy` of those a method does not
-    /// read).
+    /// read). Lower level than [`ReliefRenderer::material`]: the caller chooses the textures and
+    /// fills the uniforms; the tools use it to share one set of textures between methods.
     ///
     /// # Errors
     /// [`GpuError::Wgpu`] when wgpu refuses the bind group.
