@@ -24,7 +24,6 @@ if ! have_lavapipe; then
     fi
 fi
 
+# One workspace, the Bevy plugin included (its headless GPU test renders through Bevy on
+# lavapipe, no window needed).
 cargo test --workspace --release "$@"
-# The Bevy plugin is its own workspace (Bevy 0.19 is on wgpu 29, the renderer on wgpu 30); its
-# headless GPU test renders through Bevy on lavapipe, no window needed.
-cargo test --release --manifest-path crates/depthrelief-bevy/Cargo.toml

@@ -34,7 +34,7 @@
 //!
 //! The bracket start lies past the exact hit on 0.141 % of pixels instead of 1.638 %, and with
 //! the grid-aligned march a start in front of the hit finds exactly relief's hit. `dm-safe` is
-//! asserted never worse than relief by more than 0.5 pp ([`ISSUE_TOLERANCE`]). In the popping
+//! asserted never worse than relief by more than 0.5 pp ([`RELIEF_TOLERANCE`]). In the popping
 //! sweeps (test 3) it pops as often as relief itself (+0.02 pp of frame pairs in each sweep),
 //! while the paper's variant pops measurably more in the polar sweeps (+0.18 and +0.42 pp).
 
@@ -93,7 +93,7 @@ const DM_VARIANTS: [usize; 4] = [1, 4, 5, 6];
 /// relief's at equal steps by at most this much (0.5 pp). The conservative variant is held to it;
 /// the paper's method is not (it breaks it at grazing views) and is held to the measured bounds
 /// below instead.
-const ISSUE_TOLERANCE: f64 = 0.005;
+const RELIEF_TOLERANCE: f64 = 0.005;
 /// What the data supports instead (see `grazing_views_wrong_surface`): the largest measured
 /// excess of depthmap's wrong-surface share over relief's is +2.510 pp (pyramids, az 0°, θ 85°,
 /// oversample 512); this bound keeps a little room for libm differences between platforms.
@@ -257,7 +257,7 @@ fn grazing_views_wrong_surface() {
     let mut table = String::new();
     let mut relief_fails = Vec::new();
     // Per depth-map variant (DM_VARIANTS): excess over relief, summed and worst, and the
-    // cases where it exceeds ISSUE_TOLERANCE.
+    // cases where it exceeds RELIEF_TOLERANCE.
     let mut excess_sum = [0.0f64; DM_VARIANTS.len()];
     let mut excess_max = [f64::NEG_INFINITY; DM_VARIANTS.len()];
     let mut worse: Vec<Vec<String>> = vec![Vec::new(); DM_VARIANTS.len()];
@@ -331,7 +331,7 @@ fn grazing_views_wrong_surface() {
             write!(table, " {:>10.3}", 100.0 * dm).unwrap();
             excess_sum[i] += dm - relief;
             excess_max[i] = excess_max[i].max(dm - relief);
-            if dm > relief + ISSUE_TOLERANCE {
+            if dm > relief + RELIEF_TOLERANCE {
                 worse[i].push(format!(
                     "{name} az {az} θ {theta}: {:.3} % vs relief {:.3} % (+{:.3} pp)",
                     100.0 * dm,
@@ -364,7 +364,7 @@ fn grazing_views_wrong_surface() {
             cases.len(),
             100.0 * excess_sum[i] / n,
             100.0 * excess_max[i],
-            100.0 * ISSUE_TOLERANCE,
+            100.0 * RELIEF_TOLERANCE,
             worse[i].len()
         )
         .unwrap();
@@ -414,7 +414,7 @@ fn grazing_views_wrong_surface() {
         excess_sum[paper] / n
     );
     // The conservative variant (bracket start, grid-aligned march): never worse than relief by
-    // more than ISSUE_TOLERANCE in any case.
+    // more than RELIEF_TOLERANCE in any case.
     let safe = DM_VARIANTS.len() - 1;
     assert!(
         worse[safe].is_empty(),

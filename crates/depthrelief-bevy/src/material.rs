@@ -333,7 +333,9 @@ impl MaterialExtension for DepthReliefExtension {
         if let Some(fragment) = descriptor.fragment.as_mut() {
             fragment
                 .shader_defs
-                .push(ShaderDefVal::from(method_shader_def(key.bind_group_data.method)));
+                .push(ShaderDefVal::from(method_shader_def(
+                    key.bind_group_data.method,
+                )));
             if key.bind_group_data.depth_write {
                 fragment
                     .shader_defs
@@ -354,34 +356,67 @@ mod tests {
     use super::*;
     use bevy::render::render_resource::ShaderSize;
 
-    /// The uniform and its WGSL twin: the same fields in the same order, 80 bytes.
+    /// The fields of the struct `name` in `wgsl`, in order, with each member of a
+    /// `MethodUniforms` type spelled out as that struct's own fields (`method.wgsl`).
+    fn wgsl_fields(wgsl: &str, name: &str) -> Vec<String> {
+        let body = wgsl
+            .split(&format!("struct {name} {{"))
+            .nth(1)
+            .and_then(|s| s.split('}').next())
+            .unwrap_or_else(|| panic!("no WGSL struct {name}"));
+        let mut out = Vec::new();
+        for line in body.lines().map(str::trim) {
+            if line.starts_with("//") || line.is_empty() {
+                continue;
+            }
+            let Some((field, ty)) = line.split_once(':') else {
+                continue;
+            };
+            if ty.trim().trim_end_matches(',') == "MethodUniforms" {
+                out.extend(wgsl_fields(
+                    depthrelief_shaders::wgsl::METHOD_WGSL,
+                    "MethodUniforms",
+                ));
+            } else {
+                out.push(field.trim().to_owned());
+            }
+        }
+        out
+    }
+
+    /// The uniform and its WGSL twin: the same fields in the same order, 80 bytes, the first 16
+    /// those of `MethodUniforms`.
     #[test]
     fn the_uniform_matches_its_wgsl_twin() {
         assert_eq!(std::mem::size_of::<DepthReliefUniform>(), 80);
         assert_eq!(DepthReliefUniform::SHADER_SIZE.get(), 80);
-        let wgsl = crate::shaders::MATERIAL_WGSL;
-        let body = wgsl
-            .split("struct DepthReliefUniform {")
-            .nth(1)
-            .and_then(|s| s.split('}').next())
-            .expect("the WGSL struct");
-        let wgsl_fields: Vec<&str> = body
-            .lines()
-            .filter_map(|l| l.trim().split(':').next())
-            .filter(|f| !f.is_empty())
-            .collect();
+        assert_eq!(
+            std::mem::size_of::<MethodUniforms>() + 16,
+            std::mem::size_of::<DepthReliefUniform>()
+        );
+        let wgsl = wgsl_fields(crate::shaders::MATERIAL_WGSL, "DepthReliefUniform");
         let rust = include_str!("material.rs");
         let rust_body = rust
             .split("pub struct DepthReliefUniform {")
             .nth(1)
             .and_then(|s| s.split("\n}").next())
             .expect("the Rust struct");
-        let rust_fields: Vec<&str> = rust_body
+        let rust_fields: Vec<String> = rust_body
             .lines()
             .filter_map(|l| l.trim().strip_prefix("pub "))
             .filter_map(|l| l.split(':').next())
+            .map(str::to_owned)
             .collect();
-        assert_eq!(wgsl_fields, rust_fields);
+        assert_eq!(wgsl, rust_fields);
+        // The same bytes as the method block at the front.
+        let e = DepthReliefExtension::new(
+            MethodId::DepthMap.default_method(),
+            0.1,
+            &crate::ReliefTextures::default(),
+        );
+        let u = DepthReliefUniform::from(&e);
+        let m = MethodUniforms::new(&e.method, 0.1);
+        assert_eq!(&bytemuck::bytes_of(&u)[..64], bytemuck::bytes_of(&m));
     }
 
     #[test]
@@ -410,7 +445,7 @@ mod tests {
         for id in MethodId::ALL.into_iter().filter(|m| *m != MethodId::Relief) {
             let def = method_shader_def(id);
             assert!(
-                crate::shaders::MATERIAL_WGSL.contains(&format!("ifdef {def}\n")),
+                crate::shaders::material_wgsl().contains(&format!("ifdef {def}\n")),
                 "{def}"
             );
         }

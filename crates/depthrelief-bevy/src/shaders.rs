@@ -15,9 +15,10 @@
 //! let parallaxed_uv = ray.entry + ray.slope * t.hit_d;
 //! ```
 //!
-//! The material shader (`shaders/depthrelief_material.wgsl` in this crate) is the plugin's
-//! glue: the tangent frame from Bevy's vertex output, the trace chosen by shader defs, then
-//! Bevy's own PBR at the hit.
+//! The material shader ([`material_wgsl`]: `shaders/depthrelief_material.wgsl` in this crate and
+//! the method dispatch generated from the registry) is the plugin's glue: the tangent frame
+//! from Bevy's vertex output, the trace chosen by the key's shader def, then Bevy's own PBR at
+//! the hit.
 
 use bevy::asset::{uuid_handle, Handle};
 use bevy::shader::Shader;
@@ -31,8 +32,40 @@ pub const LIBRARY_SHADER: Handle<Shader> = uuid_handle!("4f0c5a8e-3d21-4a77-9b1e
 /// The handle of the material's fragment shader.
 pub const MATERIAL_SHADER: Handle<Shader> = uuid_handle!("9a6e2b14-7c3f-4d58-8e09-1b5f3c7d2a41");
 
-/// The material's fragment shader source.
+/// The hand-written part of the material's fragment shader (see [`material_wgsl`]).
 pub const MATERIAL_WGSL: &str = include_str!("shaders/depthrelief_material.wgsl");
+
+/// The names the material shader gives its bindings.
+const BINDINGS: depthrelief_shaders::Bindings<'static> = depthrelief_shaders::Bindings {
+    height: "relief_height",
+    gather_sampler: "gather_sampler",
+    depth_maps: "relief_depth_maps",
+    pyramid: "relief_pyramid",
+    safe_starts: "relief_safe_starts",
+    cone_map: "relief_cone_map",
+};
+
+/// The material's fragment shader: an import of every method's engine function, then
+/// [`MATERIAL_WGSL`], then `trace_method`, the dispatch on the key's shader def
+/// ([`crate::method_shader_def`]) generated from the method registry, relief when none is set.
+#[must_use]
+pub fn material_wgsl() -> String {
+    use depthrelief_bake::methods::MethodId;
+    let entries: Vec<&str> = MethodId::ALL
+        .into_iter()
+        .map(|m| m.info().gpu.entry)
+        .collect();
+    format!(
+        "#import {LIBRARY_IMPORT_PATH}::{{{}}}\n{MATERIAL_WGSL}\n{}",
+        entries.join(", "),
+        depthrelief_shaders::shader_def_dispatch_wgsl(
+            "trace_method",
+            crate::method_shader_def,
+            &BINDINGS,
+            MethodId::Relief,
+        )
+    )
+}
 
 /// The source of the `depthrelief::library` module: the import path line, then
 /// [`depthrelief_shaders::library_wgsl`] (every library file of `depthrelief-shaders`, the
@@ -54,7 +87,7 @@ pub fn library_shader() -> Shader {
 /// The material's fragment shader as a Bevy [`Shader`].
 #[must_use]
 pub fn material_shader() -> Shader {
-    Shader::from_wgsl(MATERIAL_WGSL, "depthrelief/depthrelief_material.wgsl")
+    Shader::from_wgsl(material_wgsl(), "depthrelief/depthrelief_material.wgsl")
 }
 
 #[cfg(test)]

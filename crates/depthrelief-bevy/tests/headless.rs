@@ -28,10 +28,7 @@ use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
 use depthrelief_bevy::bake_crate::baked::{MinPyramid, SafeStarts};
 use depthrelief_bevy::bake_crate::load::{self, Convention};
-use depthrelief_bevy::bake_crate::methods::{
-    DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed,
-    ReliefParams, Tracer,
-};
+use depthrelief_bevy::bake_crate::methods::{Method, MethodId, Precomputed, Tracer};
 use depthrelief_bevy::bake_crate::{Bake, Directions, HeightField, ViewRay};
 use depthrelief_bevy::{
     BakeCache, BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin,
@@ -63,17 +60,17 @@ struct Handles {
 #[derive(Component)]
 struct Plane;
 
-/// The renders: each method, and depthmap-exact once more with depth write (its own pipeline;
+/// The renders: every method of the registry the GPU draws itself that reads no cone map (the
+/// test's bake carries none), and depthmap-exact once more with depth write (its own pipeline;
 /// the hit record must not change).
-fn cases() -> [(Method, bool); 6] {
-    [
-        (Method::Relief(ReliefParams::default()), false),
-        (Method::DepthMap(DepthMapParams::default()), false),
-        (Method::Pom(PomParams::default()), false),
-        (Method::MaxMip(MaxMipParams::default()), false),
-        (Method::DepthMapExact(DepthMapExactParams::default()), false),
-        (Method::DepthMapExact(DepthMapExactParams::default()), true),
-    ]
+fn cases() -> Vec<(Method, bool)> {
+    let mut cases: Vec<(Method, bool)> = MethodId::gpu_methods()
+        .into_iter()
+        .filter(|m| m.info().reads.cones.is_none())
+        .map(|m| (m.default_method(), false))
+        .collect();
+    cases.push((MethodId::DepthMapExact.default_method(), true));
+    cases
 }
 
 fn camera_transform() -> Transform {

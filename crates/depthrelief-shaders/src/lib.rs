@@ -63,8 +63,9 @@ pub mod wgsl;
 
 pub use uniforms::{AoMode, Display, MethodUniforms, ReliefUniforms, ShadowMode};
 pub use wgsl::{
-    fragment_entry, heatmap_table_wgsl, library_wgsl, light_fragment_entry, method_constant,
-    method_dispatch_wgsl, pipeline_wgsl, run_function, LIBRARY_FILES, METHOD_OVERRIDE,
+    entry_call, fragment_entry, heatmap_table_wgsl, library_wgsl, light_fragment_entry,
+    method_constant, method_dispatch_wgsl, pipeline_wgsl, run_function, shader_def_dispatch_wgsl,
+    Bindings, LIBRARY_FILES, METHOD_OVERRIDE,
 };
 
 /// The `bytemuck` the uniforms are `Pod` of.

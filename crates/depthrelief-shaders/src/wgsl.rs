@@ -173,6 +173,82 @@ pub fn light_fragment_entry(write_depth: bool) -> &'static str {
     }
 }
 
+/// The names a shader gives the textures and the sampler the methods read, for
+/// [`entry_call`] and [`shader_def_dispatch_wgsl`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Bindings<'a> {
+    /// The height texture (`texture_2d<f32>` of depth).
+    pub height: &'a str,
+    /// The sampler of every gather (repeat, nearest).
+    pub gather_sampler: &'a str,
+    /// The depth maps (`texture_2d_array<u32>`).
+    pub depth_maps: &'a str,
+    /// The min pyramid (`texture_2d<f32>`, one mip level per level).
+    pub pyramid: &'a str,
+    /// The safe starts (`texture_2d_array<u32>`).
+    pub safe_starts: &'a str,
+    /// The cone map (`texture_2d<f32>`, `Rg32Float`).
+    pub cone_map: &'a str,
+}
+
+/// The WGSL call of `id`'s engine function ([`GpuEntry::entry`] in `method.wgsl`) on the ray
+/// expression `ray` with the `MethodUniforms` expression `params`: the height and the sampler,
+/// then the textures the method reads ([`MethodInfo::reads`]) in the order depth maps, pyramid,
+/// safe starts, cone map, which is the order of every `method_*` signature (a test checks it).
+///
+/// [`GpuEntry::entry`]: depthrelief_bake::methods::GpuEntry::entry
+/// [`MethodInfo::reads`]: depthrelief_bake::methods::MethodInfo::reads
+#[must_use]
+pub fn entry_call(id: MethodId, bindings: &Bindings<'_>, ray: &str, params: &str) -> String {
+    let reads = id.info().reads;
+    let mut args = vec![bindings.height, bindings.gather_sampler];
+    if reads.depth_maps {
+        args.push(bindings.depth_maps);
+    }
+    if reads.pyramid {
+        args.push(bindings.pyramid);
+    }
+    if reads.safe_starts {
+        args.push(bindings.safe_starts);
+    }
+    if reads.cones.is_some() {
+        args.push(bindings.cone_map);
+    }
+    args.extend([ray, params]);
+    format!("{}({})", id.info().gpu.entry, args.join(", "))
+}
+
+/// A WGSL function `fn {name}(ray: ViewRay, p: MethodUniforms) -> Trace` that traces with the
+/// method whose shader def (`def(id)`) is set, by `#ifdef` (naga_oil's preprocessor, as Bevy
+/// composes shaders), `fallback` when none is: generated from the registry, so a new method
+/// needs no edit of the shader that includes it.
+#[must_use]
+pub fn shader_def_dispatch_wgsl(
+    name: &str,
+    def: impl Fn(MethodId) -> String,
+    bindings: &Bindings<'_>,
+    fallback: MethodId,
+) -> String {
+    let mut out = format!(
+        "// ---- the method dispatch, generated from depthrelief_bake::methods::REGISTRY\nfn {name}(ray: ViewRay, p: MethodUniforms) -> Trace {{\n"
+    );
+    let mut first = true;
+    for id in MethodId::ALL.into_iter().filter(|m| *m != fallback) {
+        let keyword = if first { "#ifdef" } else { "#else ifdef" };
+        first = false;
+        out.push_str(&format!(
+            "{keyword} {}\n    return {};\n",
+            def(id),
+            entry_call(id, bindings, "ray", "p")
+        ));
+    }
+    out.push_str(&format!(
+        "#else\n    return {};\n#endif\n}}\n",
+        entry_call(fallback, bindings, "ray", "p")
+    ));
+    out
+}
+
 /// The pipeline-overridable constants for `method` (`METHOD` = its
 /// [`GpuEntry::code`](depthrelief_bake::methods::GpuEntry::code)), as `(name, value)` pairs the
 /// way wgpu's `PipelineCompilationOptions::constants` takes them.
@@ -198,6 +274,57 @@ mod tests {
         let mut listed: Vec<String> = LIBRARY_FILES.iter().map(|(n, _)| (*n).to_owned()).collect();
         listed.sort();
         assert_eq!(listed, on_disk);
+    }
+
+    /// Each generated call passes exactly the arguments its `method_*` signature takes.
+    #[test]
+    fn entry_calls_match_the_signatures() {
+        let b = Bindings {
+            height: "h",
+            gather_sampler: "s",
+            depth_maps: "dm",
+            pyramid: "py",
+            safe_starts: "ss",
+            cone_map: "cm",
+        };
+        for id in MethodId::ALL {
+            let entry = id.info().gpu.entry;
+            let sig = METHOD_WGSL
+                .split(&format!("fn {entry}("))
+                .nth(1)
+                .and_then(|s| s.split(')').next())
+                .unwrap_or_else(|| panic!("{id}: no fn {entry}"));
+            let params: Vec<&str> = sig
+                .split(',')
+                .map(|p| p.split(':').next().unwrap_or("").trim())
+                .collect();
+            let call = entry_call(id, &b, "ray", "p");
+            let args: Vec<&str> = call
+                .trim_start_matches(entry)
+                .trim_matches(|c| c == '(' || c == ')')
+                .split(", ")
+                .collect();
+            assert_eq!(args.len(), params.len(), "{id}: {call} against ({sig})");
+            // The textures by role: the signature's names say which each is.
+            for (a, p) in args.iter().zip(&params) {
+                let want = match *p {
+                    "height" => "h",
+                    "gather_sampler" => "s",
+                    "maps" => "dm",
+                    "pyramid" => "py",
+                    "starts" => "ss",
+                    "cones" => "cm",
+                    "ray" => "ray",
+                    "p" => "p",
+                    other => panic!("{id}: unexpected parameter {other}"),
+                };
+                assert_eq!(*a, want, "{id}: {call} against ({sig})");
+            }
+        }
+        let d = shader_def_dispatch_wgsl("t", |m| format!("D_{}", m.name()), &b, MethodId::Relief);
+        assert_eq!(d.matches("#ifdef").count(), 1);
+        assert_eq!(d.matches("#else ifdef").count(), MethodId::ALL.len() - 2);
+        assert!(d.contains("#else\n    return method_relief(h, s, ray, p);"));
     }
 
     /// The dispatch calls every method's run function once, and each registry entry's WGSL

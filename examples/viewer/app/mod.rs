@@ -298,7 +298,7 @@ pub struct Settings {
     pub light_azimuth: f32,
     /// Light elevation, degrees.
     pub light_elevation: f32,
-    /// Self-shadowing of the relief (issue 5's shadow tests).
+    /// Self-shadowing of the relief (the shadow tests of `depthrelief_bake::shadow`).
     pub shadows: ShadowMode,
     /// Ambient occlusion: off, at run time from the depth maps, or the AO texture baked from
     /// them (computed in the background whenever the depth maps change).

@@ -2,7 +2,7 @@
 //! material.
 //!
 //! ```text
-//! cargo run --release -p depthrelief-bevy --example scene   # (or --manifest-path crates/depthrelief-bevy/Cargo.toml)
+//! cargo run --release -p depthrelief-bevy --example scene
 //!   -- --screenshot out.png    save the first frames once the bake is in, then exit
 //!   -- --bench 40              time relief against depth maps, 40 frames a block, then exit
 //!   -- --size 512x512          window size (default 1024x640)
@@ -28,9 +28,7 @@ use bevy::window::{PresentMode, WindowResolution};
 use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load::Convention;
 use depthrelief_bevy::bake_crate::teapot::teapot;
-use depthrelief_bevy::methods::{
-    DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams,
-};
+use depthrelief_bevy::methods::{Method, MethodId};
 use depthrelief_bevy::textures::height_image;
 use depthrelief_bevy::{
     BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin, ReliefAssetRoot,
@@ -111,23 +109,18 @@ fn parse_args() -> anyhow::Result<Args> {
     Ok(args)
 }
 
-/// The methods the `M` key cycles through.
-fn methods() -> [Method; 5] {
-    [
-        Method::Relief(ReliefParams::default()),
-        Method::DepthMap(DepthMapParams::default()),
-        Method::DepthMapExact(DepthMapExactParams::default()),
-        Method::MaxMip(MaxMipParams::default()),
-        Method::Pom(PomParams::default()),
-    ]
+/// The methods the `M` key cycles through: the registry's methods the GPU draws itself that
+/// read no cone map (the scene's bakes carry none), at their defaults.
+fn methods() -> Vec<Method> {
+    MethodId::gpu_methods()
+        .into_iter()
+        .filter(|m| m.info().reads.cones.is_none())
+        .map(MethodId::default_method)
+        .collect()
 }
 
 fn method_label(m: &Method) -> String {
-    match m {
-        Method::Relief(p) => format!("relief {} + {}", p.linear, p.binary),
-        Method::DepthMap(p) => format!("depth maps {} + {}", p.linear, p.binary),
-        other => other.name().to_string(),
-    }
+    format!("{} {}", m.info().label, m.setting_label())
 }
 
 /// Which method and view are shown.

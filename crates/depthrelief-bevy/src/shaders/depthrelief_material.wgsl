@@ -21,29 +21,14 @@
     mesh_view_bindings::view,
 }
 #import depthrelief::library::{
-    ViewRay, Trace, view_ray_from_tangent, tangent_normal, heatmap_color, srgb_to_linear,
-    trace_relief, trace_pom, trace_depthmap, trace_maxmip, trace_depthmap_exact, trace_cone,
-    trace_relaxed_cone,
+    ViewRay, Trace, MethodUniforms, view_ray_from_tangent, tangent_normal, heatmap_color,
+    srgb_to_linear,
 }
 
-/// WGSL twin of `depthrelief_bevy::DepthReliefUniform` (same fields, same order).
+/// WGSL twin of `depthrelief_bevy::DepthReliefUniform` (the same 80 bytes: its first 16 fields
+/// are `MethodUniforms`'s, in its order).
 struct DepthReliefUniform {
-    depth_scale: f32,
-    linear_steps: u32,
-    binary_steps: u32,
-    pom_max_layers: f32,
-    dirs_azimuth: u32,
-    dirs_polar: u32,
-    polar_choice: u32,
-    map_max_code: f32,
-    addressing: u32,
-    grid_aligned: u32,
-    start_filter: u32,
-    max_iterations: u32,
-    cone_steps: u32,
-    cone_min_step: u32,
-    safe_max_code: f32,
-    reference_steps: u32,
+    method: MethodUniforms,
     display: u32,
     heatmap_max: f32,
     _pad0: u32,
@@ -74,31 +59,16 @@ const DISPLAY_HIT: u32 = 4u;
 /// of the library goes through it.
 @group(#{MATERIAL_BIND_GROUP}) @binding(106) var gather_sampler: sampler;
 
+/// The trace of the method the key's shader def selects (`trace_method`, generated from the
+/// method registry by `depthrelief_bevy::shaders::material_wgsl`). Without the bracket start in
+/// the key the depth maps' single bin is compiled alone (as depthrelief-render's BRACKET_START
+/// override does).
 fn run_trace(ray: ViewRay) -> Trace {
-#ifdef DEPTHRELIEF_POM
-    return trace_pom(relief_height, gather_sampler, ray, relief.depth_scale, relief.pom_max_layers, relief.addressing);
-#else ifdef DEPTHRELIEF_DEPTHMAP
-    // Without the bracket start in the key, the paper's single bin is compiled alone (as
-    // depthrelief-render's BRACKET_START override does).
-#ifdef DEPTHRELIEF_BRACKET_START
-    let start_filter = relief.start_filter;
-#else
-    let start_filter = 0u;
+    var p = relief.method;
+#ifndef DEPTHRELIEF_BRACKET_START
+    p.start_filter = 0u;
 #endif
-    return trace_depthmap(relief_height, gather_sampler, relief_depth_maps, ray, relief.depth_scale, relief.linear_steps, relief.binary_steps, relief.dirs_azimuth, relief.dirs_polar, relief.polar_choice, relief.grid_aligned != 0u, start_filter, relief.map_max_code, relief.addressing);
-#else ifdef DEPTHRELIEF_MAXMIP
-    return trace_maxmip(relief_height, gather_sampler, relief_pyramid, ray, relief.max_iterations, relief.addressing);
-#else ifdef DEPTHRELIEF_DEPTHMAP_EXACT
-    return trace_depthmap_exact(relief_height, gather_sampler, relief_pyramid, relief_safe_starts, ray, relief.depth_scale, relief.max_iterations, relief.dirs_azimuth, relief.dirs_polar, relief.safe_max_code, relief.addressing);
-#else ifdef DEPTHRELIEF_CONE
-    return trace_cone(relief_height, gather_sampler, relief_cone_map, ray, relief.cone_steps, relief.binary_steps, relief.cone_min_step != 0u, relief.addressing);
-#else ifdef DEPTHRELIEF_RELAXED_CONE
-    return trace_relaxed_cone(relief_height, gather_sampler, relief_cone_map, ray, relief.cone_steps, relief.binary_steps, relief.cone_min_step != 0u, relief.addressing);
-#else ifdef DEPTHRELIEF_EXACT
-    return trace_relief(relief_height, gather_sampler, ray, relief.reference_steps, 16u, relief.addressing);
-#else
-    return trace_relief(relief_height, gather_sampler, ray, relief.linear_steps, relief.binary_steps, relief.addressing);
-#endif
+    return trace_method(ray, p);
 }
 
 struct ReliefOutput {
@@ -133,12 +103,12 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
     var normal_world = n;
     var world_hit = in.world_position.xyz;
     if v_t.z < 0.0 {
-        let ray = view_ray_from_tangent(in.uv, normalize(v_t), relief.depth_scale);
+        let ray = view_ray_from_tangent(in.uv, normalize(v_t), relief.method.depth_scale);
         trace = run_trace(ray);
         hit_uv = ray.entry + ray.slope * trace.hit_d;
-        let nt = tangent_normal(relief_height, gather_sampler, hit_uv, relief.depth_scale, relief.addressing);
+        let nt = tangent_normal(relief_height, gather_sampler, hit_uv, relief.method.depth_scale, relief.method.addressing);
         normal_world = normalize(t * nt.x + b * nt.y + n * nt.z);
-        let dist = trace.hit_d * relief.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
+        let dist = trace.hit_d * relief.method.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
         world_hit = in.world_position.xyz + v_world * dist;
     }
 

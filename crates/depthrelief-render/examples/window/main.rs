@@ -1,12 +1,8 @@
 //! What an engine programmer writes: a winit window, the engine's own wgpu device and render
 //! pass, and one relief material drawn into it with the public API of `depthrelief-render`.
 //!
-//! ```text
-//! cargo run --release -p depthrelief-render --example window [-- METHOD]
-//! ```
-//!
-//! METHOD is any name of the method registry (default `depthmap-exact`). The plane turns slowly;
-//! close the window to quit.
+//! `cargo run --release -p depthrelief-render --example window [-- METHOD]`, METHOD any name of
+//! the method registry (default `depthmap-exact`). Close the window to quit.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -53,8 +49,12 @@ impl Gpu {
             ..Default::default()
         }))
         .context("no GPU adapter (install mesa-vulkan-drivers for lavapipe)")?;
-        let (device, queue) =
-            pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))?;
+        // The adapter's limits: the default bake's 512 directions exceed WebGPU's 256 layers.
+        let desc = wgpu::DeviceDescriptor {
+            required_limits: adapter.limits(),
+            ..Default::default()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc))?;
         let size = window.inner_size();
         let config = surface
             .get_default_config(&adapter, size.width.max(1), size.height.max(1))

@@ -39,7 +39,7 @@ const THETAS: [f32; 6] = [0.0, 45.0, 60.0, 70.0, 80.0, 85.0];
 /// Azimuth of the plane views (off the axes and the direction bins' centres).
 const PLANE_AZIMUTH: f32 = 30.0;
 const PLANE_HALF_EXTENT: f32 = 400.0;
-/// The accuracy floor of the issue.
+/// The accuracy floor of the "cheapest setting" search: at most 1 % of the pixels on a wrong surface.
 const FLOOR: f64 = 0.01;
 
 /// The comparison table of every method (README).
