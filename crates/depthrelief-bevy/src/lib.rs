@@ -69,7 +69,8 @@ pub use bake::{
 pub use depthrelief_bake as bake_crate;
 pub use depthrelief_bake::methods;
 pub use material::{
-    DepthReliefExtension, DepthReliefKey, DepthReliefMaterial, DepthReliefUniform, ReliefDisplay,
+    method_shader_def, DepthReliefExtension, DepthReliefKey, DepthReliefMaterial,
+    DepthReliefUniform, ReliefDisplay,
 };
 pub use textures::{ReliefData, ReliefLayout, ReliefTextures};
 

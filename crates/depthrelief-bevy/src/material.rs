@@ -451,7 +451,8 @@ mod tests {
         }
         for def in ["DEPTHRELIEF_DEPTH_WRITE", "DEPTHRELIEF_BRACKET_START"] {
             assert!(
-                crate::shaders::MATERIAL_WGSL.contains(&format!("ifdef {def}")),
+                // `#ifdef` or `#ifndef`.
+                crate::shaders::MATERIAL_WGSL.contains(&format!("def {def}")),
                 "{def}"
             );
         }
