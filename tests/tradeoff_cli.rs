@@ -10,28 +10,29 @@
 mod common;
 
 use common::tools::tool_bins;
+use depthrelief::bake::methods::{MethodId, MethodInfo};
 use std::collections::{BTreeMap, HashSet};
 use std::process::Command;
 
-const SERIES: [&str; 10] = [
-    "relief",
-    "pom",
-    "depthmap",
-    "depthmap-safe",
-    "depthmap-exact",
-    "maxmip",
-    "cone",
-    "cone-dummer",
-    "relaxed-cone",
-    "relaxed-cone-original",
+/// The sweep's variants (settings of a registry method that it charts as series of their own),
+/// each with its method.
+const VARIANTS: [(&str, MethodId); 3] = [
+    ("depthmap-safe", MethodId::DepthMap),
+    ("cone-dummer", MethodId::Cone),
+    ("relaxed-cone-original", MethodId::RelaxedCone),
 ];
-/// The cone series: each reads a cone map.
-const CONE_SERIES: [&str; 4] = [
-    "cone",
-    "cone-dummer",
-    "relaxed-cone",
-    "relaxed-cone-original",
-];
+
+/// Every series the sweep must cover, with the registry row of its method: each registry
+/// method but the ground truth (the one without a ladder), then the variants.
+fn series() -> Vec<(&'static str, &'static MethodInfo)> {
+    MethodId::ALL
+        .into_iter()
+        .filter(|m| m.info().ladder.is_some() && !m.info().gpu.stand_in)
+        .map(|m| (m.name(), m.info()))
+        .chain(VARIANTS.iter().map(|&(name, m)| (name, m.info())))
+        .collect()
+}
+
 const SCENES: [&str; 3] = ["default", "rocks", "bevy-cube"];
 const THETAS: [u32; 5] = [0, 45, 70, 80, 85];
 
@@ -100,6 +101,13 @@ fn quick_sweep_covers_every_method_scene_and_view() {
         assert!(header.iter().any(|h| h == col), "no column {col}");
     }
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let all = series();
+    let info_of = |method: &str| {
+        all.iter()
+            .find(|s| s.0 == method)
+            .unwrap_or_else(|| panic!("series {method} is neither a registry method nor a variant"))
+            .1
+    };
     let mut seen = HashSet::new();
     let mut rows = 0;
     // maxmip per (scene, θ): (cap, mean fetches, wrong-surface share); its memory per scene.
@@ -129,10 +137,11 @@ fn quick_sweep_covers_every_method_scene_and_view() {
         assert!(num("mean_height_fetches") > 0.0, "{rec:?}");
         assert!(num("p99_err_texels") >= 0.0, "{rec:?}");
         assert!(rec[col("gpu_ms")].is_empty(), "--no-gpu times nothing");
-        // Every row has the memory and bake time of its baked data: the depth maps, the min
-        // pyramid, a cone map, or none (relief and POM: 0).
-        let cone = CONE_SERIES.contains(&method.as_str());
-        let baked = method.starts_with("depthmap") || method == "maxmip" || cone;
+        // Every row has the memory and bake time of the baked data its method reads (the
+        // registry's `reads`), or none (0).
+        let info = info_of(&method);
+        let cone = info.reads.cones.is_some();
+        let baked = !info.reads.is_none();
         assert_eq!(num("memory_bytes") > 0.0, baked, "{rec:?}");
         assert_eq!(num("bake_ms") > 0.0, baked, "{rec:?}");
         assert_eq!(!rec[col("bake_sets")].is_empty(), baked, "{rec:?}");
@@ -174,7 +183,11 @@ fn quick_sweep_covers_every_method_scene_and_view() {
                         &rec[col("bake_ms")]
                     ));
             }
-            _ => assert_eq!(num("mean_depthmap_fetches"), 0.0, "{rec:?}"),
+            // A method whose registry counters count no baked data.
+            _ if info.counters.baked.is_none() => {
+                assert_eq!(num("mean_depthmap_fetches"), 0.0, "{rec:?}");
+            }
+            _ => {}
         }
         if cone {
             let scene = rec[col("scene")].to_owned();
@@ -186,14 +199,16 @@ fn quick_sweep_covers_every_method_scene_and_view() {
             // The cone texture: depth and ratio, 4 bytes each, per texel of the height map.
             assert_eq!(num("memory_bytes"), 8.0 * texels(&scene), "{rec:?}");
             assert_eq!(&rec[col("bake_sets")], "1", "{rec:?}");
-            let (min_step, generator) = match method.as_str() {
-                "cone" => ("true", "exact"),
-                "cone-dummer" => ("false", "exact"),
-                "relaxed-cone" => ("true", "exact"),
-                _ => ("true", "original"),
+            let expected = match method.as_str() {
+                "cone" | "relaxed-cone" => Some(("true", "exact")),
+                "cone-dummer" => Some(("false", "exact")),
+                "relaxed-cone-original" => Some(("true", "original")),
+                _ => None,
             };
-            assert_eq!(&rec[col("min_step")], min_step, "{rec:?}");
-            assert_eq!(&rec[col("cone_generator")], generator, "{rec:?}");
+            if let Some((min_step, generator)) = expected {
+                assert_eq!(&rec[col("min_step")], min_step, "{rec:?}");
+                assert_eq!(&rec[col("cone_generator")], generator, "{rec:?}");
+            }
             cone_costs
                 .entry((scene.clone(), method.clone()))
                 .or_default()
@@ -307,7 +322,7 @@ fn quick_sweep_covers_every_method_scene_and_view() {
     assert_eq!(dm_exact.len(), SCENES.len() * THETAS.len());
     for s in SCENES {
         for t in THETAS {
-            for m in SERIES {
+            for &(m, _) in &all {
                 assert!(
                     seen.contains(&(s.to_owned(), t, m.to_owned())),
                     "no {m} row for {s} at θ {t}"
@@ -315,10 +330,10 @@ fn quick_sweep_covers_every_method_scene_and_view() {
             }
         }
     }
-    assert!(rows >= SCENES.len() * THETAS.len() * SERIES.len());
+    assert!(rows >= SCENES.len() * THETAS.len() * all.len());
     let svg = std::fs::read_to_string(out.join("tradeoff.svg")).unwrap();
     assert!(svg.starts_with("<svg"), "not an SVG");
-    for m in SERIES {
+    for (m, _) in &all {
         assert!(svg.contains(m), "the chart's legend has no {m}");
     }
     let png = image::open(out.join("tradeoff.png")).unwrap().to_rgb8();
@@ -349,7 +364,7 @@ fn quick_sweep_covers_every_method_scene_and_view() {
         "report: maxmip rows"
     );
     // ... and one row per cone series: its cheapest setting, or none reaching 1 %.
-    for series in CONE_SERIES {
+    for (series, _) in all.iter().filter(|s| s.1.reads.cones.is_some()) {
         let rows = report.matches(&format!("| {series} | `steps=")).count()
             + report
                 .matches(&format!(

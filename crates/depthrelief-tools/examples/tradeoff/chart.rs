@@ -12,7 +12,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 
-use crate::report::SERIES;
+use crate::sweep::series_names;
 use crate::Row;
 
 /// Width, and height of the title (its line and the legend's) and of one scene's row of panels.
@@ -80,27 +80,42 @@ fn pareto(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     front
 }
 
-/// Each series' colour (`SERIES`; any other black).
-fn colour(series: &str) -> RGBColor {
-    match series {
-        "relief" => RGBColor(0x1f, 0x77, 0xb4),
-        "pom" => RGBColor(0x7f, 0x7f, 0x7f),
-        "depthmap" => RGBColor(0xd6, 0x27, 0x28),
-        "depthmap-safe" => RGBColor(0x2c, 0xa0, 0x2c),
-        "maxmip" => RGBColor(0x94, 0x67, 0xbd),
-        "depthmap-exact" => RGBColor(0xe3, 0x77, 0xc2),
-        "cone" => RGBColor(0xff, 0x7f, 0x0e),
-        "cone-dummer" => RGBColor(0x8c, 0x56, 0x4b),
-        "relaxed-cone" => RGBColor(0x17, 0xbe, 0xcf),
-        "relaxed-cone-original" => RGBColor(0xbc, 0xbd, 0x22),
-        _ => RGBColor(0, 0, 0),
-    }
+/// The series' colours, by their position in `sweep::series` (the tab10 colours, then the
+/// lighter tab20 ones; from the 21st series on they repeat), so a series added to the sweep
+/// gets a colour without an edit here.
+const PALETTE: [RGBColor; 20] = [
+    RGBColor(0x1f, 0x77, 0xb4), // blue
+    RGBColor(0x7f, 0x7f, 0x7f), // grey
+    RGBColor(0xd6, 0x27, 0x28), // red
+    RGBColor(0x2c, 0xa0, 0x2c), // green
+    RGBColor(0xe3, 0x77, 0xc2), // pink
+    RGBColor(0x94, 0x67, 0xbd), // purple
+    RGBColor(0xff, 0x7f, 0x0e), // orange
+    RGBColor(0x8c, 0x56, 0x4b), // brown
+    RGBColor(0x17, 0xbe, 0xcf), // cyan
+    RGBColor(0xbc, 0xbd, 0x22), // olive
+    RGBColor(0xae, 0xc7, 0xe8),
+    RGBColor(0xff, 0xbb, 0x78),
+    RGBColor(0x98, 0xdf, 0x8a),
+    RGBColor(0xff, 0x98, 0x96),
+    RGBColor(0xc5, 0xb0, 0xd5),
+    RGBColor(0xc4, 0x9c, 0x94),
+    RGBColor(0xf7, 0xb6, 0xd2),
+    RGBColor(0xc7, 0xc7, 0xc7),
+    RGBColor(0xdb, 0xdb, 0x8d),
+    RGBColor(0x9e, 0xda, 0xe5),
+];
+
+/// The colour of the series at `position` in `sweep::series`.
+fn colour(position: usize) -> RGBColor {
+    PALETTE[position % PALETTE.len()]
 }
 
 type Pick = fn(&Point) -> Option<f64>;
 
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
+    names: &[&'static str],
     data: &BTreeMap<&'static str, Vec<Point>>,
     title: &str,
     x_desc: &str,
@@ -111,17 +126,19 @@ where
     DB::ErrorType: 'static,
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("chart: {e:?}");
-    // Points at x = 0 are left out (a method without baked data on the memory panel).
-    let series: Vec<(&str, Vec<(f64, f64)>)> = SERIES
+    // Each series with its colour's position. Points at x = 0 are left out (a method without
+    // baked data on the memory panel).
+    let series: Vec<(usize, Vec<(f64, f64)>)> = names
         .iter()
-        .filter_map(|s| {
+        .enumerate()
+        .filter_map(|(i, s)| {
             let pts: Vec<(f64, f64)> = data
                 .get(s)?
                 .iter()
                 .filter_map(|p| Some((pick(p)?, p.wrong)))
                 .filter(|p| p.0 > 0.0 && p.0.is_finite())
                 .collect();
-            (!pts.is_empty()).then_some((*s, pts))
+            (!pts.is_empty()).then_some((i, pts))
         })
         .collect();
     let all: Vec<(f64, f64)> = series.iter().flat_map(|s| s.1.iter().copied()).collect();
@@ -172,8 +189,8 @@ where
                 })
                 .draw()
                 .map_err(err)?;
-            for (s, pts) in &series {
-                let c = colour(s);
+            for (i, pts) in &series {
+                let c = colour(*i);
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.mix(0.45).filled())))
                     .map_err(err)?;
@@ -229,9 +246,10 @@ where
     .map_err(err)?;
     // One legend for every panel, under the title (in the panels it hid their upper right).
     let font: TextStyle = ("sans-serif", 16).into_font().into();
+    let names = series_names();
     let mut x = 12;
-    for s in SERIES {
-        let c = colour(s);
+    for (i, s) in names.iter().copied().enumerate() {
+        let c = colour(i);
         top.draw(&Circle::new((x + 6, 48), 6, c.filled()))
             .map_err(err)?;
         top.draw(&Text::new(s.to_owned(), (x + 16, 40), font.clone()))
@@ -239,9 +257,9 @@ where
         let (w, _) = top.estimate_text_size(s, &font).map_err(err)?;
         x += 16 + w as i32 + 28;
     }
-    let names = scenes(rows);
-    let bands = body.split_evenly((names.len().max(1), 1));
-    for (scene, band) in names.iter().zip(&bands) {
+    let scene_names = scenes(rows);
+    let bands = body.split_evenly((scene_names.len().max(1), 1));
+    for (scene, band) in scene_names.iter().zip(&bands) {
         let own: Vec<Row> = rows.iter().filter(|r| r.scene == *scene).cloned().collect();
         let thetas: Vec<String> = {
             let mut t: Vec<f32> = own.iter().map(|r| r.theta).collect();
@@ -254,6 +272,7 @@ where
         let label = format!("{scene} (θ {})", thetas.join(", "));
         panel(
             &panels[0],
+            &names,
             &data,
             &format!("{label}: against mean fetches"),
             "mean fetches per relief pixel (height or cone + depth map or pyramid)",
@@ -262,6 +281,7 @@ where
         )?;
         panel(
             &panels[1],
+            &names,
             &data,
             &format!("{scene}: against GPU time"),
             "GPU ms per frame (median)",
@@ -270,6 +290,7 @@ where
         )?;
         panel(
             &panels[2],
+            &names,
             &data,
             &format!("{scene}: baked data against memory"),
             "bytes of depth maps, min pyramid or cone map (log)",

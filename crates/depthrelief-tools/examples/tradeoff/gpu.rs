@@ -19,14 +19,13 @@ use crate::SceneBaked;
 const PLANE_HALF_EXTENT: f32 = 400.0;
 
 /// One scene's GPU resources: the height texture, one material per depth-map set and one per
-/// cone map (a material binds one cone texture, so cone and relaxed-cone need one each), each
-/// with the scene's min pyramid bound too.
+/// cone map (a material binds one cone texture, so each cone map needs its own), each with the
+/// scene's min pyramid and safe starts bound too (placeholders where no point reads them).
 pub struct GpuScene<'a> {
     ctx: &'a GpuContext,
     renderer: ReliefRenderer,
-    /// Index 0: no depth maps and no cone map (relief, POM, maxmip, depthmap-exact; the safe
-    /// starts are bound to every material); index `1 + i`: depth-map
-    /// set `i`; index `1 + sets + k`: cone map `k` ([`GpuScene::material_of`]).
+    /// Index 0: no depth maps and no cone map (the methods that read neither); index `1 + i`:
+    /// depth-map set `i`; index `1 + sets + k`: cone map `k` ([`GpuScene::material_of`]).
     materials: Vec<ReliefMaterial>,
     mesh: MeshBuffers,
     kind: SceneKind,
@@ -45,11 +44,17 @@ impl<'a> GpuScene<'a> {
         let renderer = ReliefRenderer::new(&ctx.device)?;
         let height = HeightTexture::new(&ctx.device, &ctx.queue, field)?;
         let ao = AoTexture::dummy(&ctx.device)?;
-        let pyramid = PyramidTexture::new(&ctx.device, &ctx.queue, &baked.pyramid)
-            .context("uploading the min pyramid")?;
+        let pyramid = match &baked.data.pyramid {
+            Some(p) => PyramidTexture::new(&ctx.device, &ctx.queue, p)
+                .context("uploading the min pyramid")?,
+            None => PyramidTexture::dummy(&ctx.device)?,
+        };
         let no_maps = DepthMapTexture::dummy(&ctx.device, &ctx.queue)?;
-        let starts = DepthMapTexture::new(&ctx.device, &ctx.queue, &baked.starts.maps)
-            .context("uploading the safe starts")?;
+        let starts = match &baked.data.starts {
+            Some(s) => DepthMapTexture::new(&ctx.device, &ctx.queue, &s.maps)
+                .context("uploading the safe starts")?,
+            None => no_maps.clone(),
+        };
         let no_cones = ConeTexture::dummy(&ctx.device)?;
         let mut maps = vec![no_maps.clone()];
         for (_, set, _, _) in &baked.sets {
@@ -95,7 +100,9 @@ impl<'a> GpuScene<'a> {
         base.light_dir = [l.x, l.y, l.z, 0.0];
         base.set_addressing(field.addressing());
         // The starts' grid; a point with depth maps sets its own on top (`time_points`).
-        base.set_safe_starts(&baked.starts);
+        if let Some(starts) = &baked.data.starts {
+            base.set_safe_starts(starts);
+        }
         Ok(Self {
             ctx,
             renderer,

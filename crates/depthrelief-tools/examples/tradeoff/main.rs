@@ -1,11 +1,12 @@
 //! `tradeoff`: speed against accuracy for every method of depthrelief.
 //!
-//! Sweeps relief mapping, POM, the depth-map method, maximum-mipmap tracing and both cone
-//! stepping methods over their settings on three scenes at five view angles, measures each point
-//! (fetches and error on the CPU reference against the exact intersector, GPU milliseconds on the
-//! headless wgpu device, bake time and memory of its baked data), and writes `tradeoff.csv`, the
-//! charts
-//! `tradeoff.svg` / `tradeoff.png` and `report.md`.
+//! Sweeps every method of the registry but the ground truth, and a few named settings of them
+//! (`sweep::VARIANTS`), over their settings on three scenes at five view angles, measures each
+//! point (fetches and error on the CPU reference against the exact intersector, GPU
+//! milliseconds on the headless wgpu device, bake time and memory of its baked data), and
+//! writes `tradeoff.csv`, the charts `tradeoff.svg` / `tradeoff.png` and `report.md`. The
+//! series, their parameters and the baked data they read come from the registry
+//! (`MethodId::ALL`, `MethodInfo`), so a method added there is swept without an edit here.
 //! See this tool's `README.md`.
 
 mod chart;
@@ -16,11 +17,13 @@ mod sweep;
 use anyhow::{Context, Result};
 use clap::Parser;
 use depthrelief::bake::auto::{AutoBudget, AutoChoice};
-use depthrelief::bake::baked::{ConeMap, MinPyramid, SafeStarts};
-use depthrelief::bake::methods::{Method, Precomputed, Tracer};
+use depthrelief::bake::baked::ConeMap;
+use depthrelief::bake::methods::{
+    BakedData, DataSettings, Method, MethodData, Precomputed, Tracer,
+};
 use depthrelief::bake::metrics::{pixel_error_from, summarise};
 use depthrelief::bake::scene::{self, SceneParams};
-use depthrelief::bake::{exact, Bake, BitDepth, DepthMapSet, Directions, ViewRay};
+use depthrelief::bake::{exact, Bake, BitDepth, DepthMapSet, HeightField, ViewRay};
 use depthrelief::render::{GpuContext, GpuError};
 use depthrelief_tools::args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -31,12 +34,13 @@ use std::time::Instant;
 
 use sweep::{BakeSpec, ConeSpec, Grid, PointSpec};
 
-/// Sweeps every method over its settings on the default scene, the rocks and Bevy's cube at
-/// θ = 0°, 45°, 70°, 80°, 85°, and writes tradeoff.csv, tradeoff.svg, tradeoff.png and
-/// report.md into --out. Fetch counts and errors come from the CPU reference (exact,
-/// machine-independent; the GPU's counts equal them, tests/gpu_replay.rs); GPU milliseconds
-/// from timestamp queries on the headless wgpu device (lavapipe without a GPU), the median of
-/// --frames rounds in which every point of a view is drawn in turn.
+/// Sweeps every method of the registry (and a few named settings of them) over its settings on
+/// the default scene, the rocks and Bevy's cube at θ = 0°, 45°, 70°, 80°, 85°, and writes
+/// tradeoff.csv, tradeoff.svg, tradeoff.png and report.md into --out. Fetch counts and errors
+/// come from the CPU reference (exact, machine-independent; the GPU's counts equal them,
+/// tests/gpu_replay.rs); GPU milliseconds from timestamp queries on the headless wgpu device
+/// (lavapipe without a GPU), the median of --frames rounds in which every point of a view is
+/// drawn in turn.
 #[derive(Debug, Parser)]
 #[command(name = "tradeoff", version)]
 struct Args {
@@ -44,7 +48,7 @@ struct Args {
     #[arg(long, value_name = "DIR", default_value = "out/tradeoff")]
     out: PathBuf,
 
-    /// A reduced sweep that still covers every method, scene and view (about three minutes on
+    /// A reduced sweep that still covers every series, scene and view (about three minutes on
     /// two cores).
     #[arg(long)]
     quick: bool,
@@ -109,14 +113,14 @@ pub struct Row {
     pub mean_depthmap_fetches: f64,
     pub mean_fetches: f64,
     pub gpu_ms: Option<f64>,
-    /// Bytes of the point's baked data (depth maps, min pyramid, cone map); 0 for relief and
-    /// POM.
+    /// Bytes of the baked data the point's method reads (its registry `reads`: depth maps, min
+    /// pyramid, safe starts, cone map); 0 for a method that reads none.
     pub memory_bytes: usize,
-    /// Milliseconds its baked data took to make; 0 for relief and POM, which bake nothing.
+    /// Milliseconds its baked data took to make; 0 for a method that reads none.
     pub bake_ms: Option<f64>,
     /// How many pieces of baked data of the sweep came out of that bake (depth-map sets
-    /// derived from one bake share its `bake_ms`; 1 for the pyramid and the cone maps; none for
-    /// relief and POM).
+    /// derived from one bake share its `bake_ms`; 1 for the other pieces; none for a method
+    /// that reads none).
     pub bake_sets: Option<usize>,
     pub mean_err_texels: f64,
     pub p99_err_texels: f64,
@@ -132,19 +136,31 @@ pub struct Row {
 /// bound (as `tests/stability.rs`).
 pub const PAST_TOLERANCE: f64 = 1e-3;
 
+/// The pieces of baked data the sweep builds once per scene with the registry's defaults.
+const PYRAMID: BakedData = BakedData {
+    pyramid: true,
+    ..BakedData::NONE
+};
+const SAFE_STARTS: BakedData = BakedData {
+    safe_starts: true,
+    ..BakedData::NONE
+};
+
 /// How many times the min pyramid is built per scene; its `bake_ms` is the median (a build
 /// takes a few ms, which one run would measure poorly).
 const PYRAMID_BUILDS: usize = 5;
 
-/// A scene's baked data: every depth-map set of the sweep (with the time of the bake it came
-/// from and how many sets that bake made), the min pyramid (with its build time) and every cone
-/// map the points read (with its build time, one build each).
+/// A scene's baked data, each piece built where some point reads it: every depth-map set of
+/// the sweep (with the time of the bake it came from and how many sets that bake made), the
+/// min pyramid and the safe starts (built the registry's one way, `MethodData`, with the
+/// default `DataSettings`; with their build times) and every cone map the points read (with
+/// its build time, one build each).
 pub struct SceneBaked {
     pub sets: Vec<(BakeSpec, DepthMapSet, f64, usize)>,
-    pub pyramid: MinPyramid,
+    /// The min pyramid and the safe starts (those of the default bake: 32 × 16 cells at 32²,
+    /// 8 bits), where some point reads them.
+    pub data: MethodData,
     pub pyramid_ms: f64,
-    /// The safe starts of `depthmap-exact` (32 × 16 cells at 32², 8 bits) and their bake ms.
-    pub starts: SafeStarts,
     pub starts_ms: f64,
     pub cones: Vec<(ConeSpec, ConeMap, f64)>,
 }
@@ -178,53 +194,65 @@ impl SceneBaked {
         })
     }
 
-    /// The baked data `p`'s tracer reads.
+    /// The baked data `p`'s tracer reads (its method's registry `reads`).
     pub fn precomputed(&self, p: &PointSpec) -> Precomputed<'_> {
+        let reads = p.method.info().reads;
         Precomputed {
             maps: self.set_of(p).map(|i| &self.sets[i].1),
-            pyramid: p.method.needs_pyramid().then_some(&self.pyramid),
-            starts: p.method.needs_safe_starts().then_some(&self.starts),
+            pyramid: self.data.pyramid.as_ref().filter(|_| reads.pyramid),
+            starts: self.data.starts.as_ref().filter(|_| reads.safe_starts),
             cones: self.cone_of(p).map(|i| &self.cones[i].1),
         }
     }
 
-    /// What `p`'s baked data costs (nothing for the methods that read none).
+    /// What `p`'s baked data costs: the sum over the pieces its method reads (nothing for a
+    /// method that reads none). `bake_sets` is the depth-map bake's count where it reads
+    /// depth maps, else 1.
     pub fn cost(&self, p: &PointSpec) -> BakedCost {
+        let reads = p.method.info().reads;
+        let mut cost = BakedCost {
+            memory_bytes: 0,
+            bake_ms: 0.0,
+            bake_sets: None,
+        };
+        let mut add = |bytes: usize, ms: f64| {
+            cost.memory_bytes += bytes;
+            cost.bake_ms += ms;
+        };
         if let Some(i) = self.set_of(p) {
-            let (_, set, ms, siblings) = &self.sets[i];
-            BakedCost {
-                memory_bytes: set.byte_size(),
-                bake_ms: *ms,
-                bake_sets: Some(*siblings),
-            }
-        } else if p.method.needs_safe_starts() {
-            // The starts and the pyramid both.
-            BakedCost {
-                memory_bytes: self.starts.byte_size() + self.pyramid.byte_size(),
-                bake_ms: self.starts_ms + self.pyramid_ms,
-                bake_sets: Some(1),
-            }
-        } else if p.method.needs_pyramid() {
-            BakedCost {
-                memory_bytes: self.pyramid.byte_size(),
-                bake_ms: self.pyramid_ms,
-                bake_sets: Some(1),
-            }
-        } else if let Some(i) = self.cone_of(p) {
-            let (_, map, ms) = &self.cones[i];
-            BakedCost {
-                memory_bytes: map.byte_size(),
-                bake_ms: *ms,
-                bake_sets: Some(1),
-            }
-        } else {
-            BakedCost {
-                memory_bytes: 0,
-                bake_ms: 0.0,
-                bake_sets: None,
-            }
+            let (_, set, ms, _) = &self.sets[i];
+            add(set.byte_size(), *ms);
         }
+        if let Some(starts) = self.data.starts.as_ref().filter(|_| reads.safe_starts) {
+            add(starts.byte_size(), self.starts_ms);
+        }
+        if let Some(pyramid) = self.data.pyramid.as_ref().filter(|_| reads.pyramid) {
+            add(pyramid.byte_size(), self.pyramid_ms);
+        }
+        if let Some(i) = self.cone_of(p) {
+            let (_, map, ms) = &self.cones[i];
+            add(map.byte_size(), *ms);
+        }
+        if let Some(i) = self.set_of(p) {
+            cost.bake_sets = Some(self.sets[i].3);
+        } else if !reads.is_none() {
+            cost.bake_sets = Some(1);
+        }
+        cost
     }
+}
+
+/// Builds the pieces of `reads` into `data` (`MethodData::add`, the registry's one way) and
+/// returns the milliseconds it took.
+fn timed_add(
+    data: &mut MethodData,
+    reads: BakedData,
+    field: &HeightField,
+    settings: &DataSettings,
+) -> Result<f64> {
+    let t = Instant::now();
+    data.add(reads, field, settings)?;
+    Ok(t.elapsed().as_secs_f64() * 1e3)
 }
 
 /// What the report needs besides the rows.
@@ -266,6 +294,10 @@ fn main() -> Result<()> {
     let points = grid.points();
     let bakes = Grid::bakes_needed(&points);
     let cone_maps = Grid::cone_maps_needed(&points);
+    let reads_pyramid = points.iter().any(|p| p.method.needs_pyramid());
+    let reads_starts = points.iter().any(|p| p.method.needs_safe_starts());
+    // The data besides the sweep's own depth-map bakes and cone maps: the registry's defaults.
+    let data_settings = DataSettings::new(args.depth_scale);
 
     let ctx = if args.no_gpu {
         None
@@ -349,30 +381,33 @@ fn main() -> Result<()> {
             }
             bar.inc(members.len() as u64);
         }
-        // The min pyramid (maxmip): a few ms, the median of a few builds.
-        bar.set_message(format!("{}: min pyramid", spec.name));
-        let mut builds: Vec<(f64, MinPyramid)> = (0..PYRAMID_BUILDS)
-            .map(|_| {
-                let t = Instant::now();
-                let p = MinPyramid::build(&field);
-                (t.elapsed().as_secs_f64() * 1e3, p)
-            })
-            .collect();
-        builds.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let (pyramid_ms, pyramid) = builds.swap_remove(PYRAMID_BUILDS / 2);
-        // The safe starts (depthmap-exact), on the default grid; one build, timed once.
-        bar.set_message(format!("{}: safe starts", spec.name));
-        let t = Instant::now();
-        let starts = SafeStarts::build(
-            &field,
-            args.depth_scale,
-            Directions::new(32, 16),
-            32,
-            BitDepth::Eight,
-        )
-        .context("safe starts")?;
-        let starts_ms = t.elapsed().as_secs_f64() * 1e3;
-        // The cone maps (both cone methods): one build each, timed once (0.05 s to 3 s here).
+        // The min pyramid, where a point reads it: a few ms, the median of a few builds.
+        let mut data = MethodData {
+            depth_scale: args.depth_scale,
+            ..MethodData::default()
+        };
+        let mut pyramid_ms = 0.0;
+        if reads_pyramid {
+            bar.set_message(format!("{}: min pyramid", spec.name));
+            let mut builds = Vec::with_capacity(PYRAMID_BUILDS);
+            for _ in 0..PYRAMID_BUILDS {
+                let mut d = MethodData::default();
+                let ms =
+                    timed_add(&mut d, PYRAMID, &field, &data_settings).context("min pyramid")?;
+                builds.push((ms, d.pyramid));
+            }
+            builds.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (pyramid_ms, data.pyramid) = builds.swap_remove(PYRAMID_BUILDS / 2);
+        }
+        // The safe starts of the default bake, where a point reads them; one build, timed once.
+        let mut starts_ms = 0.0;
+        if reads_starts {
+            bar.set_message(format!("{}: safe starts", spec.name));
+            starts_ms =
+                timed_add(&mut data, SAFE_STARTS, &field, &data_settings).context("safe starts")?;
+        }
+        // The cone maps, each built by `MethodData` with its generator as the data settings'
+        // `cone_generator`: one build each, timed once (0.05 s to 3 s here).
         let mut cones = Vec::new();
         for &(kind, generator) in &cone_maps {
             bar.set_message(format!(
@@ -381,16 +416,24 @@ fn main() -> Result<()> {
                 kind.name(),
                 generator.name()
             ));
-            let t = Instant::now();
-            let map = ConeMap::build(&field, kind, generator);
-            cones.push(((kind, generator), map, t.elapsed().as_secs_f64() * 1e3));
+            let settings = DataSettings {
+                cone_generator: generator,
+                ..data_settings.clone()
+            };
+            let mut d = MethodData::default();
+            let reads = BakedData {
+                cones: Some(kind),
+                ..BakedData::NONE
+            };
+            let ms = timed_add(&mut d, reads, &field, &settings).context("cone map")?;
+            let map = d.cones.or(d.relaxed_cones).context("cone map")?;
+            cones.push(((kind, generator), map, ms));
             bar.inc(1);
         }
         let baked = SceneBaked {
             sets,
-            pyramid,
+            data,
             pyramid_ms,
-            starts,
             starts_ms,
             cones,
         };
@@ -448,19 +491,6 @@ fn main() -> Result<()> {
                 let errors: Vec<_> = per.iter().map(|x| x.2).collect();
                 let e = summarise(&errors);
                 let past = per.iter().filter(|x| x.3).count() as f64 / n;
-                let (linear, binary, layers, max_iterations) = match p.method {
-                    Method::Relief(r) => (Some(r.linear), Some(r.binary), None, None),
-                    Method::DepthMap(d) => (Some(d.linear), Some(d.binary), None, None),
-                    Method::Pom(q) => (None, None, Some(q.max_layers as u32), None),
-                    Method::MaxMip(m) => (None, None, None, Some(m.max_iterations)),
-                    Method::DepthMapExact(m) => (None, None, None, Some(m.max_iterations)),
-                    Method::Cone(c) | Method::RelaxedCone(c) => (None, Some(c.binary), None, None),
-                    Method::Exact => (None, None, None, None),
-                };
-                let cone = match p.method {
-                    Method::Cone(c) | Method::RelaxedCone(c) => Some(c),
-                    _ => None,
-                };
                 let cost = baked.cost(p);
                 view_rows.push(Row {
                     scene: spec.name,
@@ -468,12 +498,13 @@ fn main() -> Result<()> {
                     theta,
                     method: p.series,
                     params: p.params(),
-                    linear,
-                    binary,
-                    layers,
-                    max_iterations,
-                    cone_steps: cone.map(|c| c.max_steps),
-                    min_step: cone.map(|c| c.min_step),
+                    // Each column empty where the method has no such registry parameter.
+                    linear: p.value("linear"),
+                    binary: p.value("binary"),
+                    layers: p.value("max_layers"),
+                    max_iterations: p.value("max_iterations"),
+                    cone_steps: p.value("max_steps"),
+                    min_step: p.min_step(),
                     cone_generator: p.cone_map().map(|c| c.1.name()),
                     dirs: p.bake.map(|b| format!("{}x{}", b.azimuth, b.polar)),
                     maps: p.bake.map(|b| b.resolution),

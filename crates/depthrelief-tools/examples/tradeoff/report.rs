@@ -3,24 +3,13 @@
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 
+use depthrelief::bake::methods::MethodId;
+
+use crate::sweep::{self, Series, DEPTHMAP_SAFE};
 use crate::{Row, RunInfo};
 
 /// The wrong-surface share a setting must reach to count in the report.
 pub const WRONG_LIMIT: f64 = 0.01;
-
-/// The series in chart and report order.
-pub const SERIES: [&str; 10] = [
-    "relief",
-    "pom",
-    "depthmap",
-    "depthmap-safe",
-    "depthmap-exact",
-    "maxmip",
-    "cone",
-    "cone-dummer",
-    "relaxed-cone",
-    "relaxed-cone-original",
-];
 
 pub fn csv(rows: &[Row]) -> Result<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -89,6 +78,21 @@ fn bake_ms(x: Option<f64>) -> String {
     }
 }
 
+/// One line of the report's list of series: its name, what it is and what its two counters
+/// count (the registry's `counters` of its method).
+fn series_line(s: &Series) -> String {
+    let info = s.id.info();
+    let of = match s.variant {
+        Some(_) => format!(" (a setting of `{}`)", s.id.name()),
+        None => String::new(),
+    };
+    let fetches = match info.counters.baked {
+        Some(baked) => format!("{} + {baked} fetches", info.counters.height),
+        None => format!("{} fetches + 0", info.counters.height),
+    };
+    format!("- `{}`{of}: {}; counted: {fetches}.", s.name, s.summary())
+}
+
 fn bytes(n: usize) -> String {
     if n == 0 {
         "0".into()
@@ -108,11 +112,11 @@ pub fn markdown(rows: &[Row], info: &RunInfo) -> String {
          {:.0} s, CPU traces {:.0} s, GPU {:.0} s, `Bake::auto` {:.0} s): {} points, {}×{} pixels per view, depth scale {}. Fetches and errors are the CPU \
          reference's on every relief pixel of the view, against the exact intersector; GPU ms \
          is the median of {} alternated rounds on {} (timestamp queries). Memory is the bytes \
-         of a method's baked data, the depth maps, the min pyramid (`maxmip`) or the cone map \
-         (the cone methods: 8 bytes a texel, `Rg32Float` depth and ratio), and bake ms the \
-         time it took to make (the pyramid's: the median of {} builds; a cone map's: one \
-         build, timed once per scene); relief and POM bake nothing (0). The height map, the \
-         same for every method, is not counted. On the \
+         of the baked data a method reads (its registry `reads`: depth maps, min pyramid, safe \
+         starts, cone map, the last at 8 bytes a texel, `Rg32Float` depth and ratio), and bake \
+         ms the time it took to make (the pyramid's: the median of {} builds; any other \
+         piece's: one build, timed once per scene); a method that reads none bakes nothing \
+         (0). The height map, the same for every method, is not counted. On the \
          sphere (`default`) θ is the camera's latitude; on the planes it is the view's angle \
          from the normal. Wrong surface: more than one texel or 0.05 in depth from the exact \
          hit (`docs/method.md` §5).\n",
@@ -153,16 +157,18 @@ pub fn markdown(rows: &[Row], info: &RunInfo) -> String {
         s,
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     );
+    let relief = MethodId::Relief.name();
+    let depthmap = MethodId::DepthMap.name();
     for (scene, theta) in views(rows) {
         let limit = LIMITS
             .iter()
             .copied()
-            .find(|&l| cheapest_at(rows, scene, theta, "relief", l).is_some());
+            .find(|&l| cheapest_at(rows, scene, theta, relief, l).is_some());
         let Some(limit) = limit else { continue };
-        let rel = cheapest_at(rows, scene, theta, "relief", limit);
+        let rel = cheapest_at(rows, scene, theta, relief, limit);
         let mut cells = Vec::new();
         let mut gpu = vec![ms(rel.and_then(|r| r.gpu_ms))];
-        for series in ["depthmap", "depthmap-safe"] {
+        for series in [depthmap, DEPTHMAP_SAFE] {
             let d = cheapest_at(rows, scene, theta, series, limit);
             cells.push(match (rel, d) {
                 (Some(r), Some(d)) => format!(
@@ -189,24 +195,20 @@ pub fn markdown(rows: &[Row], info: &RunInfo) -> String {
         );
     }
 
-    // Per view, every method.
+    // Per view, every series.
+    let series = sweep::series();
     let _ = writeln!(
         s,
-        "\n## The cheapest setting of each method at wrong-surface ≤ 1 %\n\nFetches: mean \
-         height fetches + baked-data fetches per relief pixel (depth-map fetches; for \
-         `maxmip` the leaf cells + the min-pyramid blocks it read; for the cone methods the \
-         cone steps and halvings + 0). `depthmap-safe` is our conservative variant (bracket \
-         start over the four neighbouring directions, grid-aligned march: never worse than \
-         relief, `tests/stability.rs`). `maxmip` is maximum-mipmap tracing (Tevs et al. \
-         2008), exact up to its iteration cap, its one setting. `cone` is conservative cone \
-         stepping (Dummer 2006, cones safe under bilinear filtering) with Bán et al.'s \
-         minimum step, `cone-dummer` the same without it (Dummer's stepping: never past the \
-         true hit, slow to converge), `relaxed-cone` relaxed cone stepping (Policarpo & \
-         Oliveira 2007) over the exact relaxed cones and `relaxed-cone-original` over the \
-         original generator's (`docs/method.md` §8); their setting: cone steps and binary \
-         halvings. A method none of whose settings reaches ≤ 1 % is said so, with its most \
-         accurate setting.\n"
+        "\n## The cheapest setting of each method at wrong-surface ≤ 1 %\n\nFetches: the \
+         means per relief pixel of a method's two counters, its height-texture fetches + its \
+         baked-data fetches. A method none of whose settings reaches ≤ 1 % is said so, with \
+         its most accurate setting. The series, from the method registry and the sweep's \
+         variants:\n"
     );
+    for sr in &series {
+        let _ = writeln!(s, "{}", series_line(sr));
+    }
+    let _ = writeln!(s);
     for (scene, theta) in views(rows) {
         let _ = writeln!(s, "### {scene}, θ = {theta}°\n");
         let _ = writeln!(
@@ -215,7 +217,7 @@ pub fn markdown(rows: &[Row], info: &RunInfo) -> String {
              p99 err | wrong surface |"
         );
         let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
-        for series in SERIES {
+        for series in series.iter().map(|sr| sr.name) {
             match cheapest(rows, scene, theta, series) {
                 Some(r) => {
                     let _ = writeln!(
@@ -321,7 +323,7 @@ pub fn markdown(rows: &[Row], info: &RunInfo) -> String {
     // The paper's 192 KB.
     let k192: Vec<&Row> = rows
         .iter()
-        .filter(|r| r.method == "depthmap" && r.linear == Some(32) && r.binary == Some(6))
+        .filter(|r| r.method == depthmap && r.linear == Some(32) && r.binary == Some(6))
         .filter(|r| r.memory_bytes == 192 * 1024 || r.params.contains("dirs=32x16 maps=32 bits=8"))
         .collect();
     if !k192.is_empty() {
@@ -342,7 +344,7 @@ pub fn markdown(rows: &[Row], info: &RunInfo) -> String {
             let rel = rows.iter().find(|x| {
                 x.scene == r.scene
                     && x.theta == r.theta
-                    && x.method == "relief"
+                    && x.method == relief
                     && x.linear == Some(32)
                     && x.binary == Some(6)
             });
