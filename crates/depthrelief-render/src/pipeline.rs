@@ -534,14 +534,13 @@ impl ReliefRenderer {
         }
         let targets = key.targets();
         let constants = [
-            shaders::method_constant(key.method),
             ("LIGHTING", f64::from(u8::from(key.lighting))),
             ("BRACKET_START", f64::from(u8::from(key.bracket_start))),
             ("SILHOUETTES", f64::from(u8::from(key.silhouettes))),
         ];
         let pipeline = self.create(
             device,
-            shaders::fragment_entry(key.write_depth),
+            &shaders::fragment_entry(key.method, key.write_depth),
             &targets,
             key.depth_format,
             &constants,
@@ -577,7 +576,7 @@ impl ReliefRenderer {
                 "a pipeline that writes frag_depth needs a depth format".into(),
             ));
         }
-        let entry = shaders::light_fragment_entry(write_depth);
+        let entry = shaders::light_fragment_entry(method, write_depth);
         let targets: Vec<Option<wgpu::ColorTargetState>> = LIGHT_FORMATS
             .iter()
             .map(|&format| {
@@ -594,11 +593,8 @@ impl ReliefRenderer {
             )));
         }
         // The light record always carries the lighting code (the other overrides' defaults).
-        let constants = [
-            shaders::method_constant(method),
-            ("SILHOUETTES", f64::from(u8::from(silhouettes))),
-        ];
-        let pipeline = self.create(device, entry, &targets, depth_format, &constants)?;
+        let constants = [("SILHOUETTES", f64::from(u8::from(silhouettes)))];
+        let pipeline = self.create(device, &entry, &targets, depth_format, &constants)?;
         self.light_pipelines.insert(key, pipeline.clone());
         Ok(pipeline)
     }

@@ -545,16 +545,16 @@ fn bad_meshes_are_typed_errors() {
 #[test]
 fn broken_shaders_and_pipelines_are_errors_not_panics() {
     let ctx = ctx();
-    // A pipeline shader without `fs_main_depth`: the module compiles, the pipelines that write
-    // frag_depth do not.
-    let src = shaders::pipeline_wgsl().replace("fn fs_main_depth(", "fn fs_main_depth_renamed(");
+    // A pipeline shader without `fs_pom_depth`: the module compiles, POM's pipeline that writes
+    // frag_depth does not.
+    let src = shaders::pipeline_wgsl().replace("fn fs_pom_depth(", "fn fs_pom_depth_renamed(");
     let mut renderer = ReliefRenderer::from_wgsl(&ctx.device, &src).expect("module");
     let key = ReliefPipelineKey::headless(MethodId::Pom);
     match renderer.pipeline(&ctx.device, key) {
         Err(GpuError::Wgpu(text)) => println!("missing entry point: {text}"),
         other => panic!("a pipeline without its entry point: {other:?}"),
     }
-    // Still an error the second time (nothing cached), and the other entry point still works.
+    // Still an error the second time (nothing cached), and POM's other entry point still works.
     assert!(renderer.pipeline(&ctx.device, key).is_err());
     renderer
         .pipeline(

@@ -1,8 +1,8 @@
-// depthrelief: the renderer's pipeline shader (vertex stage, bindings, the colour and
-// light-record fragment entry points). The method is the pipeline override METHOD, dispatched by
-// `run_method`, which `depthrelief_shaders::method_dispatch_wgsl` generates from the method
-// registry: a constant when the pipeline is created, so the driver compiles the chosen method
-// alone and the hot loop never branches on it. Needs the whole library
+// depthrelief: the renderer's pipeline shader (vertex stage, bindings, one run_<name> per
+// method). The fragment entry points, four per method (fs_<name>, fs_<name>_depth,
+// fs_<name>_light, fs_<name>_light_depth), are generated from the method registry by
+// `depthrelief_shaders::method_dispatch_wgsl`: each pipeline is one method's entry point, so
+// the hot loop never branches on the method. Needs the whole library
 // (`depthrelief_shaders::library_wgsl`) and the generated dispatch.
 
 /// WGSL twin of `depthrelief_shaders::ReliefUniforms` (same fields, same order, 208 bytes).
@@ -330,9 +330,9 @@ fn run_depthmap(f: Fragment) -> Trace {
         let c = fragment_curvature(f);
         return covered_or_discard(trace_depthmap_shell(height_map, gather_sampler, depth_maps, f.ray, c, uniforms.method.depth_scale, uniforms.method.linear_steps, uniforms.method.binary_steps, uniforms.method.dirs_azimuth, uniforms.method.dirs_polar, uniforms.method.polar_choice, start_filter, uniforms.method.map_max_code, uniforms.method.addressing));
     }
-    var p = uniforms.method;
-    p.start_filter = start_filter;
-    return method_depthmap(height_map, gather_sampler, depth_maps, f.ray, p);
+    // The fields one by one (not a modified copy of the uniform block), as the other methods'
+    // method_* calls read them.
+    return trace_depthmap(height_map, gather_sampler, depth_maps, f.ray, uniforms.method.depth_scale, uniforms.method.linear_steps, uniforms.method.binary_steps, uniforms.method.dirs_azimuth, uniforms.method.dirs_polar, uniforms.method.polar_choice, uniforms.method.grid_aligned != 0u, start_filter, uniforms.method.map_max_code, uniforms.method.addressing);
 }
 
 fn run_maxmip(f: Fragment) -> Trace {
@@ -371,44 +371,4 @@ fn run_relaxed_cone(f: Fragment) -> Trace {
 /// pictures' reference, never drawn with silhouettes).
 fn run_exact(f: Fragment) -> Trace {
     return method_exact(height_map, gather_sampler, f.ray, uniforms.method);
-}
-
-@fragment
-fn fs_main(in: VertexOut) -> FragOut {
-    let f = fragment(in);
-    if !f.valid {
-        discard;
-    }
-    return finish(f, run_method(f));
-}
-
-@fragment
-fn fs_main_depth(in: VertexOut) -> FragOutDepth {
-    let scale = world_per_uv(in);
-    let f = fragment(in);
-    if !f.valid {
-        discard;
-    }
-    let t = run_method(f);
-    return with_depth(finish(f, t), hit_depth(f, in, t, scale));
-}
-
-@fragment
-fn fs_light(in: VertexOut) -> FragLight {
-    let f = fragment(in);
-    if !f.valid {
-        discard;
-    }
-    return finish_light(f, run_method(f));
-}
-
-@fragment
-fn fs_light_depth(in: VertexOut) -> FragLightDepth {
-    let scale = world_per_uv(in);
-    let f = fragment(in);
-    if !f.valid {
-        discard;
-    }
-    let t = run_method(f);
-    return light_with_depth(finish_light(f, t), hit_depth(f, in, t, scale));
 }

@@ -6,7 +6,8 @@
 //! - [`wgsl`]: the WGSL of every method (`shaders/*.wgsl`, each the twin of a CPU module of
 //!   `depthrelief_bake::methods`, function for function), the engine library
 //!   ([`library_wgsl`]) and the renderer's pipeline shader ([`pipeline_wgsl`]) with its method
-//!   dispatch generated from the method registry ([`method_dispatch_wgsl`]).
+//!   dispatch, every method's entry points, generated from the method registry
+//!   ([`method_dispatch_wgsl`]).
 //! - [`MethodUniforms`]: the one `#[repr(C)]` block of every method's parameters, WGSL twin
 //!   `MethodUniforms` in `shaders/method.wgsl`, and the one mapping from a
 //!   [`Method`](depthrelief_bake::methods::Method) to it.
@@ -64,8 +65,8 @@ pub mod wgsl;
 pub use uniforms::{AoMode, Display, MethodUniforms, ReliefUniforms, ShadowMode};
 pub use wgsl::{
     entry_call, fragment_entry, heatmap_table_wgsl, library_wgsl, light_fragment_entry,
-    method_constant, method_dispatch_wgsl, pipeline_wgsl, run_function, shader_def_dispatch_wgsl,
-    Bindings, LIBRARY_FILES, METHOD_OVERRIDE,
+    method_dispatch_wgsl, pipeline_wgsl, run_function, shader_def_dispatch_wgsl, Bindings,
+    LIBRARY_FILES,
 };
 
 /// The `bytemuck` the uniforms are `Pod` of.

@@ -153,7 +153,7 @@ impl AoMode {
 /// ([`MethodUniforms::set_method`], [`MethodUniforms::set_depth_maps`],
 /// [`MethodUniforms::set_safe_starts`]); the renderer's [`ReliefUniforms`] and the Bevy
 /// material's uniform both embed it. Every method's parameters are here, so one block serves
-/// every pipeline; the method itself is the pipeline's override `METHOD`.
+/// every pipeline; the method itself is the pipeline's entry point.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct MethodUniforms {
@@ -308,7 +308,7 @@ impl MethodUniforms {
 /// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 208 bytes; a test
 /// checks the offsets against naga's layout).
 ///
-/// The method itself is not here: it is the pipeline's override `METHOD`, so the hot loop
+/// The method itself is not here: it is the pipeline's entry point, so the hot loop
 /// never branches on it. The parameters of every method are ([`ReliefUniforms::method`]), so
 /// one buffer serves all pipelines.
 #[repr(C)]

@@ -13,7 +13,7 @@
 //! | `curved.wgsl` | every method along the curved ray of a mesh's curvature (`trace_*_shell`) | `depthrelief_bake::curved` |
 //! | `shading.wgsl` | `tangent_normal`, `albedo`, `shade`, `shade_with` | `depthrelief_bake::shade` |
 //! | `heatmap.wgsl` | `heatmap_color` (its table generated from `depthrelief_bake::heatmap::HEATMAP_STOPS`) | `depthrelief_bake::heatmap` |
-//! | `main.wgsl` | the renderer's pipeline: `ReliefUniforms`, bindings, `vs_main`, `fs_main`, `fs_light` and their `_depth` twins; the method is the override `METHOD` ([`method_dispatch_wgsl`]) | `depthrelief-render` |
+//! | `main.wgsl` | the renderer's pipeline: `ReliefUniforms`, bindings, `vs_main`, one `run_<name>` per method; the fragment entry points of every method are generated from the registry ([`method_dispatch_wgsl`]) | `depthrelief-render` |
 //!
 //! [`GpuEntry::function`]: depthrelief_bake::methods::GpuEntry::function
 //! [`GpuEntry::file`]: depthrelief_bake::methods::GpuEntry::file
@@ -95,10 +95,6 @@ pub fn library_wgsl() -> String {
     out
 }
 
-/// The name of the pipeline override that selects the method (its value is
-/// [`GpuEntry::code`](depthrelief_bake::methods::GpuEntry::code)).
-pub const METHOD_OVERRIDE: &str = "METHOD";
-
 /// `run_<name>`: the pipeline shader's function that traces a fragment with the method (its
 /// flat or, with `SILHOUETTES`, curved ray).
 #[must_use]
@@ -106,41 +102,54 @@ pub fn run_function(id: MethodId) -> String {
     format!("run_{}", id.name().replace('-', "_"))
 }
 
-/// The method dispatch of the pipeline shader, generated from the registry: a `METHOD_<NAME>`
-/// constant per method, the override [`METHOD_OVERRIDE`] and `run_method`, a `switch` on it
-/// that calls [`run_function`]. The override is a constant when the pipeline is created, so the
-/// driver compiles the chosen method alone: the hot loop never branches on the method.
+/// The four fragment entry points of a method, as `(suffix, output, body)`: the colour pass and
+/// the light record, each with and without `frag_depth`.
+const ENTRY_KINDS: [(&str, &str, &str); 4] = [
+    ("", "FragOut", "return finish(f, RUN(f));"),
+    (
+        "_depth",
+        "FragOutDepth",
+        "let t = RUN(f);\n    return with_depth(finish(f, t), hit_depth(f, in, t, scale));",
+    ),
+    ("_light", "FragLight", "return finish_light(f, RUN(f));"),
+    (
+        "_light_depth",
+        "FragLightDepth",
+        "let t = RUN(f);\n    return light_with_depth(finish_light(f, t), hit_depth(f, in, t, scale));",
+    ),
+];
+
+/// The method dispatch of the pipeline shader, generated from the registry: per method, the
+/// four fragment entry points ([`fragment_entry`], [`light_fragment_entry`]) that call its
+/// [`run_function`]. Each pipeline is one method's entry point, so the driver compiles that
+/// method alone and the hot loop never branches on the method; nothing of it is written by hand.
 #[must_use]
 pub fn method_dispatch_wgsl() -> String {
     let mut out = String::from(
         "// ---- the method dispatch, generated from depthrelief_bake::methods::REGISTRY\n",
     );
     for id in MethodId::ALL {
-        out.push_str(&format!(
-            "const METHOD_{}: u32 = {}u;\n",
-            id.name().replace('-', "_").to_ascii_uppercase(),
-            id.info().gpu.code
-        ));
+        let run = run_function(id);
+        for (suffix, output, body) in ENTRY_KINDS {
+            // The derivatives of `world_per_uv` come first, in uniform control flow.
+            let scale = if suffix.ends_with("_depth") {
+                "    let scale = world_per_uv(in);\n"
+            } else {
+                ""
+            };
+            out.push_str(&format!(
+                "@fragment\nfn {}{suffix}(in: VertexOut) -> {output} {{\n{scale}    let f = fragment(in);\n    if !f.valid {{\n        discard;\n    }}\n    {}\n}}\n\n",
+                entry_stem(id),
+                body.replace("RUN", &run)
+            ));
+        }
     }
-    out.push_str(&format!(
-        "override {METHOD_OVERRIDE}: u32 = 0u;\n\nfn run_method(f: Fragment) -> Trace {{\n    var t: Trace;\n    switch {METHOD_OVERRIDE} {{\n"
-    ));
-    let (last, rest) = MethodId::ALL
-        .split_last()
-        .expect("the registry is not empty");
-    for id in rest {
-        out.push_str(&format!(
-            "        case {}u: {{\n            t = {}(f);\n        }}\n",
-            id.info().gpu.code,
-            run_function(*id)
-        ));
-    }
-    out.push_str(&format!(
-        "        case {}u, default: {{\n            t = {}(f);\n        }}\n    }}\n    return t;\n}}\n",
-        last.info().gpu.code,
-        run_function(*last)
-    ));
     out
+}
+
+/// `fs_<name>`, the stem of a method's entry points.
+fn entry_stem(id: MethodId) -> String {
+    format!("fs_{}", id.name().replace('-', "_"))
 }
 
 /// The whole pipeline shader: the library (shadows and AO included), `main.wgsl` and the
@@ -150,27 +159,27 @@ pub fn pipeline_wgsl() -> String {
     [library_wgsl(), MAIN_WGSL.to_owned(), method_dispatch_wgsl()].join("\n")
 }
 
-/// The fragment entry point of the colour pass: `fs_main`, or `fs_main_depth` when the pipeline
-/// writes `frag_depth`. The method is the override [`METHOD_OVERRIDE`].
+/// The colour pass's fragment entry point of `id`: `fs_<name>`, or `fs_<name>_depth` when the
+/// pipeline writes `frag_depth`.
 #[must_use]
-pub fn fragment_entry(write_depth: bool) -> &'static str {
-    if write_depth {
-        "fs_main_depth"
-    } else {
-        "fs_main"
-    }
+pub fn fragment_entry(id: MethodId, write_depth: bool) -> String {
+    format!(
+        "{}{}",
+        entry_stem(id),
+        if write_depth { "_depth" } else { "" }
+    )
 }
 
-/// The fragment entry point of the light-record pass (`fs_light`, or `fs_light_depth` when it
-/// writes `frag_depth`): the same trace, shadow and AO as the colour pass, written to the light
-/// targets instead.
+/// The light-record pass's fragment entry point of `id` (`fs_<name>_light`, or
+/// `fs_<name>_light_depth` when it writes `frag_depth`): the same trace, shadow and AO as the
+/// colour pass, written to the light targets instead.
 #[must_use]
-pub fn light_fragment_entry(write_depth: bool) -> &'static str {
-    if write_depth {
-        "fs_light_depth"
-    } else {
-        "fs_light"
-    }
+pub fn light_fragment_entry(id: MethodId, write_depth: bool) -> String {
+    format!(
+        "{}_light{}",
+        entry_stem(id),
+        if write_depth { "_depth" } else { "" }
+    )
 }
 
 /// The names a shader gives the textures and the sampler the methods read, for
@@ -249,14 +258,6 @@ pub fn shader_def_dispatch_wgsl(
     out
 }
 
-/// The pipeline-overridable constants for `method` (`METHOD` = its
-/// [`GpuEntry::code`](depthrelief_bake::methods::GpuEntry::code)), as `(name, value)` pairs the
-/// way wgpu's `PipelineCompilationOptions::constants` takes them.
-#[must_use]
-pub fn method_constant(id: MethodId) -> (&'static str, f64) {
-    (METHOD_OVERRIDE, f64::from(id.info().gpu.code))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -327,14 +328,23 @@ mod tests {
         assert!(d.contains("#else\n    return method_relief(h, s, ray, p);"));
     }
 
-    /// The dispatch calls every method's run function once, and each registry entry's WGSL
-    /// functions exist in the file the registry names.
+    /// The dispatch has every method's four entry points, each calling its run function, and
+    /// each registry entry's WGSL functions exist in the file the registry names.
     #[test]
     fn dispatch_and_entries_follow_the_registry() {
         let dispatch = method_dispatch_wgsl();
         for id in MethodId::ALL {
             let run = format!("{}(f)", run_function(id));
-            assert_eq!(dispatch.matches(&run).count(), 1, "{id}");
+            assert_eq!(dispatch.matches(&run).count(), 4, "{id}");
+            for depth in [false, true] {
+                for entry in [fragment_entry(id, depth), light_fragment_entry(id, depth)] {
+                    assert_eq!(
+                        dispatch.matches(&format!("fn {entry}(")).count(),
+                        1,
+                        "{entry}"
+                    );
+                }
+            }
             assert!(
                 MAIN_WGSL.contains(&format!("fn {}(", run_function(id))),
                 "{id}"

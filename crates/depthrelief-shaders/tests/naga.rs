@@ -96,26 +96,20 @@ fn every_shader_file_validates() {
     );
     validate("library", &shaders::library_wgsl());
     let module = validate("pipeline", &shaders::pipeline_wgsl());
-    for entry in [
-        "vs_main",
-        shaders::fragment_entry(false),
-        shaders::fragment_entry(true),
-        shaders::light_fragment_entry(false),
-        shaders::light_fragment_entry(true),
-    ] {
-        assert!(
-            module.entry_points.iter().any(|e| e.name == entry),
-            "missing entry point {entry}"
-        );
+    assert!(module.entry_points.iter().any(|e| e.name == "vs_main"));
+    for id in depthrelief_shaders::bake::methods::MethodId::ALL {
+        for depth in [false, true] {
+            for entry in [
+                shaders::fragment_entry(id, depth),
+                shaders::light_fragment_entry(id, depth),
+            ] {
+                assert!(
+                    module.entry_points.iter().any(|e| e.name == entry),
+                    "missing entry point {entry}"
+                );
+            }
+        }
     }
-    assert!(
-        module
-            .overrides
-            .iter()
-            .any(|(_, o)| o.name.as_deref() == Some(shaders::METHOD_OVERRIDE)),
-        "no override {}",
-        shaders::METHOD_OVERRIDE
-    );
 }
 
 #[test]

@@ -152,35 +152,18 @@ impl<'a> GpuScene<'a> {
                 u
             })
             .collect();
-        let mut ms = vec![Vec::with_capacity(frames as usize); points.len()];
-        for round in 0..=frames {
-            for (i, (m, material, _)) in points.iter().enumerate() {
-                let material = &self.materials[*material];
-                let t = target.render_timed(
-                    self.ctx,
-                    &mut self.renderer,
-                    material,
-                    &self.mesh,
-                    m,
-                    &uniforms[i],
-                )?;
-                if round > 0 {
-                    ms[i].push(t.ms);
-                }
-                tick();
-            }
-        }
-        Ok(ms.iter().map(|v| median(v)).collect())
-    }
-}
-
-/// The median (mean of the middle two for an even count; NaN for none).
-pub fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+        depthrelief_tools::timing::alternated_medians(points.len(), frames, |i| {
+            let (m, material, _) = &points[i];
+            let t = target.render_timed(
+                self.ctx,
+                &mut self.renderer,
+                &self.materials[*material],
+                &self.mesh,
+                m,
+                &uniforms[i],
+            )?;
+            tick();
+            Ok(t.ms)
+        })
     }
 }

@@ -281,16 +281,8 @@ fn main() -> Result<()> {
     let size = args
         .size
         .unwrap_or(if args.quick { (192, 192) } else { (256, 256) });
-    let mut scenes = sweep::scenes();
-    if let Some(only) = &args.scenes {
-        for name in only {
-            anyhow::ensure!(
-                scenes.iter().any(|s| s.name == name),
-                "--scenes: '{name}' is not a scene (default, rocks, bevy-cube)"
-            );
-        }
-        scenes.retain(|s| only.iter().any(|n| n == s.name));
-    }
+    let only: &[String] = args.scenes.as_deref().unwrap_or(&[]);
+    let scenes = depthrelief_tools::scenes::select(only)?;
     let points = grid.points();
     let bakes = Grid::bakes_needed(&points);
     let cone_maps = Grid::cone_maps_needed(&points);

@@ -7,68 +7,8 @@
 //! method added to the registry is swept, charted and reported without an edit here.
 
 use depthrelief::bake::baked::{ConeGenerator, ConeKind};
-use depthrelief::bake::load::{self, Convention};
 use depthrelief::bake::methods::{Method, MethodId, MethodSettings, StartFilter};
-use depthrelief::bake::scene::SceneKind;
-use depthrelief::bake::{builtin::Builtin, BitDepth, HeightField};
-
-use anyhow::{Context, Result};
-
-/// One scene of the sweep.
-pub struct SceneSpec {
-    /// Short name (CSV `scene`).
-    pub name: &'static str,
-    /// The analytic scene (CPU rays and GPU camera).
-    pub kind: SceneKind,
-    /// What the height map is (CSV `height_map`).
-    pub height_map: &'static str,
-    /// How to get the field.
-    pub source: Source,
-}
-
-/// Where a scene's field comes from.
-pub enum Source {
-    Builtin(Builtin),
-    /// A file under the repository, and whether it is in the depth convention.
-    File(&'static str, Convention),
-}
-
-impl SceneSpec {
-    pub fn load(&self) -> Result<HeightField> {
-        match &self.source {
-            Source::Builtin(b) => Ok(b.build(b.default_size())),
-            Source::File(rel, convention) => {
-                let path = depthrelief_tools::repo_root().join(rel);
-                load::load(&path, *convention).with_context(|| format!("{}", path.display()))
-            }
-        }
-    }
-}
-
-/// The three scenes of the sweep: the default scene of `render` (pyramids on the sphere), and
-/// the plane with the rocks and with Bevy's cube (depth convention).
-pub fn scenes() -> Vec<SceneSpec> {
-    vec![
-        SceneSpec {
-            name: "default",
-            kind: SceneKind::Sphere,
-            height_map: "builtin:pyramids",
-            source: Source::Builtin(Builtin::Pyramids),
-        },
-        SceneSpec {
-            name: "rocks",
-            kind: SceneKind::Plane,
-            height_map: "assets/gray_rocks_disp_512.png",
-            source: Source::File("assets/gray_rocks_disp_512.png", Convention::Height),
-        },
-        SceneSpec {
-            name: "bevy-cube",
-            kind: SceneKind::Plane,
-            height_map: "assets/bevy_cube_depth.png (depth)",
-            source: Source::File("assets/bevy_cube_depth.png", Convention::Depth),
-        },
-    ]
-}
+use depthrelief::bake::BitDepth;
 
 /// The view angles θ of the sweep. On the plane θ is the polar angle of the view from the
 /// normal; on the sphere it is the camera's latitude (the sphere shows every incidence at once).

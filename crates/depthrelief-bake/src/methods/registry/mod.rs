@@ -134,8 +134,8 @@ pub struct Counters {
 /// How the GPU draws a method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GpuEntry {
-    /// The value of the pipeline override `METHOD` that selects it (`METHOD_*` in the
-    /// pipeline shader; every code below [`MethodId::ALL`]'s length, each once).
+    /// A stable small number for the method on the GPU side (records, generated tables): every
+    /// code below [`MethodId::ALL`]'s length, each once.
     pub code: u32,
     /// The WGSL function an engine calls from its own shader, with the method's textures, the
     /// ray and one `MethodUniforms` (`method_*` in `method.wgsl` of `depthrelief-shaders`).

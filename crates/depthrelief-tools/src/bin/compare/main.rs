@@ -20,9 +20,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use depthrelief::bake::atomic::write_set_atomic;
 use depthrelief::bake::baked::ConeKind;
-use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::exact;
-use depthrelief::bake::load::{self, Convention};
 use depthrelief::bake::methods::{
     BakedData, DataSettings, Method, MethodData, MethodId, MethodSettings,
 };
@@ -76,38 +74,18 @@ struct SceneSpec {
     field: HeightField,
 }
 
+/// The scenes of `--scenes` (the tools' shared [`depthrelief_tools::scenes`]), loaded.
 fn scenes(only: &[String]) -> Result<Vec<SceneSpec>> {
-    let root = depthrelief_tools::repo_root();
-    let file = |rel: &str, c: Convention| {
-        let p = root.join(rel);
-        load::load(&p, c).with_context(|| p.display().to_string())
-    };
-    let all = vec![
-        SceneSpec {
-            name: "default",
-            kind: SceneKind::Sphere,
-            field: Builtin::Pyramids.build(Builtin::Pyramids.default_size()),
-        },
-        SceneSpec {
-            name: "rocks",
-            kind: SceneKind::Plane,
-            field: file("assets/gray_rocks_disp_512.png", Convention::Height)?,
-        },
-        SceneSpec {
-            name: "bevy-cube",
-            kind: SceneKind::Plane,
-            field: file("assets/bevy_cube_depth.png", Convention::Depth)?,
-        },
-    ];
-    for n in only {
-        if !all.iter().any(|s| s.name == n) {
-            anyhow::bail!("--scenes: '{n}' is not a scene (default, rocks, bevy-cube)");
-        }
-    }
-    Ok(all
+    depthrelief_tools::scenes::select(only)?
         .into_iter()
-        .filter(|s| only.is_empty() || only.iter().any(|n| n == s.name))
-        .collect())
+        .map(|s| {
+            Ok(SceneSpec {
+                name: s.name,
+                kind: s.kind,
+                field: s.load()?,
+            })
+        })
+        .collect()
 }
 
 /// A scene's baked data ([`MethodData`], every piece a compared method reads) with each
@@ -339,40 +317,29 @@ impl<'a> GpuScene<'a> {
             SceneKind::Plane => (0.01, 4.0 * PLANE_HALF_EXTENT),
             SceneKind::Sphere => (0.01, 4.0 * PLANE_HALF_EXTENT),
         };
-        let mut ms: Vec<Vec<f64>> = vec![Vec::new(); methods.len()];
-        for round in 0..=rounds {
-            for (k, m) in methods.iter().enumerate() {
-                let material = &self
-                    .materials
-                    .iter()
-                    .find(|x| x.0 == m.id())
-                    .context("a material per compared method")?
-                    .1;
-                // The material's uniforms (its method block from its baked data), the scene's
-                // camera and light; `render_timed` sets `m`'s parameters.
-                let mut u = *material.uniforms();
-                u.set_light(shade::default_light());
-                set_camera(&mut u, &Camera::new(params), near_far.0, near_far.1);
-                let t = self.target.render_timed(
-                    self.ctx,
-                    &mut self.renderer,
-                    material.gpu(),
-                    &self.mesh,
-                    m,
-                    &u,
-                )?;
-                if round > 0 {
-                    ms[k].push(t.ms);
-                }
-            }
-        }
-        Ok(ms
-            .into_iter()
-            .map(|mut v| {
-                v.sort_by(f64::total_cmp);
-                v[v.len() / 2]
-            })
-            .collect())
+        depthrelief_tools::timing::alternated_medians(methods.len(), rounds, |k| {
+            let m = &methods[k];
+            let material = &self
+                .materials
+                .iter()
+                .find(|x| x.0 == m.id())
+                .context("a material per compared method")?
+                .1;
+            // The material's uniforms (its method block from its baked data), the scene's
+            // camera and light; `render_timed` sets `m`'s parameters.
+            let mut u = *material.uniforms();
+            u.set_light(shade::default_light());
+            set_camera(&mut u, &Camera::new(params), near_far.0, near_far.1);
+            let t = self.target.render_timed(
+                self.ctx,
+                &mut self.renderer,
+                material.gpu(),
+                &self.mesh,
+                m,
+                &u,
+            )?;
+            Ok(t.ms)
+        })
     }
 }
 

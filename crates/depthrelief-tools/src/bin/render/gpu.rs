@@ -169,10 +169,6 @@ impl Gpu<'_> {
             .1
     }
 
-    fn frame(&mut self, method: &Method) -> Result<f64> {
-        Ok(self.timed(method)?.ms)
-    }
-
     fn timed(&mut self, method: &Method) -> Result<depthrelief::render::FrameTiming> {
         let material = self.material(method).clone();
         Ok(self.target.render_timed(
@@ -307,13 +303,14 @@ pub fn compare(
     b: Method,
 ) -> Result<CompareReport> {
     let mut gpu = setup(args, ctx, view, prep)?;
-    let timing = gpu.timing_name(&a)?;
-    gpu.frame(&b)?;
-    let (mut ta, mut tb) = (Vec::new(), Vec::new());
-    for _ in 0..args.frames {
-        ta.push(gpu.frame(&a)?);
-        tb.push(gpu.frame(&b)?);
-    }
+    // The tools' one alternated loop: a warm-up frame of each, then A and B frame by frame.
+    let mut timing = "";
+    let times = depthrelief_tools::timing::alternated(2, args.frames, |k| {
+        let t = gpu.timed(if k == 0 { &a } else { &b })?;
+        timing = t.source.name();
+        Ok(t.ms)
+    })?;
+    let (ta, tb) = (&times[0], &times[1]);
     // The displaced-sphere truth, traced once for both methods.
     let truth = if args.silhouettes
         && args.scene.analytic() == Some(depthrelief::bake::scene::SceneKind::Sphere)
@@ -353,8 +350,8 @@ pub fn compare(
     };
     let fa = figures(&mut gpu, &a)?;
     let fb = figures(&mut gpu, &b)?;
-    let (am, amin, _) = crate::output::frame_stats(&ta);
-    let (bm, bmin, _) = crate::output::frame_stats(&tb);
+    let (am, amin, _) = crate::output::frame_stats(ta);
+    let (bm, bmin, _) = crate::output::frame_stats(tb);
     let (adapter, backend) = gpu.info();
     Ok(CompareReport {
         a: a.name(),

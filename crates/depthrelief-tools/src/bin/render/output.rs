@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use depthrelief::bake::ao::AoMethod;
 use depthrelief::bake::{
     heatmap,
-    methods::{Method, StartFilter},
+    methods::{Method, MethodSettings, StartFilter},
     metrics,
     record::{RayRecord, SIMD_GROUP_32, SIMD_GROUP_8},
     scene::SceneKind,
@@ -254,6 +254,10 @@ pub(crate) fn outputs(
         ap.exact_rays_per_side,
         AO_ERR_PIXELS,
     );
+    // The method's baked data and parameters, from its registry row.
+    let reads = method.info().reads;
+    let settings = MethodSettings::of(method);
+    let has_param = |field: &str| method.info().params.iter().any(|p| p.field == field);
     let stats = Stats {
         method: method.name(),
         renderer: info.renderer,
@@ -287,38 +291,42 @@ pub(crate) fn outputs(
         simd32_fetches: record.group_fetches(SIMD_GROUP_32),
         depthmap_bytes: maps.as_ref().map_or(0, DepthMapSet::byte_size),
         bake_ms: prep.bake_ms,
-        method_data_bytes: match method {
-            Method::DepthMap(_) => maps.as_ref().map_or(0, DepthMapSet::byte_size),
-            Method::MaxMip(_) => prep.pyramid.byte_size(),
-            Method::DepthMapExact(_) => {
-                prep.pyramid.byte_size() + prep.starts.as_ref().map_or(0, |s| s.0.byte_size())
-            }
-            Method::Cone(_) | Method::RelaxedCone(_) => {
-                prep.cone_map(method).map_or(0, |c| c.0.byte_size())
-            }
-            _ => 0,
-        },
-        method_data_ms: match method {
-            Method::DepthMap(_) => prep.bake_ms,
-            Method::MaxMip(_) => prep.pyramid_ms,
-            Method::DepthMapExact(_) => prep.pyramid_ms + prep.starts.as_ref().map_or(0.0, |s| s.1),
-            Method::Cone(_) | Method::RelaxedCone(_) => prep.cone_map(method).map_or(0.0, |c| c.1),
-            _ => 0.0,
-        },
-        cone_steps: match method {
-            Method::Cone(p) | Method::RelaxedCone(p) => Some(p.max_steps),
-            _ => None,
-        },
-        cone_min_step: match method {
-            Method::Cone(p) | Method::RelaxedCone(p) => Some(p.min_step),
-            _ => None,
-        },
+        method_data_bytes: [
+            (
+                reads.depth_maps,
+                maps.as_ref().map_or(0, DepthMapSet::byte_size),
+            ),
+            (reads.pyramid, prep.pyramid.byte_size()),
+            (
+                reads.safe_starts,
+                prep.starts.as_ref().map_or(0, |s| s.0.byte_size()),
+            ),
+            (
+                reads.cones.is_some(),
+                prep.cone_map(method).map_or(0, |c| c.0.byte_size()),
+            ),
+        ]
+        .iter()
+        .filter(|(read, _)| *read)
+        .map(|(_, bytes)| bytes)
+        .sum(),
+        method_data_ms: [
+            (reads.depth_maps, prep.bake_ms),
+            (reads.pyramid, prep.pyramid_ms),
+            (reads.safe_starts, prep.starts.as_ref().map_or(0.0, |s| s.1)),
+            (
+                reads.cones.is_some(),
+                prep.cone_map(method).map_or(0.0, |c| c.1),
+            ),
+        ]
+        .iter()
+        .filter(|(read, _)| *read)
+        .map(|(_, ms)| ms)
+        .sum(),
+        cone_steps: has_param("max_steps").then_some(settings.cone_steps),
+        cone_min_step: has_param("min_step").then_some(settings.min_step),
         cone_generator: prep.cone_map(method).map(|c| c.0.generator().name()),
-        max_iterations: match method {
-            Method::MaxMip(p) => Some(p.max_iterations),
-            Method::DepthMapExact(p) => Some(p.max_iterations),
-            _ => None,
-        },
+        max_iterations: has_param("max_iterations").then_some(settings.max_iterations),
         bake_file: args
             .bake
             .as_ref()
