@@ -14,7 +14,7 @@ use common::snapshot::{self, Tolerance};
 use depthrelief::bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::methods::{
-    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, PomParams, Precomputed,
+    ConeParams, DepthMapExactParams, DepthMapParams, MaxMipParams, Method, MethodId, Precomputed,
     ReliefParams, StartFilter, Tracer,
 };
 use depthrelief::bake::metrics::{compare_to_exact, replay, ReplayStats};
@@ -164,26 +164,32 @@ fn cone_map_of(field: &HeightField, kind: ConeKind) -> Arc<ConeMap> {
     map
 }
 
-fn methods() -> [Method; 9] {
-    [
-        Method::DepthMapExact(DepthMapExactParams::default()),
-        Method::MaxMip(MaxMipParams::default()),
-        Method::Cone(ConeParams::default()),
-        Method::Cone(ConeParams {
-            min_step: false,
-            ..ConeParams::default()
-        }),
-        Method::RelaxedCone(ConeParams::default()),
-        Method::Relief(ReliefParams::default()),
-        Method::Pom(PomParams::default()),
-        Method::DepthMap(DepthMapParams::default()),
-        // The conservative variant: bracket start (4 depth-map fetches), grid-aligned march.
-        Method::DepthMap(DepthMapParams {
-            start_filter: StartFilter::Bracket,
-            grid_aligned: true,
-            ..DepthMapParams::default()
-        }),
-    ]
+/// Every method of the registry the GPU draws itself, at its defaults, and two settings more:
+/// cone stepping without the minimum step, and the depth maps' conservative variant (bracket
+/// start, 4 depth-map fetches, grid-aligned march).
+fn methods() -> Vec<Method> {
+    let mut out: Vec<Method> = MethodId::gpu_methods()
+        .into_iter()
+        .map(MethodId::default_method)
+        .collect();
+    out.push(Method::Cone(ConeParams {
+        min_step: false,
+        ..ConeParams::default()
+    }));
+    out.push(Method::DepthMap(DepthMapParams {
+        start_filter: StartFilter::Bracket,
+        grid_aligned: true,
+        ..DepthMapParams::default()
+    }));
+    out
+}
+
+/// The methods whose WGSL takes its CPU reference's decisions step for step (the pyramid walks
+/// and the cone steps), so the GPU's record replays to the same hit and count on all but the
+/// pixels where f32 rounding tips a decision.
+fn steps_in_lockstep(method: &Method) -> bool {
+    let reads = method.info().reads;
+    reads.pyramid || reads.cones.is_some()
 }
 
 fn agreement(
@@ -258,26 +264,17 @@ fn gpu_matches_the_cpu_reference_on_its_own_rays() {
                 s.relief_pixels
             );
             assert!(passes(&s), "{name} {}: {s:?}", method.name());
-            if matches!(
-                method,
-                Method::MaxMip(_)
-                    | Method::DepthMapExact(_)
-                    | Method::Cone(_)
-                    | Method::RelaxedCone(_)
-            ) {
-                // The pyramid walks and the cone methods are held to 99.9 % of hits and of
-                // fetch counts, tighter than `passes`: each WGSL twin takes its CPU reference's
-                // decisions step for step, so the GPU's record must replay to the same hit and
-                // the same count on all but the pixels where f32 rounding tips a decision.
+            if steps_in_lockstep(&method) {
+                // Held to 99.9 % of hits and of fetch counts, tighter than `passes`.
                 assert!(
                     s.hit_within_share >= 0.999 && s.counts_equal_share >= 0.999,
                     "{name} {}: {s:?}",
                     method.name()
                 );
             }
-            if matches!(method, Method::MaxMip(_) | Method::DepthMapExact(_)) {
-                // maxmip and depthmap-exact are exact on the GPU too: their own hits against
-                // the exact intersector.
+            if method.info().exact {
+                // The exact methods are exact on the GPU too: their own hits against the exact
+                // intersector.
                 let e = compare_to_exact(&field, &record);
                 eprintln!(
                     "{name} {} on the GPU: wrong surface {:.4} %",
@@ -314,15 +311,10 @@ fn curved_silhouettes_match_the_cpu_reference() {
     let starts = safe_starts_of(&field);
     let size = (240, 180);
     let k = std::f32::consts::FRAC_PI_4;
-    for method in [
-        Method::Relief(ReliefParams::default()),
-        Method::Pom(PomParams::default()),
-        Method::DepthMap(DepthMapParams::default()),
-        Method::MaxMip(MaxMipParams::default()),
-        Method::DepthMapExact(DepthMapExactParams::default()),
-        Method::Cone(ConeParams::default()),
-        Method::RelaxedCone(ConeParams::default()),
-    ] {
+    for method in MethodId::gpu_methods()
+        .into_iter()
+        .map(MethodId::default_method)
+    {
         let at = |silhouettes| {
             render_with(
                 &ctx,

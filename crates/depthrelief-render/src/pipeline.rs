@@ -251,18 +251,20 @@ pub fn gather_sampler_descriptor() -> wgpu::SamplerDescriptor<'static> {
 ///
 /// ```no_run
 /// # use depthrelief_render::*;
-/// # fn f(ctx: &GpuContext, h: &HeightTexture, m: &DepthMapTexture, mesh: &MeshBuffers,
-/// #      pass: &mut wgpu::RenderPass<'_>, u: &ReliefUniforms) -> Result<(), GpuError> {
+/// # use depthrelief_render::bake::{builtin::Builtin, methods::{DataSettings, MethodData, MethodId}};
+/// # fn f(ctx: &GpuContext, mesh: &MeshBuffers, pass: &mut wgpu::RenderPass<'_>)
+/// #     -> Result<(), Box<dyn std::error::Error>> {
+/// let field = Builtin::Pyramids.build(256);
+/// let method = MethodId::DepthMap.default_method();
+/// let data = MethodData::build(&method, &field, &DataSettings::new(0.1))?;
 /// let mut renderer = ReliefRenderer::new(&ctx.device)?;
-/// let material = renderer.bind(&ctx.device, h, m)?;
-/// material.set_uniforms(&ctx.queue, u);
-/// let key = ReliefPipelineKey::color_only(
-///     MethodId::DepthMap,
+/// let material = renderer.material(&ctx.device, &ctx.queue, &field, &method, &data)?;
+/// let key = material.pipeline_key(
 ///     wgpu::TextureFormat::Bgra8UnormSrgb,
 ///     Some(wgpu::TextureFormat::Depth32Float),
 /// );
 /// let pipeline = renderer.pipeline(&ctx.device, key)?;
-/// renderer.draw(pass, &pipeline, &material, mesh);
+/// renderer.draw(pass, &pipeline, material.gpu(), mesh);
 /// # Ok(()) }
 /// ```
 #[derive(Debug)]
