@@ -134,9 +134,6 @@ pub struct Counters {
 /// How the GPU draws a method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GpuEntry {
-    /// A stable small number for the method on the GPU side (records, generated tables): every
-    /// code below [`MethodId::ALL`]'s length, each once.
-    pub code: u32,
     /// The WGSL function an engine calls from its own shader, with the method's textures, the
     /// ray and one `MethodUniforms` (`method_*` in `method.wgsl` of `depthrelief-shaders`).
     pub entry: &'static str,
@@ -301,12 +298,6 @@ impl MethodId {
             .filter(|m| !m.info().gpu.stand_in)
             .collect()
     }
-
-    /// The id of the method whose GPU code is `code` ([`GpuEntry::code`]).
-    #[must_use]
-    pub fn from_gpu_code(code: u32) -> Option<MethodId> {
-        Self::ALL.into_iter().find(|m| m.info().gpu.code == code)
-    }
 }
 
 impl Method {
@@ -458,15 +449,11 @@ mod tests {
     }
 
     #[test]
-    fn names_and_gpu_codes_are_unique_and_round_trip() {
+    fn names_are_unique_and_round_trip() {
         let mut names = std::collections::HashSet::new();
-        let mut codes = std::collections::HashSet::new();
         for id in MethodId::ALL {
             assert!(names.insert(id.name()), "{id}");
-            assert!(codes.insert(id.info().gpu.code), "{id}");
-            assert!(id.info().gpu.code < MethodId::ALL.len() as u32);
             assert_eq!(id.to_string().parse::<MethodId>(), Ok(id));
-            assert_eq!(MethodId::from_gpu_code(id.info().gpu.code), Some(id));
         }
         assert_eq!(
             "Relaxed_Cone".parse::<MethodId>(),

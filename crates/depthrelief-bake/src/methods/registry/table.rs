@@ -56,7 +56,6 @@ pub static REGISTRY: [MethodInfo; 8] = [
         },
         gpu: GpuEntry {
             entry: "method_relief",
-            code: 0,
             function: "trace_relief",
             file: "relief.wgsl",
             stand_in: false,
@@ -86,7 +85,6 @@ pub static REGISTRY: [MethodInfo; 8] = [
         },
         gpu: GpuEntry {
             entry: "method_pom",
-            code: 1,
             function: "trace_pom",
             file: "pom.wgsl",
             stand_in: false,
@@ -128,7 +126,6 @@ pub static REGISTRY: [MethodInfo; 8] = [
         },
         gpu: GpuEntry {
             entry: "method_depthmap",
-            code: 2,
             function: "trace_depthmap",
             file: "depthmap.wgsl",
             stand_in: false,
@@ -160,7 +157,6 @@ pub static REGISTRY: [MethodInfo; 8] = [
         },
         gpu: GpuEntry {
             entry: "method_depthmap_exact",
-            code: 3,
             function: "trace_depthmap_exact",
             file: "depthmap_exact.wgsl",
             stand_in: false,
@@ -190,7 +186,6 @@ pub static REGISTRY: [MethodInfo; 8] = [
         },
         gpu: GpuEntry {
             entry: "method_maxmip",
-            code: 4,
             function: "trace_maxmip",
             file: "maxmip.wgsl",
             stand_in: false,
@@ -220,7 +215,6 @@ pub static REGISTRY: [MethodInfo; 8] = [
         },
         gpu: GpuEntry {
             entry: "method_cone",
-            code: 5,
             function: "trace_cone",
             file: "cone.wgsl",
             stand_in: false,
@@ -249,7 +243,6 @@ pub static REGISTRY: [MethodInfo; 8] = [
         },
         gpu: GpuEntry {
             entry: "method_relaxed_cone",
-            code: 6,
             function: "trace_relaxed_cone",
             file: "cone.wgsl",
             stand_in: false,
@@ -275,7 +268,6 @@ pub static REGISTRY: [MethodInfo; 8] = [
         },
         gpu: GpuEntry {
             entry: "method_exact",
-            code: 7,
             function: "trace_relief",
             file: "relief.wgsl",
             stand_in: true,
