@@ -54,6 +54,13 @@ pub const MAX_SIDE: u32 = 8192;
 pub const PLANE_TILES_ACROSS: f32 = 1.5;
 /// Largest polar angle of the plane camera, degrees (the field of view shrinks to 2° there).
 pub const PLANE_MAX_THETA_DEG: f32 = 88.0;
+/// Height of the ground scene's camera above the plane, world units (one tile per unit).
+pub const GROUND_EYE_HEIGHT: f64 = 1.7;
+/// Vertical field of view of the ground scene, degrees.
+pub const GROUND_FOV_DEG: f64 = 60.0;
+/// Half extent of the ground scene's plane around the origin, world units: the square
+/// `|x|, |z| <= GROUND_HALF_EXTENT` (the GPU draws a quad this size).
+pub const GROUND_HALF_EXTENT: f64 = 400.0;
 /// Height-map tiles around the sphere (in `u`, along the equator).
 pub const SPHERE_TILES_U: f64 = 8.0;
 /// Height-map tiles from pole to pole of the sphere (in `v`).
@@ -80,33 +87,42 @@ pub enum SceneKind {
     /// straight on). Tiled [`SPHERE_TILES_U`] × [`SPHERE_TILES_V`] times.
     #[default]
     Sphere,
+    /// A floor to the horizon: the plane `y = 0` (axes as [`SceneKind::Plane`], one tile per
+    /// world unit, the square of half side [`GROUND_HALF_EXTENT`]) seen by a camera
+    /// [`GROUND_EYE_HEIGHT`] above it, heading `AZ` (as the plane's azimuth), looking `THETA`
+    /// degrees below the horizon (default 15), vertical field of view [`GROUND_FOV_DEG`], so
+    /// the horizon is in frame. [`SceneParams::ground_dolly`] moves the camera along its
+    /// heading.
+    Ground,
 }
 
 impl SceneKind {
-    /// Stable name: `plane` or `sphere`.
+    /// Stable name: `plane`, `sphere` or `ground`.
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             SceneKind::Plane => "plane",
             SceneKind::Sphere => "sphere",
+            SceneKind::Ground => "ground",
         }
     }
 
     /// The scene named `name` (case-insensitive), if any.
     #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
-        [SceneKind::Plane, SceneKind::Sphere]
+        [SceneKind::Plane, SceneKind::Sphere, SceneKind::Ground]
             .into_iter()
             .find(|k| k.name().eq_ignore_ascii_case(name))
     }
 
     /// The default view `(azimuth, theta)` in degrees: `(0, 45)` for the plane, `(0, 0)` for
-    /// the sphere.
+    /// the sphere, `(0, 15)` for the ground.
     #[must_use]
     pub fn default_view(self) -> (f32, f32) {
         match self {
             SceneKind::Plane => (0.0, 45.0),
             SceneKind::Sphere => (0.0, 0.0),
+            SceneKind::Ground => (0.0, 15.0),
         }
     }
 
@@ -117,6 +133,7 @@ impl SceneKind {
         match self {
             SceneKind::Plane => (0.0, PLANE_MAX_THETA_DEG),
             SceneKind::Sphere => (-90.0, 90.0),
+            SceneKind::Ground => (0.0, 90.0),
         }
     }
 }
@@ -158,6 +175,9 @@ pub enum SceneError {
     /// The plane's tiles across the frame are not finite and positive.
     #[error("plane tiles across {0} must be finite and > 0")]
     Tiles(f32),
+    /// The ground camera's dolly is not finite.
+    #[error("ground dolly {0} must be finite")]
+    Dolly(f32),
     /// A curved ground truth was asked of a scene that has none (only the sphere has one,
     /// [`crate::curved`]).
     #[error("the {0} has no curved ground truth (only the sphere)")]
@@ -181,6 +201,9 @@ pub struct SceneParams {
     pub depth_scale: f32,
     /// Plane only: tiles across the frame width at the centre ([`PLANE_TILES_ACROSS`]).
     pub plane_tiles_across: f32,
+    /// Ground only: how far the camera has moved along its heading from above the origin,
+    /// world units (0 by default; a dolly of frames steps it).
+    pub ground_dolly: f32,
 }
 
 impl SceneParams {
@@ -197,7 +220,15 @@ impl SceneParams {
             view_theta_deg: theta,
             depth_scale: 0.1,
             plane_tiles_across: PLANE_TILES_ACROSS,
+            ground_dolly: 0.0,
         }
+    }
+
+    /// The same scene with the ground camera moved `dolly` world units along its heading.
+    #[must_use]
+    pub fn with_ground_dolly(mut self, dolly: f32) -> Self {
+        self.ground_dolly = dolly;
+        self
     }
 
     /// The same scene seen from `(azimuth, theta)` degrees.
@@ -244,6 +275,9 @@ impl SceneParams {
             && !(self.plane_tiles_across.is_finite() && self.plane_tiles_across > 0.0)
         {
             return Err(SceneError::Tiles(self.plane_tiles_across));
+        }
+        if !self.ground_dolly.is_finite() {
+            return Err(SceneError::Dolly(self.ground_dolly));
         }
         Ok(())
     }
@@ -309,6 +343,22 @@ impl Camera {
                     height: params.height,
                 }
             }
+            SceneKind::Ground => {
+                let heading = DVec3::new(az.cos(), 0.0, az.sin());
+                let forward = theta.cos() * heading - theta.sin() * DVec3::Y;
+                let up = theta.sin() * heading + theta.cos() * DVec3::Y;
+                Self {
+                    position: GROUND_EYE_HEIGHT * DVec3::Y
+                        + f64::from(params.ground_dolly) * heading,
+                    forward,
+                    right: forward.cross(up),
+                    up,
+                    tan_half_fov: (GROUND_FOV_DEG.to_radians() / 2.0).tan(),
+                    aspect,
+                    width: params.width,
+                    height: params.height,
+                }
+            }
             SceneKind::Sphere => {
                 let tan_half_fov = (VERTICAL_FOV_DEG.to_radians() / 2.0).tan();
                 // The outline of a sphere of angular radius α projects to a circle of radius
@@ -337,10 +387,15 @@ impl Camera {
     /// (`j = 0` is the top row).
     #[must_use]
     pub fn pixel_dir(&self, i: u32, j: u32) -> DVec3 {
-        let x = (2.0 * (f64::from(i) + 0.5) / f64::from(self.width) - 1.0)
-            * self.tan_half_fov
-            * self.aspect;
-        let y = (1.0 - 2.0 * (f64::from(j) + 0.5) / f64::from(self.height)) * self.tan_half_fov;
+        self.dir_at(f64::from(i) + 0.5, f64::from(j) + 0.5)
+    }
+
+    /// The unit world direction through the image point `(x, y)` in pixels from the top-left
+    /// corner (a pixel's centre is `(i + 0.5, j + 0.5)`).
+    #[must_use]
+    pub fn dir_at(&self, x: f64, y: f64) -> DVec3 {
+        let x = (2.0 * x / f64::from(self.width) - 1.0) * self.tan_half_fov * self.aspect;
+        let y = (1.0 - 2.0 * y / f64::from(self.height)) * self.tan_half_fov;
         (self.forward + x * self.right + y * self.up).normalize()
     }
 }
@@ -358,6 +413,13 @@ pub struct PixelRay {
     pub bitangent: Vec3,
     /// `N`, world space, unit, outward.
     pub normal: Vec3,
+    /// The change of the entry uv per pixel along the screen's x (toward the right): the
+    /// difference of the uv where the rays through the pixel's left and right edges meet the
+    /// surface's tangent plane at the entry. Infinite where one of them misses that plane.
+    /// The CPU's twin of the GPU's `dpdx(uv)` ([`crate::lod::footprint_texels`]).
+    pub duv_dx: Vec2,
+    /// As [`PixelRay::duv_dx`] along the screen's y (downward).
+    pub duv_dy: Vec2,
 }
 
 impl PixelRay {
@@ -372,12 +434,15 @@ impl PixelRay {
     }
 }
 
-/// The surface point a camera ray meets: uv and the frame `(T, B, N)`.
+/// The surface point a camera ray meets: uv, the frame `(T, B, N)` and the uv units per world
+/// unit along `T` and `B`.
 struct SurfaceHit {
+    p: DVec3,
     uv: DVec2,
     t: DVec3,
     b: DVec3,
     n: DVec3,
+    uv_per_world: DVec2,
 }
 
 fn hit_plane(origin: DVec3, dir: DVec3) -> Option<SurfaceHit> {
@@ -390,11 +455,19 @@ fn hit_plane(origin: DVec3, dir: DVec3) -> Option<SurfaceHit> {
     let p = origin + t * dir;
     let uv = DVec2::new(p.x, p.z);
     uv.is_finite().then_some(SurfaceHit {
+        p,
         uv,
         t: DVec3::X,
         b: DVec3::Z,
         n: DVec3::Y,
+        uv_per_world: DVec2::ONE,
     })
+}
+
+/// [`hit_plane`] within the ground's square ([`GROUND_HALF_EXTENT`]).
+fn hit_ground(origin: DVec3, dir: DVec3) -> Option<SurfaceHit> {
+    let hit = hit_plane(origin, dir)?;
+    (hit.uv.x.abs() <= GROUND_HALF_EXTENT && hit.uv.y.abs() <= GROUND_HALF_EXTENT).then_some(hit)
 }
 
 fn hit_sphere(origin: DVec3, dir: DVec3, seam_opposite: f64) -> Option<SurfaceHit> {
@@ -416,10 +489,16 @@ fn hit_sphere(origin: DVec3, dir: DVec3, seam_opposite: f64) -> Option<SurfaceHi
     let uv = sphere_uv(p, seam_opposite);
     let (cos_phi, sin_phi) = (p.x / sin_theta, p.z / sin_theta);
     Some(SurfaceHit {
+        p,
         uv,
         t: DVec3::new(sin_phi, 0.0, -cos_phi),
         b: DVec3::new(p.y * cos_phi, -sin_theta, p.y * sin_phi),
         n: p,
+        // |∂p/∂u| = sin ϑ · 2π / 8, |∂p/∂v| = π / 4.
+        uv_per_world: DVec2::new(
+            SPHERE_TILES_U / (std::f64::consts::TAU * sin_theta),
+            SPHERE_TILES_V / std::f64::consts::PI,
+        ),
     })
 }
 
@@ -446,9 +525,18 @@ pub fn sphere_uv(p: DVec3, seam_opposite: f64) -> DVec2 {
 /// pole of the sphere).
 #[must_use]
 pub fn pixel_ray(params: &SceneParams, camera: &Camera, i: u32, j: u32) -> Option<PixelRay> {
-    let dir = camera.pixel_dir(i, j);
+    pixel_ray_at(params, camera, f64::from(i) + 0.5, f64::from(j) + 0.5)
+}
+
+/// The ray through the image point `(x, y)` in pixels from the top-left corner (pixel `(i, j)`'s
+/// centre is `(i + 0.5, j + 0.5)`), its uv differentials over one pixel around that point;
+/// `None` where it misses the surface.
+#[must_use]
+pub fn pixel_ray_at(params: &SceneParams, camera: &Camera, x: f64, y: f64) -> Option<PixelRay> {
+    let dir = camera.dir_at(x, y);
     let hit = match params.kind {
         SceneKind::Plane => hit_plane(camera.position, dir),
+        SceneKind::Ground => hit_ground(camera.position, dir),
         SceneKind::Sphere => hit_sphere(
             camera.position,
             dir,
@@ -460,13 +548,46 @@ pub fn pixel_ray(params: &SceneParams, camera: &Camera, i: u32, j: u32) -> Optio
         .as_vec3();
     let entry = Vec2::new(hit.uv.x as f32, hit.uv.y as f32);
     let ray = ViewRay::try_from_tangent(entry, v, params.depth_scale)?;
+    let duv_dx = uv_differential(camera, &hit, (x - 0.5, y), (x + 0.5, y));
+    let duv_dy = uv_differential(camera, &hit, (x, y - 0.5), (x, y + 0.5));
     ray.slope.is_finite().then_some(PixelRay {
         ray,
         view_tangent: v,
         tangent: hit.t.as_vec3(),
         bitangent: hit.b.as_vec3(),
         normal: hit.n.as_vec3(),
+        duv_dx,
+        duv_dy,
     })
+}
+
+/// The uv difference between the image points `a` and `b`, their rays met with the tangent
+/// plane of `hit`; infinite where either ray does not go into that plane.
+fn uv_differential(camera: &Camera, hit: &SurfaceHit, a: (f64, f64), b: (f64, f64)) -> Vec2 {
+    let n = hit.n;
+    // The eye's height above the tangent plane; a ray d meets it at eye + d h / (−d·n).
+    let h = (camera.position - hit.p).dot(n);
+    let meet = |(x, y): (f64, f64)| -> Option<DVec3> {
+        let d = camera.dir_at(x, y);
+        let down = -d.dot(n);
+        (down > 0.0).then(|| d * (h / down))
+    };
+    match (meet(a), meet(b)) {
+        (Some(pa), Some(pb)) if h > 0.0 => {
+            let dp = pb - pa;
+            let duv = DVec2::new(
+                dp.dot(hit.t) * hit.uv_per_world.x,
+                dp.dot(hit.b) * hit.uv_per_world.y,
+            );
+            let duv = Vec2::new(duv.x as f32, duv.y as f32);
+            if duv.is_finite() {
+                duv
+            } else {
+                Vec2::splat(f32::INFINITY)
+            }
+        }
+        _ => Vec2::splat(f32::INFINITY),
+    }
 }
 
 /// One [`PixelRay`] per pixel, row-major, row 0 at the top; `None` where the pixel misses the

@@ -6,6 +6,7 @@
 //! | min pyramid of the cells | [`pyramid`] ([`MinPyramid`]) | [`MinPyramid::build`] | `maxmip`, `depthmap-exact`; the cone generators |
 //! | cone maps (conservative, relaxed) | [`cone_map`] ([`ConeMap`]) | [`ConeMap::build`] | `cone`, `relaxed-cone` |
 //! | safe starts per direction cell | [`safe_start`] ([`SafeStarts`]) | [`SafeStarts::build`] | `depthmap-exact` |
+//! | mean mip chain | [`mips`] ([`MeanMips`]) | [`MeanMips::build`] | every method's footprint-aware trace ([`crate::lod`]) |
 //!
 //! All are deterministic (byte-identical whatever the thread count), record the hash of the
 //! height field they were built from, and are refused by a [`crate::methods::Tracer`] given
@@ -25,12 +26,14 @@
 
 pub mod cone_map;
 pub mod file;
+pub mod mips;
 pub mod pyramid;
 pub mod safe_start;
 
 pub use crate::bake::{Bake, DepthMapSet};
 pub use cone_map::{ConeGenerator, ConeKind, ConeMap};
 pub use file::BakedFileError;
+pub use mips::MeanMips;
 pub use pyramid::{CellAxis, MinPyramid};
 pub use safe_start::SafeStarts;
 

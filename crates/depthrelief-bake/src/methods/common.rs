@@ -2,6 +2,7 @@
 //! searches. WGSL twin: `shaders/common.wgsl` (same names).
 
 use crate::height::HeightField;
+use crate::lod::Surface;
 use crate::ray::ViewRay;
 
 /// The result of tracing one view ray with one method.
@@ -15,11 +16,13 @@ pub struct Trace {
     pub depthmap_fetches: u32,
 }
 
-/// A height field read through a fetch counter. WGSL twin: `fetch_height` incrementing
-/// `height_fetches`.
+/// A height field (at one level of detail) read through a fetch counter. WGSL twin:
+/// `fetch_height` incrementing `height_fetches`.
 pub struct Fetcher<'a> {
-    /// The field.
+    /// The level-0 field.
     pub field: &'a HeightField,
+    /// The surface read: the field itself, or its mean mip chain at a level ([`Surface`]).
+    pub surface: Surface<'a>,
     /// The ray.
     pub ray: &'a ViewRay,
     /// Height fetches so far.
@@ -30,19 +33,31 @@ impl<'a> Fetcher<'a> {
     /// A counter at zero.
     #[must_use]
     pub fn new(field: &'a HeightField, ray: &'a ViewRay) -> Self {
+        Self::on(Surface::base(field), ray)
+    }
+
+    /// A counter at zero reading `surface`.
+    #[must_use]
+    pub fn on(surface: Surface<'a>, ray: &'a ViewRay) -> Self {
         Self {
-            field,
+            field: surface.field(),
+            surface,
             ray,
             height_fetches: 0,
         }
     }
 
-    /// One fetch: the relief depth under the ray at depth `d`.
+    /// One fetch: the relief depth under the ray at depth `d` (two texture instructions, so
+    /// two fetches, inside a level's blend band: [`Surface::fetches_per_sample`]).
     #[inline]
     pub fn fetch_height(&mut self, d: f32) -> f32 {
-        self.height_fetches += 1;
         let uv = self.ray.uv_at(d);
-        self.field.sample(uv.x, uv.y)
+        if self.surface.is_base() {
+            self.height_fetches += 1;
+            return self.field.sample(uv.x, uv.y);
+        }
+        self.height_fetches += self.surface.fetches_per_sample();
+        self.surface.sample(uv.x, uv.y)
     }
 
     /// Whether the ray point at depth `d` is solid (`d >= H`). Depths `>= 1` are solid without

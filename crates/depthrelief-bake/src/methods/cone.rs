@@ -37,6 +37,7 @@
 //! 0. A sample at `d >= 1` is solid without a fetch.
 
 use super::common::{binary_search, Fetcher, Trace};
+use crate::lod::{lod_steps, Surface};
 use super::MethodError;
 use crate::baked::pyramid::CELL_SNAP;
 use crate::baked::ConeMap;
@@ -175,28 +176,50 @@ pub fn cone_march(
     ray: &ViewRay,
     params: ConeParams,
 ) -> ConeMarch {
+    cone_march_at(Surface::base(field), cones, ray, params)
+}
+
+/// [`cone_march`] on `surface` (a level of detail, [`crate::lod`]). Above level 0 the steps are
+/// scaled to the level ([`lod_steps`]), the gap `H − d` is the level's (its fetches counted
+/// besides the cone texture's) and the ratio is level 0's: a conservative cone map is then no
+/// longer a bound of the surface traced (the level's mean can rise into a level-0 cone), so the
+/// march can step past a hit there, as the relaxed cones do everywhere. WGSL twin:
+/// `cone_march_at`.
+#[must_use]
+pub fn cone_march_at(
+    surface: Surface<'_>,
+    cones: &ConeMap,
+    ray: &ViewRay,
+    params: ConeParams,
+) -> ConeMarch {
+    let field = surface.field();
+    let mut level = Fetcher::on(surface, ray);
     let speed = cone_speed(field, ray);
+    let max_steps = lod_steps(params.max_steps, surface.level());
     let mut d = 0.0f32;
     let mut outside = 0.0f32;
     let mut fetches = 0u32;
-    for _ in 0..params.max_steps {
+    for _ in 0..max_steps {
         if d >= 1.0 {
             // Depth 1 is solid by definition (H <= 1): no fetch.
             return ConeMarch {
                 outside,
                 inside: Some(1.0),
                 reached: 1.0,
-                fetches,
+                fetches: fetches + level.height_fetches,
             };
         }
-        let (h, c) = sample_cone(field, cones, ray, d);
+        let (mut h, c) = sample_cone(field, cones, ray, d);
         fetches += 1;
+        if !surface.is_base() {
+            h = level.fetch_height(d);
+        }
         if d >= h {
             return ConeMarch {
                 outside,
                 inside: Some(d),
                 reached: d,
-                fetches,
+                fetches: fetches + level.height_fetches,
             };
         }
         outside = d;
@@ -210,15 +233,15 @@ pub fn cone_march(
         outside,
         inside: None,
         reached: d,
-        fetches,
+        fetches: fetches + level.height_fetches,
     }
 }
 
 /// The march followed by the binary search (or not, where no solid point was found).
-fn finish(field: &HeightField, ray: &ViewRay, m: ConeMarch, binary: u32) -> Trace {
+fn finish(surface: Surface<'_>, ray: &ViewRay, m: ConeMarch, binary: u32) -> Trace {
     let hit_d = match m.inside {
         Some(inside) if inside > m.outside => {
-            let mut f = Fetcher::new(field, ray);
+            let mut f = Fetcher::on(surface, ray);
             let hit = binary_search(&mut f, m.outside, inside, binary);
             return Trace {
                 hit_d: hit,
@@ -246,10 +269,22 @@ pub fn trace_cone(
     ray: &ViewRay,
     params: ConeParams,
 ) -> Trace {
+    trace_cone_at(Surface::base(field), cones, ray, params)
+}
+
+/// [`trace_cone`] on `surface` (a level of detail; see [`cone_march_at`]). WGSL twin:
+/// `trace_cone_at`.
+#[must_use]
+pub fn trace_cone_at(
+    surface: Surface<'_>,
+    cones: &ConeMap,
+    ray: &ViewRay,
+    params: ConeParams,
+) -> Trace {
     finish(
-        field,
+        surface,
         ray,
-        cone_march(field, cones, ray, params),
+        cone_march_at(surface, cones, ray, params),
         params.binary,
     )
 }
@@ -265,10 +300,22 @@ pub fn trace_relaxed_cone(
     ray: &ViewRay,
     params: ConeParams,
 ) -> Trace {
+    trace_relaxed_cone_at(Surface::base(field), cones, ray, params)
+}
+
+/// [`trace_relaxed_cone`] on `surface` (a level of detail; see [`cone_march_at`]). WGSL twin:
+/// `trace_relaxed_cone_at`.
+#[must_use]
+pub fn trace_relaxed_cone_at(
+    surface: Surface<'_>,
+    cones: &ConeMap,
+    ray: &ViewRay,
+    params: ConeParams,
+) -> Trace {
     finish(
-        field,
+        surface,
         ray,
-        cone_march(field, cones, ray, params),
+        cone_march_at(surface, cones, ray, params),
         params.binary,
     )
 }

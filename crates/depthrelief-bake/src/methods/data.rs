@@ -4,7 +4,7 @@
 
 use super::{BakedData, Method, MethodError, MethodId, Precomputed, Tracer};
 use crate::bake::{Bake, DepthMapSet};
-use crate::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
+use crate::baked::{ConeGenerator, ConeKind, ConeMap, MeanMips, MinPyramid, SafeStarts};
 use crate::height::HeightField;
 
 /// How the baked data is made: the depth-map bake (whose directions, stored resolution and bit
@@ -77,6 +77,9 @@ pub struct MethodData {
     pub cones: Option<ConeMap>,
     /// The relaxed cone map.
     pub relaxed_cones: Option<ConeMap>,
+    /// The mean mip chain, read by every method's footprint-aware trace
+    /// ([`Tracer::trace_lod`]); built by [`MethodData::with_mips`].
+    pub mips: Option<MeanMips>,
 }
 
 impl MethodData {
@@ -167,6 +170,15 @@ impl MethodData {
         Ok(())
     }
 
+    /// This data with the mean mip chain of `field` (kept if already built).
+    #[must_use]
+    pub fn with_mips(mut self, field: &HeightField) -> Self {
+        if self.mips.is_none() {
+            self.mips = Some(MeanMips::build(field));
+        }
+        self
+    }
+
     /// The cone map of `kind`, if built.
     #[must_use]
     pub fn cone_map(&self, kind: ConeKind) -> Option<&ConeMap> {
@@ -184,6 +196,7 @@ impl MethodData {
             pyramid: self.pyramid.as_ref(),
             starts: self.starts.as_ref(),
             cones: method.cone_kind().and_then(|k| self.cone_map(k)),
+            mips: self.mips.as_ref(),
         }
     }
 

@@ -25,6 +25,7 @@ use super::MethodError;
 use crate::bake::DepthMapSet;
 use crate::directions::PolarChoice;
 use crate::height::HeightField;
+use crate::lod::{lod_steps, Surface};
 use crate::ray::ViewRay;
 use glam::Vec3;
 
@@ -132,14 +133,27 @@ pub fn trace_depthmap(
     depth_scale: f32,
     params: DepthMapParams,
 ) -> Trace {
+    trace_depthmap_at(Surface::base(field), maps, ray, depth_scale, params)
+}
+
+/// [`trace_depthmap`] on `surface` (a level of detail, [`crate::lod`]): the same start, the
+/// linear steps scaled to the level ([`lod_steps`]). WGSL twin: `trace_depthmap_at`.
+#[must_use]
+pub fn trace_depthmap_at(
+    surface: Surface<'_>,
+    maps: &DepthMapSet,
+    ray: &ViewRay,
+    depth_scale: f32,
+    params: DepthMapParams,
+) -> Trace {
     let d_start = start_of(maps, ray, depth_scale, params);
-    let mut f = Fetcher::new(field, ray);
+    let mut f = Fetcher::on(surface, ray);
     let start_inside = d_start > 0.0 && f.is_inside(d_start);
     let (outside, inside) = search_from(
         &mut f,
         d_start,
         start_inside,
-        params.linear,
+        lod_steps(params.linear, surface.level()),
         params.grid_aligned,
     );
     let hit_d = binary_search(&mut f, outside, inside, params.binary);

@@ -27,9 +27,10 @@ pub mod relief;
 mod data;
 
 use crate::bake::{BakeError, DepthMapSet};
-use crate::baked::{BakedError, ConeKind, ConeMap, MinPyramid, SafeStarts};
+use crate::baked::{BakedError, ConeKind, ConeMap, MeanMips, MinPyramid, SafeStarts};
 use crate::exact;
 use crate::height::HeightField;
+use crate::lod::{faded_ray, Lod, Surface};
 use crate::ray::ViewRay;
 use thiserror::Error;
 
@@ -125,6 +126,8 @@ pub struct Precomputed<'a> {
     pub starts: Option<&'a SafeStarts>,
     /// The cone map ([`Method::Cone`]: conservative, [`Method::RelaxedCone`]: relaxed).
     pub cones: Option<&'a ConeMap>,
+    /// The mean mip chain: every method's footprint-aware trace ([`Tracer::trace_lod`]).
+    pub mips: Option<&'a MeanMips>,
 }
 
 /// Errors setting up a [`Tracer`].
@@ -158,6 +161,9 @@ pub enum MethodError {
     /// Other baked data (pyramid, cone map) does not belong to this field.
     #[error(transparent)]
     IncompatibleBaked(#[from] BakedError),
+    /// A footprint-aware trace above level 0 was asked and no mean mip chain was given.
+    #[error("method {0} traced above level 0 needs the mean mip chain")]
+    MissingMips(&'static str),
     /// A parameter is out of range.
     #[error("invalid method parameter: {0}")]
     Invalid(String),
@@ -262,6 +268,9 @@ impl<'a> Tracer<'a> {
             }
             Method::Exact => {}
         }
+        if let Some(mips) = data.mips {
+            mips.check_compatible(field)?;
+        }
         Ok(Self {
             field,
             data,
@@ -274,6 +283,61 @@ impl<'a> Tracer<'a> {
     #[must_use]
     pub fn method(&self) -> Method {
         self.method
+    }
+
+    /// Traces one view ray at the level of detail `lod` ([`crate::lod`]): the relief faded by
+    /// `lod.fade` ([`faded_ray`]), and the searches of `relief`, `pom`, `depthmap` and both cone
+    /// methods on the mean mip chain at `lod.level` with their steps scaled to it; `maxmip`,
+    /// `depthmap-exact` and `exact` trace level 0 exactly (their bounds are level 0's). At
+    /// `fade = 1` no search runs: the hit is the level's depth at the entry (the normal-mapped
+    /// plane). [`Lod::FINEST`] is [`Tracer::trace`] exactly.
+    ///
+    /// # Errors
+    /// [`MethodError::MissingMips`] where `lod` is above level 0 and no mip chain was given.
+    pub fn trace_lod(&self, ray: &ViewRay, lod: Lod) -> Result<Trace, MethodError> {
+        if lod.level <= 0.0 && lod.fade <= 0.0 {
+            return Ok(self.trace(ray));
+        }
+        let surface = if lod.level > 0.0 {
+            let mips = self.data.mips.ok_or(MethodError::MissingMips(self.method.name()))?;
+            Surface::at_level(self.field, mips, lod.level)
+        } else {
+            Surface::base(self.field)
+        };
+        if lod.fade >= 1.0 {
+            let e = ray.entry;
+            return Ok(Trace {
+                hit_d: surface.sample(e.x, e.y),
+                height_fetches: surface.fetches_per_sample(),
+                depthmap_fetches: 0,
+            });
+        }
+        let ray = faded_ray(ray, lod.fade);
+        let ray = &ray;
+        Ok(match self.method {
+            Method::Relief(p) => relief::trace_relief_at(surface, ray, p),
+            Method::Pom(p) => pom::trace_pom_at(surface, ray, self.depth_scale, p),
+            Method::DepthMap(p) => depthmap::trace_depthmap_at(
+                surface,
+                self.data.maps.expect("checked in Tracer::new"),
+                ray,
+                self.depth_scale,
+                p,
+            ),
+            Method::Cone(p) => cone::trace_cone_at(
+                surface,
+                self.data.cones.expect("checked in Tracer::new"),
+                ray,
+                p,
+            ),
+            Method::RelaxedCone(p) => cone::trace_relaxed_cone_at(
+                surface,
+                self.data.cones.expect("checked in Tracer::new"),
+                ray,
+                p,
+            ),
+            Method::DepthMapExact(_) | Method::MaxMip(_) | Method::Exact => self.trace(ray),
+        })
     }
 
     /// Traces one view ray.

@@ -12,6 +12,7 @@
 use super::common::{Fetcher, Trace};
 use super::MethodError;
 use crate::height::HeightField;
+use crate::lod::{Surface, LOD_MIN_STEPS};
 use crate::ray::ViewRay;
 
 /// Parameters of parallax occlusion mapping.
@@ -47,9 +48,34 @@ impl PomParams {
 /// POM of one ray, for a relief `depth_scale` deep (needed for the view steepness `|V.z|`).
 #[must_use]
 pub fn trace_pom(field: &HeightField, ray: &ViewRay, depth_scale: f32, params: PomParams) -> Trace {
-    let mut f = Fetcher::new(field, ray);
+    trace_pom_at(Surface::base(field), ray, depth_scale, params)
+}
+
+/// The layers at grazing of POM at `level`: `max_layers / 2^level`, at least
+/// `min(max_layers, LOD_MIN_STEPS)` ([`crate::lod::lod_steps`] for a real count). WGSL twin:
+/// `pom_lod_layers`.
+#[inline]
+#[must_use]
+pub fn pom_lod_layers(max_layers: f32, level: f32) -> f32 {
+    if level <= 0.0 {
+        return max_layers;
+    }
+    (max_layers * (-level).exp2()).max(max_layers.min(LOD_MIN_STEPS as f32))
+}
+
+/// [`trace_pom`] on `surface` (a level of detail, [`crate::lod`]), its layers scaled to the
+/// level ([`pom_lod_layers`]). WGSL twin: `trace_pom_at`.
+#[must_use]
+pub fn trace_pom_at(
+    surface: Surface<'_>,
+    ray: &ViewRay,
+    depth_scale: f32,
+    params: PomParams,
+) -> Trace {
+    let mut f = Fetcher::on(surface, ray);
     let view_steepness = ray.tangent_dir(depth_scale).z.abs();
-    let layer_count = params.max_layers + (1.0 - params.max_layers) * view_steepness;
+    let max_layers = pom_lod_layers(params.max_layers, surface.level());
+    let layer_count = max_layers + (1.0 - max_layers) * view_steepness;
     let layer_depth = 1.0 / layer_count;
     let mut current_layer_depth = 0.0f32;
     let mut texture_depth = f.fetch_height(0.0);

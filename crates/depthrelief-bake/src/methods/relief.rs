@@ -5,6 +5,7 @@
 use super::common::{binary_search, linear_search, Fetcher, Trace};
 use super::MethodError;
 use crate::height::HeightField;
+use crate::lod::{lod_steps, Surface};
 use crate::ray::ViewRay;
 
 /// Parameters of relief mapping.
@@ -46,8 +47,15 @@ impl ReliefParams {
 /// solid one, then binary search between it and the sample before.
 #[must_use]
 pub fn trace_relief(field: &HeightField, ray: &ViewRay, params: ReliefParams) -> Trace {
-    let mut f = Fetcher::new(field, ray);
-    let step = 1.0 / params.linear as f32;
+    trace_relief_at(Surface::base(field), ray, params)
+}
+
+/// [`trace_relief`] on `surface` (a level of detail, [`crate::lod`]): the linear steps scaled
+/// to the level ([`lod_steps`]). WGSL twin: `trace_relief_at`.
+#[must_use]
+pub fn trace_relief_at(surface: Surface<'_>, ray: &ViewRay, params: ReliefParams) -> Trace {
+    let mut f = Fetcher::on(surface, ray);
+    let step = 1.0 / lod_steps(params.linear, surface.level()) as f32;
     let (outside, inside) = linear_search(&mut f, 0.0, step);
     let hit_d = binary_search(&mut f, outside, inside, params.binary);
     Trace {
