@@ -23,7 +23,7 @@ use glam::Vec2;
 use rayon::prelude::*;
 use thiserror::Error;
 
-mod tracer;
+pub(crate) mod tracer;
 use tracer::{Bundles, Leaf, MipTracer};
 
 /// Quantisation of the stored depths.

@@ -11,10 +11,13 @@
 //! occlusion. A pixel that shows no surface has the background colour. Everything is computed
 //! per pixel from that pixel alone: frames are identical whatever the thread count.
 
-use crate::baked::{MeanMips, MinPyramid};
+use crate::baked::visible::{visible_lambert, VisibleSample};
+use crate::baked::{MeanMips, MeanNormals, MinPyramid, VisibleMeans};
+use crate::directions::Directions;
 use crate::height::HeightField;
-use crate::lod::{faded_ray, Lod, LodParams, Surface};
-use crate::methods::{MaxMipParams, Method, MethodError, Precomputed, Tracer};
+use crate::lod::{Lod, LodParams, Surface};
+use crate::methods::{MaxMipParams, Method, MethodError, Precomputed, Trace, Tracer};
+use crate::ViewRay;
 use crate::record::RayRecord;
 use crate::scene::{self, Camera, PixelRay, SceneError, SceneParams};
 use crate::shade;
@@ -61,6 +64,8 @@ pub struct Frame {
     pub coverage: Vec<f32>,
     /// The level each pixel traced (0 without footprint-aware tracing or without relief).
     pub level: Vec<f32>,
+    /// The fade of each pixel (0 without footprint-aware tracing).
+    pub fade: Vec<f32>,
     /// The ray record of the traced rays (the faded ray where the relief fades), with the
     /// optional channel `lod_level` when traced with levels; empty for a reference.
     pub record: RayRecord,
@@ -113,7 +118,7 @@ pub fn srgb8_to_linear(c: u8) -> f32 {
 #[must_use]
 pub fn shade_hit(
     surface: &Surface<'_>,
-    ray: &crate::ViewRay,
+    ray: &ViewRay,
     hit_d: f32,
     depth_scale: f32,
     light_t: Vec3,
@@ -135,82 +140,215 @@ pub struct FrameScene<'a> {
     pub light_world: Vec3,
 }
 
-/// The level of detail of pixel `p` under `lod` (`None`: [`Lod::FINEST`]).
+/// The directions of the visible means [`crate::methods::MethodData::with_lod`] bakes: the
+/// depth maps' default 32 × 16.
+pub const VISIBLE_DIRECTIONS: Directions = Directions {
+    azimuth: 32,
+    polar: 16,
+};
+
+/// The base level of the visible means for a field and a fade: the fade's start level, but no
+/// finer than 32 texels per side (`log2(max side) − 5`), which bounds them to 32² texels per
+/// direction (about 11 MB at 32 × 16 directions in `f32`); below it a fade reads the base level.
 #[must_use]
-pub fn pixel_lod(p: &PixelRay, field: &HeightField, lod: Option<&LodParams>) -> Lod {
-    lod.map_or(Lod::FINEST, |params| {
-        params.lod(crate::lod::footprint_texels(
-            p.duv_dx,
-            p.duv_dy,
-            field.width(),
-            field.height(),
-        ))
+pub fn visible_base(field: &HeightField, lod: &LodParams) -> u32 {
+    let side = field.width().max(field.height());
+    let top = 32 - side.saturating_sub(1).leading_zeros();
+    (lod.fade_start.max(0.0).floor() as u32).max(top.saturating_sub(5))
+}
+
+/// Everything footprint-aware tracing and shading read: the mean mip chain (the traced surface
+/// at a level), the mean normals (its shading) and the visible means (the fade's prefiltered
+/// plane). Build it with [`crate::methods::MethodData::with_lod`].
+#[derive(Clone, Copy, Debug)]
+pub struct LodData<'a> {
+    /// The mean mip chain.
+    pub mips: &'a MeanMips,
+    /// The mean shading normals.
+    pub normals: &'a MeanNormals,
+    /// The visible means per direction.
+    pub visible: &'a VisibleMeans,
+}
+
+/// The level of detail of pixel `p` of a field `width × height` texels under `lod`.
+#[must_use]
+pub fn pixel_lod(p: &PixelRay, width: u32, height: u32, lod: &LodParams) -> Lod {
+    lod.lod(crate::lod::footprint_texels(p.duv_dx, p.duv_dy, width, height))
+}
+
+/// The prefiltered shading normal at `level` and `uv`: level 0's exact normal blended into the
+/// mean normals of level 1 below level 1, the mean normals of `floor(level)` and the next above,
+/// by [`crate::lod::blend_weight`]. WGSL twin: `mean_normal`.
+#[must_use]
+pub fn mean_normal(
+    field: &HeightField,
+    normals: &MeanNormals,
+    level: f32,
+    uv: Vec2,
+    depth_scale: f32,
+) -> Vec3 {
+    let level = level.min(normals.top() as f32);
+    let l = level.floor() as u32;
+    let w = if level >= normals.top() as f32 {
+        0.0
+    } else {
+        crate::lod::blend_weight(level)
+    };
+    let fine = if l == 0 {
+        shade::tangent_normal(field, uv, depth_scale)
+    } else {
+        Vec3::from(normals.sample_level(l, uv.x, uv.y))
+    };
+    if w <= 0.0 {
+        return fine;
+    }
+    let coarse = Vec3::from(normals.sample_level(l + 1, uv.x, uv.y));
+    fine + (coarse - fine) * w
+}
+
+/// The linear colour of what `s` shows under the tangent-space light `light_t`: the albedo of
+/// its mean depth times the ambient plus the mean Lambert term of its visible normals
+/// ([`visible_lambert`]), faded at the macro surface's horizon as [`shade::shade`] fades.
+/// WGSL twin: `shade_visible`.
+#[must_use]
+pub fn shade_visible(s: &VisibleSample, light_t: Vec3) -> [f32; 3] {
+    let l = light_t.normalize_or_zero();
+    let horizon = (10.0 * l.z).clamp(0.0, 1.0);
+    let k = shade::AMBIENT + (1.0 - shade::AMBIENT) * visible_lambert(s, l) * horizon;
+    shade::albedo(s.depth).map(|a| a * k)
+}
+
+/// One footprint-aware pixel: its level of detail, the ray as traced (vertical where the
+/// relief has faded out), the trace and the linear colour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LodPixel {
+    /// The pixel's level and fade.
+    pub lod: Lod,
+    /// The ray traced; at `fade = 1` the vertical ray at the entry (nothing is traced).
+    pub ray: ViewRay,
+    /// The trace (at `fade = 1`: the visible mean depth, the visible means' fetches).
+    pub trace: Trace,
+    /// Linear RGB.
+    pub colour: [f32; 3],
+}
+
+/// The footprint-aware pixel of `p` at `lod` (see [`crate::lod`]): below the fade, the trace at
+/// the level ([`Tracer::trace_at_level`]) shaded with the level's mean normal
+/// ([`mean_normal`]; at level 0 exactly as without levels); in the fade, that colour blended
+/// into what the relief shows along the view ([`VisibleMeans::sample`], [`shade_visible`]) by
+/// the fade; at `fade = 1` only the latter, nothing traced.
+///
+/// # Errors
+/// As [`Tracer::trace_at_level`].
+pub fn lod_pixel(
+    tracer: &Tracer<'_>,
+    data: &LodData<'_>,
+    p: &PixelRay,
+    lod: Lod,
+    light_world: Vec3,
+) -> Result<LodPixel, MethodError> {
+    let field = tracer.field();
+    let depth_scale = tracer.depth_scale();
+    let light_t = p.to_tangent(light_world);
+    let flat = (lod.fade > 0.0).then(|| {
+        let s = data.visible.sample(p.view_tangent, p.ray.entry, lod.level);
+        (s, shade_visible(&s, light_t))
+    });
+    if let (Some((s, colour)), true) = (flat, lod.fade >= 1.0) {
+        return Ok(LodPixel {
+            lod,
+            ray: ViewRay::new(p.ray.entry, Vec2::ZERO),
+            trace: Trace {
+                hit_d: s.depth,
+                height_fetches: VisibleMeans::FETCHES,
+                depthmap_fetches: 0,
+            },
+            colour,
+        });
+    }
+    let mut trace = tracer.trace_at_level(&p.ray, lod.level)?;
+    let uv = p.ray.uv_at(trace.hit_d);
+    let mut colour = if lod.level > 0.0 {
+        let n = mean_normal(field, data.normals, lod.level, uv, depth_scale);
+        shade::shade_mean_normal(shade::albedo(trace.hit_d), n, light_t)
+    } else {
+        shade_hit(&Surface::base(field), &p.ray, trace.hit_d, depth_scale, light_t)
+    };
+    if let Some((_, c)) = flat {
+        for (a, b) in colour.iter_mut().zip(c) {
+            *a += (b - *a) * lod.fade;
+        }
+        trace.height_fetches += VisibleMeans::FETCHES;
+    }
+    Ok(LodPixel {
+        lod,
+        ray: p.ray,
+        trace,
+        colour,
     })
 }
 
-/// A frame of `tracer` on `scene`, one ray per pixel centre, footprint-aware with `lod` (the
-/// tracer then needs the mean mip chain, [`Precomputed::mips`]) or at level 0 without.
+/// A frame of `tracer` on `scene`, one ray per pixel centre: footprint-aware with `lod` and its
+/// data ([`lod_pixel`]), or at level 0 without.
 ///
 /// # Errors
-/// Bad scene or level-of-detail parameters; a tracer without the mip chain given `lod`.
+/// Bad scene or level-of-detail parameters, data of another field.
 pub fn render_frame(
     scene: &FrameScene<'_>,
     tracer: &Tracer<'_>,
-    mips: Option<&MeanMips>,
-    lod: Option<&LodParams>,
+    lod: Option<(&LodParams, &LodData<'_>)>,
 ) -> Result<Frame, FrameError> {
-    if let Some(l) = lod {
+    if let Some((l, _)) = lod {
         l.validate()?;
     }
     let params = &scene.params;
     let rays = scene::pixel_rays(params)?;
     let field = scene.field;
     let background = background_linear();
-    let per_pixel: Vec<Option<(Lod, crate::ViewRay, crate::methods::Trace, [f32; 3])>> = rays
+    let per_pixel: Vec<Option<LodPixel>> = rays
         .par_iter()
         .map(|p| -> Result<_, FrameError> {
             let Some(p) = p else { return Ok(None) };
-            let l = pixel_lod(p, field, lod);
-            let trace = tracer.trace_lod(&p.ray, l)?;
-            let surface = match (mips, l.level > 0.0) {
-                (Some(m), true) => Surface::at_level(field, m, l.level),
-                _ => Surface::base(field),
-            };
-            let ray = faded_ray(&p.ray, l.fade.min(1.0));
-            let ray = if l.fade >= 1.0 {
-                crate::ViewRay::new(p.ray.entry, Vec2::ZERO)
-            } else {
-                ray
-            };
-            let colour = shade_hit(
-                &surface,
-                &ray,
-                trace.hit_d,
-                params.depth_scale,
-                p.to_tangent(scene.light_world),
-            );
-            Ok(Some((l, ray, trace, colour)))
+            Ok(Some(match lod {
+                Some((params, data)) => {
+                    let l = pixel_lod(p, field.width(), field.height(), params);
+                    lod_pixel(tracer, data, p, l, scene.light_world)?
+                }
+                None => {
+                    let trace = tracer.trace(&p.ray);
+                    LodPixel {
+                        lod: Lod::FINEST,
+                        ray: p.ray,
+                        trace,
+                        colour: shade_hit(
+                            &Surface::base(field),
+                            &p.ray,
+                            trace.hit_d,
+                            params.depth_scale,
+                            p.to_tangent(scene.light_world),
+                        ),
+                    }
+                }
+            }))
         })
         .collect::<Result<_, _>>()?;
     let mut record = RayRecord::new(params.width, params.height);
     let n = params.pixels();
-    let (mut colour, mut coverage, mut level) = (vec![background; n], vec![0.0; n], vec![0.0; n]);
+    let (mut colour, mut coverage) = (vec![background; n], vec![0.0; n]);
+    let (mut level, mut fade) = (vec![0.0; n], vec![0.0; n]);
     for (i, px) in per_pixel.iter().enumerate() {
-        if let Some((l, ray, trace, c)) = px {
-            record.set(
-                i,
-                ray,
-                trace.hit_d,
-                trace.height_fetches,
-                trace.depthmap_fetches,
-            );
-            colour[i] = *c;
+        if let Some(px) = px {
+            let t = &px.trace;
+            record.set(i, &px.ray, t.hit_d, t.height_fetches, t.depthmap_fetches);
+            colour[i] = px.colour;
             coverage[i] = 1.0;
-            level[i] = l.level;
+            level[i] = px.lod.level;
+            fade[i] = px.lod.fade;
         }
     }
     if lod.is_some() {
         record.set_optional("lod_level", level.clone());
+        record.set_optional("lod_fade", fade.clone());
     }
     Ok(Frame {
         width: params.width,
@@ -218,6 +356,7 @@ pub fn render_frame(
         colour,
         coverage,
         level,
+        fade,
         record,
     })
 }
@@ -297,6 +436,7 @@ pub fn supersampled_reference(
         colour: pixels.iter().map(|p| p.0).collect(),
         coverage: pixels.iter().map(|p| p.1).collect(),
         level: vec![0.0; params.pixels()],
+        fade: vec![0.0; params.pixels()],
         record: RayRecord::new(params.width, params.height),
     })
 }
@@ -410,7 +550,7 @@ mod tests {
         let tracer = data
             .tracer(&field, Method::MaxMip(MaxMipParams::default()))
             .unwrap();
-        let frame = render_frame(&scene, &tracer, None, None).unwrap();
+        let frame = render_frame(&scene, &tracer, None).unwrap();
         let e = colour_error(&frame, &reference).unwrap();
         assert!(e.pixels > 0);
         assert_eq!(e.mean, 0.0);
@@ -431,7 +571,7 @@ mod tests {
             depth_scale: 0.1,
             ..MethodData::default()
         }
-        .with_mips(&field);
+        .with_lod(&field, 3);
         let scene = FrameScene {
             params: ground(48, 32),
             field: &field,
@@ -440,14 +580,9 @@ mod tests {
         let tracer = data
             .tracer(&field, Method::Relief(ReliefParams::default()))
             .unwrap();
-        let flat = render_frame(&scene, &tracer, None, None).unwrap();
-        let lod = render_frame(
-            &scene,
-            &tracer,
-            data.mips.as_ref(),
-            Some(&LodParams::default()),
-        )
-        .unwrap();
+        let flat = render_frame(&scene, &tracer, None).unwrap();
+        let lod_data = data.lod_data().unwrap();
+        let lod = render_frame(&scene, &tracer, Some((&LodParams::default(), &lod_data))).unwrap();
         assert!(lod.mean_level() > 1.0, "{}", lod.mean_level());
         let fetches = |f: &Frame| f.record.height_fetches.iter().map(|&x| u64::from(x)).sum::<u64>() as f64;
         assert!(fetches(&lod) < 0.5 * fetches(&flat));
@@ -459,7 +594,7 @@ mod tests {
         let t = bare
             .tracer(&field, Method::Relief(ReliefParams::default()))
             .unwrap();
-        assert!(render_frame(&scene, &t, None, Some(&LodParams::default())).is_err());
+        assert!(render_frame(&scene, &t, Some((&LodParams::default(), &lod_data))).is_err());
     }
 
     #[test]

@@ -43,7 +43,6 @@
 
 use crate::baked::MeanMips;
 use crate::height::HeightField;
-use crate::ray::ViewRay;
 use glam::Vec2;
 use thiserror::Error;
 
@@ -187,17 +186,6 @@ pub fn lod_steps(n: u32, level: f32) -> u32 {
     scaled.max(n.min(LOD_MIN_STEPS))
 }
 
-/// The ray with its slope scaled by `1 − fade`: the relief's parallax fades with it. WGSL twin:
-/// `faded_ray`.
-#[inline]
-#[must_use]
-pub fn faded_ray(ray: &ViewRay, fade: f32) -> ViewRay {
-    if fade <= 0.0 {
-        return *ray;
-    }
-    ViewRay::new(ray.entry, ray.slope * (1.0 - fade))
-}
-
 /// The surface a trace reads at one level of detail: level `floor(L)` of the mean mip chain
 /// blended into the next one by [`blend_weight`] (module documentation). At level 0 it is the
 /// height field itself, sampled as before.
@@ -330,9 +318,6 @@ mod tests {
         assert_eq!(fade_weight(4.0, 5.0, 2.0), 0.0);
         assert_eq!(fade_weight(6.0, 5.0, 2.0), 0.5);
         assert_eq!(fade_weight(9.0, 5.0, 2.0), 1.0);
-        let r = ViewRay::new(Vec2::new(0.2, 0.3), Vec2::new(0.4, -0.2));
-        assert_eq!(faded_ray(&r, 0.0), r);
-        assert_eq!(faded_ray(&r, 1.0).slope, Vec2::ZERO);
         assert!(LodParams::default().validate().is_ok());
         let bad = LodParams {
             fade_width: 0.0,

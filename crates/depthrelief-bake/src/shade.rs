@@ -89,6 +89,18 @@ pub fn shade_with(
     albedo.map(|a| a * k)
 }
 
+/// [`shade`] with a prefiltered normal: `normal_t` is a mean of unit normals (shorter where
+/// they disagree) and is **not** renormalised, so the Lambert term is the mean of the texels'
+/// Lambert terms wherever none faces away from the light ([`crate::baked::MeanNormals`]).
+/// Twin: `shade_mean_normal`.
+#[must_use]
+pub fn shade_mean_normal(albedo: [f32; 3], normal_t: Vec3, light_t: Vec3) -> [f32; 3] {
+    let l = light_t.normalize_or_zero();
+    let horizon = (10.0 * l.z).clamp(0.0, 1.0);
+    let k = AMBIENT + (1.0 - AMBIENT) * normal_t.dot(l).max(0.0) * horizon;
+    albedo.map(|a| a * k)
+}
+
 /// Encodes a linear value in `[0, 1]` (clamped; NaN gives 0) as an 8-bit sRGB code.
 #[must_use]
 pub fn linear_to_srgb8(x: f32) -> u8 {

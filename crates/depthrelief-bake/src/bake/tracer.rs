@@ -162,7 +162,7 @@ pub(super) enum Leaf {
 
 /// Exact first hits of rays, and lower bounds of the first hits of bundles of parallel rays,
 /// through min pyramids of the height field's cells.
-pub(super) struct MipTracer<'a> {
+pub(crate) struct MipTracer<'a> {
     field: &'a HeightField,
     ax: Axis,
     ay: Axis,
@@ -171,7 +171,7 @@ pub(super) struct MipTracer<'a> {
 }
 
 impl<'a> MipTracer<'a> {
-    pub(super) fn new(field: &'a HeightField) -> Self {
+    pub(crate) fn new(field: &'a HeightField) -> Self {
         let wrap = field.addressing() == Addressing::Wrap;
         let ax = Axis {
             n: i64::from(field.width()),
@@ -246,7 +246,7 @@ impl<'a> MipTracer<'a> {
     }
 
     /// The exact first hit depth of the ray from `(u0, v0)` with slope `(a, b)`.
-    pub(super) fn first_hit(&self, u0: f64, v0: f64, a: f64, b: f64) -> f64 {
+    pub(crate) fn first_hit(&self, u0: f64, v0: f64, a: f64, b: f64) -> f64 {
         let (x0, y0, sx, sy) = self.to_texels(u0, v0, a, b);
         self.traverse(&self.cells, Leaf::Exact, x0, y0, sx, sy, 0.0, 1.0)
     }

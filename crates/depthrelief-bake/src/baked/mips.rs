@@ -140,6 +140,136 @@ impl MeanMips {
     }
 }
 
+/// The mean shading normals of a height field at one depth scale, level by level: the
+/// prefiltered normals a footprint-aware trace shades with (module documentation of
+/// [`crate::lod`]).
+///
+/// Level 0 holds, per texel, the unit tangent-space normal of the relief at the texel centre
+/// (`normalize(s ∂H/∂u, s ∂H/∂v, 1)` at depth scale `s`, the derivatives by central differences
+/// over the neighbouring texels, addressed); level `l + 1` the mean of the up to 2 × 2 vectors
+/// of level `l` it covers, **not** renormalised, as [`MeanMips`] averages depths. A mean normal
+/// is shorter where the normals under it disagree, so Lambert's `n·l` of the mean is the mean of
+/// Lambert over the texels it covers wherever none of them faces away from the light: the
+/// distant relief is as dark as the average of its detail (Toksvig's observation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeanNormals {
+    /// Per level, `[x, y, z]` per texel, row-major; level 0 first.
+    levels: Vec<(u32, u32, Vec<[f32; 3]>)>,
+    addressing: Addressing,
+    depth_scale: f32,
+    height_hash: u64,
+}
+
+impl MeanNormals {
+    /// The chain of `field` at `depth_scale`, down to one texel.
+    #[must_use]
+    pub fn build(field: &HeightField, depth_scale: f32) -> Self {
+        let (w, h) = (field.width(), field.height());
+        let mut base = Vec::with_capacity(w as usize * h as usize);
+        for j in 0..i64::from(h) {
+            for i in 0..i64::from(w) {
+                let du = (f64::from(field.texel(i + 1, j)) - f64::from(field.texel(i - 1, j)))
+                    * 0.5
+                    * f64::from(w);
+                let dv = (f64::from(field.texel(i, j + 1)) - f64::from(field.texel(i, j - 1)))
+                    * 0.5
+                    * f64::from(h);
+                let s = f64::from(depth_scale);
+                let n = glam::DVec3::new(s * du, s * dv, 1.0).normalize();
+                base.push([n.x as f32, n.y as f32, n.z as f32]);
+            }
+        }
+        let mut levels = vec![(w, h, base)];
+        let addr = field.addressing();
+        loop {
+            let (lw, lh, last) = levels.last().expect("level 0");
+            if *lw == 1 && *lh == 1 {
+                break;
+            }
+            let (nw, nh) = (lw.div_ceil(2), lh.div_ceil(2));
+            let at = |i: i64, j: i64| -> [f32; 3] {
+                let x = addr.resolve(i, *lw);
+                let y = addr.resolve(j, *lh);
+                last[y * *lw as usize + x]
+            };
+            let mut next = Vec::with_capacity(nw as usize * nh as usize);
+            for j in 0..i64::from(nh) {
+                for i in 0..i64::from(nw) {
+                    let mut sum = [0.0f64; 3];
+                    for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        let v = at(2 * i + di, 2 * j + dj);
+                        for k in 0..3 {
+                            sum[k] += f64::from(v[k]);
+                        }
+                    }
+                    next.push(sum.map(|x| (0.25 * x) as f32));
+                }
+            }
+            levels.push((nw, nh, next));
+        }
+        Self {
+            levels,
+            addressing: addr,
+            depth_scale,
+            height_hash: field.content_hash(),
+        }
+    }
+
+    /// The coarsest level.
+    #[must_use]
+    pub fn top(&self) -> u32 {
+        self.levels.len() as u32 - 1
+    }
+
+    /// The depth scale the normals were built at.
+    #[must_use]
+    pub fn depth_scale(&self) -> f32 {
+        self.depth_scale
+    }
+
+    /// The hash of the field the chain was built from.
+    #[must_use]
+    pub fn height_hash(&self) -> u64 {
+        self.height_hash
+    }
+
+    /// Level `l` (clamped to the top): width, height and the vectors, row-major.
+    #[must_use]
+    pub fn level(&self, l: u32) -> (u32, u32, &[[f32; 3]]) {
+        let (w, h, v) = &self.levels[l.min(self.top()) as usize];
+        (*w, *h, v)
+    }
+
+    /// Bytes held (twelve per texel of every level).
+    #[must_use]
+    pub fn byte_size(&self) -> usize {
+        self.levels.iter().map(|l| l.2.len() * 12).sum()
+    }
+
+    /// The bilinear sample of level `l` at `(u, v)` (texel centres at `(i + 0.5) / W`, the
+    /// field's addressing), as [`HeightField::sample`] weights depths.
+    #[must_use]
+    pub fn sample_level(&self, l: u32, u: f32, v: f32) -> [f32; 3] {
+        let (w, h, texels) = self.level(l);
+        let x = u * w as f32 - 0.5;
+        let y = v * h as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (i, j) = (x0 as i64, y0 as i64);
+        let at = |i: i64, j: i64| {
+            texels[self.addressing.resolve(j, h) * w as usize + self.addressing.resolve(i, w)]
+        };
+        let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+        let mut out = [0.0f32; 3];
+        for k in 0..3 {
+            let top = a[k] + (b[k] - a[k]) * fx;
+            let bottom = c[k] + (d[k] - c[k]) * fx;
+            out[k] = top + (bottom - top) * fy;
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

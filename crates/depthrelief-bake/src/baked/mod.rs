@@ -29,13 +29,15 @@ pub mod file;
 pub mod mips;
 pub mod pyramid;
 pub mod safe_start;
+pub mod visible;
 
 pub use crate::bake::{Bake, DepthMapSet};
 pub use cone_map::{ConeGenerator, ConeKind, ConeMap};
 pub use file::BakedFileError;
-pub use mips::MeanMips;
+pub use mips::{MeanMips, MeanNormals};
 pub use pyramid::{CellAxis, MinPyramid};
 pub use safe_start::SafeStarts;
+pub use visible::VisibleMeans;
 
 use thiserror::Error;
 

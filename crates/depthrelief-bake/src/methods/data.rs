@@ -4,7 +4,9 @@
 
 use super::{BakedData, Method, MethodError, MethodId, Precomputed, Tracer};
 use crate::bake::{Bake, DepthMapSet};
-use crate::baked::{ConeGenerator, ConeKind, ConeMap, MeanMips, MinPyramid, SafeStarts};
+use crate::baked::{
+    ConeGenerator, ConeKind, ConeMap, MeanMips, MeanNormals, MinPyramid, SafeStarts, VisibleMeans,
+};
 use crate::height::HeightField;
 
 /// How the baked data is made: the depth-map bake (whose directions, stored resolution and bit
@@ -78,8 +80,13 @@ pub struct MethodData {
     /// The relaxed cone map.
     pub relaxed_cones: Option<ConeMap>,
     /// The mean mip chain, read by every method's footprint-aware trace
-    /// ([`Tracer::trace_lod`]); built by [`MethodData::with_mips`].
+    /// ([`Tracer::trace_at_level`]); built by [`MethodData::with_mips`] or
+    /// [`MethodData::with_lod`].
     pub mips: Option<MeanMips>,
+    /// The mean shading normals (footprint-aware shading); built by [`MethodData::with_lod`].
+    pub normals: Option<MeanNormals>,
+    /// What distant pixels see per direction (the fade); built by [`MethodData::with_lod`].
+    pub visible: Option<VisibleMeans>,
 }
 
 impl MethodData {
@@ -177,6 +184,36 @@ impl MethodData {
             self.mips = Some(MeanMips::build(field));
         }
         self
+    }
+
+    /// This data with everything footprint-aware tracing and shading read
+    /// ([`crate::horizon::LodData`]): the mean mip chain, the mean normals and the visible
+    /// means at the data's depth scale, from level `visible_base` (kept where already built).
+    #[must_use]
+    pub fn with_lod(mut self, field: &HeightField, visible_base: u32) -> Self {
+        self = self.with_mips(field);
+        if self.normals.is_none() {
+            self.normals = Some(MeanNormals::build(field, self.depth_scale));
+        }
+        if self.visible.is_none() {
+            self.visible = Some(VisibleMeans::build(
+                field,
+                self.depth_scale,
+                crate::horizon::VISIBLE_DIRECTIONS,
+                visible_base,
+            ));
+        }
+        self
+    }
+
+    /// The footprint-aware data ([`MethodData::with_lod`]), if built.
+    #[must_use]
+    pub fn lod_data(&self) -> Option<crate::horizon::LodData<'_>> {
+        Some(crate::horizon::LodData {
+            mips: self.mips.as_ref()?,
+            normals: self.normals.as_ref()?,
+            visible: self.visible.as_ref()?,
+        })
     }
 
     /// The cone map of `kind`, if built.

@@ -30,7 +30,7 @@ use crate::bake::{BakeError, DepthMapSet};
 use crate::baked::{BakedError, ConeKind, ConeMap, MeanMips, MinPyramid, SafeStarts};
 use crate::exact;
 use crate::height::HeightField;
-use crate::lod::{faded_ray, Lod, Surface};
+use crate::lod::Surface;
 use crate::ray::ViewRay;
 use thiserror::Error;
 
@@ -126,7 +126,7 @@ pub struct Precomputed<'a> {
     pub starts: Option<&'a SafeStarts>,
     /// The cone map ([`Method::Cone`]: conservative, [`Method::RelaxedCone`]: relaxed).
     pub cones: Option<&'a ConeMap>,
-    /// The mean mip chain: every method's footprint-aware trace ([`Tracer::trace_lod`]).
+    /// The mean mip chain: every method's footprint-aware trace ([`Tracer::trace_at_level`]).
     pub mips: Option<&'a MeanMips>,
 }
 
@@ -285,35 +285,41 @@ impl<'a> Tracer<'a> {
         self.method
     }
 
-    /// Traces one view ray at the level of detail `lod` ([`crate::lod`]): the relief faded by
-    /// `lod.fade` ([`faded_ray`]), and the searches of `relief`, `pom`, `depthmap` and both cone
-    /// methods on the mean mip chain at `lod.level` with their steps scaled to it; `maxmip`,
-    /// `depthmap-exact` and `exact` trace level 0 exactly (their bounds are level 0's). At
-    /// `fade = 1` no search runs: the hit is the level's depth at the entry (the normal-mapped
-    /// plane). [`Lod::FINEST`] is [`Tracer::trace`] exactly.
+    /// The height field.
+    #[must_use]
+    pub fn field(&self) -> &'a HeightField {
+        self.field
+    }
+
+    /// The relief depth, uv units.
+    #[must_use]
+    pub fn depth_scale(&self) -> f32 {
+        self.depth_scale
+    }
+
+    /// Traces one view ray at the level of detail `level` ([`crate::lod`]): the searches of
+    /// `relief`, `pom`, `depthmap` and both cone methods on the mean mip chain at `level`, their
+    /// steps scaled to it; `maxmip`, `depthmap-exact` and `exact` trace level 0 exactly at every
+    /// level (their bounds are level 0's). Level 0 is [`Tracer::trace`] exactly.
     ///
     /// # Errors
-    /// [`MethodError::MissingMips`] where `lod` is above level 0 and no mip chain was given.
-    pub fn trace_lod(&self, ray: &ViewRay, lod: Lod) -> Result<Trace, MethodError> {
-        if lod.level <= 0.0 && lod.fade <= 0.0 {
+    /// [`MethodError::MissingMips`] above level 0 without a mip chain ([`Precomputed::mips`]).
+    pub fn trace_at_level(&self, ray: &ViewRay, level: f32) -> Result<Trace, MethodError> {
+        if level <= 0.0 || level.is_nan() {
             return Ok(self.trace(ray));
         }
-        let surface = if lod.level > 0.0 {
-            let mips = self.data.mips.ok_or(MethodError::MissingMips(self.method.name()))?;
-            Surface::at_level(self.field, mips, lod.level)
-        } else {
-            Surface::base(self.field)
-        };
-        if lod.fade >= 1.0 {
-            let e = ray.entry;
-            return Ok(Trace {
-                hit_d: surface.sample(e.x, e.y),
-                height_fetches: surface.fetches_per_sample(),
-                depthmap_fetches: 0,
-            });
+        let searches = !matches!(
+            self.method,
+            Method::DepthMapExact(_) | Method::MaxMip(_) | Method::Exact
+        );
+        if !searches {
+            return Ok(self.trace(ray));
         }
-        let ray = faded_ray(ray, lod.fade);
-        let ray = &ray;
+        let mips = self
+            .data
+            .mips
+            .ok_or(MethodError::MissingMips(self.method.name()))?;
+        let surface = Surface::at_level(self.field, mips, level);
         Ok(match self.method {
             Method::Relief(p) => relief::trace_relief_at(surface, ray, p),
             Method::Pom(p) => pom::trace_pom_at(surface, ray, self.depth_scale, p),

@@ -1,0 +1,341 @@
+//! `horizon`: every method on the ground scene (a floor to the horizon), with and without
+//! footprint-aware tracing, measured on the CPU reference against the supersampled reference:
+//! fetches (mean and charged by 8- and 32-lane groups), colour error (mean and p99 over relief
+//! pixels, linear), flicker along a slow dolly (minus the reference's own), wrong surface
+//! against the exact hit of the surface the method traces, the mean level.
+//!
+//! ```text
+//! cargo run --release -p depthrelief-tools --bin horizon -- --out docs/horizon
+//! ```
+//!
+//! Writes `horizon.json` and `horizon.md` into `--out` (all-or-nothing). See this tool's
+//! `README.md`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use depthrelief::bake::atomic::write_set_atomic;
+use depthrelief::bake::baked::MinPyramid;
+use depthrelief::bake::horizon::{
+    colour_error, dolly, flicker, render_frame, supersampled_reference, visible_base, Frame,
+    FrameScene,
+};
+use depthrelief::bake::lod::LodParams;
+use depthrelief::bake::methods::{DataSettings, MethodData, MethodId};
+use depthrelief::bake::metrics;
+use depthrelief::bake::record::{SIMD_GROUP_32, SIMD_GROUP_8};
+use depthrelief::bake::scene::{SceneKind, SceneParams};
+use depthrelief::bake::shade;
+use depthrelief_tools::args::{parse_height, HeightSource};
+use serde::Serialize;
+
+/// Every method on the ground scene, with and without footprint-aware tracing.
+#[derive(Debug, Parser)]
+#[command(name = "horizon", version)]
+struct Args {
+    /// Folder for horizon.json and horizon.md.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Height map: a PNG (8/16-bit) or OpenEXR file (height convention), or `builtin:NAME`.
+    #[arg(long, value_name = "FILE|builtin:NAME", default_value = "assets/gray_rocks_disp_512.png", value_parser = parse_height)]
+    height: HeightSource,
+    /// Read the height map file as depth (white = deep).
+    #[arg(long)]
+    depth_input: bool,
+    /// Image side, pixels (square).
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+    /// Relief depth in uv units.
+    #[arg(long, default_value_t = 0.1)]
+    depth_scale: f32,
+    /// Supersampling of the still reference: N x N rays per pixel.
+    #[arg(long, value_name = "N", default_value_t = 8)]
+    rate: u32,
+    /// Frames of the dolly (0: no flicker figures).
+    #[arg(long, value_name = "N", default_value_t = 16)]
+    frames: u32,
+    /// Supersampling of the dolly's reference frames.
+    #[arg(long, value_name = "N", default_value_t = 4)]
+    flicker_rate: u32,
+    /// The dolly's step per frame, world units (tiles).
+    #[arg(long, default_value_t = 1.0 / 256.0)]
+    dolly_step: f32,
+    /// Only these methods (registry names), comma-separated; default every GPU method.
+    #[arg(long, value_delimiter = ',')]
+    methods: Vec<String>,
+    /// Level bias (levels added to log2 of the footprint).
+    #[arg(long, default_value_t = LodParams::default().bias, allow_negative_numbers = true)]
+    lod_bias: f32,
+    /// Level at which the relief starts to fade to the level's normal-mapped plane.
+    #[arg(long, default_value_t = LodParams::default().fade_start)]
+    fade_start: f32,
+    /// Levels over which it fades.
+    #[arg(long, default_value_t = LodParams::default().fade_width)]
+    fade_width: f32,
+}
+
+/// One method, one mode.
+#[derive(Debug, Serialize)]
+struct Row {
+    method: String,
+    lod: bool,
+    mean_fetches: f64,
+    charged_8: f64,
+    charged_32: f64,
+    colour_error_mean: f64,
+    colour_error_p99: f64,
+    flicker: Option<f64>,
+    wrong_surface_share: f64,
+    faded_share: f64,
+    lod_mean_level: f64,
+    trace_ms: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    height_map: String,
+    size: u32,
+    depth_scale: f32,
+    view: (f32, f32),
+    reference_rate: u32,
+    relief_pixels: usize,
+    frames: u32,
+    flicker_rate: u32,
+    dolly_step: f32,
+    reference_flicker: Option<f64>,
+    lod: LodReport,
+    rows: Vec<Row>,
+}
+
+#[derive(Debug, Serialize)]
+struct LodReport {
+    bias: f32,
+    fade_start: f32,
+    fade_width: f32,
+}
+
+fn methods(only: &[String]) -> Result<Vec<MethodId>> {
+    if only.is_empty() {
+        return Ok(MethodId::gpu_methods());
+    }
+    only.iter()
+        .map(|n| n.parse::<MethodId>().map_err(anyhow::Error::from))
+        .collect()
+}
+
+fn fetches(frame: &Frame) -> (f64, f64, f64) {
+    let r = &frame.record;
+    let (mut sum, mut n) = (0u64, 0u64);
+    for i in 0..r.pixels() {
+        if r.is_relief(i) {
+            sum += u64::from(r.height_fetches[i]) + u64::from(r.depthmap_fetches[i]);
+            n += 1;
+        }
+    }
+    let mean = if n == 0 { 0.0 } else { sum as f64 / n as f64 };
+    (
+        mean,
+        r.group_fetches(SIMD_GROUP_8),
+        r.group_fetches(SIMD_GROUP_32),
+    )
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let field = args.height.load(args.depth_input)?;
+    let lod = LodParams {
+        bias: args.lod_bias,
+        fade_start: args.fade_start,
+        fade_width: args.fade_width,
+    };
+    lod.validate().context("--lod-bias, --fade-start, --fade-width")?;
+    let ids = methods(&args.methods)?;
+    let params = SceneParams::new(SceneKind::Ground, args.size, args.size)
+        .with_depth_scale(args.depth_scale);
+    params.validate().context("scene")?;
+    let scene = FrameScene {
+        params,
+        field: &field,
+        light_world: shade::default_light(),
+    };
+    eprintln!("horizon: baking {} methods' data", ids.len());
+    let settings = DataSettings::new(args.depth_scale);
+    let data = MethodData::build_for(ids.iter().copied(), &field, &settings)?
+        .with_lod(&field, visible_base(&field, &lod));
+    let lod_data = data.lod_data().context("footprint-aware data")?;
+    let pyramid = match &data.pyramid {
+        Some(p) => p.clone(),
+        None => MinPyramid::build(&field),
+    };
+    eprintln!("horizon: reference {0} x {0}", args.rate);
+    let reference = supersampled_reference(&scene, &pyramid, args.rate)?;
+    let path = dolly(&params, args.frames, args.dolly_step);
+    let reference_flicker = if args.frames >= 2 {
+        eprintln!("horizon: dolly reference, {} frames", args.frames);
+        let frames: Vec<Frame> = path
+            .iter()
+            .map(|p| {
+                supersampled_reference(&FrameScene { params: *p, ..scene }, &pyramid, args.flicker_rate)
+            })
+            .collect::<Result<_, _>>()?;
+        Some(flicker(&frames)?)
+    } else {
+        None
+    };
+    let mut rows = Vec::new();
+    for id in &ids {
+        let method = id.default_method();
+        let tracer = data.tracer(&field, method)?;
+        for with in [false, true] {
+            let l = with.then_some((&lod, &lod_data));
+            let t = Instant::now();
+            let frame = render_frame(&scene, &tracer, l)?;
+            let trace_ms = t.elapsed().as_secs_f64() * 1e3;
+            let (mean_fetches, charged_8, charged_32) = fetches(&frame);
+            let err = colour_error(&frame, &reference)?;
+            // Against the exact hit of level 0, over the pixels traced (at fade 1 nothing is).
+            let errors = metrics::record_errors(&field, &frame.record);
+            let traced: Vec<_> = errors
+                .iter()
+                .zip(&frame.fade)
+                .map(|(e, &f)| if f < 1.0 { *e } else { None })
+                .collect();
+            let wrong = metrics::summarise(&traced).wrong_surface_share;
+            let faded_share = frame.fade.iter().zip(&frame.coverage).filter(|(f, c)| **f >= 1.0 && **c > 0.0).count() as f64
+                / frame.coverage.iter().filter(|c| **c > 0.0).count().max(1) as f64;
+            let flick = match reference_flicker {
+                Some(rf) => {
+                    let frames: Vec<Frame> = path
+                        .iter()
+                        .map(|p| {
+                            render_frame(&FrameScene { params: *p, ..scene }, &tracer, l)
+                        })
+                        .collect::<Result<_, _>>()?;
+                    Some(flicker(&frames)? - rf)
+                }
+                None => None,
+            };
+            eprintln!(
+                "horizon: {:<15} lod {:<5} fetches {:7.2} (8-lane {:7.2}) colour error {:.5} p99 {:.4} flicker {} wrong {:.3} % level {:.2}",
+                id.name(),
+                with,
+                mean_fetches,
+                charged_8,
+                err.mean,
+                err.p99,
+                flick.map_or("-".to_owned(), |f| format!("{f:.5}")),
+                100.0 * wrong,
+                frame.mean_level()
+            );
+            rows.push(Row {
+                method: id.name().to_owned(),
+                lod: with,
+                mean_fetches,
+                charged_8,
+                charged_32,
+                colour_error_mean: err.mean,
+                colour_error_p99: err.p99,
+                flicker: flick,
+                wrong_surface_share: wrong,
+                faded_share,
+                lod_mean_level: frame.mean_level(),
+                trace_ms,
+            });
+        }
+    }
+    let relief_pixels = (0..reference.coverage.len())
+        .filter(|&i| reference.is_relief(i))
+        .count();
+    let report = Report {
+        height_map: args.height.name(),
+        size: args.size,
+        depth_scale: args.depth_scale,
+        view: SceneKind::Ground.default_view(),
+        reference_rate: args.rate,
+        relief_pixels,
+        frames: args.frames,
+        flicker_rate: args.flicker_rate,
+        dolly_step: args.dolly_step,
+        reference_flicker,
+        lod: LodReport {
+            bias: lod.bias,
+            fade_start: lod.fade_start,
+            fade_width: lod.fade_width,
+        },
+        rows,
+    };
+    let mut json = serde_json::to_vec_pretty(&report).context("encoding horizon.json")?;
+    json.push(b'\n');
+    let md = markdown(&report);
+    std::fs::create_dir_all(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
+    write_set_atomic(
+        &args.out,
+        &[("horizon.json", &json), ("horizon.md", md.as_bytes())],
+    )
+    .with_context(|| format!("writing into {}", args.out.display()))?;
+    println!("horizon: {} rows -> {}", report.rows.len(), args.out.display());
+    Ok(())
+}
+
+fn markdown(r: &Report) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "# Relief to the horizon\n\nGenerated by `cargo run --release -p depthrelief-tools --bin horizon`. Ground scene (camera {} above the plane, {}° below the horizon, vertical field of view {}°), {} at depth scale {}, {}² pixels, CPU reference. Colour error: mean absolute linear difference over R, G, B against the {r2} × {r2} supersampled reference, over the {} relief pixels. Flicker: mean absolute frame-to-frame change over a dolly of {} frames of {} tiles each, minus the reference's own ({} × {} rays per pixel; {}). Footprint-aware: bias {}, fade from level {} over {} levels. Wrong surface: against the exact hit of the ray traced (level 0).\n\n",
+        depthrelief::bake::scene::GROUND_EYE_HEIGHT,
+        r.view.1,
+        depthrelief::bake::scene::GROUND_FOV_DEG,
+        r.height_map,
+        r.depth_scale,
+        r.size,
+        r.relief_pixels,
+        r.frames,
+        r.dolly_step,
+        r.flicker_rate,
+        r.flicker_rate,
+        r.reference_flicker
+            .map_or("not measured".to_owned(), |f| format!("reference flicker {f:.5}")),
+        r.lod.bias,
+        r.lod.fade_start,
+        r.lod.fade_width,
+        r2 = r.reference_rate,
+    ));
+    s.push_str("| method | footprint-aware | fetches | charged (8 lanes) | charged (32 lanes) | colour error | p99 | flicker | wrong surface | mean level | with / without (8 lanes) | error with / without | flicker with / without |\n");
+    s.push_str("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    for pair in r.rows.chunks(2) {
+        let [off, on] = pair else { continue };
+        for row in [off, on] {
+            let ratio = |a: f64, b: f64| if b > 0.0 { format!("{:.3}", a / b) } else { "-".into() };
+            let (rf, re, rfl) = if row.lod {
+                (
+                    ratio(on.charged_8, off.charged_8),
+                    ratio(on.colour_error_mean, off.colour_error_mean),
+                    match (on.flicker, off.flicker) {
+                        (Some(a), Some(b)) => ratio(a, b),
+                        _ => "-".into(),
+                    },
+                )
+            } else {
+                (String::new(), String::new(), String::new())
+            };
+            s.push_str(&format!(
+                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.5} | {:.4} | {} | {:.3} % | {:.2} | {} | {} | {} |\n",
+                row.method,
+                if row.lod { "yes" } else { "no" },
+                row.mean_fetches,
+                row.charged_8,
+                row.charged_32,
+                row.colour_error_mean,
+                row.colour_error_p99,
+                row.flicker.map_or("-".to_owned(), |f| format!("{f:.5}")),
+                100.0 * row.wrong_surface_share,
+                row.lod_mean_level,
+                rf,
+                re,
+                rfl
+            ));
+        }
+    }
+    s
+}
