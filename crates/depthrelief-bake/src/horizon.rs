@@ -140,21 +140,28 @@ pub struct FrameScene<'a> {
     pub light_world: Vec3,
 }
 
-/// The directions of the visible means [`crate::methods::MethodData::with_lod`] bakes: the
-/// depth maps' default 32 × 16.
+/// The directions of the visible means [`crate::methods::MethodData::with_lod`] bakes: 16
+/// azimuths × 8 polar rings (0° to 78.75°; views beyond read the last ring). What a distant
+/// block shows changes slowly with the direction, and the finer the directions the coarser the
+/// base level the memory allows: at equal memory this grid at a base of 128² texels measured a
+/// lower colour error on the horizon scene than 32 × 16 at 32².
 pub const VISIBLE_DIRECTIONS: Directions = Directions {
-    azimuth: 32,
-    polar: 16,
+    azimuth: 16,
+    polar: 8,
 };
 
+/// The most texels per side of the visible means' base level (`2^VISIBLE_MAX_SIDE_LOG2`).
+pub const VISIBLE_MAX_SIDE_LOG2: u32 = 7;
+
 /// The base level of the visible means for a field and a fade: the fade's start level, but no
-/// finer than 32 texels per side (`log2(max side) − 5`), which bounds them to 32² texels per
-/// direction (about 11 MB at 32 × 16 directions in `f32`); below it a fade reads the base level.
+/// finer than 128 texels per side (`log2(max side) − 7`), which bounds them to 128² texels per
+/// direction (about 44 MB at [`VISIBLE_DIRECTIONS`] in `f32` on the CPU, half that in
+/// `f16` on the GPU); a fade that starts below the base reads the base level.
 #[must_use]
 pub fn visible_base(field: &HeightField, lod: &LodParams) -> u32 {
     let side = field.width().max(field.height());
     let top = 32 - side.saturating_sub(1).leading_zeros();
-    (lod.fade_start.max(0.0).floor() as u32).max(top.saturating_sub(5))
+    (lod.fade_start.max(0.0).floor() as u32).max(top.saturating_sub(VISIBLE_MAX_SIDE_LOG2))
 }
 
 /// Everything footprint-aware tracing and shading read: the mean mip chain (the traced surface
@@ -176,9 +183,10 @@ pub fn pixel_lod(p: &PixelRay, width: u32, height: u32, lod: &LodParams) -> Lod 
     lod.lod(crate::lod::footprint_texels(p.duv_dx, p.duv_dy, width, height))
 }
 
-/// The prefiltered shading normal at `level` and `uv`: level 0's exact normal blended into the
-/// mean normals of level 1 below level 1, the mean normals of `floor(level)` and the next above,
-/// by [`crate::lod::blend_weight`]. WGSL twin: `mean_normal`.
+/// The prefiltered shading normal at `level` and `uv`: below level 1, level 0's exact normal
+/// blended linearly into the mean normals of level 1; above, the mean normals of `floor(level)`
+/// blended linearly into the next level's, as a GPU's trilinear filter blends mip levels. WGSL
+/// twin: `mean_normal`.
 #[must_use]
 pub fn mean_normal(
     field: &HeightField,
@@ -187,13 +195,10 @@ pub fn mean_normal(
     uv: Vec2,
     depth_scale: f32,
 ) -> Vec3 {
-    let level = level.min(normals.top() as f32);
+    let top = normals.top() as f32;
+    let level = level.clamp(0.0, top);
     let l = level.floor() as u32;
-    let w = if level >= normals.top() as f32 {
-        0.0
-    } else {
-        crate::lod::blend_weight(level)
-    };
+    let w = level - l as f32;
     let fine = if l == 0 {
         shade::tangent_normal(field, uv, depth_scale)
     } else {

@@ -72,12 +72,14 @@ pub struct LodParams {
 }
 
 impl Default for LodParams {
-    /// Bias 0; the fade from level 5 over 2 levels: past a footprint of 32 texels the relief
-    /// starts to flatten, at 128 texels a pixel is the level's normal-mapped plane.
+    /// Bias 0; the fade from level 2 over 2 levels: past a footprint of 4 texels the traced
+    /// relief gives way to what the relief shows along the view, at 16 texels a pixel reads
+    /// only that (the horizon scene's colour error against the supersampled reference was
+    /// lowest there among the starts measured, 1 to 5).
     fn default() -> Self {
         Self {
             bias: 0.0,
-            fade_start: 5.0,
+            fade_start: 2.0,
             fade_width: 2.0,
         }
     }
@@ -316,6 +318,7 @@ mod tests {
         assert_eq!(lod_steps(32, 9.0), LOD_MIN_STEPS);
         assert_eq!(lod_steps(2, 5.0), 2);
         assert_eq!(fade_weight(4.0, 5.0, 2.0), 0.0);
+        assert_eq!(LodParams::default().lod(64.0).fade, 1.0);
         assert_eq!(fade_weight(6.0, 5.0, 2.0), 0.5);
         assert_eq!(fade_weight(9.0, 5.0, 2.0), 1.0);
         assert!(LodParams::default().validate().is_ok());

@@ -146,8 +146,10 @@ impl MeanMips {
 ///
 /// Level 0 holds, per texel, the unit tangent-space normal of the relief at the texel centre
 /// (`normalize(s ∂H/∂u, s ∂H/∂v, 1)` at depth scale `s`, the derivatives by central differences
-/// over the neighbouring texels, addressed); level `l + 1` the mean of the up to 2 × 2 vectors
-/// of level `l` it covers, **not** renormalised, as [`MeanMips`] averages depths. A mean normal
+/// over the neighbouring texels, addressed); level `l + 1`, of `max(1, W_l / 2) × max(1, H_l / 2)`
+/// texels (a GPU's mip sizes, so the chain uploads as one texture's mip levels), the mean of the
+/// 2 × 2 vectors `(2i, 2j) .. (2i + 1, 2j + 1)` of level `l` (addressed past an edge of one
+/// texel), **not** renormalised, as [`MeanMips`] averages depths. A mean normal
 /// is shorter where the normals under it disagree, so Lambert's `n·l` of the mean is the mean of
 /// Lambert over the texels it covers wherever none of them faces away from the light: the
 /// distant relief is as dark as the average of its detail (Toksvig's observation).
@@ -186,7 +188,7 @@ impl MeanNormals {
             if *lw == 1 && *lh == 1 {
                 break;
             }
-            let (nw, nh) = (lw.div_ceil(2), lh.div_ceil(2));
+            let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
             let at = |i: i64, j: i64| -> [f32; 3] {
                 let x = addr.resolve(i, *lw);
                 let y = addr.resolve(j, *lh);

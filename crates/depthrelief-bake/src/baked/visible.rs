@@ -115,7 +115,7 @@ pub struct VisibleMeans {
 }
 
 fn halve(l: &Level, addressing: Addressing) -> Level {
-    let (w, h) = (l.w.div_ceil(2), l.h.div_ceil(2));
+    let (w, h) = ((l.w / 2).max(1), (l.h / 2).max(1));
     let at = |i: i64, j: i64| {
         l.texels[addressing.resolve(j, l.h) * l.w as usize + addressing.resolve(i, l.w)]
     };
