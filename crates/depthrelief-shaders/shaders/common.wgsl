@@ -128,29 +128,35 @@ fn sample_height_gradient(height: texture_2d<f32>, gather_sampler: sampler, uv: 
     return vec3<f32>(depth, ddx * size.x, ddy * size.y);
 }
 
-/// One counted fetch: the relief depth under the ray at depth d. Twin of
-/// `Fetcher::fetch_height`.
-fn fetch_height(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> f32 {
-    *count = *count + 1u;
-    return sample_height(height, gather_sampler, ray.entry + ray.slope * d, addressing);
+/// One counted fetch: the relief depth under the ray at depth d on surface s (lod.wgsl; two
+/// fetches inside a level's blend band). Twin of `Fetcher::fetch_height` (the Fetcher's
+/// `surface`).
+fn fetch_height_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> f32 {
+    let uv = ray.entry + ray.slope * d;
+    if s.level <= 0.0 {
+        *count = *count + 1u;
+        return sample_height(height, gather_sampler, uv, addressing);
+    }
+    *count = *count + surface_fetches(s);
+    return sample_surface(height, mips, gather_sampler, s, uv, addressing);
 }
 
-/// Whether the ray point at depth d is solid (d >= H); depths >= 1 are solid without a fetch.
-/// Twin of `Fetcher::is_inside`.
-fn is_inside(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> bool {
+/// Whether the ray point at depth d is solid (d >= H) on surface s; depths >= 1 are solid
+/// without a fetch. Twin of `Fetcher::is_inside`.
+fn is_inside_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> bool {
     if d >= 1.0 {
         return true;
     }
-    return d >= fetch_height(height, gather_sampler, ray, d, addressing, count);
+    return d >= fetch_height_at(height, mips, gather_sampler, s, ray, d, addressing, count);
 }
 
 /// From d_start (free), step deeper until the first solid sample: (last free, first solid).
 /// Twin of `linear_search`.
-fn linear_search(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d_start: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+fn linear_search_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, ray: ViewRay, d_start: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
     var outside = d_start;
     loop {
         let d = min(outside + step, 1.0);
-        if is_inside(height, gather_sampler, ray, d, addressing, count) {
+        if is_inside_at(height, mips, gather_sampler, s, ray, d, addressing, count) {
             return vec2<f32>(outside, d);
         }
         outside = d;
@@ -163,7 +169,7 @@ fn linear_search(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay,
 /// ways share it): (free, solid). Forward with grid_aligned, the samples are relief's own,
 /// k / linear_steps after d_start; without, d_start + k / linear_steps (the paper). Twin of
 /// `search_from`.
-fn search_from(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d_start: f32, start_inside: bool, linear_steps: u32, grid_aligned: bool, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+fn search_from_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, ray: ViewRay, d_start: f32, start_inside: bool, linear_steps: u32, grid_aligned: bool, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
     let forward = !start_inside;
     let n = f32(linear_steps);
     let step = 1.0 / n;
@@ -179,7 +185,7 @@ fn search_from(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d
         } else {
             next = min(d + step, 1.0);
         }
-        let inside = next > 0.0 && is_inside(height, gather_sampler, ray, next, addressing, count);
+        let inside = next > 0.0 && is_inside_at(height, mips, gather_sampler, s, ray, next, addressing, count);
         if forward && inside {
             return vec2<f32>(d, next);
         }
@@ -193,18 +199,46 @@ fn search_from(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d
 
 /// Binary search between a free and a solid depth, `steps` halvings; the final solid bound.
 /// Twin of `binary_search`.
-fn binary_search(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, outside: f32, inside: f32, steps: u32, addressing: u32, count: ptr<function, u32>) -> f32 {
+fn binary_search_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, ray: ViewRay, outside: f32, inside: f32, steps: u32, addressing: u32, count: ptr<function, u32>) -> f32 {
     var lo = outside;
     var hi = inside;
     for (var k = 0u; k < steps; k = k + 1u) {
         let mid = 0.5 * (lo + hi);
-        if is_inside(height, gather_sampler, ray, mid, addressing, count) {
+        if is_inside_at(height, mips, gather_sampler, s, ray, mid, addressing, count) {
             hi = mid;
         } else {
             lo = mid;
         }
     }
     return hi;
+}
+
+// The same searches on the height field itself (level 0): the surface is `surface_base()`,
+// which never reads `mips`, so the height texture stands in for it.
+
+/// `fetch_height_at` on the height field. Twin of `Fetcher::fetch_height` at level 0.
+fn fetch_height(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> f32 {
+    return fetch_height_at(height, height, gather_sampler, surface_base(), ray, d, addressing, count);
+}
+
+/// `is_inside_at` on the height field.
+fn is_inside(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d: f32, addressing: u32, count: ptr<function, u32>) -> bool {
+    return is_inside_at(height, height, gather_sampler, surface_base(), ray, d, addressing, count);
+}
+
+/// `linear_search_at` on the height field.
+fn linear_search(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d_start: f32, step: f32, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+    return linear_search_at(height, height, gather_sampler, surface_base(), ray, d_start, step, addressing, count);
+}
+
+/// `search_from_at` on the height field.
+fn search_from(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, d_start: f32, start_inside: bool, linear_steps: u32, grid_aligned: bool, addressing: u32, count: ptr<function, u32>) -> vec2<f32> {
+    return search_from_at(height, height, gather_sampler, surface_base(), ray, d_start, start_inside, linear_steps, grid_aligned, addressing, count);
+}
+
+/// `binary_search_at` on the height field.
+fn binary_search(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, outside: f32, inside: f32, steps: u32, addressing: u32, count: ptr<function, u32>) -> f32 {
+    return binary_search_at(height, height, gather_sampler, surface_base(), ray, outside, inside, steps, addressing, count);
 }
 
 /// The unit tangent-space direction of a ray for a relief depth_scale deep. Twin of

@@ -97,18 +97,29 @@ struct ConeMarch {
 /// (and at least to the next cell border with min_step) until a solid sample. Twin of
 /// `cone_march`.
 fn cone_march(cones: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, max_steps: u32, min_step: bool, addressing: u32) -> ConeMarch {
+    return cone_march_at(cones, cones, cones, gather_sampler, surface_base(), ray, max_steps, min_step, addressing);
+}
+
+/// The march on surface s (lod.wgsl): above level 0 the steps scaled to the level, the gap the
+/// level's depth (its fetches counted), the ratio level 0's. Twin of `cone_march_at`.
+fn cone_march_at(cones: texture_2d<f32>, height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, ray: ViewRay, max_steps_in: u32, min_step: bool, addressing: u32) -> ConeMarch {
     let speed = cone_speed(cones, ray);
+    let max_steps = lod_steps(max_steps_in, s.level);
+    var level_count = 0u;
     var d = 0.0;
     var outside = 0.0;
     var fetches = 0u;
     for (var k = 0u; k < max_steps; k = k + 1u) {
         if d >= 1.0 {
-            return ConeMarch(outside, true, 1.0, 1.0, fetches);
+            return ConeMarch(outside, true, 1.0, 1.0, fetches + level_count);
         }
-        let hc = sample_cone(cones, gather_sampler, ray, d, addressing);
+        var hc = sample_cone(cones, gather_sampler, ray, d, addressing);
         fetches = fetches + 1u;
+        if s.level > 0.0 {
+            hc.x = fetch_height_at(height, mips, gather_sampler, s, ray, d, addressing, &level_count);
+        }
         if d >= hc.x {
-            return ConeMarch(outside, true, d, d, fetches);
+            return ConeMarch(outside, true, d, d, fetches + level_count);
         }
         outside = d;
         var step = cone_step(hc.y, hc.x - d, speed);
@@ -117,15 +128,15 @@ fn cone_march(cones: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, max
         }
         d = min(d + step, 1.0);
     }
-    return ConeMarch(outside, false, d, d, fetches);
+    return ConeMarch(outside, false, d, d, fetches + level_count);
 }
 
-/// The march followed by the binary search on the height texture (or not, where no solid point
-/// was found). Twin of `finish` in `methods::cone`.
-fn cone_finish(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, m: ConeMarch, binary_steps: u32, addressing: u32) -> Trace {
+/// The march followed by the binary search on surface s (or not, where no solid point was
+/// found). Twin of `finish` in `methods::cone`.
+fn cone_finish_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, ray: ViewRay, m: ConeMarch, binary_steps: u32, addressing: u32) -> Trace {
     if m.has_inside && m.inside > m.outside {
         var count = m.fetches;
-        let hit = binary_search(height, gather_sampler, ray, m.outside, m.inside, binary_steps, addressing, &count);
+        let hit = binary_search_at(height, mips, gather_sampler, s, ray, m.outside, m.inside, binary_steps, addressing, &count);
         return Trace(hit, count, 0u);
     }
     if m.has_inside {
@@ -134,12 +145,27 @@ fn cone_finish(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, m
     return Trace(m.reached, m.fetches, 0u);
 }
 
+/// `cone_finish_at` on the height field.
+fn cone_finish(height: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, m: ConeMarch, binary_steps: u32, addressing: u32) -> Trace {
+    return cone_finish_at(height, height, gather_sampler, surface_base(), ray, m, binary_steps, addressing);
+}
+
 /// Conservative cone stepping of one ray (a conservative cone texture). Twin of `trace_cone`.
 fn trace_cone(height: texture_2d<f32>, gather_sampler: sampler, cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> Trace {
     return cone_finish(height, gather_sampler, ray, cone_march(cones, gather_sampler, ray, max_steps, min_step, addressing), binary_steps, addressing);
 }
 
+/// Conservative cone stepping on surface s. Twin of `trace_cone_at`.
+fn trace_cone_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> Trace {
+    return cone_finish_at(height, mips, gather_sampler, s, ray, cone_march_at(cones, height, mips, gather_sampler, s, ray, max_steps, min_step, addressing), binary_steps, addressing);
+}
+
 /// Relaxed cone stepping of one ray (a relaxed cone texture). Twin of `trace_relaxed_cone`.
 fn trace_relaxed_cone(height: texture_2d<f32>, gather_sampler: sampler, cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> Trace {
     return cone_finish(height, gather_sampler, ray, cone_march(cones, gather_sampler, ray, max_steps, min_step, addressing), binary_steps, addressing);
+}
+
+/// Relaxed cone stepping on surface s. Twin of `trace_relaxed_cone_at`.
+fn trace_relaxed_cone_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, cones: texture_2d<f32>, ray: ViewRay, max_steps: u32, binary_steps: u32, min_step: bool, addressing: u32) -> Trace {
+    return cone_finish_at(height, mips, gather_sampler, s, ray, cone_march_at(cones, height, mips, gather_sampler, s, ray, max_steps, min_step, addressing), binary_steps, addressing);
 }

@@ -117,11 +117,17 @@ fn start_fetches(start_filter: u32) -> u32 {
 /// grid_aligned: march forward on relief's sample grid (false: from d_P, the paper).
 /// start_filter: START_SINGLE (the paper) or START_BRACKET.
 fn trace_depthmap(height: texture_2d<f32>, gather_sampler: sampler, maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, grid_aligned: bool, start_filter: u32, max_code: f32, addressing: u32) -> Trace {
+    return trace_depthmap_at(height, height, gather_sampler, surface_base(), maps, ray, depth_scale, linear_steps, binary_steps, azimuth, polar, polar_choice, grid_aligned, start_filter, max_code, addressing);
+}
+
+/// The depth-map method on surface s (lod.wgsl): the same start, the linear steps scaled to the
+/// level. Twin of `trace_depthmap_at`.
+fn trace_depthmap_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, maps: texture_2d_array<u32>, ray: ViewRay, depth_scale: f32, linear_steps: u32, binary_steps: u32, azimuth: u32, polar: u32, polar_choice: u32, grid_aligned: bool, start_filter: u32, max_code: f32, addressing: u32) -> Trace {
     let d_start = start_of(maps, ray, depth_scale, azimuth, polar, polar_choice, start_filter, max_code, addressing);
     let map_fetches = start_fetches(start_filter);
     var count = 0u;
-    let start_inside = d_start > 0.0 && is_inside(height, gather_sampler, ray, d_start, addressing, &count);
-    let bracket = search_from(height, gather_sampler, ray, d_start, start_inside, linear_steps, grid_aligned, addressing, &count);
-    let hit_d = binary_search(height, gather_sampler, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
+    let start_inside = d_start > 0.0 && is_inside_at(height, mips, gather_sampler, s, ray, d_start, addressing, &count);
+    let bracket = search_from_at(height, mips, gather_sampler, s, ray, d_start, start_inside, lod_steps(linear_steps, s.level), grid_aligned, addressing, &count);
+    let hit_d = binary_search_at(height, mips, gather_sampler, s, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
     return Trace(hit_d, count, map_fetches);
 }

@@ -5,7 +5,7 @@
 // the hot loop never branches on the method. Needs the whole library
 // (`depthrelief_shaders::library_wgsl`) and the generated dispatch.
 
-/// WGSL twin of `depthrelief_shaders::ReliefUniforms` (same fields, same order, 208 bytes).
+/// WGSL twin of `depthrelief_shaders::ReliefUniforms` (same fields, same order, 224 bytes).
 struct ReliefUniforms {
     view_proj: mat4x4<f32>,
     camera_pos: vec4<f32>,
@@ -22,8 +22,12 @@ struct ReliefUniforms {
     ao_azimuth_stride: u32,
     ao_steps: u32,
     ao_tolerance: f32,
-    _pad0: u32,
-    _pad1: u32,
+    lod_bias: f32,
+    lod_fade_start: f32,
+    lod_fade_width: f32,
+    visible_base: u32,
+    visible_azimuth: u32,
+    visible_polar: u32,
 }
 
 /// Display modes: shaded, heatmap of height fetches, heatmap of depth-map fetches, heatmap of
@@ -47,6 +51,19 @@ const DISPLAY_SHADOW_FETCHES: u32 = 3u;
 /// The sampler of every textureGather (height, cone texture, baked AO): repeat addressing,
 /// nearest filtering (a gather ignores the filter); the functions wrap or clamp themselves.
 @group(0) @binding(7) var gather_sampler: sampler;
+/// The mean mip chain's atlas (lod.wgsl), read with LOD.
+@group(0) @binding(8) var mip_atlas: texture_2d<f32>;
+/// The mean shading normals, one mip level per level (read with LOD).
+@group(0) @binding(9) var mean_normals: texture_2d<f32>;
+/// The visible means: one layer per direction, one mip level per level from the base (LOD).
+@group(0) @binding(10) var visible_means: texture_2d_array<f32>;
+/// Linear filtering in uv and between mip levels, addressed as the height field (LOD shading).
+@group(0) @binding(11) var filter_sampler: sampler;
+
+/// Whether the pipeline traces footprint-aware (`ReliefPipelineKey::lod`): the searching methods
+/// on the mean mip chain at the pixel's level, shading with the level's mean normal and the fade
+/// into the visible means (lod.wgsl).
+override LOD: bool = false;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -107,10 +124,20 @@ struct Fragment {
     n: vec3<f32>,
     curvature: vec2<f32>,
     valid: bool,
+    /// The pixel's level of detail (from the fine derivatives of the uv; used with LOD).
+    lod: Lod,
 }
+
+/// The visible means of a pixel whose relief has faded out, sampled once by `faded_trace` and
+/// shaded from there.
+var<private> faded_sample: VisibleSample;
 
 fn fragment(in: VertexOut) -> Fragment {
     var f: Fragment;
+    // In uniform control flow, before any discard: the quad's own differences of the uv (the
+    // CPU replays them from the record's neighbouring entries).
+    let footprint = footprint_texels(dpdxFine(in.uv), dpdyFine(in.uv), vec2<f32>(textureDimensions(height_map)));
+    f.lod = lod_of(footprint, uniforms.lod_bias, uniforms.lod_fade_start, uniforms.lod_fade_width);
     f.n = normalize(in.normal);
     f.t = normalize(in.tangent.xyz - f.n * dot(f.n, in.tangent.xyz));
     f.b = in.tangent.w * cross(f.n, f.t);
@@ -200,6 +227,9 @@ fn lighting(f: Fragment, trace: Trace) -> Lighting {
 /// The shaded colour of the hit (or, with the lighting code, the shadow-fetch heatmap when the
 /// display asks for it).
 fn shaded(f: Fragment, trace: Trace, hit_uv: vec2<f32>) -> vec3<f32> {
+    if LOD {
+        return shaded_lod(f, trace, hit_uv);
+    }
     let normal = tangent_normal(height_map, gather_sampler, hit_uv, uniforms.method.depth_scale, uniforms.method.addressing);
     if LIGHTING {
         let g = lighting(f, trace);
@@ -218,9 +248,53 @@ fn shaded(f: Fragment, trace: Trace, hit_uv: vec2<f32>) -> vec3<f32> {
     return shade(albedo(relief_depth(f, trace)), normal, light_t);
 }
 
-fn finish(f: Fragment, trace: Trace) -> FragOut {
+/// Footprint-aware shading (twin of `lod_pixel`'s): the level's mean normal at the hit, blended
+/// by the fade into what the relief shows along the view; at fade 1 only the latter.
+fn shaded_lod(f: Fragment, trace: Trace, hit_uv: vec2<f32>) -> vec3<f32> {
+    let l = uniforms.light_dir.xyz;
+    let light_t = vec3<f32>(dot(l, f.t), dot(l, f.b), dot(l, f.n));
+    if f.lod.fade >= 1.0 {
+        return shade_visible(faded_sample, light_t);
+    }
+    var rgb: vec3<f32>;
+    if f.lod.level > 0.0 {
+        let n = mean_normal(height_map, gather_sampler, mean_normals, filter_sampler, f.lod.level, hit_uv, uniforms.method.depth_scale, uniforms.method.addressing);
+        rgb = shade_mean_normal(albedo(trace.hit_d), n, light_t);
+    } else {
+        let n = tangent_normal(height_map, gather_sampler, hit_uv, uniforms.method.depth_scale, uniforms.method.addressing);
+        rgb = shade(albedo(trace.hit_d), n, light_t);
+    }
+    if f.lod.fade > 0.0 {
+        let s = sample_visible(visible_means, filter_sampler, f.v_tangent, f.ray.entry, f.lod.level, uniforms.visible_base, uniforms.visible_azimuth, uniforms.visible_polar);
+        rgb = rgb + (shade_visible(s, light_t) - rgb) * f.lod.fade;
+    }
+    return rgb;
+}
+
+/// The trace of a pixel whose relief has faded out: nothing traced, the visible mean depth
+/// (its fetches are counted in `finish`, with the fade's). Twin of `lod_pixel` at fade 1.
+fn faded_trace(f: Fragment) -> Trace {
+    faded_sample = sample_visible(visible_means, filter_sampler, f.v_tangent, f.ray.entry, f.lod.level, uniforms.visible_base, uniforms.visible_azimuth, uniforms.visible_polar);
+    return Trace(faded_sample.depth, 0u, 0u);
+}
+
+/// The surface a footprint-aware trace reads at the pixel's level.
+fn lod_surface(f: Fragment) -> Surface {
+    return surface_at_level(vec2<i32>(textureDimensions(height_map)), f.lod.level);
+}
+
+fn finish(f: Fragment, trace_in: Trace) -> FragOut {
     var out: FragOut;
-    let hit_uv = f.ray.entry + f.ray.slope * trace.hit_d;
+    var trace = trace_in;
+    var ray = f.ray;
+    if LOD && f.lod.fade > 0.0 {
+        trace.height_fetches = trace.height_fetches + VISIBLE_FETCHES;
+        if f.lod.fade >= 1.0 {
+            // Nothing traced: the record holds the vertical ray at the entry, as the CPU's.
+            ray.slope = vec2<f32>(0.0);
+        }
+    }
+    let hit_uv = ray.entry + ray.slope * trace.hit_d;
     var rgb: vec3<f32>;
     if uniforms.display == DISPLAY_HEIGHT_FETCHES {
         rgb = srgb_to_linear(heatmap_color(f32(trace.height_fetches) / uniforms.heatmap_max));
@@ -231,7 +305,7 @@ fn finish(f: Fragment, trace: Trace) -> FragOut {
     }
     out.color = vec4<f32>(rgb, 1.0);
     out.counts = min(trace.height_fetches, 0xffffu) | (min(trace.depthmap_fetches, 0xffffu) << 16u);
-    out.ray = vec4<f32>(f.ray.entry, f.ray.slope);
+    out.ray = vec4<f32>(ray.entry, ray.slope);
     out.hit_d = trace.hit_d;
     return out;
 }
@@ -305,6 +379,12 @@ fn run_relief(f: Fragment) -> Trace {
         let c = fragment_curvature(f);
         return covered_or_discard(trace_relief_shell(height_map, gather_sampler, f.ray, c, uniforms.method.linear_steps, uniforms.method.binary_steps, uniforms.method.addressing));
     }
+    if LOD {
+        if f.lod.fade >= 1.0 {
+            return faded_trace(f);
+        }
+        return method_relief_at(height_map, mip_atlas, gather_sampler, f.ray, lod_surface(f), uniforms.method);
+    }
     return method_relief(height_map, gather_sampler, f.ray, uniforms.method);
 }
 
@@ -312,6 +392,12 @@ fn run_pom(f: Fragment) -> Trace {
     if SILHOUETTES {
         let c = fragment_curvature(f);
         return covered_or_discard(trace_pom_shell(height_map, gather_sampler, f.ray, c, uniforms.method.depth_scale, uniforms.method.pom_max_layers, uniforms.method.addressing));
+    }
+    if LOD {
+        if f.lod.fade >= 1.0 {
+            return faded_trace(f);
+        }
+        return method_pom_at(height_map, mip_atlas, gather_sampler, f.ray, lod_surface(f), uniforms.method);
     }
     return method_pom(height_map, gather_sampler, f.ray, uniforms.method);
 }
@@ -330,6 +416,12 @@ fn run_depthmap(f: Fragment) -> Trace {
         let c = fragment_curvature(f);
         return covered_or_discard(trace_depthmap_shell(height_map, gather_sampler, depth_maps, f.ray, c, uniforms.method.depth_scale, uniforms.method.linear_steps, uniforms.method.binary_steps, uniforms.method.dirs_azimuth, uniforms.method.dirs_polar, uniforms.method.polar_choice, start_filter, uniforms.method.map_max_code, uniforms.method.addressing));
     }
+    if LOD {
+        if f.lod.fade >= 1.0 {
+            return faded_trace(f);
+        }
+        return trace_depthmap_at(height_map, mip_atlas, gather_sampler, lod_surface(f), depth_maps, f.ray, uniforms.method.depth_scale, uniforms.method.linear_steps, uniforms.method.binary_steps, uniforms.method.dirs_azimuth, uniforms.method.dirs_polar, uniforms.method.polar_choice, uniforms.method.grid_aligned != 0u, start_filter, uniforms.method.map_max_code, uniforms.method.addressing);
+    }
     // The fields one by one (not a modified copy of the uniform block), as the other methods'
     // method_* calls read them.
     return trace_depthmap(height_map, gather_sampler, depth_maps, f.ray, uniforms.method.depth_scale, uniforms.method.linear_steps, uniforms.method.binary_steps, uniforms.method.dirs_azimuth, uniforms.method.dirs_polar, uniforms.method.polar_choice, uniforms.method.grid_aligned != 0u, start_filter, uniforms.method.map_max_code, uniforms.method.addressing);
@@ -340,6 +432,9 @@ fn run_maxmip(f: Fragment) -> Trace {
         let c = fragment_curvature(f);
         return covered_or_discard(trace_maxmip_shell(height_map, gather_sampler, pyramid, f.ray, c, uniforms.method.max_iterations, uniforms.method.addressing));
     }
+    if LOD && f.lod.fade >= 1.0 {
+        return faded_trace(f);
+    }
     return method_maxmip(height_map, gather_sampler, pyramid, f.ray, uniforms.method);
 }
 
@@ -347,6 +442,9 @@ fn run_depthmap_exact(f: Fragment) -> Trace {
     if SILHOUETTES {
         let c = fragment_curvature(f);
         return covered_or_discard(trace_depthmap_exact_shell(height_map, gather_sampler, pyramid, safe_starts, f.ray, c, uniforms.method.depth_scale, uniforms.method.max_iterations, uniforms.method.dirs_azimuth, uniforms.method.dirs_polar, uniforms.method.safe_max_code, uniforms.method.addressing));
+    }
+    if LOD && f.lod.fade >= 1.0 {
+        return faded_trace(f);
     }
     return method_depthmap_exact(height_map, gather_sampler, pyramid, safe_starts, f.ray, uniforms.method);
 }
@@ -356,6 +454,12 @@ fn run_cone(f: Fragment) -> Trace {
         let c = fragment_curvature(f);
         return covered_or_discard(trace_cone_shell(height_map, gather_sampler, cone_map, f.ray, c, uniforms.method.cone_steps, uniforms.method.binary_steps, uniforms.method.cone_min_step != 0u, uniforms.method.addressing));
     }
+    if LOD {
+        if f.lod.fade >= 1.0 {
+            return faded_trace(f);
+        }
+        return method_cone_at(height_map, mip_atlas, gather_sampler, cone_map, f.ray, lod_surface(f), uniforms.method);
+    }
     return method_cone(height_map, gather_sampler, cone_map, f.ray, uniforms.method);
 }
 
@@ -364,11 +468,20 @@ fn run_relaxed_cone(f: Fragment) -> Trace {
         let c = fragment_curvature(f);
         return covered_or_discard(trace_relaxed_cone_shell(height_map, gather_sampler, cone_map, f.ray, c, uniforms.method.cone_steps, uniforms.method.binary_steps, uniforms.method.cone_min_step != 0u, uniforms.method.addressing));
     }
+    if LOD {
+        if f.lod.fade >= 1.0 {
+            return faded_trace(f);
+        }
+        return method_relaxed_cone_at(height_map, mip_atlas, gather_sampler, cone_map, f.ray, lod_surface(f), uniforms.method);
+    }
     return method_relaxed_cone(height_map, gather_sampler, cone_map, f.ray, uniforms.method);
 }
 
 /// The exact intersector's GPU stand-in, a dense relief march (flat ray only: it is the
 /// pictures' reference, never drawn with silhouettes).
 fn run_exact(f: Fragment) -> Trace {
+    if LOD && f.lod.fade >= 1.0 {
+        return faded_trace(f);
+    }
     return method_exact(height_map, gather_sampler, f.ray, uniforms.method);
 }

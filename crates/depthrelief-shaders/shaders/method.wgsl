@@ -1,7 +1,7 @@
 // depthrelief: every method behind one parameter struct, the way an engine calls it from its own
 // fragment shader. WGSL twin of `depthrelief_shaders::MethodUniforms` and of
 // `depthrelief_shaders::MethodUniforms::new`'s mapping. Needs common.wgsl, relief.wgsl,
-// pom.wgsl, depthmap.wgsl, maxmip.wgsl, depthmap_exact.wgsl, cone.wgsl.
+// pom.wgsl, depthmap.wgsl, maxmip.wgsl, depthmap_exact.wgsl, cone.wgsl, lod.wgsl.
 //
 //     let ray = view_ray_from_tangent(uv, v_tangent, p.depth_scale);
 //     let t = method_depthmap(height, gather_sampler, maps, ray, p);
@@ -79,6 +79,35 @@ fn method_cone(height: texture_2d<f32>, gather_sampler: sampler, cones: texture_
 /// Relaxed cone stepping (`trace_relaxed_cone`) with the parameters of `p`.
 fn method_relaxed_cone(height: texture_2d<f32>, gather_sampler: sampler, cones: texture_2d<f32>, ray: ViewRay, p: MethodUniforms) -> Trace {
     return trace_relaxed_cone(height, gather_sampler, cones, ray, p.cone_steps, p.binary_steps, p.cone_min_step != 0u, p.addressing);
+}
+
+// ---- footprint-aware: the searching methods on a surface of the mean mip chain (lod.wgsl);
+// `mips` is the chain's atlas, `s` the pixel's surface (`surface_at_level`). maxmip,
+// depthmap-exact and the exact stand-in trace level 0 at every level, as their CPU twins do.
+
+/// `method_relief` on surface s. Twin of `Tracer::trace_at_level` for relief.
+fn method_relief_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, s: Surface, p: MethodUniforms) -> Trace {
+    return trace_relief_at(height, mips, gather_sampler, s, ray, p.linear_steps, p.binary_steps, p.addressing);
+}
+
+/// `method_pom` on surface s.
+fn method_pom_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, ray: ViewRay, s: Surface, p: MethodUniforms) -> Trace {
+    return trace_pom_at(height, mips, gather_sampler, s, ray, p.depth_scale, p.pom_max_layers, p.addressing);
+}
+
+/// `method_depthmap` on surface s.
+fn method_depthmap_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, maps: texture_2d_array<u32>, ray: ViewRay, s: Surface, p: MethodUniforms) -> Trace {
+    return trace_depthmap_at(height, mips, gather_sampler, s, maps, ray, p.depth_scale, p.linear_steps, p.binary_steps, p.dirs_azimuth, p.dirs_polar, p.polar_choice, p.grid_aligned != 0u, p.start_filter, p.map_max_code, p.addressing);
+}
+
+/// `method_cone` on surface s.
+fn method_cone_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, cones: texture_2d<f32>, ray: ViewRay, s: Surface, p: MethodUniforms) -> Trace {
+    return trace_cone_at(height, mips, gather_sampler, s, cones, ray, p.cone_steps, p.binary_steps, p.cone_min_step != 0u, p.addressing);
+}
+
+/// `method_relaxed_cone` on surface s.
+fn method_relaxed_cone_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, cones: texture_2d<f32>, ray: ViewRay, s: Surface, p: MethodUniforms) -> Trace {
+    return trace_relaxed_cone_at(height, mips, gather_sampler, s, cones, ray, p.cone_steps, p.binary_steps, p.cone_min_step != 0u, p.addressing);
 }
 
 /// The GPU's stand-in for the exact intersector: a dense relief march, `p.reference_steps` linear

@@ -59,9 +59,11 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod atlas;
 pub mod uniforms;
 pub mod wgsl;
 
+pub use atlas::MipAtlas;
 pub use uniforms::{AoMode, Display, MethodUniforms, ReliefUniforms, ShadowMode};
 pub use wgsl::{
     entry_call, fragment_entry, heatmap_table_wgsl, library_wgsl, light_fragment_entry,

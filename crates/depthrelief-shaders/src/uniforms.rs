@@ -305,7 +305,7 @@ impl MethodUniforms {
 }
 
 /// Every parameter of the relief pipeline, in one uniform buffer. WGSL twin:
-/// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 208 bytes; a test
+/// `struct ReliefUniforms` in `shaders/main.wgsl` (same fields, same order, 224 bytes; a test
 /// checks the offsets against naga's layout).
 ///
 /// The method itself is not here: it is the pipeline's entry point, so the hot loop
@@ -344,10 +344,19 @@ pub struct ReliefUniforms {
     pub ao_steps: u32,
     /// Depth tolerance of the AO visibility test ([`depthrelief_bake::ao::AO_TOLERANCE`]).
     pub ao_tolerance: f32,
-    /// Padding.
-    pub _pad0: u32,
-    /// Padding.
-    pub _pad1: u32,
+    /// Footprint-aware tracing: levels added to `log2(footprint)`
+    /// ([`depthrelief_bake::lod::LodParams::bias`]); read only by pipelines with the `lod` key.
+    pub lod_bias: f32,
+    /// The level at which the relief starts to fade ([`depthrelief_bake::lod::LodParams::fade_start`]).
+    pub lod_fade_start: f32,
+    /// The levels over which it fades ([`depthrelief_bake::lod::LodParams::fade_width`]).
+    pub lod_fade_width: f32,
+    /// The base level of the visible means ([`depthrelief_bake::baked::VisibleMeans::base_level`]).
+    pub visible_base: u32,
+    /// Azimuth bins of the visible means' directions.
+    pub visible_azimuth: u32,
+    /// Polar bins of the visible means' directions.
+    pub visible_polar: u32,
 }
 
 impl Default for ReliefUniforms {
@@ -367,8 +376,12 @@ impl Default for ReliefUniforms {
             ao_azimuth_stride: depthrelief_bake::ao::DEFAULT_AO_AZIMUTH_STRIDE,
             ao_steps: depthrelief_bake::ao::DEFAULT_AO_LINEAR,
             ao_tolerance: depthrelief_bake::ao::AO_TOLERANCE,
-            _pad0: 0,
-            _pad1: 0,
+            lod_bias: depthrelief_bake::lod::LodParams::default().bias,
+            lod_fade_start: depthrelief_bake::lod::LodParams::default().fade_start,
+            lod_fade_width: depthrelief_bake::lod::LodParams::default().fade_width,
+            visible_base: 0,
+            visible_azimuth: depthrelief_bake::horizon::VISIBLE_DIRECTIONS.azimuth,
+            visible_polar: depthrelief_bake::horizon::VISIBLE_DIRECTIONS.polar,
         }
     }
 }
@@ -392,6 +405,21 @@ impl ReliefUniforms {
 }
 
 impl ReliefUniforms {
+    /// Sets footprint-aware tracing's parameters and the layout of the visible means (read only
+    /// by pipelines with the `lod` key).
+    pub fn set_lod(
+        &mut self,
+        params: &depthrelief_bake::lod::LodParams,
+        visible: &depthrelief_bake::baked::VisibleMeans,
+    ) {
+        self.lod_bias = params.bias;
+        self.lod_fade_start = params.fade_start;
+        self.lod_fade_width = params.fade_width;
+        self.visible_base = visible.base_level();
+        self.visible_azimuth = visible.directions().azimuth;
+        self.visible_polar = visible.directions().polar;
+    }
+
     /// Sets the parameters of `method` ([`MethodUniforms::set_method`]).
     pub fn set_method(&mut self, method: &Method) {
         self.method.set_method(method);
@@ -465,9 +493,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn size_is_208_bytes() {
+    fn size_is_224_bytes() {
         assert_eq!(std::mem::size_of::<MethodUniforms>(), 64);
-        assert_eq!(std::mem::size_of::<ReliefUniforms>(), 208);
+        assert_eq!(std::mem::size_of::<ReliefUniforms>(), 224);
         assert_eq!(std::mem::size_of::<ReliefUniforms>() % 16, 0);
     }
 

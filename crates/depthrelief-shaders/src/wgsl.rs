@@ -35,6 +35,9 @@ pub const MAXMIP_WGSL: &str = include_str!("../shaders/maxmip.wgsl");
 pub const DEPTHMAP_EXACT_WGSL: &str = include_str!("../shaders/depthmap_exact.wgsl");
 /// `shaders/cone.wgsl`.
 pub const CONE_WGSL: &str = include_str!("../shaders/cone.wgsl");
+/// `lod.wgsl`: footprint-aware tracing and shading (the mip atlas, the level, the visible
+/// means).
+pub const LOD_WGSL: &str = include_str!("../shaders/lod.wgsl");
 /// `shaders/method.wgsl`.
 pub const METHOD_WGSL: &str = include_str!("../shaders/method.wgsl");
 /// `shaders/shadow.wgsl`.
@@ -53,8 +56,9 @@ pub const MAIN_WGSL: &str = include_str!("../shaders/main.wgsl");
 /// The engine-agnostic library, file by file, in the order they are concatenated: plain
 /// functions that bind nothing (textures are parameters) and use no derivatives. Every `.wgsl`
 /// file of this crate is here but `main.wgsl`, the renderer's pipeline (a test checks it).
-pub const LIBRARY_FILES: [(&str, &str); 13] = [
+pub const LIBRARY_FILES: [(&str, &str); 14] = [
     ("common.wgsl", COMMON_WGSL),
+    ("lod.wgsl", LOD_WGSL),
     ("relief.wgsl", RELIEF_WGSL),
     ("pom.wgsl", POM_WGSL),
     ("depthmap.wgsl", DEPTHMAP_WGSL),

@@ -20,7 +20,10 @@ fn validate(name: &str, src: &str) -> naga::Module {
 fn every_shader_file_validates() {
     // Each file in the composition it is used in: the library alone (what other engines paste),
     // each method file on the common functions, and the whole pipeline.
-    validate("common.wgsl", shaders::COMMON_WGSL);
+    // common.wgsl and lod.wgsl need each other (the searches read a `Surface`), and lod.wgsl's
+    // shading needs shading.wgsl: together they are the base every other file builds on.
+    let base = [shaders::COMMON_WGSL, shaders::LOD_WGSL, shaders::SHADING_WGSL].join("\n");
+    validate("common.wgsl + lod.wgsl + shading.wgsl", &base);
     for (name, src) in [
         ("relief.wgsl", shaders::RELIEF_WGSL),
         ("pom.wgsl", shaders::POM_WGSL),
@@ -39,7 +42,6 @@ fn every_shader_file_validates() {
                 shaders::DEPTHMAP_EXACT_WGSL
             ),
         ),
-        ("shading.wgsl", shaders::SHADING_WGSL),
         (
             "method.wgsl",
             &[
@@ -54,13 +56,12 @@ fn every_shader_file_validates() {
             .join("\n"),
         ),
     ] {
-        validate(name, &format!("{}\n{src}", shaders::COMMON_WGSL));
+        validate(name, &format!("{base}\n{src}"));
     }
     // The shadow and AO files on what they need: common, depth maps, the pyramid walk and the
     // safe starts (depthmap-exact shadows), and shadow for AO.
     let shadow_needs = format!(
-        "{}\n{}\n{}\n{}",
-        shaders::COMMON_WGSL,
+        "{base}\n{}\n{}\n{}",
         shaders::DEPTHMAP_WGSL,
         shaders::MAXMIP_WGSL,
         shaders::DEPTHMAP_EXACT_WGSL
@@ -206,8 +207,12 @@ fn uniform_layouts_match_wgsl() {
             ao_azimuth_stride,
             ao_steps,
             ao_tolerance,
-            _pad0,
-            _pad1,
+            lod_bias,
+            lod_fade_start,
+            lod_fade_width,
+            visible_base,
+            visible_azimuth,
+            visible_polar,
         ]
     );
     let (wgsl, size) = wgsl_layout(&module, "ReliefUniforms");
