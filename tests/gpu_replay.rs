@@ -206,6 +206,7 @@ fn agreement(
         pyramid: Some(&pyramid),
         starts: Some(&starts),
         cones: cones.as_deref(),
+        mips: None,
     };
     let tracer = Tracer::with_precomputed(field, DEPTH_SCALE, method, data).unwrap();
     replay(record, &tracer, 1e-3)
@@ -789,6 +790,7 @@ fn gpu_shadows_and_ao_match_the_cpu_reference() {
                     pyramid: Some(&pyramid),
                     starts: Some(&starts),
                     cones: None,
+                    mips: None,
                 },
             )
             .unwrap();

@@ -78,6 +78,7 @@ fn shadow_record(
         pyramid: exact_data.as_ref().map(|d| &d.0),
         starts: exact_data.as_ref().map(|d| &d.1),
         cones: None,
+        mips: None,
     };
     let shadow = ShadowTracer::with_precomputed(field, DEPTH_SCALE, method, params, data).unwrap();
     let per: Vec<Option<_>> = rays

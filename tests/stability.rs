@@ -197,6 +197,7 @@ fn trace_all(fx: &Fixture, method: Method, rays: &[Option<ViewRay>]) -> Vec<Opti
         pyramid: Some(&fx.pyramid),
         starts: Some(&fx.starts),
         cones: None,
+        mips: None,
     };
     let tracer = Tracer::with_precomputed(&fx.field, DEPTH_SCALE, method, data).unwrap();
     rays.par_iter()
@@ -903,6 +904,7 @@ fn peer_methods_keep_their_guarantees() {
                     pyramid: Some(pyramid),
                     starts: Some(&fx.starts),
                     cones,
+                    mips: None,
                 };
                 Tracer::with_precomputed(&fx.field, DEPTH_SCALE, m, data).unwrap()
             })

@@ -953,6 +953,7 @@ fn replay_sides(
                 pyramid: None,
                 starts: None,
                 cones: Some(map),
+                mips: None,
             };
             let tracer = Tracer::with_precomputed(field, depth_scale, method, data)
                 .expect("a cone map of the method's kind");

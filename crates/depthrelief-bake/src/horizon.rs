@@ -366,6 +366,54 @@ pub fn render_frame(
     })
 }
 
+/// The level and fade a GPU computed at each pixel of `record`, reproduced from the record:
+/// the GPU takes the uv's fine derivatives over each 2 × 2 quad (`dpdxFine`, `dpdyFine`), which
+/// are the differences of the recorded entries of the quad's pixels (the entry is the
+/// interpolated uv). NaN where a quad neighbour shows no relief (its uv is not recorded), 0 off
+/// the relief. `field` is the traced height field (its size makes the texels).
+#[must_use]
+pub fn record_lod(record: &RayRecord, field: &HeightField, params: &LodParams) -> (Vec<f32>, Vec<f32>) {
+    let (w, h) = (record.width as usize, record.height as usize);
+    let entry = |x: usize, y: usize| -> Option<Vec2> {
+        let i = y * w + x;
+        (x < w && y < h && record.is_relief(i))
+            .then(|| Vec2::new(record.entry_u[i], record.entry_v[i]))
+    };
+    let mut level = vec![0.0f32; w * h];
+    let mut fade = vec![0.0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if !record.is_relief(i) {
+                continue;
+            }
+            let (x0, y0) = (x & !1, y & !1);
+            let dx = match (entry(x0, y), entry(x0 + 1, y)) {
+                (Some(a), Some(b)) => Some(b - a),
+                _ => None,
+            };
+            let dy = match (entry(x, y0), entry(x, y0 + 1)) {
+                (Some(a), Some(b)) => Some(b - a),
+                _ => None,
+            };
+            if let (Some(dx), Some(dy)) = (dx, dy) {
+                let l = params.lod(crate::lod::footprint_texels(
+                    dx,
+                    dy,
+                    field.width(),
+                    field.height(),
+                ));
+                level[i] = l.level;
+                fade[i] = l.fade;
+            } else {
+                level[i] = f32::NAN;
+                fade[i] = f32::NAN;
+            }
+        }
+    }
+    (level, fade)
+}
+
 /// The supersampled reference of `scene`: per pixel `rate × rate` stratified rays (the centres
 /// of a `rate × rate` grid of sub-pixels) traced exactly at level 0 (maximum-mipmap tracing
 /// with the exact leaf solve, the exact intersector's hit in `f32`, with `pyramid` the field's

@@ -324,6 +324,7 @@ fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f3
         pyramid: pyramid.as_ref(),
         starts: starts.as_ref(),
         cones: None,
+        mips: None,
     };
     let tracer = Tracer::with_precomputed(field, depth_scale, method, data).expect("tracer");
     let data = image.data.as_ref().expect("captured data");

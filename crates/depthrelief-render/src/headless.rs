@@ -90,6 +90,9 @@ pub struct HeadlessTarget {
     /// mesh's per-vertex curvature bends the ray and pixels whose ray leaves the relief's
     /// shell are not drawn. Off by default.
     pub silhouettes: bool,
+    /// Whether relief is traced footprint-aware ([`ReliefPipelineKey::lod`]); the material's
+    /// group 1 must hold its textures ([`ReliefRenderer::bind_lod`]). Off by default.
+    pub lod: bool,
 }
 
 /// Bytes per row of a `width`-texel copy of `bytes_per_texel` texels, padded to
@@ -151,6 +154,7 @@ impl HeadlessTarget {
             clear_color: background_color(),
             frag_depth: false,
             silhouettes: false,
+            lod: false,
         })
     }
 
@@ -340,6 +344,7 @@ impl HeadlessTarget {
                     Method::DepthMap(p) if p.start_filter == StartFilter::Bracket
                 ),
                 silhouettes: self.silhouettes,
+                lod: self.lod,
                 ..ReliefPipelineKey::headless(method.id())
             },
         )?;

@@ -21,6 +21,7 @@
 pub mod context;
 pub mod framing;
 pub mod headless;
+pub mod lod;
 pub mod material;
 pub mod mesh;
 pub mod pipeline;
@@ -30,6 +31,7 @@ pub mod vertex;
 
 pub use depthrelief_shaders::{AoMode, Display, MethodUniforms, ReliefUniforms, ShadowMode};
 pub use framing::{orbit_view, OrbitView};
+pub use lod::LodTextures;
 pub use material::Material;
 pub use mesh::{Mesh, MeshError};
 pub use vertex::Vertex;

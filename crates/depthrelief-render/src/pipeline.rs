@@ -66,6 +66,12 @@ pub struct ReliefPipelineKey {
     /// ignored and only the paper's single bin is compiled (about 20 ms of a 512² lavapipe
     /// frame). On in the constructors; `HeadlessTarget` sets it from the method.
     pub bracket_start: bool,
+    /// Footprint-aware tracing (the WGSL override `LOD`): the searching methods trace the mean
+    /// mip chain at the pixel's level, shading reads the level's mean normal and fades into
+    /// the visible means (`depthrelief_bake::lod`); the material's group 1 must hold its
+    /// [`LodTextures`](crate::LodTextures) ([`ReliefRenderer::bind_lod`]). Off in the
+    /// constructors; not with [`ReliefPipelineKey::silhouettes`].
+    pub lod: bool,
     /// Curved silhouettes (the WGSL override `SILHOUETTES`): the method traces the curved ray
     /// of the mesh's per-vertex curvature (`Vertex::curvature`) and discards the fragments
     /// whose ray leaves the relief's shell. Every method but the reference march
@@ -87,6 +93,7 @@ impl ReliefPipelineKey {
             aovs: true,
             lighting: true,
             bracket_start: true,
+            lod: false,
             silhouettes: false,
         }
     }
@@ -107,6 +114,7 @@ impl ReliefPipelineKey {
             aovs: false,
             lighting: true,
             bracket_start: true,
+            lod: false,
             silhouettes: false,
         }
     }
@@ -220,6 +228,8 @@ pub struct ReliefMaterial {
     pub uniform_buffer: wgpu::Buffer,
     /// Group 0.
     pub bind_group: wgpu::BindGroup,
+    /// Group 1 ([`ReliefRenderer::bind_lod`]); `None`: the renderer's one-texel stand-ins.
+    pub lod_group: Option<wgpu::BindGroup>,
 }
 
 impl ReliefMaterial {
@@ -271,6 +281,8 @@ pub fn gather_sampler_descriptor() -> wgpu::SamplerDescriptor<'static> {
 pub struct ReliefRenderer {
     module: wgpu::ShaderModule,
     bind_group_layout: wgpu::BindGroupLayout,
+    lod_layout: wgpu::BindGroupLayout,
+    lod_dummy: wgpu::BindGroup,
     gather_sampler: wgpu::Sampler,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<ReliefPipelineKey, wgpu::RenderPipeline>,
@@ -299,21 +311,27 @@ impl ReliefRenderer {
                 source: wgpu::ShaderSource::Wgsl(wgsl.into()),
             })
         })?;
-        let (bind_group_layout, gather_sampler, pipeline_layout) =
+        let (bind_group_layout, lod_layout, gather_sampler, pipeline_layout) =
             with_error_scopes(device, || {
                 let bind_group_layout = device.create_bind_group_layout(&Self::layout_descriptor());
+                let lod_layout =
+                    device.create_bind_group_layout(&crate::LodTextures::layout_descriptor());
                 let gather_sampler = device.create_sampler(&gather_sampler_descriptor());
                 let pipeline_layout =
                     device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                         label: Some("depthrelief"),
-                        bind_group_layouts: &[Some(&bind_group_layout)],
+                        bind_group_layouts: &[Some(&bind_group_layout), Some(&lod_layout)],
                         immediate_size: 0,
                     });
-                (bind_group_layout, gather_sampler, pipeline_layout)
+                (bind_group_layout, lod_layout, gather_sampler, pipeline_layout)
             })?;
+        let queue_less = crate::LodTextures::dummy_without_queue(device)?;
+        let lod_dummy = queue_less.bind_group(device, &lod_layout);
         Ok(Self {
             module,
             bind_group_layout,
+            lod_layout,
+            lod_dummy,
             gather_sampler,
             pipeline_layout,
             pipelines: HashMap::new(),
@@ -503,8 +521,20 @@ impl ReliefRenderer {
             ReliefMaterial {
                 uniform_buffer,
                 bind_group,
+                lod_group: None,
             }
         })
+    }
+
+    /// Binds `textures` as `material`'s group 1, for pipelines with
+    /// [`ReliefPipelineKey::lod`].
+    pub fn bind_lod(
+        &self,
+        device: &wgpu::Device,
+        material: &mut ReliefMaterial,
+        textures: &crate::LodTextures,
+    ) {
+        material.lod_group = Some(textures.bind_group(device, &self.lod_layout));
     }
 
     /// The pipeline of `key`, created (inside error scopes) on first use and cached. The
@@ -528,6 +558,11 @@ impl ReliefRenderer {
                 "a pipeline that writes frag_depth needs a depth format".into(),
             ));
         }
+        if key.lod && key.silhouettes {
+            return Err(GpuError::Invalid(
+                "footprint-aware tracing with curved silhouettes is not built (the levels are the flat ray's)".into(),
+            ));
+        }
         if key.silhouettes && !has_curved_ray(key.method) {
             return Err(GpuError::Invalid(format!(
                 "curved silhouettes: {:?} has no curved ray (the reference march is drawn flat; the curved ground truth is the CPU's)",
@@ -539,6 +574,7 @@ impl ReliefRenderer {
             ("LIGHTING", f64::from(u8::from(key.lighting))),
             ("BRACKET_START", f64::from(u8::from(key.bracket_start))),
             ("SILHOUETTES", f64::from(u8::from(key.silhouettes))),
+            ("LOD", f64::from(u8::from(key.lod))),
         ];
         let pipeline = self.create(
             device,
@@ -663,6 +699,7 @@ impl ReliefRenderer {
     ) {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &material.bind_group, &[]);
+        pass.set_bind_group(1, material.lod_group.as_ref().unwrap_or(&self.lod_dummy), &[]);
         pass.set_vertex_buffer(0, mesh.vertex_buffer.slice(..));
         pass.set_index_buffer(mesh.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..mesh.index_count, 0, 0..1);

@@ -51,14 +51,15 @@ const DISPLAY_SHADOW_FETCHES: u32 = 3u;
 /// The sampler of every textureGather (height, cone texture, baked AO): repeat addressing,
 /// nearest filtering (a gather ignores the filter); the functions wrap or clamp themselves.
 @group(0) @binding(7) var gather_sampler: sampler;
-/// The mean mip chain's atlas (lod.wgsl), read with LOD.
-@group(0) @binding(8) var mip_atlas: texture_2d<f32>;
-/// The mean shading normals, one mip level per level (read with LOD).
-@group(0) @binding(9) var mean_normals: texture_2d<f32>;
-/// The visible means: one layer per direction, one mip level per level from the base (LOD).
-@group(0) @binding(10) var visible_means: texture_2d_array<f32>;
-/// Linear filtering in uv and between mip levels, addressed as the height field (LOD shading).
-@group(0) @binding(11) var filter_sampler: sampler;
+/// Group 1, footprint-aware tracing (read with LOD; `depthrelief_render::LodTextures`): the
+/// mean mip chain's atlas (lod.wgsl), gathered through gather_sampler.
+@group(1) @binding(0) var mip_atlas: texture_2d<f32>;
+/// The mean shading normals, one mip level per level.
+@group(1) @binding(1) var mean_normals: texture_2d<f32>;
+/// The visible means: one layer per direction, one mip level per level from the base.
+@group(1) @binding(2) var visible_means: texture_2d_array<f32>;
+/// Linear filtering in uv and between mip levels, addressed as the height field.
+@group(1) @binding(3) var filter_sampler: sampler;
 
 /// Whether the pipeline traces footprint-aware (`ReliefPipelineKey::lod`): the searching methods
 /// on the mean mip chain at the pixel's level, shading with the level's mean normal and the fade

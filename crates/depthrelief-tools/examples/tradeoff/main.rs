@@ -202,6 +202,7 @@ impl SceneBaked {
             pyramid: self.data.pyramid.as_ref().filter(|_| reads.pyramid),
             starts: self.data.starts.as_ref().filter(|_| reads.safe_starts),
             cones: self.cone_of(p).map(|i| &self.cones[i].1),
+            mips: None,
         }
     }
 

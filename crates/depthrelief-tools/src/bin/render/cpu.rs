@@ -5,6 +5,8 @@ use crate::output::{outputs, Outputs, RunInfo};
 use crate::setup::{light_tracers, light_world, method_of, Prepared};
 use crate::{AoArg, Args};
 use anyhow::{Context, Result};
+use depthrelief::bake::horizon::{self, FrameScene, LodData};
+use depthrelief::bake::lod::LodParams;
 use depthrelief::bake::{
     curved,
     methods::{Method, Trace, Tracer},
@@ -36,6 +38,9 @@ pub(crate) fn render_cpu(
     let rays = scene::pixel_rays(&params).context("scene")?;
     let tracer =
         Tracer::with_precomputed(field, args.depth_scale, method, prep.precomputed(&method))?;
+    if let Some(lod) = prep.lod() {
+        return render_cpu_lod(args, kind, view, prep, &params, &tracer, lod);
+    }
 
     // Trace: the timed part.
     let t = Instant::now();
@@ -109,6 +114,41 @@ pub(crate) fn render_cpu(
         gpu: None,
     };
     outputs(args, prep, &method, record, color, info)
+}
+
+/// `--lod` on the CPU: each pixel footprint-aware ([`horizon::lod_pixel`]), unshadowed.
+fn render_cpu_lod(
+    args: &Args,
+    kind: SceneKind,
+    view: (f32, f32),
+    prep: &Prepared,
+    params: &SceneParams,
+    tracer: &Tracer<'_>,
+    (lod, data): (&LodParams, LodData<'_>),
+) -> Result<Outputs> {
+    let field = &prep.field;
+    let scene = FrameScene {
+        params: *params,
+        field,
+        light_world: light_world(args),
+    };
+    let t = Instant::now();
+    let frame = horizon::render_frame(&scene, tracer, Some((lod, &data)))?;
+    let wall_ms = t.elapsed().as_secs_f64() * 1e3;
+    let (w, h) = (args.size.width, args.size.height);
+    let color = RgbImage::from_fn(w, h, |x, y| {
+        let c = frame.colour[(y * w + x) as usize];
+        Rgb(c.map(shade::linear_to_srgb8))
+    });
+    let info = RunInfo {
+        renderer: "cpu",
+        scene: kind.name().to_owned(),
+        view,
+        pixels: params.pixels(),
+        wall_ms,
+        gpu: None,
+    };
+    outputs(args, prep, &tracer.method(), frame.record, color, info)
 }
 
 /// What the light does at one relief pixel on the CPU.

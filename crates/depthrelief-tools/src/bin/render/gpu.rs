@@ -9,7 +9,8 @@ use depthrelief::bake::record::SIMD_GROUP_8;
 use depthrelief::bake::scene::{Camera, SceneParams};
 use depthrelief::render::{
     set_camera, AoMode, AoTexture, ConeTexture, DepthMapTexture, GpuContext, HeadlessFrame,
-    HeadlessTarget, HeightTexture, MaterialTextures, Mesh, MeshBuffers, PyramidTexture,
+    HeadlessTarget, HeightTexture, LodTextures, MaterialTextures, Mesh, MeshBuffers,
+    PyramidTexture,
     ReliefMaterial, ReliefRenderer, ReliefUniforms, ShadowMode,
 };
 use image::{Rgb, RgbImage};
@@ -37,6 +38,10 @@ struct Gpu<'a> {
 fn mesh_of(scene: &SceneChoice) -> Result<Mesh> {
     Ok(match scene {
         SceneChoice::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
+        SceneChoice::Ground => Mesh::plane(
+            depthrelief::bake::scene::GROUND_HALF_EXTENT as f32,
+            64,
+        ),
         SceneChoice::Sphere => Mesh::scene_sphere(128, 64),
         SceneChoice::Teapot => Mesh::teapot(24),
         SceneChoice::Gltf(path) => {
@@ -117,8 +122,15 @@ fn setup<'a>(
         materials.push((*kind, material));
     }
     let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
+    if let Some((_, data)) = prep.lod() {
+        let textures = LodTextures::new(&ctx.device, &ctx.queue, &data, prep.field.addressing())?;
+        for (_, material) in &mut materials {
+            renderer.bind_lod(&ctx.device, material, &textures);
+        }
+    }
     let mut target = HeadlessTarget::new(ctx, w, h)?;
     target.silhouettes = args.silhouettes;
+    target.lod = prep.lod.is_some();
     let mut uniforms = ReliefUniforms::with_depth_scale(args.depth_scale);
     uniforms.set_light(light_world(args));
     let shadows = match args.shadows {
@@ -144,6 +156,9 @@ fn setup<'a>(
     }
     if let Some((starts, _)) = &prep.starts {
         uniforms.set_safe_starts(starts);
+    }
+    if let Some((params, data)) = prep.lod() {
+        uniforms.set_lod(params, data.visible);
     }
     set_camera(&mut uniforms, &camera, near, far);
     Ok(Gpu {
@@ -228,7 +243,13 @@ pub fn render(args: &Args, ctx: &GpuContext, view: (f32, f32), prep: &Prepared) 
         wall.push(t.wall_ms);
     }
     let frame = gpu.read(&method)?;
-    let record = frame.to_ray_record();
+    let mut record = frame.to_ray_record();
+    if let Some((params, _)) = prep.lod() {
+        // The GPU's levels, from the quads' differences of the recorded entries.
+        let (level, fade) = depthrelief::bake::horizon::record_lod(&record, &prep.field, params);
+        record.set_optional("lod_level", level);
+        record.set_optional("lod_fade", fade);
+    }
     let color = RgbImage::from_fn(frame.width, frame.height, |x, y| {
         let i = 4 * (y * frame.width + x) as usize;
         Rgb([

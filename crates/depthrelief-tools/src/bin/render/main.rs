@@ -115,6 +115,8 @@ enum SceneChoice {
     Plane,
     /// The unit sphere, whole in frame, orbit camera.
     Sphere,
+    /// A floor to the horizon (the plane seen from 1.7 units above, 15° below the horizon).
+    Ground,
     /// The Utah teapot (Newell's patches), orbit camera.
     Teapot,
     /// A glTF file, orbit camera around its bounds.
@@ -127,6 +129,7 @@ impl SceneChoice {
         match self {
             SceneChoice::Plane => Some(SceneKind::Plane),
             SceneChoice::Sphere => Some(SceneKind::Sphere),
+            SceneChoice::Ground => Some(SceneKind::Ground),
             _ => None,
         }
     }
@@ -135,6 +138,7 @@ impl SceneChoice {
         match self {
             SceneChoice::Plane => "plane".into(),
             SceneChoice::Sphere => "sphere".into(),
+            SceneChoice::Ground => "ground".into(),
             SceneChoice::Teapot => "teapot".into(),
             SceneChoice::Gltf(p) => p.display().to_string(),
         }
@@ -154,9 +158,10 @@ fn parse_scene(s: &str) -> Result<SceneChoice, String> {
     match s {
         "plane" => Ok(SceneChoice::Plane),
         "sphere" => Ok(SceneChoice::Sphere),
+        "ground" => Ok(SceneChoice::Ground),
         "teapot" => Ok(SceneChoice::Teapot),
         f if f.ends_with(".gltf") || f.ends_with(".glb") => Ok(SceneChoice::Gltf(PathBuf::from(f))),
-        _ => Err("expected plane, sphere, teapot or a FILE.gltf / FILE.glb".to_owned()),
+        _ => Err("expected plane, sphere, ground, teapot or a FILE.gltf / FILE.glb".to_owned()),
     }
 }
 
@@ -237,8 +242,9 @@ struct Args {
     #[arg(long)]
     depth_input: bool,
 
-    /// Scene: plane, sphere, teapot (GPU) or FILE.gltf / FILE.glb (GPU).
-    #[arg(long, value_name = "plane|sphere|teapot|FILE.gltf", default_value = "sphere", value_parser = parse_scene)]
+    /// Scene: plane, sphere, ground (a floor to the horizon), teapot (GPU) or FILE.gltf /
+    /// FILE.glb (GPU).
+    #[arg(long, value_name = "plane|sphere|ground|teapot|FILE.gltf", default_value = "sphere", value_parser = parse_scene)]
     scene: SceneChoice,
 
     /// View angles in degrees: azimuth and polar angle from the normal (plane, 0..=88, default
@@ -357,6 +363,30 @@ struct Args {
     #[arg(long, value_name = "N", default_value_t = depthrelief::bake::ao::DEFAULT_AO_AZIMUTH_STRIDE, value_parser = clap::value_parser!(u32).range(1..=65536))]
     ao_stride: u32,
 
+    /// Footprint-aware tracing (GPU and CPU): the level of detail from each pixel's footprint,
+    /// the searching methods on the mean mip chain at that level, shading with the level's
+    /// mean normal, and past --fade-start the fade into what the relief shows along the view
+    /// (docs/method.md §10). stats.json gets lod_mean_level; lod.png is a heatmap of the level.
+    #[arg(long)]
+    lod: bool,
+
+    /// With --lod: levels added to log2 of the footprint.
+    #[arg(long, value_name = "L", default_value_t = depthrelief::bake::lod::LodParams::default().bias, allow_negative_numbers = true)]
+    lod_bias: f32,
+
+    /// With --lod: the level at which the relief starts to fade.
+    #[arg(long, value_name = "L", default_value_t = depthrelief::bake::lod::LodParams::default().fade_start)]
+    fade_start: f32,
+
+    /// With --lod: the levels over which it fades.
+    #[arg(long, value_name = "L", default_value_t = depthrelief::bake::lod::LodParams::default().fade_width)]
+    fade_width: f32,
+
+    /// CPU scenes: also render the N x N supersampled reference (exact rays at level 0, shaded
+    /// alike) and report the colour error against it (stats.json: colour_error_mean, _p99).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=64))]
+    reference: Option<u32>,
+
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     out: PathBuf,
@@ -452,6 +482,27 @@ fn main() -> Result<()> {
             .error(
                 clap::error::ErrorKind::ArgumentConflict,
                 "--method exact --silhouettes renders the displaced-sphere ground truth: the sphere scene only, without --shadows or --ao",
+            )
+            .exit();
+    }
+    if args.lod
+        && (args.silhouettes
+            || args.shadows != ShadowArg::Off
+            || args.ao != AoArg::Off
+            || args.method == MethodId::Exact)
+    {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                "--lod with --silhouettes, --shadows, --ao or --method exact is not built yet (the footprint-aware shading is unshadowed, and the exact references trace level 0)",
+            )
+            .exit();
+    }
+    if args.reference.is_some() && args.scene.analytic().is_none() {
+        Args::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                "--reference traces the analytic scenes (plane, sphere, ground) on the CPU",
             )
             .exit();
     }

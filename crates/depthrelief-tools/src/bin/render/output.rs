@@ -7,11 +7,12 @@ use crate::{AoArg, Args};
 use anyhow::{Context, Result};
 use depthrelief::bake::ao::AoMethod;
 use depthrelief::bake::{
-    heatmap,
+    heatmap, horizon,
     methods::{Method, MethodSettings, StartFilter},
     metrics,
     record::{RayRecord, SIMD_GROUP_32, SIMD_GROUP_8},
     scene::SceneKind,
+    shade,
     shadow::ShadowMethod,
     DepthMapSet, HeightField,
 };
@@ -142,10 +143,27 @@ pub(crate) struct Stats {
     pub(crate) gpu_ms_min: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(crate) gpu_ms_max: Option<f64>,
+    /// `--lod`: the mean level over the relief pixels whose level is known (on the GPU, those
+    /// whose quad lies on the relief), and the share that faded out entirely (nothing traced;
+    /// the error figures above are over the others).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) lod_mean_level: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) lod_faded_share: Option<f64>,
+    /// `--reference N`: the N x N supersampled reference's rate, and the colour error against
+    /// it (mean and p99 over relief pixels of the mean absolute linear RGB difference).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) reference_rate: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) colour_error_mean: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) colour_error_p99: Option<f64>,
 }
 
 /// Everything a run writes, computed before anything is written.
 pub(crate) struct Outputs {
+    /// `--lod`: the heatmap of the level each pixel traced.
+    pub(crate) lod: Option<Vec<u8>>,
     pub(crate) color: Vec<u8>,
     pub(crate) steps: Vec<u8>,
     pub(crate) record: RayRecord,
@@ -225,9 +243,47 @@ pub(crate) fn outputs(
     } else {
         None
     };
-    let errors = match &curved {
-        Some(c) => c.errors,
-        None => metrics::compare_to_exact(field, &record),
+    let fade = record.optional("lod_fade").map(<[f32]>::to_vec);
+    let errors = match (&curved, &fade) {
+        (Some(c), _) => c.errors,
+        // Footprint-aware: over the pixels traced (at fade 1 nothing is).
+        (None, Some(fade)) => {
+            let errs = metrics::record_errors(field, &record);
+            let traced: Vec<_> = errs
+                .into_iter()
+                .zip(fade)
+                .map(|(e, &f)| if f < 1.0 { e } else { None })
+                .collect();
+            metrics::summarise(&traced)
+        }
+        (None, None) => metrics::compare_to_exact(field, &record),
+    };
+    let lod_figures = record.optional("lod_level").map(|level| {
+        let known: Vec<(f32, f32)> = (0..record.pixels())
+            .filter(|&i| mask[i] && level[i].is_finite())
+            .map(|i| (level[i], fade.as_ref().map_or(0.0, |f| f[i])))
+            .collect();
+        let n = known.len().max(1) as f64;
+        (
+            known.iter().map(|k| f64::from(k.0)).sum::<f64>() / n,
+            known.iter().filter(|k| k.1 >= 1.0).count() as f64 / n,
+        )
+    });
+    let lod_png = match record.optional("lod_level") {
+        Some(level) => {
+            // Sixteenths of a level, on a scale to level 10.
+            let sixteenths: Vec<u32> = level
+                .iter()
+                .map(|&l| if l.is_finite() { (16.0 * l).round() as u32 } else { 0 })
+                .collect();
+            let img = heatmap::heatmap_image(&sixteenths, &mask, w, h, 160);
+            Some(png(DynamicImage::ImageRgb8(img))?)
+        }
+        None => None,
+    };
+    let colour = match (args.reference, args.scene.analytic()) {
+        (Some(rate), Some(kind)) => Some(reference_error(args, prep, kind, info.view, &color, rate)?),
+        _ => None,
     };
     let relief_pixels = mask.iter().filter(|&&m| m).count();
     let max_height_fetches = (0..record.pixels())
@@ -376,15 +432,59 @@ pub(crate) fn outputs(
         gpu_ms_median: gpu_times.map(|t| t.0),
         gpu_ms_min: gpu_times.map(|t| t.1),
         gpu_ms_max: gpu_times.map(|t| t.2),
+        lod_mean_level: lod_figures.map(|f| f.0),
+        lod_faded_share: lod_figures.map(|f| f.1),
+        reference_rate: args.reference,
+        colour_error_mean: colour.map(|c| c.mean),
+        colour_error_p99: colour.map(|c| c.p99),
     };
 
     Ok(Outputs {
+        lod: lod_png,
         color: png(DynamicImage::ImageRgb8(color))?,
         steps: png(DynamicImage::ImageRgb8(steps))?,
         record,
         height: png(DynamicImage::ImageLuma16(height_image(field)))?,
         stats,
     })
+}
+
+/// The colour error of the rendered `color` (8-bit sRGB, decoded to linear) against the
+/// `rate × rate` supersampled reference of the same analytic scene, over relief pixels.
+fn reference_error(
+    args: &Args,
+    prep: &Prepared,
+    kind: SceneKind,
+    view: (f32, f32),
+    color: &RgbImage,
+    rate: u32,
+) -> Result<horizon::ColourError> {
+    let params = depthrelief::bake::scene::SceneParams::new(kind, args.size.width, args.size.height)
+        .with_view(view.0, view.1)
+        .with_depth_scale(args.depth_scale);
+    let scene = horizon::FrameScene {
+        params,
+        field: &prep.field,
+        light_world: crate::setup::light_world(args),
+    };
+    eprintln!("rendering the {rate} x {rate} supersampled reference ...");
+    let reference = horizon::supersampled_reference(&scene, &prep.pyramid, rate)?;
+    let frame = horizon::Frame {
+        width: color.width(),
+        height: color.height(),
+        colour: color
+            .pixels()
+            .map(|p| p.0.map(horizon::srgb8_to_linear))
+            .collect(),
+        coverage: color
+            .pixels()
+            .map(|p| if p.0 == shade::BACKGROUND_SRGB { 0.0 } else { 1.0 })
+            .collect(),
+        level: Vec::new(),
+        fade: Vec::new(),
+        record: RayRecord::new(color.width(), color.height()),
+    };
+    Ok(horizon::colour_error(&frame, &reference)?)
 }
 
 /// The traced field as a 16-bit grey image in the depth convention: `round(depth · 65535)`.
@@ -410,13 +510,16 @@ pub(crate) fn write_outputs(dir: &Path, out: &Outputs) -> Result<()> {
     let mut json = serde_json::to_vec_pretty(&out.stats).context("encoding stats.json")?;
     json.push(b'\n');
     let exr = out.record.to_exr_bytes().context("encoding aov.exr")?;
-    let files: [(&str, &[u8]); 5] = [
+    let mut files: Vec<(&str, &[u8])> = vec![
         ("color.png", &out.color),
         ("steps.png", &out.steps),
         ("aov.exr", &exr),
         ("height.png", &out.height),
         ("stats.json", &json),
     ];
+    if let Some(lod) = &out.lod {
+        files.push(("lod.png", lod));
+    }
     // The whole set or nothing: every target must be free to replace, every file goes to a
     // temporary beside its target first, and only when all of them are written are they
     // renamed into place.

@@ -8,9 +8,11 @@ use depthrelief::bake::ao::{AoParams, AoTracer, BakedAo};
 use depthrelief::bake::baked::{
     BakedFileError, ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts,
 };
+use depthrelief::bake::horizon::{visible_base, LodData};
+use depthrelief::bake::lod::LodParams;
 use depthrelief::bake::{
     format::{self, FormatError},
-    methods::{Method, MethodId, MethodSettings, Precomputed},
+    methods::{Method, MethodData, MethodId, MethodSettings, Precomputed},
     shade,
     shadow::{ShadowParams, ShadowTracer},
     Bake, BakeError, DepthMapSet, HeightField,
@@ -49,6 +51,9 @@ pub(crate) struct Prepared {
     /// The baked AO texture (`--ao baked`).
     pub(crate) baked_ao: Option<BakedAo>,
     pub(crate) ao_bake_ms: f64,
+    /// `--lod`: the parameters and the data footprint-aware tracing reads (the mip chain, the
+    /// mean normals, the visible means), with their build time, ms.
+    pub(crate) lod: Option<(LodParams, MethodData, f64)>,
 }
 
 impl Prepared {
@@ -59,7 +64,14 @@ impl Prepared {
             pyramid: Some(&self.pyramid),
             starts: self.starts.as_ref().map(|s| &s.0),
             cones: self.cone_map(method).map(|c| &c.0),
+            mips: self.lod.as_ref().and_then(|l| l.1.mips.as_ref()),
         }
+    }
+
+    /// `--lod`: its parameters and data.
+    pub(crate) fn lod(&self) -> Option<(&LodParams, LodData<'_>)> {
+        let (params, data, _) = self.lod.as_ref()?;
+        Some((params, data.lod_data()?))
     }
 
     /// The cone map `method` reads, with its build time.
@@ -211,7 +223,22 @@ pub(crate) fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prep
         let map = ConeMap::build(&field, kind, generator);
         cones.push((map, t.elapsed().as_secs_f64() * 1e3));
     }
+    let lod = if args.lod {
+        let params = lod_params(args);
+        params.validate().context("--lod-bias, --fade-start, --fade-width")?;
+        eprintln!("building the mean mip chain, mean normals and visible means ...");
+        let t = Instant::now();
+        let data = MethodData {
+            depth_scale: args.depth_scale,
+            ..MethodData::default()
+        }
+        .with_lod(&field, visible_base(&field, &params));
+        Some((params, data, t.elapsed().as_secs_f64() * 1e3))
+    } else {
+        None
+    };
     Ok(Prepared {
+        lod,
         field,
         maps,
         bake_ms,
@@ -223,6 +250,15 @@ pub(crate) fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prep
         baked_ao,
         ao_bake_ms,
     })
+}
+
+/// The footprint-aware parameters of the flags.
+pub(crate) fn lod_params(args: &Args) -> LodParams {
+    LodParams {
+        bias: args.lod_bias,
+        fade_start: args.fade_start,
+        fade_width: args.fade_width,
+    }
 }
 
 /// The AO parameters of the flags.
@@ -266,6 +302,7 @@ pub(crate) fn light_tracers<'a>(
                     pyramid: Some(&prep.pyramid),
                     starts: prep.starts.as_ref().map(|s| &s.0),
                     cones: None,
+                    mips: None,
                 },
             )
         })
