@@ -69,10 +69,7 @@ fn render_with(
         .with_view(view.0, view.1)
         .with_depth_scale(DEPTH_SCALE);
     let camera = Camera::new(&params);
-    let mesh = match kind {
-        SceneKind::Plane => Mesh::plane(400.0, 64),
-        SceneKind::Sphere => Mesh::scene_sphere(128, 64),
-    };
+    let mesh = Mesh::for_scene(kind);
     let mut renderer = ReliefRenderer::new(&ctx.device).unwrap();
     let height = HeightTexture::new(&ctx.device, &ctx.queue, field).unwrap();
     let maps_tex = DepthMapTexture::new(&ctx.device, &ctx.queue, maps).unwrap();
@@ -665,10 +662,7 @@ fn render_light(
         .with_view(view.0, view.1)
         .with_depth_scale(DEPTH_SCALE);
     let camera = Camera::new(&params);
-    let mesh = match kind {
-        SceneKind::Plane => Mesh::plane(400.0, 64),
-        SceneKind::Sphere => Mesh::scene_sphere(128, 64),
-    };
+    let mesh = Mesh::for_scene(kind);
     let mut renderer = ReliefRenderer::new(&ctx.device).unwrap();
     let height = HeightTexture::new(&ctx.device, &ctx.queue, field).unwrap();
     let maps_tex = DepthMapTexture::new(&ctx.device, &ctx.queue, maps).unwrap();

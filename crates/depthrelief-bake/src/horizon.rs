@@ -414,6 +414,63 @@ pub fn record_lod(record: &RayRecord, field: &HeightField, params: &LodParams) -
     (level, fade)
 }
 
+/// Replays a footprint-aware record (of `tracer`'s method, traced with `params`) on the CPU:
+/// each relief pixel whose level [`record_lod`] reproduces is traced at that level
+/// ([`Tracer::trace_at_level`], plus [`VisibleMeans::FETCHES`] in the fade), or, at fade 1,
+/// checked to hold the vertical ray and the visible means' fetches alone. `level_offset` is
+/// added to every level (0; a test perturbs it to show the comparison fails). Hits agree
+/// within `tolerance` (at fade 1 the count alone is compared: the depth is the filtered visible
+/// mean). [`ReplayStats::relief_pixels`] counts the pixels replayed.
+///
+/// # Errors
+/// As [`Tracer::trace_at_level`].
+pub fn replay_lod(
+    record: &RayRecord,
+    tracer: &Tracer<'_>,
+    params: &LodParams,
+    tolerance: f32,
+    level_offset: f32,
+) -> Result<crate::metrics::ReplayStats, MethodError> {
+    let field = tracer.field();
+    let (level, fade) = record_lod(record, field, params);
+    let per: Vec<Option<(bool, bool, f64)>> = (0..record.pixels())
+        .into_par_iter()
+        .map(|i| -> Result<_, MethodError> {
+            if !record.is_relief(i) || !level[i].is_finite() {
+                return Ok(None);
+            }
+            let counts = (record.height_fetches[i], record.depthmap_fetches[i]);
+            if fade[i] >= 1.0 {
+                let vertical = record.slope_u[i] == 0.0 && record.slope_v[i] == 0.0;
+                let ok = vertical && counts == (VisibleMeans::FETCHES, 0);
+                return Ok(Some((ok, ok, 0.0)));
+            }
+            let mut t = tracer.trace_at_level(&record.ray(i), level[i] + level_offset)?;
+            if fade[i] > 0.0 {
+                t.height_fetches += VisibleMeans::FETCHES;
+            }
+            let diff = (t.hit_d - record.hit_d[i]).abs();
+            Ok(Some((
+                diff <= tolerance,
+                (t.height_fetches, t.depthmap_fetches) == counts,
+                f64::from(diff),
+            )))
+        })
+        .collect::<Result<_, _>>()?;
+    let n = per.iter().flatten().count();
+    if n == 0 {
+        return Ok(crate::metrics::ReplayStats::default());
+    }
+    let hits = per.iter().flatten().filter(|p| p.0).count();
+    let counts = per.iter().flatten().filter(|p| p.1).count();
+    Ok(crate::metrics::ReplayStats {
+        relief_pixels: n,
+        hit_within_share: hits as f64 / n as f64,
+        counts_equal_share: counts as f64 / n as f64,
+        max_hit_diff: per.iter().flatten().map(|p| p.2).fold(0.0, f64::max),
+    })
+}
+
 /// The supersampled reference of `scene`: per pixel `rate × rate` stratified rays (the centres
 /// of a `rate × rate` grid of sub-pixels) traced exactly at level 0 (maximum-mipmap tracing
 /// with the exact leaf solve, the exact intersector's hit in `f32`, with `pyramid` the field's

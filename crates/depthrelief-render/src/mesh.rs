@@ -90,6 +90,19 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// The mesh the GPU draws for an analytic scene of `depthrelief_bake::scene`: the plane of
+    /// half extent 400 (64 × 64 quads) for the plane and the ground (beyond what their cameras
+    /// see; the ground's square is [`GROUND_HALF_EXTENT`](depthrelief_bake::scene::GROUND_HALF_EXTENT)),
+    /// the scene sphere (128 × 64) for the sphere.
+    #[must_use]
+    pub fn for_scene(kind: depthrelief_bake::scene::SceneKind) -> Self {
+        use depthrelief_bake::scene::{SceneKind, GROUND_HALF_EXTENT};
+        match kind {
+            SceneKind::Plane | SceneKind::Ground => Self::plane(GROUND_HALF_EXTENT as f32, 64),
+            SceneKind::Sphere => Self::scene_sphere(128, 64),
+        }
+    }
+
     /// The square `[−h, h] × [−h, h]` of the plane `y = 0` (`h = |half_extent|`), split into
     /// `subdivisions × subdivisions` cells (clamped to `1..=`[`MAX_GRID`]), as in
     /// [`SceneKind::Plane`](depthrelief_bake::scene::SceneKind::Plane): `N = +Y`, uv `= (x, z)`

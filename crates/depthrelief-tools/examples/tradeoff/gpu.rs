@@ -90,10 +90,7 @@ impl<'a> GpuScene<'a> {
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let mesh = match kind {
-            SceneKind::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
-            SceneKind::Sphere => Mesh::scene_sphere(128, 64),
-        };
+        let mesh = Mesh::for_scene(kind);
         let mesh = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
         let mut base = ReliefUniforms::with_depth_scale(depth_scale);
         let l = shade::default_light();

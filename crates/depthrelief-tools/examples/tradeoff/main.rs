@@ -552,7 +552,8 @@ fn main() -> Result<()> {
             };
             let budget = match spec.kind {
                 // A plane is seen from 0° to grazing; the sphere shows every incidence.
-                depthrelief::bake::scene::SceneKind::Plane => budget.with_theta_range(0.0, 85.0),
+                depthrelief::bake::scene::SceneKind::Plane
+                | depthrelief::bake::scene::SceneKind::Ground => budget.with_theta_range(0.0, 85.0),
                 depthrelief::bake::scene::SceneKind::Sphere => budget,
             };
             let t = Instant::now();

@@ -203,7 +203,7 @@ struct View {
 fn view_of(spec: &SceneSpec, theta: f32, size: u32) -> Result<(SceneParams, View)> {
     let az = match spec.kind {
         SceneKind::Plane => PLANE_AZIMUTH,
-        SceneKind::Sphere => 0.0,
+        SceneKind::Sphere | SceneKind::Ground => 0.0,
     };
     let params = SceneParams::new(spec.kind, size, size)
         .with_view(az, theta)
@@ -296,10 +296,7 @@ impl<'a> GpuScene<'a> {
             )?;
             materials.push((id, m));
         }
-        let mesh = match spec.kind {
-            SceneKind::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
-            SceneKind::Sphere => Mesh::scene_sphere(128, 64),
-        };
+        let mesh = Mesh::for_scene(spec.kind);
         let mesh = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
         let target = HeadlessTarget::new(ctx, size, size)?;
         Ok(Self {
@@ -313,10 +310,7 @@ impl<'a> GpuScene<'a> {
 
     /// Median GPU ms of each method over `rounds` alternated rounds (after one warm-up each).
     fn time(&mut self, params: &SceneParams, methods: &[Method], rounds: u32) -> Result<Vec<f64>> {
-        let near_far = match params.kind {
-            SceneKind::Plane => (0.01, 4.0 * PLANE_HALF_EXTENT),
-            SceneKind::Sphere => (0.01, 4.0 * PLANE_HALF_EXTENT),
-        };
+        let near_far = (0.01, 4.0 * PLANE_HALF_EXTENT);
         depthrelief_tools::timing::alternated_medians(methods.len(), rounds, |k| {
             let m = &methods[k];
             let material = &self

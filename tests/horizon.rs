@@ -1,0 +1,220 @@
+//! Relief to the horizon: footprint-aware tracing on the GPU against its CPU twin on the ground
+//! scene (the GPU's record replayed at the levels the GPU chose, reproduced from the record's
+//! own entries), shown to fail on perturbed levels; close-ups unchanged where the footprint is
+//! below one texel; and the CPU figures the acceptance rests on: fewer fetches, exact methods
+//! exact, less flicker.
+//!
+//! The GPU tests need an adapter; on a machine without one they fail with the install line
+//! (`apt-get install -y mesa-vulkan-drivers` brings lavapipe). They never skip.
+
+use depthrelief::bake::builtin::Builtin;
+use depthrelief::bake::horizon::{
+    dolly, flicker, render_frame, replay_lod, visible_base, FrameScene, LodData,
+};
+use depthrelief::bake::lod::LodParams;
+use depthrelief::bake::methods::{DataSettings, Method, MethodData, MethodId};
+use depthrelief::bake::record::RayRecord;
+use depthrelief::bake::scene::{Camera, SceneKind, SceneParams};
+use depthrelief::bake::{shade, Bake, HeightField};
+use depthrelief::render::{
+    set_camera, AoTexture, ConeTexture, DepthMapTexture, GpuContext, HeadlessTarget,
+    HeightTexture, LodTextures, MaterialTextures, Mesh, MeshBuffers, PyramidTexture,
+    ReliefRenderer, ReliefUniforms,
+};
+
+const DEPTH_SCALE: f32 = 0.1;
+
+fn context() -> GpuContext {
+    GpuContext::new_headless().unwrap_or_else(|e| panic!("GPU test: {e}"))
+}
+
+/// A field and the data of every GPU method with the footprint-aware data, a small bake.
+fn setup(field: &HeightField) -> MethodData {
+    let settings = DataSettings::new(DEPTH_SCALE)
+        .with_bake(Bake::new(DEPTH_SCALE).directions(16, 8).resolution(16).oversample(128));
+    MethodData::build_for(MethodId::gpu_methods(), field, &settings)
+        .unwrap()
+        .with_lod(field, visible_base(field, &LodParams::default()))
+}
+
+/// One GPU frame of `method` on `params`, footprint-aware with `lod`.
+fn render(
+    ctx: &GpuContext,
+    field: &HeightField,
+    data: &MethodData,
+    params: &SceneParams,
+    method: &Method,
+    lod: Option<(&LodParams, &LodData<'_>)>,
+) -> RayRecord {
+    let mut renderer = ReliefRenderer::new(&ctx.device).unwrap();
+    let height = HeightTexture::new(&ctx.device, &ctx.queue, field).unwrap();
+    let dummy = || DepthMapTexture::dummy(&ctx.device, &ctx.queue).unwrap();
+    let maps = data.maps.as_ref().map_or_else(dummy, |m| {
+        DepthMapTexture::new(&ctx.device, &ctx.queue, m).unwrap()
+    });
+    let starts = data.starts.as_ref().map_or_else(dummy, |s| {
+        DepthMapTexture::new(&ctx.device, &ctx.queue, &s.maps).unwrap()
+    });
+    let pyramid =
+        PyramidTexture::new(&ctx.device, &ctx.queue, data.pyramid.as_ref().unwrap()).unwrap();
+    let cones = match method.cone_kind().and_then(|k| data.cone_map(k)) {
+        Some(c) => ConeTexture::new(&ctx.device, &ctx.queue, c, field).unwrap(),
+        None => ConeTexture::dummy(&ctx.device).unwrap(),
+    };
+    let ao = AoTexture::dummy(&ctx.device).unwrap();
+    let mut material = renderer
+        .bind_textures(
+            &ctx.device,
+            MaterialTextures {
+                height: &height,
+                maps: &maps,
+                ao: &ao,
+                pyramid: &pyramid,
+                cones: &cones,
+                safe_starts: &starts,
+            },
+        )
+        .unwrap();
+    let mut u = ReliefUniforms::with_depth_scale(DEPTH_SCALE);
+    u.set_light(shade::default_light());
+    if let Some(m) = &data.maps {
+        u.set_depth_maps(m);
+    }
+    if let Some(s) = &data.starts {
+        u.set_safe_starts(s);
+    }
+    u.set_addressing(field.addressing());
+    let mut target = HeadlessTarget::new(ctx, params.width, params.height).unwrap();
+    if let Some((p, d)) = lod {
+        let textures = LodTextures::new(&ctx.device, &ctx.queue, d, field.addressing()).unwrap();
+        renderer.bind_lod(&ctx.device, &mut material, &textures);
+        u.set_lod(p, d.visible);
+        target.lod = true;
+    }
+    set_camera(&mut u, &Camera::new(params), 0.01, 1600.0);
+    let mesh = Mesh::for_scene(params.kind);
+    let buffers = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices).unwrap();
+    target
+        .render(ctx, &mut renderer, &material, &buffers, method, &u)
+        .unwrap();
+    target.read_back(ctx).unwrap().to_ray_record()
+}
+
+fn ground(w: u32, h: u32) -> SceneParams {
+    SceneParams::new(SceneKind::Ground, w, h).with_depth_scale(DEPTH_SCALE)
+}
+
+#[test]
+fn the_gpu_traces_the_ground_as_its_cpu_twin_at_every_level() {
+    let ctx = context();
+    let field = Builtin::Bumps.build(256);
+    let data = setup(&field);
+    let lod = LodParams::default();
+    let lod_data = data.lod_data().unwrap();
+    let params = ground(160, 120);
+    for id in MethodId::gpu_methods() {
+        let method = id.default_method();
+        let record = render(&ctx, &field, &data, &params, &method, Some((&lod, &lod_data)));
+        let tracer = data.tracer(&field, method).unwrap();
+        let s = replay_lod(&record, &tracer, &lod, 1e-3, 0.0).unwrap();
+        let relief = (0..record.pixels()).filter(|&i| record.is_relief(i)).count();
+        // Nearly every relief pixel's quad lies on the relief (all but the horizon's edge).
+        assert!(
+            s.relief_pixels as f64 >= 0.98 * relief as f64,
+            "{id}: {} of {relief} replayed",
+            s.relief_pixels
+        );
+        assert!(
+            s.hit_within_share >= 0.999 && s.counts_equal_share >= 0.999,
+            "{id}: hits {:.5}, counts {:.5} (max diff {})",
+            s.hit_within_share,
+            s.counts_equal_share,
+            s.max_hit_diff
+        );
+        // The same record replayed a quarter level off is refused: the levels matter.
+        let off = replay_lod(&record, &tracer, &lod, 1e-3, 0.25).unwrap();
+        let searches = !matches!(id, MethodId::MaxMip | MethodId::DepthMapExact);
+        if searches {
+            assert!(
+                off.counts_equal_share < 0.99,
+                "{id}: a perturbed level still agrees on {:.4}",
+                off.counts_equal_share
+            );
+        }
+    }
+}
+
+#[test]
+fn close_ups_are_unchanged_where_a_pixel_covers_at_most_one_texel() {
+    let ctx = context();
+    let field = Builtin::Pyramids.build(256);
+    let data = setup(&field);
+    let lod = LodParams::default();
+    let lod_data = data.lod_data().unwrap();
+    // The plane close-up: 1.5 tiles of 256 texels across 512 pixels, most under a texel each.
+    let params = SceneParams::new(SceneKind::Plane, 512, 512).with_depth_scale(DEPTH_SCALE);
+    for id in [MethodId::Relief, MethodId::DepthMap, MethodId::DepthMapExact] {
+        let method = id.default_method();
+        let flat = render(&ctx, &field, &data, &params, &method, None);
+        let lod_rec = render(&ctx, &field, &data, &params, &method, Some((&lod, &lod_data)));
+        let (level, _) = depthrelief::bake::horizon::record_lod(&lod_rec, &field, &lod);
+        let (mut fine, mut same) = (0usize, 0usize);
+        for i in 0..flat.pixels() {
+            if flat.is_relief(i) && level[i] == 0.0 {
+                fine += 1;
+                if flat.hit_d[i] == lod_rec.hit_d[i]
+                    && flat.height_fetches[i] == lod_rec.height_fetches[i]
+                    && flat.depthmap_fetches[i] == lod_rec.depthmap_fetches[i]
+                {
+                    same += 1;
+                }
+            }
+        }
+        assert!(fine > 100_000, "{id}: {fine} pixels at level 0");
+        assert_eq!(same, fine, "{id}: level-0 pixels changed");
+    }
+}
+
+#[test]
+fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_methods_exact() {
+    let field = Builtin::Bumps.build(256);
+    let data = setup(&field);
+    let lod = LodParams::default();
+    let lod_data = data.lod_data().unwrap();
+    let scene = FrameScene {
+        params: ground(128, 96),
+        field: &field,
+        light_world: shade::default_light(),
+    };
+    let path = dolly(&scene.params, 4, 1.0 / 64.0);
+    for id in [MethodId::Relief, MethodId::DepthMapExact] {
+        let tracer = data.tracer(&field, id.default_method()).unwrap();
+        let frames = |l: Option<(&LodParams, &LodData<'_>)>| {
+            path.iter()
+                .map(|p| render_frame(&FrameScene { params: *p, ..scene }, &tracer, l).unwrap())
+                .collect::<Vec<_>>()
+        };
+        let (off, on) = (frames(None), frames(Some((&lod, &lod_data))));
+        let charged = |f: &depthrelief::bake::horizon::Frame| {
+            f.record.group_fetches(depthrelief::bake::record::SIMD_GROUP_8)
+        };
+        assert!(
+            charged(&on[0]) <= 0.6 * charged(&off[0]),
+            "{id}: {} against {}",
+            charged(&on[0]),
+            charged(&off[0])
+        );
+        assert!(flicker(&on).unwrap() < 0.5 * flicker(&off).unwrap(), "{id}");
+        if id == MethodId::DepthMapExact {
+            // Traced pixels (not faded out) keep the exact hit of level 0.
+            let f = &on[0];
+            let errors = depthrelief::bake::metrics::record_errors(&field, &f.record);
+            let wrong = errors
+                .iter()
+                .zip(&f.fade)
+                .filter(|(e, &fade)| fade < 1.0 && e.is_some_and(|e| e.wrong_surface()))
+                .count();
+            assert_eq!(wrong, 0, "{id}");
+        }
+    }
+}
