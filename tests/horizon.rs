@@ -17,9 +17,9 @@ use depthrelief::bake::record::RayRecord;
 use depthrelief::bake::scene::{Camera, SceneKind, SceneParams};
 use depthrelief::bake::{shade, Bake, HeightField};
 use depthrelief::render::{
-    set_camera, AoTexture, ConeTexture, DepthMapTexture, GpuContext, HeadlessTarget,
-    HeightTexture, LodTextures, MaterialTextures, Mesh, MeshBuffers, PyramidTexture,
-    ReliefRenderer, ReliefUniforms,
+    set_camera, AoTexture, ConeTexture, DepthMapTexture, GpuContext, HeadlessTarget, HeightTexture,
+    LodTextures, MaterialTextures, Mesh, MeshBuffers, PyramidTexture, ReliefRenderer,
+    ReliefUniforms,
 };
 
 const DEPTH_SCALE: f32 = 0.1;
@@ -30,8 +30,12 @@ fn context() -> GpuContext {
 
 /// A field and the data of every GPU method with the footprint-aware data, a small bake.
 fn setup(field: &HeightField) -> MethodData {
-    let settings = DataSettings::new(DEPTH_SCALE)
-        .with_bake(Bake::new(DEPTH_SCALE).directions(16, 8).resolution(16).oversample(128));
+    let settings = DataSettings::new(DEPTH_SCALE).with_bake(
+        Bake::new(DEPTH_SCALE)
+            .directions(16, 8)
+            .resolution(16)
+            .oversample(128),
+    );
     MethodData::build_for(MethodId::gpu_methods(), field, &settings)
         .unwrap()
         .with_lod(field, visible_base(field, &LodParams::default()))
@@ -114,10 +118,19 @@ fn the_gpu_traces_the_ground_as_its_cpu_twin_at_every_level() {
     let params = ground(160, 120);
     for id in MethodId::gpu_methods() {
         let method = id.default_method();
-        let record = render(&ctx, &field, &data, &params, &method, Some((&lod, &lod_data)));
+        let record = render(
+            &ctx,
+            &field,
+            &data,
+            &params,
+            &method,
+            Some((&lod, &lod_data)),
+        );
         let tracer = data.tracer(&field, method).unwrap();
         let s = replay_lod(&record, &tracer, &lod, 1e-3, 0.0).unwrap();
-        let relief = (0..record.pixels()).filter(|&i| record.is_relief(i)).count();
+        let relief = (0..record.pixels())
+            .filter(|&i| record.is_relief(i))
+            .count();
         // Nearly every relief pixel's quad lies on the relief (all but the horizon's edge).
         assert!(
             s.relief_pixels as f64 >= 0.98 * relief as f64,
@@ -153,10 +166,21 @@ fn close_ups_are_unchanged_where_a_pixel_covers_at_most_one_texel() {
     let lod_data = data.lod_data().unwrap();
     // The plane close-up: 1.5 tiles of 256 texels across 512 pixels, most under a texel each.
     let params = SceneParams::new(SceneKind::Plane, 512, 512).with_depth_scale(DEPTH_SCALE);
-    for id in [MethodId::Relief, MethodId::DepthMap, MethodId::DepthMapExact] {
+    for id in [
+        MethodId::Relief,
+        MethodId::DepthMap,
+        MethodId::DepthMapExact,
+    ] {
         let method = id.default_method();
         let flat = render(&ctx, &field, &data, &params, &method, None);
-        let lod_rec = render(&ctx, &field, &data, &params, &method, Some((&lod, &lod_data)));
+        let lod_rec = render(
+            &ctx,
+            &field,
+            &data,
+            &params,
+            &method,
+            Some((&lod, &lod_data)),
+        );
         let (level, _) = depthrelief::bake::horizon::record_lod(&lod_rec, &field, &lod);
         let (mut fine, mut same) = (0usize, 0usize);
         for i in 0..flat.pixels() {
@@ -191,12 +215,23 @@ fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_method
         let tracer = data.tracer(&field, id.default_method()).unwrap();
         let frames = |l: Option<(&LodParams, &LodData<'_>)>| {
             path.iter()
-                .map(|p| render_frame(&FrameScene { params: *p, ..scene }, &tracer, l).unwrap())
+                .map(|p| {
+                    render_frame(
+                        &FrameScene {
+                            params: *p,
+                            ..scene
+                        },
+                        &tracer,
+                        l,
+                    )
+                    .unwrap()
+                })
                 .collect::<Vec<_>>()
         };
         let (off, on) = (frames(None), frames(Some((&lod, &lod_data))));
         let charged = |f: &depthrelief::bake::horizon::Frame| {
-            f.record.group_fetches(depthrelief::bake::record::SIMD_GROUP_8)
+            f.record
+                .group_fetches(depthrelief::bake::record::SIMD_GROUP_8)
         };
         assert!(
             charged(&on[0]) <= 0.6 * charged(&off[0]),

@@ -17,10 +17,10 @@ use crate::directions::Directions;
 use crate::height::HeightField;
 use crate::lod::{Lod, LodParams, Surface};
 use crate::methods::{MaxMipParams, Method, MethodError, Precomputed, Trace, Tracer};
-use crate::ViewRay;
 use crate::record::RayRecord;
 use crate::scene::{self, Camera, PixelRay, SceneError, SceneParams};
 use crate::shade;
+use crate::ViewRay;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use thiserror::Error;
@@ -140,23 +140,24 @@ pub struct FrameScene<'a> {
     pub light_world: Vec3,
 }
 
-/// The directions of the visible means [`crate::methods::MethodData::with_lod`] bakes: 16
-/// azimuths × 8 polar rings (0° to 78.75°; views beyond read the last ring). What a distant
-/// block shows changes slowly with the direction, and the finer the directions the coarser the
-/// base level the memory allows: at equal memory this grid at a base of 128² texels measured a
-/// lower colour error on the horizon scene than 32 × 16 at 32².
+/// The directions of the visible means [`crate::methods::MethodData::with_lod`] bakes: the
+/// depth maps' 32 azimuths × 16 polar rings (0° to 84.4°; views beyond read the last ring). At
+/// a grazing view what a block shows changes fast with the polar angle (walls hide the floors
+/// between them), so the polar rings matter more than the base level's resolution: on the
+/// horizon scene this grid at a base of 64² texels measured a lower colour error than 16 × 8 at
+/// 128².
 pub const VISIBLE_DIRECTIONS: Directions = Directions {
-    azimuth: 16,
-    polar: 8,
+    azimuth: 32,
+    polar: 16,
 };
 
 /// The most texels per side of the visible means' base level (`2^VISIBLE_MAX_SIDE_LOG2`).
-pub const VISIBLE_MAX_SIDE_LOG2: u32 = 7;
+pub const VISIBLE_MAX_SIDE_LOG2: u32 = 6;
 
 /// The base level of the visible means for a field and a fade: the fade's start level, but no
-/// finer than 128 texels per side (`log2(max side) − 7`), which bounds them to 128² texels per
-/// direction (about 44 MB at [`VISIBLE_DIRECTIONS`] in `f32` on the CPU, half that in
-/// `f16` on the GPU); a fade that starts below the base reads the base level.
+/// finer than 64 texels per side (`log2(max side) − 6`), which bounds them to 64² texels per
+/// direction (about 44 MB at [`VISIBLE_DIRECTIONS`] in `f32` on the CPU, half that in `f16`
+/// on the GPU); a fade that starts below the base reads the base level.
 #[must_use]
 pub fn visible_base(field: &HeightField, lod: &LodParams) -> u32 {
     let side = field.width().max(field.height());
@@ -180,7 +181,9 @@ pub struct LodData<'a> {
 /// The level of detail of pixel `p` of a field `width × height` texels under `lod`.
 #[must_use]
 pub fn pixel_lod(p: &PixelRay, width: u32, height: u32, lod: &LodParams) -> Lod {
-    lod.lod(crate::lod::footprint_texels(p.duv_dx, p.duv_dy, width, height))
+    lod.lod(crate::lod::footprint_texels(
+        p.duv_dx, p.duv_dy, width, height,
+    ))
 }
 
 /// The prefiltered shading normal at `level` and `uv`: below level 1, level 0's exact normal
@@ -277,7 +280,13 @@ pub fn lod_pixel(
         let n = mean_normal(field, data.normals, lod.level, uv, depth_scale);
         shade::shade_mean_normal(shade::albedo(trace.hit_d), n, light_t)
     } else {
-        shade_hit(&Surface::base(field), &p.ray, trace.hit_d, depth_scale, light_t)
+        shade_hit(
+            &Surface::base(field),
+            &p.ray,
+            trace.hit_d,
+            depth_scale,
+            light_t,
+        )
     };
     if let Some((_, c)) = flat {
         for (a, b) in colour.iter_mut().zip(c) {
@@ -372,7 +381,11 @@ pub fn render_frame(
 /// interpolated uv). NaN where a quad neighbour shows no relief (its uv is not recorded), 0 off
 /// the relief. `field` is the traced height field (its size makes the texels).
 #[must_use]
-pub fn record_lod(record: &RayRecord, field: &HeightField, params: &LodParams) -> (Vec<f32>, Vec<f32>) {
+pub fn record_lod(
+    record: &RayRecord,
+    field: &HeightField,
+    params: &LodParams,
+) -> (Vec<f32>, Vec<f32>) {
     let (w, h) = (record.width as usize, record.height as usize);
     let entry = |x: usize, y: usize| -> Option<Vec2> {
         let i = y * w + x;
@@ -420,7 +433,7 @@ pub fn record_lod(record: &RayRecord, field: &HeightField, params: &LodParams) -
 /// checked to hold the vertical ray and the visible means' fetches alone. `level_offset` is
 /// added to every level (0; a test perturbs it to show the comparison fails). Hits agree
 /// within `tolerance` (at fade 1 the count alone is compared: the depth is the filtered visible
-/// mean). [`ReplayStats::relief_pixels`] counts the pixels replayed.
+/// mean). [`crate::metrics::ReplayStats::relief_pixels`] counts the pixels replayed.
 ///
 /// # Errors
 /// As [`Tracer::trace_at_level`].
@@ -694,7 +707,13 @@ mod tests {
         let lod_data = data.lod_data().unwrap();
         let lod = render_frame(&scene, &tracer, Some((&LodParams::default(), &lod_data))).unwrap();
         assert!(lod.mean_level() > 1.0, "{}", lod.mean_level());
-        let fetches = |f: &Frame| f.record.height_fetches.iter().map(|&x| u64::from(x)).sum::<u64>() as f64;
+        let fetches = |f: &Frame| {
+            f.record
+                .height_fetches
+                .iter()
+                .map(|&x| u64::from(x))
+                .sum::<u64>() as f64
+        };
         assert!(fetches(&lod) < 0.5 * fetches(&flat));
         // Without the chain the trace refuses levels.
         let bare = MethodData {

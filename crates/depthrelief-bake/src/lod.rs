@@ -21,25 +21,30 @@
 //! One height fetch there is two bilinear samples (two texture instructions, counted as two
 //! fetches); elsewhere one.
 //!
-//! ## Steps and the fade
+//! ## Steps
 //!
 //! A ray at level `L` crosses `2^L` times fewer texels of its level than of level 0, so the
 //! searches whose step count is a parameter (relief's and the depth maps' linear steps, POM's
 //! layers, the cone steps) take `ceil(n / 2^L)` steps, at least [`LOD_MIN_STEPS`]
-//! ([`lod_steps`]).
+//! ([`lod_steps`]), and the binary searches one halving fewer per whole level, at least 2
+//! ([`lod_binary`]).
 //!
-//! Beyond [`LodParams::fade_start`] the relief fades over [`LodParams::fade_width`] levels
-//! ([`fade_weight`]): the ray's slope is scaled by `1 − fade` ([`faded_ray`]), so the parallax
-//! shrinks continuously to none, and at `fade = 1` the pixel is the level's normal-mapped
-//! plane: the level's depth and normal at the entry, one fetch, no search. A steeper ray is an
-//! ordinary view ray: every method, and every bound an exact method reads, stays valid for it.
+//! ## Shading and the fade
+//!
+//! Above level 0 the hit is shaded with the level's mean normal
+//! ([`crate::baked::MeanNormals`]: normal mapping's filtering). Beyond [`LodParams::fade_start`]
+//! the colour fades over [`LodParams::fade_width`] levels ([`fade_weight`]) into what the relief
+//! shows along the view at that level ([`crate::baked::VisibleMeans`]: the mean normal and depth
+//! of the surface visible along each baked direction, which at a grazing view are the faces
+//! turned to the camera, not the mean of all faces); at `fade = 1` nothing is traced, and the
+//! pixel is that view-dependent normal-mapped plane (four fetches). See
+//! [`crate::horizon::lod_pixel`].
 //!
 //! ## The exact methods
 //!
-//! `maxmip` and `depthmap-exact` trace level 0 exactly at every footprint (the min pyramid and
-//! the safe starts bound level 0); the fade's steeper rays are what make their distant pixels
-//! cheap, and the shading reads the level's normal, so their colour is filtered like the other
-//! methods'.
+//! `maxmip` and `depthmap-exact` trace level 0 exactly at every footprint below the fade (their
+//! min pyramid and safe starts bound level 0, not a level's mean surface); the fade is what
+//! makes their distant pixels cheap, and their shading is filtered like the other methods'.
 
 use crate::baked::MeanMips;
 use crate::height::HeightField;
@@ -176,6 +181,19 @@ pub fn blend_weight(level: f32) -> f32 {
     ((f - (1.0 - LOD_BLEND_BAND)) / LOD_BLEND_BAND).clamp(0.0, 1.0)
 }
 
+/// The binary halvings at `level` of a search of `n` at level 0: one fewer per whole level
+/// (each level's texels are twice as wide, so the same precision in them takes one halving
+/// less), at least `min(n, 2)`. WGSL twin: `lod_binary`.
+#[inline]
+#[must_use]
+pub fn lod_binary(n: u32, level: f32) -> u32 {
+    if level < 1.0 {
+        return n;
+    }
+    let whole = level.floor().min(32.0) as u32;
+    n.saturating_sub(whole).max(n.min(2))
+}
+
 /// The steps a search of `n` steps at level 0 takes at `level`: `ceil(n / 2^level)`, at least
 /// `min(n, LOD_MIN_STEPS)`; `n` itself at level 0. WGSL twin: `lod_steps`.
 #[inline]
@@ -223,7 +241,11 @@ impl<'a> Surface<'a> {
         let top = mips.top() as f32;
         let level = level.min(top);
         let l = level.floor() as u32;
-        let weight = if level >= top { 0.0 } else { blend_weight(level) };
+        let weight = if level >= top {
+            0.0
+        } else {
+            blend_weight(level)
+        };
         Self {
             base: field,
             fine: mips.level_or_base(field, l),
@@ -317,6 +339,10 @@ mod tests {
         assert_eq!(lod_steps(32, 1.5), 12);
         assert_eq!(lod_steps(32, 9.0), LOD_MIN_STEPS);
         assert_eq!(lod_steps(2, 5.0), 2);
+        assert_eq!(lod_binary(6, 0.9), 6);
+        assert_eq!(lod_binary(6, 2.5), 4);
+        assert_eq!(lod_binary(6, 9.0), 2);
+        assert_eq!(lod_binary(1, 9.0), 1);
         assert_eq!(fade_weight(4.0, 5.0, 2.0), 0.0);
         assert_eq!(LodParams::default().lod(64.0).fade, 1.0);
         assert_eq!(fade_weight(6.0, 5.0, 2.0), 0.5);

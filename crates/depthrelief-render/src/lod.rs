@@ -92,7 +92,11 @@ fn normals_levels(normals: &MeanNormals) -> Vec<(u32, u32, Vec<u8>)> {
     (0..=normals.top())
         .map(|l| {
             let (w, h, v) = normals.level(l);
-            (w, h, half_bytes(v.iter().flat_map(|n| [n[0], n[1], n[2], 0.0])))
+            (
+                w,
+                h,
+                half_bytes(v.iter().flat_map(|n| [n[0], n[1], n[2], 0.0])),
+            )
         })
         .collect()
 }
@@ -211,9 +215,18 @@ impl LodTextures {
                     view_formats: &[],
                 })
             };
-            let atlas = one("depthrelief mip atlas (none)", wgpu::TextureFormat::R32Float);
-            let normals = one("depthrelief mean normals (none)", wgpu::TextureFormat::Rgba16Float);
-            let visible = one("depthrelief visible means (none)", wgpu::TextureFormat::Rgba16Float);
+            let atlas = one(
+                "depthrelief mip atlas (none)",
+                wgpu::TextureFormat::R32Float,
+            );
+            let normals = one(
+                "depthrelief mean normals (none)",
+                wgpu::TextureFormat::Rgba16Float,
+            );
+            let visible = one(
+                "depthrelief visible means (none)",
+                wgpu::TextureFormat::Rgba16Float,
+            );
             Self {
                 atlas: atlas.create_view(&wgpu::TextureViewDescriptor::default()),
                 normals: normals.create_view(&wgpu::TextureViewDescriptor::default()),
@@ -264,7 +277,11 @@ impl LodTextures {
 
     /// The bind group of these textures under `layout` ([`LodTextures::layout_descriptor`]).
     #[must_use]
-    pub fn bind_group(&self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> wgpu::BindGroup {
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+    ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("depthrelief group 1 (lod)"),
             layout,

@@ -323,7 +323,12 @@ impl ReliefRenderer {
                         bind_group_layouts: &[Some(&bind_group_layout), Some(&lod_layout)],
                         immediate_size: 0,
                     });
-                (bind_group_layout, lod_layout, gather_sampler, pipeline_layout)
+                (
+                    bind_group_layout,
+                    lod_layout,
+                    gather_sampler,
+                    pipeline_layout,
+                )
             })?;
         let queue_less = crate::LodTextures::dummy_without_queue(device)?;
         let lod_dummy = queue_less.bind_group(device, &lod_layout);
@@ -699,7 +704,11 @@ impl ReliefRenderer {
     ) {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &material.bind_group, &[]);
-        pass.set_bind_group(1, material.lod_group.as_ref().unwrap_or(&self.lod_dummy), &[]);
+        pass.set_bind_group(
+            1,
+            material.lod_group.as_ref().unwrap_or(&self.lod_dummy),
+            &[],
+        );
         pass.set_vertex_buffer(0, mesh.vertex_buffer.slice(..));
         pass.set_index_buffer(mesh.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..mesh.index_count, 0, 0..1);

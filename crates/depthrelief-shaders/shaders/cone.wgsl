@@ -136,7 +136,7 @@ fn cone_march_at(cones: texture_2d<f32>, height: texture_2d<f32>, mips: texture_
 fn cone_finish_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sampler: sampler, s: Surface, ray: ViewRay, m: ConeMarch, binary_steps: u32, addressing: u32) -> Trace {
     if m.has_inside && m.inside > m.outside {
         var count = m.fetches;
-        let hit = binary_search_at(height, mips, gather_sampler, s, ray, m.outside, m.inside, binary_steps, addressing, &count);
+        let hit = binary_search_at(height, mips, gather_sampler, s, ray, m.outside, m.inside, lod_binary(binary_steps, s.level), addressing, &count);
         return Trace(hit, count, 0u);
     }
     if m.has_inside {

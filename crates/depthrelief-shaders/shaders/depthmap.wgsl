@@ -128,6 +128,6 @@ fn trace_depthmap_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_samp
     var count = 0u;
     let start_inside = d_start > 0.0 && is_inside_at(height, mips, gather_sampler, s, ray, d_start, addressing, &count);
     let bracket = search_from_at(height, mips, gather_sampler, s, ray, d_start, start_inside, lod_steps(linear_steps, s.level), grid_aligned, addressing, &count);
-    let hit_d = binary_search_at(height, mips, gather_sampler, s, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
+    let hit_d = binary_search_at(height, mips, gather_sampler, s, ray, bracket.x, bracket.y, lod_binary(binary_steps, s.level), addressing, &count);
     return Trace(hit_d, count, map_fetches);
 }

@@ -41,6 +41,15 @@ fn blend_weight(level: f32) -> f32 {
     return clamp((f - (1.0 - LOD_BLEND_BAND)) / LOD_BLEND_BAND, 0.0, 1.0);
 }
 
+/// Twin of `lod_binary`.
+fn lod_binary(n: u32, level: f32) -> u32 {
+    if level < 1.0 {
+        return n;
+    }
+    let whole = u32(min(floor(level), 32.0));
+    return max(n - min(whole, n), min(n, 2u));
+}
+
 /// Twin of `lod_steps`.
 fn lod_steps(n: u32, level: f32) -> u32 {
     if level <= 0.0 {

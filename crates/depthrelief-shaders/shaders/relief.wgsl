@@ -13,6 +13,6 @@ fn trace_relief_at(height: texture_2d<f32>, mips: texture_2d<f32>, gather_sample
     var count = 0u;
     let step = 1.0 / f32(lod_steps(linear_steps, s.level));
     let bracket = linear_search_at(height, mips, gather_sampler, s, ray, 0.0, step, addressing, &count);
-    let hit_d = binary_search_at(height, mips, gather_sampler, s, ray, bracket.x, bracket.y, binary_steps, addressing, &count);
+    let hit_d = binary_search_at(height, mips, gather_sampler, s, ray, bracket.x, bracket.y, lod_binary(binary_steps, s.level), addressing, &count);
     return Trace(hit_d, count, 0u);
 }

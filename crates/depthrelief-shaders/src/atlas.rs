@@ -60,7 +60,15 @@ impl MipAtlas {
 
 /// Writes `level` with its border (texel indices −1 and `w`, addressed) at interior origin
 /// `(x0, y0)`.
-fn write_block(texels: &mut [f32], width: u32, level: &HeightField, x0: u32, y0: u32, w: u32, h: u32) {
+fn write_block(
+    texels: &mut [f32],
+    width: u32,
+    level: &HeightField,
+    x0: u32,
+    y0: u32,
+    w: u32,
+    h: u32,
+) {
     for j in -1..=i64::from(h) {
         for i in -1..=i64::from(w) {
             let x = (i64::from(x0) + i) as usize;

@@ -22,7 +22,12 @@ fn every_shader_file_validates() {
     // each method file on the common functions, and the whole pipeline.
     // common.wgsl and lod.wgsl need each other (the searches read a `Surface`), and lod.wgsl's
     // shading needs shading.wgsl: together they are the base every other file builds on.
-    let base = [shaders::COMMON_WGSL, shaders::LOD_WGSL, shaders::SHADING_WGSL].join("\n");
+    let base = [
+        shaders::COMMON_WGSL,
+        shaders::LOD_WGSL,
+        shaders::SHADING_WGSL,
+    ]
+    .join("\n");
     validate("common.wgsl + lod.wgsl + shading.wgsl", &base);
     for (name, src) in [
         ("relief.wgsl", shaders::RELIEF_WGSL),

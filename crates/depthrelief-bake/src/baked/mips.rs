@@ -278,7 +278,9 @@ mod tests {
 
     #[test]
     fn levels_halve_and_keep_the_mean() {
-        let f = HeightField::from_fn(12, 5, |u, v| (0.5 + 0.4 * (9.0 * u).sin() * v).clamp(0.0, 1.0));
+        let f = HeightField::from_fn(12, 5, |u, v| {
+            (0.5 + 0.4 * (9.0 * u).sin() * v).clamp(0.0, 1.0)
+        });
         let m = MeanMips::build(&f);
         let sizes: Vec<(u32, u32)> = m.levels().iter().map(|l| (l.width(), l.height())).collect();
         assert_eq!(sizes, [(6, 3), (3, 2), (2, 1), (1, 1)]);
@@ -288,10 +290,12 @@ mod tests {
         let f_even = HeightField::from_depths(12, 4, f.depths()[..48].to_vec()).unwrap();
         let m_even = MeanMips::build(&f_even);
         assert!((m_even.level(1).unwrap().mean_depth() - f_even.mean_depth()).abs() < 1e-6);
-        assert!((l1.texel(0, 0)
-            - 0.25 * (f.texel(0, 0) + f.texel(1, 0) + f.texel(0, 1) + f.texel(1, 1)))
-        .abs()
-            < 1e-7);
+        assert!(
+            (l1.texel(0, 0)
+                - 0.25 * (f.texel(0, 0) + f.texel(1, 0) + f.texel(0, 1) + f.texel(1, 1)))
+            .abs()
+                < 1e-7
+        );
         // Odd rows wrap: row 2 of level 1 averages rows 4 and 0 of the field.
         let want = 0.25 * (f.texel(0, 4) + f.texel(1, 4) + f.texel(0, 0) + f.texel(1, 0));
         assert!((l1.texel(0, 2) - want).abs() < 1e-7);

@@ -12,7 +12,7 @@
 //! its footprint on the reference plane, as are the averaged origins).
 //!
 //! Per direction of a [`Directions`] grid, origins on a grid of texel centres of the field (every
-//! `2^(base_level − 3)`-th, so 64 per block of the base level) are traced exactly (the bake's
+//! `2^(base_level − 2)`-th, so 16 per block of the base level; 64 measured no lower error) are traced exactly (the bake's
 //! tracer), and at each hit its unit shading normal `n` (the renderer's,
 //! `normalize(s ∂H/∂u, s ∂H/∂v, 1)`), the products `n nᵀ` and its depth are averaged over blocks
 //! of `2^base_level` texels: level `base_level` of the chain; each further level averages 2 × 2
@@ -70,7 +70,8 @@ pub fn normal_cdf(x: f32) -> f32 {
     let z = x.abs() * std::f32::consts::FRAC_1_SQRT_2;
     let t = 1.0 / (1.0 + 0.327_591_1 * z);
     let poly = t
-        * (0.254_829_6 + t * (-0.284_496_72 + t * (1.421_413_8 + t * (-1.453_152_1 + t * 1.061_405_4))));
+        * (0.254_829_6
+            + t * (-0.284_496_72 + t * (1.421_413_8 + t * (-1.453_152_1 + t * 1.061_405_4))));
     let erf = 1.0 - poly * (-z * z).exp();
     if x >= 0.0 {
         0.5 * (1.0 + erf)
@@ -159,7 +160,7 @@ impl VisibleMeans {
                 let slope = f64::from(depth_scale) * t.tan();
                 let (a, b) = (slope * p.cos(), slope * p.sin());
                 let mut sums = vec![[0.0f64; VISIBLE_VALUES + 1]; (bw * bh) as usize];
-                let stride = 1u32 << base_level.saturating_sub(3);
+                let stride = 1u32 << base_level.saturating_sub(2);
                 for j in (stride / 2..fh).step_by(stride as usize) {
                     let v = (f64::from(j) + 0.5) / f64::from(fh);
                     for i in (stride / 2..fw).step_by(stride as usize) {
@@ -251,7 +252,11 @@ impl VisibleMeans {
     /// # Errors
     /// [`BakedError::WrongField`] naming both fields (a depth scale that differs counts as
     /// another field).
-    pub fn check_compatible(&self, field: &HeightField, depth_scale: f32) -> Result<(), BakedError> {
+    pub fn check_compatible(
+        &self,
+        field: &HeightField,
+        depth_scale: f32,
+    ) -> Result<(), BakedError> {
         let hash = field.content_hash();
         if self.width == field.width()
             && self.height == field.height()
@@ -279,7 +284,9 @@ impl VisibleMeans {
     #[must_use]
     pub fn level(&self, layer: u32, level: u32) -> (u32, u32, &[[f32; VISIBLE_VALUES]]) {
         let levels = &self.layers[layer as usize];
-        let k = level.saturating_sub(self.base_level).min(levels.len() as u32 - 1);
+        let k = level
+            .saturating_sub(self.base_level)
+            .min(levels.len() as u32 - 1);
         let l = &levels[k as usize];
         (l.w, l.h, &l.texels)
     }

@@ -37,11 +37,11 @@
 //! 0. A sample at `d >= 1` is solid without a fetch.
 
 use super::common::{binary_search, Fetcher, Trace};
-use crate::lod::{lod_steps, Surface};
 use super::MethodError;
 use crate::baked::pyramid::CELL_SNAP;
 use crate::baked::ConeMap;
 use crate::height::HeightField;
+use crate::lod::{lod_binary, lod_steps, Surface};
 use crate::ray::ViewRay;
 
 /// Parameters of both cone-stepping methods.
@@ -242,7 +242,12 @@ fn finish(surface: Surface<'_>, ray: &ViewRay, m: ConeMarch, binary: u32) -> Tra
     let hit_d = match m.inside {
         Some(inside) if inside > m.outside => {
             let mut f = Fetcher::on(surface, ray);
-            let hit = binary_search(&mut f, m.outside, inside, binary);
+            let hit = binary_search(
+                &mut f,
+                m.outside,
+                inside,
+                lod_binary(binary, surface.level()),
+            );
             return Trace {
                 hit_d: hit,
                 height_fetches: m.fetches + f.height_fetches,

@@ -25,7 +25,7 @@ use super::MethodError;
 use crate::bake::DepthMapSet;
 use crate::directions::PolarChoice;
 use crate::height::HeightField;
-use crate::lod::{lod_steps, Surface};
+use crate::lod::{lod_binary, lod_steps, Surface};
 use crate::ray::ViewRay;
 use glam::Vec3;
 
@@ -156,7 +156,12 @@ pub fn trace_depthmap_at(
         lod_steps(params.linear, surface.level()),
         params.grid_aligned,
     );
-    let hit_d = binary_search(&mut f, outside, inside, params.binary);
+    let hit_d = binary_search(
+        &mut f,
+        outside,
+        inside,
+        lod_binary(params.binary, surface.level()),
+    );
     Trace {
         hit_d,
         height_fetches: f.height_fetches,

@@ -5,7 +5,7 @@
 use super::common::{binary_search, linear_search, Fetcher, Trace};
 use super::MethodError;
 use crate::height::HeightField;
-use crate::lod::{lod_steps, Surface};
+use crate::lod::{lod_binary, lod_steps, Surface};
 use crate::ray::ViewRay;
 
 /// Parameters of relief mapping.
@@ -57,7 +57,12 @@ pub fn trace_relief_at(surface: Surface<'_>, ray: &ViewRay, params: ReliefParams
     let mut f = Fetcher::on(surface, ray);
     let step = 1.0 / lod_steps(params.linear, surface.level()) as f32;
     let (outside, inside) = linear_search(&mut f, 0.0, step);
-    let hit_d = binary_search(&mut f, outside, inside, params.binary);
+    let hit_d = binary_search(
+        &mut f,
+        outside,
+        inside,
+        lod_binary(params.binary, surface.level()),
+    );
     Trace {
         hit_d,
         height_fetches: f.height_fetches,

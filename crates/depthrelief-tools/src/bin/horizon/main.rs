@@ -150,7 +150,8 @@ fn main() -> Result<()> {
         fade_start: args.fade_start,
         fade_width: args.fade_width,
     };
-    lod.validate().context("--lod-bias, --fade-start, --fade-width")?;
+    lod.validate()
+        .context("--lod-bias, --fade-start, --fade-width")?;
     let ids = methods(&args.methods)?;
     let params = SceneParams::new(SceneKind::Ground, args.size, args.size)
         .with_depth_scale(args.depth_scale);
@@ -177,7 +178,14 @@ fn main() -> Result<()> {
         let frames: Vec<Frame> = path
             .iter()
             .map(|p| {
-                supersampled_reference(&FrameScene { params: *p, ..scene }, &pyramid, args.flicker_rate)
+                supersampled_reference(
+                    &FrameScene {
+                        params: *p,
+                        ..scene
+                    },
+                    &pyramid,
+                    args.flicker_rate,
+                )
             })
             .collect::<Result<_, _>>()?;
         Some(flicker(&frames)?)
@@ -203,14 +211,26 @@ fn main() -> Result<()> {
                 .map(|(e, &f)| if f < 1.0 { *e } else { None })
                 .collect();
             let wrong = metrics::summarise(&traced).wrong_surface_share;
-            let faded_share = frame.fade.iter().zip(&frame.coverage).filter(|(f, c)| **f >= 1.0 && **c > 0.0).count() as f64
+            let faded_share = frame
+                .fade
+                .iter()
+                .zip(&frame.coverage)
+                .filter(|(f, c)| **f >= 1.0 && **c > 0.0)
+                .count() as f64
                 / frame.coverage.iter().filter(|c| **c > 0.0).count().max(1) as f64;
             let flick = match reference_flicker {
                 Some(rf) => {
                     let frames: Vec<Frame> = path
                         .iter()
                         .map(|p| {
-                            render_frame(&FrameScene { params: *p, ..scene }, &tracer, l)
+                            render_frame(
+                                &FrameScene {
+                                    params: *p,
+                                    ..scene
+                                },
+                                &tracer,
+                                l,
+                            )
                         })
                         .collect::<Result<_, _>>()?;
                     Some(flicker(&frames)? - rf)
@@ -275,7 +295,11 @@ fn main() -> Result<()> {
         &[("horizon.json", &json), ("horizon.md", md.as_bytes())],
     )
     .with_context(|| format!("writing into {}", args.out.display()))?;
-    println!("horizon: {} rows -> {}", report.rows.len(), args.out.display());
+    println!(
+        "horizon: {} rows -> {}",
+        report.rows.len(),
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -306,7 +330,13 @@ fn markdown(r: &Report) -> String {
     for pair in r.rows.chunks(2) {
         let [off, on] = pair else { continue };
         for row in [off, on] {
-            let ratio = |a: f64, b: f64| if b > 0.0 { format!("{:.3}", a / b) } else { "-".into() };
+            let ratio = |a: f64, b: f64| {
+                if b > 0.0 {
+                    format!("{:.3}", a / b)
+                } else {
+                    "-".into()
+                }
+            };
             let (rf, re, rfl) = if row.lod {
                 (
                     ratio(on.charged_8, off.charged_8),

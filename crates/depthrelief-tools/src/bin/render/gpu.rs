@@ -10,8 +10,7 @@ use depthrelief::bake::scene::{Camera, SceneParams};
 use depthrelief::render::{
     set_camera, AoMode, AoTexture, ConeTexture, DepthMapTexture, GpuContext, HeadlessFrame,
     HeadlessTarget, HeightTexture, LodTextures, MaterialTextures, Mesh, MeshBuffers,
-    PyramidTexture,
-    ReliefMaterial, ReliefRenderer, ReliefUniforms, ShadowMode,
+    PyramidTexture, ReliefMaterial, ReliefRenderer, ReliefUniforms, ShadowMode,
 };
 use image::{Rgb, RgbImage};
 use serde::Serialize;
@@ -38,10 +37,7 @@ struct Gpu<'a> {
 fn mesh_of(scene: &SceneChoice) -> Result<Mesh> {
     Ok(match scene {
         SceneChoice::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
-        SceneChoice::Ground => Mesh::plane(
-            depthrelief::bake::scene::GROUND_HALF_EXTENT as f32,
-            64,
-        ),
+        SceneChoice::Ground => Mesh::plane(depthrelief::bake::scene::GROUND_HALF_EXTENT as f32, 64),
         SceneChoice::Sphere => Mesh::scene_sphere(128, 64),
         SceneChoice::Teapot => Mesh::teapot(24),
         SceneChoice::Gltf(path) => {

@@ -274,7 +274,13 @@ pub(crate) fn outputs(
             // Sixteenths of a level, on a scale to level 10.
             let sixteenths: Vec<u32> = level
                 .iter()
-                .map(|&l| if l.is_finite() { (16.0 * l).round() as u32 } else { 0 })
+                .map(|&l| {
+                    if l.is_finite() {
+                        (16.0 * l).round() as u32
+                    } else {
+                        0
+                    }
+                })
                 .collect();
             let img = heatmap::heatmap_image(&sixteenths, &mask, w, h, 160);
             Some(png(DynamicImage::ImageRgb8(img))?)
@@ -282,7 +288,9 @@ pub(crate) fn outputs(
         None => None,
     };
     let colour = match (args.reference, args.scene.analytic()) {
-        (Some(rate), Some(kind)) => Some(reference_error(args, prep, kind, info.view, &color, rate)?),
+        (Some(rate), Some(kind)) => {
+            Some(reference_error(args, prep, kind, info.view, &color, rate)?)
+        }
         _ => None,
     };
     let relief_pixels = mask.iter().filter(|&&m| m).count();
@@ -459,9 +467,10 @@ fn reference_error(
     color: &RgbImage,
     rate: u32,
 ) -> Result<horizon::ColourError> {
-    let params = depthrelief::bake::scene::SceneParams::new(kind, args.size.width, args.size.height)
-        .with_view(view.0, view.1)
-        .with_depth_scale(args.depth_scale);
+    let params =
+        depthrelief::bake::scene::SceneParams::new(kind, args.size.width, args.size.height)
+            .with_view(view.0, view.1)
+            .with_depth_scale(args.depth_scale);
     let scene = horizon::FrameScene {
         params,
         field: &prep.field,
@@ -478,7 +487,13 @@ fn reference_error(
             .collect(),
         coverage: color
             .pixels()
-            .map(|p| if p.0 == shade::BACKGROUND_SRGB { 0.0 } else { 1.0 })
+            .map(|p| {
+                if p.0 == shade::BACKGROUND_SRGB {
+                    0.0
+                } else {
+                    1.0
+                }
+            })
             .collect(),
         level: Vec::new(),
         fade: Vec::new(),

@@ -225,7 +225,9 @@ pub(crate) fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prep
     }
     let lod = if args.lod {
         let params = lod_params(args);
-        params.validate().context("--lod-bias, --fade-start, --fade-width")?;
+        params
+            .validate()
+            .context("--lod-bias, --fade-start, --fade-width")?;
         eprintln!("building the mean mip chain, mean normals and visible means ...");
         let t = Instant::now();
         let data = MethodData {
