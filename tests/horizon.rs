@@ -183,8 +183,8 @@ fn close_ups_are_unchanged_where_a_pixel_covers_at_most_one_texel() {
         );
         let (level, _) = depthrelief::bake::horizon::record_lod(&lod_rec, &field, &lod);
         let (mut fine, mut same) = (0usize, 0usize);
-        for i in 0..flat.pixels() {
-            if flat.is_relief(i) && level[i] == 0.0 {
+        for (i, &l) in level.iter().enumerate() {
+            if flat.is_relief(i) && l == 0.0 {
                 fine += 1;
                 if flat.hit_d[i] == lod_rec.hit_d[i]
                     && flat.height_fetches[i] == lod_rec.height_fetches[i]

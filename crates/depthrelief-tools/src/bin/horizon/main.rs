@@ -11,6 +11,8 @@
 //! Writes `horizon.json` and `horizon.md` into `--out` (all-or-nothing). See this tool's
 //! `README.md`.
 
+mod gpu;
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -74,6 +76,9 @@ struct Args {
     /// Levels over which it fades.
     #[arg(long, default_value_t = LodParams::default().fade_width)]
     fade_width: f32,
+    /// GPU frame time with and without, alternated rounds (0: none; needs an adapter).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    gpu_rounds: u32,
 }
 
 /// One method, one mode.
@@ -91,6 +96,8 @@ struct Row {
     faded_share: f64,
     lod_mean_level: f64,
     trace_ms: f64,
+    /// Median GPU ms of the mode's frames, alternated with the other mode's.
+    gpu_ms: Option<f64>,
 }
 
 #[derive(Debug, Serialize)]
@@ -105,6 +112,8 @@ struct Report {
     flicker_rate: u32,
     dolly_step: f32,
     reference_flicker: Option<f64>,
+    gpu_adapter: Option<String>,
+    gpu_rounds: u32,
     lod: LodReport,
     rows: Vec<Row>,
 }
@@ -192,10 +201,38 @@ fn main() -> Result<()> {
     } else {
         None
     };
+    let ctx = if args.gpu_rounds > 0 {
+        Some(depthrelief::render::GpuContext::new_headless().context("--gpu-rounds")?)
+    } else {
+        None
+    };
+    let mut timing = match &ctx {
+        Some(ctx) => Some(gpu::GpuTiming::new(
+            ctx,
+            &field,
+            &data,
+            &params,
+            (&lod, &lod_data),
+        )?),
+        None => None,
+    };
     let mut rows = Vec::new();
     for id in &ids {
         let method = id.default_method();
         let tracer = data.tracer(&field, method)?;
+        let gpu_ms = match &mut timing {
+            Some(t) => {
+                let ms = t.time(&method, args.gpu_rounds)?;
+                eprintln!(
+                    "horizon: {:<15} GPU {:.2} ms without, {:.2} ms with",
+                    id.name(),
+                    ms.0,
+                    ms.1
+                );
+                Some(ms)
+            }
+            None => None,
+        };
         for with in [false, true] {
             let l = with.then_some((&lod, &lod_data));
             let t = Instant::now();
@@ -262,6 +299,7 @@ fn main() -> Result<()> {
                 faded_share,
                 lod_mean_level: frame.mean_level(),
                 trace_ms,
+                gpu_ms: gpu_ms.map(|ms| if with { ms.1 } else { ms.0 }),
             });
         }
     }
@@ -279,6 +317,8 @@ fn main() -> Result<()> {
         flicker_rate: args.flicker_rate,
         dolly_step: args.dolly_step,
         reference_flicker,
+        gpu_adapter: timing.as_ref().map(|t| t.adapter.clone()),
+        gpu_rounds: args.gpu_rounds,
         lod: LodReport {
             bias: lod.bias,
             fade_start: lod.fade_start,
@@ -325,8 +365,14 @@ fn markdown(r: &Report) -> String {
         r.lod.fade_width,
         r2 = r.reference_rate,
     ));
-    s.push_str("| method | footprint-aware | fetches | charged (8 lanes) | charged (32 lanes) | colour error | p99 | flicker | wrong surface | mean level | with / without (8 lanes) | error with / without | flicker with / without |\n");
-    s.push_str("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    if let Some(a) = &r.gpu_adapter {
+        s.push_str(&format!(
+            "GPU: `{a}`, median ms of {} rounds, the two modes' frames alternated.\n\n",
+            r.gpu_rounds
+        ));
+    }
+    s.push_str("| method | footprint-aware | fetches | charged (8 lanes) | charged (32 lanes) | colour error | p99 | flicker | wrong surface | mean level | GPU ms | with / without (8 lanes) | error with / without | flicker with / without | GPU with / without |\n");
+    s.push_str("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for pair in r.rows.chunks(2) {
         let [off, on] = pair else { continue };
         for row in [off, on] {
@@ -337,7 +383,7 @@ fn markdown(r: &Report) -> String {
                     "-".into()
                 }
             };
-            let (rf, re, rfl) = if row.lod {
+            let (rf, re, rfl, rg) = if row.lod {
                 (
                     ratio(on.charged_8, off.charged_8),
                     ratio(on.colour_error_mean, off.colour_error_mean),
@@ -345,12 +391,16 @@ fn markdown(r: &Report) -> String {
                         (Some(a), Some(b)) => ratio(a, b),
                         _ => "-".into(),
                     },
+                    match (on.gpu_ms, off.gpu_ms) {
+                        (Some(a), Some(b)) => ratio(a, b),
+                        _ => "-".into(),
+                    },
                 )
             } else {
-                (String::new(), String::new(), String::new())
+                (String::new(), String::new(), String::new(), String::new())
             };
             s.push_str(&format!(
-                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.5} | {:.4} | {} | {:.3} % | {:.2} | {} | {} | {} |\n",
+                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.5} | {:.4} | {} | {:.3} % | {:.2} | {} | {} | {} | {} | {} |\n",
                 row.method,
                 if row.lod { "yes" } else { "no" },
                 row.mean_fetches,
@@ -361,9 +411,11 @@ fn markdown(r: &Report) -> String {
                 row.flicker.map_or("-".to_owned(), |f| format!("{f:.5}")),
                 100.0 * row.wrong_surface_share,
                 row.lod_mean_level,
+                row.gpu_ms.map_or("-".to_owned(), |g| format!("{g:.2}")),
                 rf,
                 re,
-                rfl
+                rfl,
+                rg
             ));
         }
     }
