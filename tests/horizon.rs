@@ -137,6 +137,10 @@ fn the_gpu_traces_the_ground_as_its_cpu_twin_at_every_level() {
             "{id}: {} of {relief} replayed",
             s.relief_pixels
         );
+        eprintln!(
+            "{id}: {} pixels replayed, hits within 1e-3 {:.5}, counts equal {:.5}",
+            s.relief_pixels, s.hit_within_share, s.counts_equal_share
+        );
         assert!(
             s.hit_within_share >= 0.999 && s.counts_equal_share >= 0.999,
             "{id}: hits {:.5}, counts {:.5} (max diff {})",
@@ -146,6 +150,10 @@ fn the_gpu_traces_the_ground_as_its_cpu_twin_at_every_level() {
         );
         // The same record replayed a quarter level off is refused: the levels matter.
         let off = replay_lod(&record, &tracer, &lod, 1e-3, 0.25).unwrap();
+        eprintln!(
+            "{id}: a quarter level off, hits {:.5}, counts {:.5}",
+            off.hit_within_share, off.counts_equal_share
+        );
         let searches = !matches!(id, MethodId::MaxMip | MethodId::DepthMapExact);
         if searches {
             assert!(
@@ -182,20 +190,32 @@ fn close_ups_are_unchanged_where_a_pixel_covers_at_most_one_texel() {
             Some((&lod, &lod_data)),
         );
         let (level, _) = depthrelief::bake::horizon::record_lod(&lod_rec, &field, &lod);
-        let (mut fine, mut same) = (0usize, 0usize);
+        let (mut fine, mut same, mut relief, mut changed) = (0usize, 0usize, 0usize, 0usize);
         for (i, &l) in level.iter().enumerate() {
-            if flat.is_relief(i) && l == 0.0 {
+            if !flat.is_relief(i) {
+                continue;
+            }
+            relief += 1;
+            let equal = flat.hit_d[i] == lod_rec.hit_d[i]
+                && flat.height_fetches[i] == lod_rec.height_fetches[i]
+                && flat.depthmap_fetches[i] == lod_rec.depthmap_fetches[i];
+            if !equal {
+                changed += 1;
+            }
+            if l == 0.0 {
                 fine += 1;
-                if flat.hit_d[i] == lod_rec.hit_d[i]
-                    && flat.height_fetches[i] == lod_rec.height_fetches[i]
-                    && flat.depthmap_fetches[i] == lod_rec.depthmap_fetches[i]
-                {
+                if equal {
                     same += 1;
                 }
             }
         }
-        assert!(fine > 100_000, "{id}: {fine} pixels at level 0");
-        assert_eq!(same, fine, "{id}: level-0 pixels changed");
+        eprintln!(
+            "{kind} {id}: {relief} relief pixels, {fine} at level 0 (all unchanged: {}), {:.2} % changed",
+            same == fine,
+            100.0 * changed as f64 / relief.max(1) as f64
+        );
+        assert!(fine >= want_fine, "{kind} {id}: {fine} pixels at level 0");
+        assert_eq!(same, fine, "{kind} {id}: level-0 pixels changed");
     }
 }
 
