@@ -172,13 +172,16 @@ fn close_ups_are_unchanged_where_a_pixel_covers_at_most_one_texel() {
     let data = setup(&field);
     let lod = LodParams::default();
     let lod_data = data.lod_data().unwrap();
-    // The plane close-up: 1.5 tiles of 256 texels across 512 pixels, most under a texel each.
-    let params = SceneParams::new(SceneKind::Plane, 512, 512).with_depth_scale(DEPTH_SCALE);
-    for id in [
+    // The plane close-up: 1.5 tiles of 256 texels across 512 pixels, most under a texel each;
+    // and the default scene (the sphere, whose pixels mostly cover more than a texel).
+    let scenes = [(SceneKind::Plane, 100_000), (SceneKind::Sphere, 0)];
+    let methods = [
         MethodId::Relief,
         MethodId::DepthMap,
         MethodId::DepthMapExact,
-    ] {
+    ];
+    for ((kind, want_fine), id) in scenes.into_iter().flat_map(|s| methods.map(|m| (s, m))) {
+        let params = SceneParams::new(kind, 512, 512).with_depth_scale(DEPTH_SCALE);
         let method = id.default_method();
         let flat = render(&ctx, &field, &data, &params, &method, None);
         let lod_rec = render(
