@@ -9,10 +9,17 @@
 //! the minimum step; the conservative and the exact relaxed cone map) and the exact intersector.
 //! The baked data and the pixel rays are made once, outside the timing; only the pixels whose ray
 //! meets the surface are traced.
+//!
+//! Third, the ground scene (a floor to the horizon, the rocks, `SceneKind::Ground`) twice: at
+//! level 0 (`ground-rocks`) and footprint-aware (`ground-rocks-lod`: each pixel traced at its
+//! level, `Tracer::trace_at_level`, the pixels whose relief has faded out not traced, as
+//! `depthrelief_bake::horizon::lod_pixel` does; shading is not timed in either).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use depthrelief::bake::builtin::Builtin;
+use depthrelief::bake::horizon::pixel_lod;
 use depthrelief::bake::load::{load, Convention};
+use depthrelief::bake::lod::LodParams;
 use depthrelief::bake::methods::Tracer;
 use depthrelief::bake::scene::{pixel_rays, SceneKind, SceneParams};
 use depthrelief::bake::{HeightField, ViewRay};
@@ -74,6 +81,48 @@ fn cpu_trace(c: &mut Criterion) {
                 });
             });
         }
+    }
+    // The ground, at level 0 and footprint-aware.
+    let rocks = load(&rocks_path, Convention::Height).expect("assets/gray_rocks_disp_512.png");
+    let ground = SceneParams::new(SceneKind::Ground, SIZE, SIZE).with_depth_scale(DEPTH_SCALE);
+    let pixels: Vec<_> = pixel_rays(&ground)
+        .expect("valid scene")
+        .into_iter()
+        .flatten()
+        .collect();
+    let lod = LodParams::default();
+    let levels: Vec<(ViewRay, f32)> = pixels
+        .iter()
+        .map(|p| (p.ray, pixel_lod(p, rocks.width(), rocks.height(), &lod)))
+        .filter(|(_, l)| l.fade < 1.0)
+        .map(|(r, l)| (r, l.level))
+        .collect();
+    let flat: Vec<ViewRay> = pixels.iter().map(|p| p.ray).collect();
+    let baked = baked(&rocks, DEPTH_SCALE).with_mips(&rocks);
+    for (name, method) in methods() {
+        let tracer =
+            Tracer::with_precomputed(&rocks, DEPTH_SCALE, method, baked.precomputed(&method))
+                .expect("valid method");
+        // Both per pixel of the frame's relief (a faded-out pixel costs no trace).
+        group.throughput(Throughput::Elements(flat.len() as u64));
+        group.bench_with_input(BenchmarkId::new(&name, "ground-rocks"), &flat, |b, rays| {
+            b.iter(|| {
+                for ray in rays {
+                    black_box(tracer.trace(black_box(ray)));
+                }
+            });
+        });
+        group.bench_with_input(
+            BenchmarkId::new(&name, "ground-rocks-lod"),
+            &levels,
+            |b, rays| {
+                b.iter(|| {
+                    for (ray, level) in rays {
+                        black_box(tracer.trace_at_level(black_box(ray), *level).ok());
+                    }
+                });
+            },
+        );
     }
     group.finish();
 }

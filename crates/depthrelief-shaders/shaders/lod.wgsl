@@ -80,7 +80,7 @@ fn mip_top(size: vec2<i32>) -> u32 {
         if s.x <= 1 && s.y <= 1 {
             break;
         }
-        s = max((s + vec2<i32>(1)) / 2, vec2<i32>(1));
+        s = max((s + vec2<i32>(1)) >> vec2<u32>(1u), vec2<i32>(1));
         top = top + 1u;
     }
     return top;
@@ -92,7 +92,7 @@ fn mip_rect(size: vec2<i32>, l: u32) -> vec4<i32> {
     var s = size;
     var x = 0;
     for (var k = 1u; k <= l; k = k + 1u) {
-        s = max((s + vec2<i32>(1)) / 2, vec2<i32>(1));
+        s = max((s + vec2<i32>(1)) >> vec2<u32>(1u), vec2<i32>(1));
         if k < l {
             x = x + s.x + 2;
         }
