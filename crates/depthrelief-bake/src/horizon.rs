@@ -241,8 +241,9 @@ pub struct LodPixel {
 }
 
 /// The footprint-aware pixel of `p` at `lod` (see [`crate::lod`]): below the fade, the trace at
-/// the level ([`Tracer::trace_at_level`]) shaded with the level's mean normal
-/// ([`mean_normal`]; at level 0 exactly as without levels); in the fade, that colour blended
+/// the level ([`Tracer::trace_at_level`]) shaded with the normal of the surface traced (the
+/// level's mean normal, [`mean_normal`], for the methods that trace the level; level 0's, exactly
+/// as without levels, for the exact methods, [`Tracer::traces_levels`]); in the fade, that colour blended
 /// into what the relief shows along the view ([`VisibleMeans::sample`], [`shade_visible`]) by
 /// the fade; at `fade = 1` only the latter, nothing traced.
 ///
@@ -276,8 +277,15 @@ pub fn lod_pixel(
     }
     let mut trace = tracer.trace_at_level(&p.ray, lod.level)?;
     let uv = p.ray.uv_at(trace.hit_d);
-    let mut colour = if lod.level > 0.0 {
-        let n = mean_normal(field, data.normals, lod.level, uv, depth_scale);
+    // The normal of the surface the hit lies on: the level's mean normal for the methods that
+    // trace the level, level 0's where the trace is level 0's (the exact methods).
+    let surface_level = if tracer.traces_levels() {
+        lod.level
+    } else {
+        0.0
+    };
+    let mut colour = if surface_level > 0.0 {
+        let n = mean_normal(field, data.normals, surface_level, uv, depth_scale);
         shade::shade_mean_normal(shade::albedo(trace.hit_d), n, light_t)
     } else {
         shade_hit(

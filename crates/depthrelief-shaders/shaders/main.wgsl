@@ -133,6 +133,11 @@ struct Fragment {
 /// shaded from there.
 var<private> faded_sample: VisibleSample;
 
+/// The level of the surface the trace read (set by `lod_surface`; 0 for the methods that trace
+/// level 0 at every level): the hit is shaded with that surface's normal
+/// (`Tracer::traces_levels`).
+var<private> traced_level: f32 = 0.0;
+
 fn fragment(in: VertexOut) -> Fragment {
     var f: Fragment;
     // In uniform control flow, before any discard: the quad's own differences of the uv (the
@@ -258,8 +263,8 @@ fn shaded_lod(f: Fragment, trace: Trace, hit_uv: vec2<f32>) -> vec3<f32> {
         return shade_visible(faded_sample, light_t);
     }
     var rgb: vec3<f32>;
-    if f.lod.level > 0.0 {
-        let n = mean_normal(height_map, gather_sampler, mean_normals, filter_sampler, f.lod.level, hit_uv, uniforms.method.depth_scale, uniforms.method.addressing);
+    if traced_level > 0.0 {
+        let n = mean_normal(height_map, gather_sampler, mean_normals, filter_sampler, traced_level, hit_uv, uniforms.method.depth_scale, uniforms.method.addressing);
         rgb = shade_mean_normal(albedo(trace.hit_d), n, light_t);
     } else {
         let n = tangent_normal(height_map, gather_sampler, hit_uv, uniforms.method.depth_scale, uniforms.method.addressing);
@@ -279,9 +284,12 @@ fn faded_trace(f: Fragment) -> Trace {
     return Trace(faded_sample.depth, 0u, 0u);
 }
 
-/// The surface a footprint-aware trace reads at the pixel's level.
+/// The surface a footprint-aware trace reads at the pixel's level (its level kept for the
+/// shading).
 fn lod_surface(f: Fragment) -> Surface {
-    return surface_at_level(vec2<i32>(textureDimensions(height_map)), f.lod.level);
+    let s = surface_at_level(vec2<i32>(textureDimensions(height_map)), f.lod.level);
+    traced_level = s.level;
+    return s;
 }
 
 fn finish(f: Fragment, trace_in: Trace) -> FragOut {

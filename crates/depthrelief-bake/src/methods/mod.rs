@@ -285,6 +285,17 @@ impl<'a> Tracer<'a> {
         self.method
     }
 
+    /// Whether [`Tracer::trace_at_level`] traces the mean mip chain at a level (the searching
+    /// methods) or level 0 at every level (`maxmip`, `depthmap-exact`, `exact`, whose bounds are
+    /// level 0's). A hit is shaded with the normal of the surface it lies on.
+    #[must_use]
+    pub fn traces_levels(&self) -> bool {
+        !matches!(
+            self.method,
+            Method::DepthMapExact(_) | Method::MaxMip(_) | Method::Exact
+        )
+    }
+
     /// The height field.
     #[must_use]
     pub fn field(&self) -> &'a HeightField {
@@ -305,14 +316,7 @@ impl<'a> Tracer<'a> {
     /// # Errors
     /// [`MethodError::MissingMips`] above level 0 without a mip chain ([`Precomputed::mips`]).
     pub fn trace_at_level(&self, ray: &ViewRay, level: f32) -> Result<Trace, MethodError> {
-        if level <= 0.0 || level.is_nan() {
-            return Ok(self.trace(ray));
-        }
-        let searches = !matches!(
-            self.method,
-            Method::DepthMapExact(_) | Method::MaxMip(_) | Method::Exact
-        );
-        if !searches {
+        if level <= 0.0 || level.is_nan() || !self.traces_levels() {
             return Ok(self.trace(ray));
         }
         let mips = self
