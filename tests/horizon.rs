@@ -266,13 +266,8 @@ fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_method
         if id == MethodId::DepthMapExact {
             // Traced pixels (not faded out) keep the exact hit of level 0.
             let f = &on[0];
-            let errors = depthrelief::bake::metrics::record_errors(&field, &f.record);
-            let wrong = errors
-                .iter()
-                .zip(&f.fade)
-                .filter(|(e, &fade)| fade < 1.0 && e.is_some_and(|e| e.wrong_surface()))
-                .count();
-            assert_eq!(wrong, 0, "{id}");
+            let wrong = depthrelief::bake::horizon::traced_errors(&field, &f.record, &f.fade);
+            assert_eq!(wrong.wrong_surface_share, 0.0, "{id}");
         }
     }
 }

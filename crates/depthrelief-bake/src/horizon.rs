@@ -435,6 +435,23 @@ pub fn record_lod(
     (level, fade)
 }
 
+/// The error figures of a footprint-aware record against the exact hit of level 0, over the
+/// pixels traced: those whose `fade` is below 1 (at fade 1 nothing is traced; the record holds
+/// the visible mean depth).
+#[must_use]
+pub fn traced_errors(
+    field: &HeightField,
+    record: &RayRecord,
+    fade: &[f32],
+) -> crate::metrics::ErrorStats {
+    let errors: Vec<_> = crate::metrics::record_errors(field, record)
+        .into_iter()
+        .zip(fade)
+        .map(|(e, &f)| if f < 1.0 { e } else { None })
+        .collect();
+    crate::metrics::summarise(&errors)
+}
+
 /// Replays a footprint-aware record (of `tracer`'s method, traced with `params`) on the CPU:
 /// each relief pixel whose level [`record_lod`] reproduces is traced at that level
 /// ([`Tracer::trace_at_level`], plus [`VisibleMeans::FETCHES`] in the fade), or, at fade 1,

@@ -184,59 +184,50 @@ impl LodTextures {
                 8,
                 &visible_levels(data.visible),
             );
-            Self {
-                atlas: atlas.create_view(&wgpu::TextureViewDescriptor::default()),
-                normals: normals.create_view(&wgpu::TextureViewDescriptor::default()),
-                visible: visible.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2Array),
-                    ..wgpu::TextureViewDescriptor::default()
-                }),
-                sampler: device.create_sampler(&filter_sampler_descriptor(addressing)),
-            }
+            Self::from_textures(device, &atlas, &normals, &visible, addressing)
         })
     }
 
     /// One-texel stand-ins, zero-initialised by wgpu (no upload): the renderer's own.
     pub(crate) fn dummy_without_queue(device: &wgpu::Device) -> Result<Self, GpuError> {
         with_error_scopes(device, || {
-            let one = |label: &str, format| {
-                device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: 1,
-                        height: 1,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                })
-            };
-            let atlas = one(
-                "depthrelief mip atlas (none)",
-                wgpu::TextureFormat::R32Float,
-            );
-            let normals = one(
-                "depthrelief mean normals (none)",
-                wgpu::TextureFormat::Rgba16Float,
-            );
-            let visible = one(
-                "depthrelief visible means (none)",
-                wgpu::TextureFormat::Rgba16Float,
-            );
-            Self {
-                atlas: atlas.create_view(&wgpu::TextureViewDescriptor::default()),
-                normals: normals.create_view(&wgpu::TextureViewDescriptor::default()),
-                visible: visible.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2Array),
-                    ..wgpu::TextureViewDescriptor::default()
-                }),
-                sampler: device.create_sampler(&filter_sampler_descriptor(Addressing::Wrap)),
-            }
+            let one = |label, format| crate::upload::one_texel(device, label, format).0;
+            Self::from_textures(
+                device,
+                &one(
+                    "depthrelief mip atlas (none)",
+                    wgpu::TextureFormat::R32Float,
+                ),
+                &one(
+                    "depthrelief mean normals (none)",
+                    wgpu::TextureFormat::Rgba16Float,
+                ),
+                &one(
+                    "depthrelief visible means (none)",
+                    wgpu::TextureFormat::Rgba16Float,
+                ),
+                Addressing::Wrap,
+            )
         })
+    }
+
+    /// The views of the three textures (the visible means as an array) and the filter sampler.
+    fn from_textures(
+        device: &wgpu::Device,
+        atlas: &wgpu::Texture,
+        normals: &wgpu::Texture,
+        visible: &wgpu::Texture,
+        addressing: Addressing,
+    ) -> Self {
+        Self {
+            atlas: atlas.create_view(&wgpu::TextureViewDescriptor::default()),
+            normals: normals.create_view(&wgpu::TextureViewDescriptor::default()),
+            visible: visible.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                ..wgpu::TextureViewDescriptor::default()
+            }),
+            sampler: device.create_sampler(&filter_sampler_descriptor(addressing)),
+        }
     }
 
     /// The layout of group 1.

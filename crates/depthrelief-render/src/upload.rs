@@ -69,7 +69,7 @@ fn create_filled(
 
 /// A 1 × 1 single-level sampled texture of `format` (zero-initialised by wgpu) and its view: the
 /// `dummy` of each binding, so the bind group layout is the same for every material.
-fn one_texel(
+pub(crate) fn one_texel(
     device: &wgpu::Device,
     label: &str,
     format: wgpu::TextureFormat,

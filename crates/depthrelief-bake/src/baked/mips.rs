@@ -118,25 +118,11 @@ impl MeanMips {
     /// # Errors
     /// [`BakedError::WrongField`] naming both fields.
     pub fn check_compatible(&self, field: &HeightField) -> Result<(), BakedError> {
-        let hash = field.content_hash();
-        if self.width == field.width()
-            && self.height == field.height()
-            && self.height_hash == hash
-            && self.addressing == field.addressing()
-        {
-            return Ok(());
-        }
-        Err(BakedError::WrongField {
-            what: "mean mip chain",
-            built_w: self.width,
-            built_h: self.height,
-            built_hash: self.height_hash,
-            built_addr: self.addressing.name(),
-            w: field.width(),
-            h: field.height(),
-            hash,
-            addr: field.addressing().name(),
-        })
+        super::pyramid::check_field(
+            "mean mip chain",
+            (self.width, self.height, self.height_hash, self.addressing),
+            field,
+        )
     }
 }
 

@@ -257,15 +257,11 @@ impl VisibleMeans {
         field: &HeightField,
         depth_scale: f32,
     ) -> Result<(), BakedError> {
-        let hash = field.content_hash();
-        if self.width == field.width()
-            && self.height == field.height()
-            && self.height_hash == hash
-            && self.addressing == field.addressing()
-            && self.depth_scale == depth_scale
-        {
-            return Ok(());
+        let built = (self.width, self.height, self.height_hash, self.addressing);
+        if self.depth_scale == depth_scale {
+            return super::pyramid::check_field("visible means", built, field);
         }
+        // Built at another depth scale: the same field, other data.
         Err(BakedError::WrongField {
             what: "visible means",
             built_w: self.width,
@@ -274,13 +270,13 @@ impl VisibleMeans {
             built_addr: self.addressing.name(),
             w: field.width(),
             h: field.height(),
-            hash,
+            hash: field.content_hash(),
             addr: field.addressing().name(),
         })
     }
 
     /// The level `level` (absolute, clamped to those held) of `layer`: width, height and the
-    /// texels (three planes of four values each), row-major.
+    /// texels (four values each), row-major.
     #[must_use]
     pub fn level(&self, layer: u32, level: u32) -> (u32, u32, &[[f32; VISIBLE_VALUES]]) {
         let levels = &self.layers[layer as usize];

@@ -21,12 +21,11 @@ use clap::Parser;
 use depthrelief::bake::atomic::write_set_atomic;
 use depthrelief::bake::baked::MinPyramid;
 use depthrelief::bake::horizon::{
-    colour_error, dolly, flicker, render_frame, supersampled_reference, visible_base, Frame,
-    FrameScene,
+    colour_error, dolly, flicker, render_frame, supersampled_reference, traced_errors,
+    visible_base, Frame, FrameScene,
 };
 use depthrelief::bake::lod::LodParams;
 use depthrelief::bake::methods::{DataSettings, MethodData, MethodId};
-use depthrelief::bake::metrics;
 use depthrelief::bake::record::{SIMD_GROUP_32, SIMD_GROUP_8};
 use depthrelief::bake::scene::{SceneKind, SceneParams};
 use depthrelief::bake::shade;
@@ -241,13 +240,7 @@ fn main() -> Result<()> {
             let (mean_fetches, charged_8, charged_32) = fetches(&frame);
             let err = colour_error(&frame, &reference)?;
             // Against the exact hit of level 0, over the pixels traced (at fade 1 nothing is).
-            let errors = metrics::record_errors(&field, &frame.record);
-            let traced: Vec<_> = errors
-                .iter()
-                .zip(&frame.fade)
-                .map(|(e, &f)| if f < 1.0 { *e } else { None })
-                .collect();
-            let wrong = metrics::summarise(&traced).wrong_surface_share;
+            let wrong = traced_errors(&field, &frame.record, &frame.fade).wrong_surface_share;
             let faded_share = frame
                 .fade
                 .iter()

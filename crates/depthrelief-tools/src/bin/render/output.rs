@@ -247,15 +247,7 @@ pub(crate) fn outputs(
     let errors = match (&curved, &fade) {
         (Some(c), _) => c.errors,
         // Footprint-aware: over the pixels traced (at fade 1 nothing is).
-        (None, Some(fade)) => {
-            let errs = metrics::record_errors(field, &record);
-            let traced: Vec<_> = errs
-                .into_iter()
-                .zip(fade)
-                .map(|(e, &f)| if f < 1.0 { e } else { None })
-                .collect();
-            metrics::summarise(&traced)
-        }
+        (None, Some(fade)) => horizon::traced_errors(field, &record, fade),
         (None, None) => metrics::compare_to_exact(field, &record),
     };
     let lod_figures = record.optional("lod_level").map(|level| {
