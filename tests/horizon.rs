@@ -154,7 +154,7 @@ fn the_gpu_traces_the_ground_as_its_cpu_twin_at_every_level() {
             "{id}: a quarter level off, hits {:.5}, counts {:.5}",
             off.hit_within_share, off.counts_equal_share
         );
-        let searches = !matches!(id, MethodId::MaxMip | MethodId::DepthMapExact);
+        let searches = !id.info().exact;
         if searches {
             assert!(
                 off.counts_equal_share < 0.99,

@@ -286,14 +286,13 @@ impl<'a> Tracer<'a> {
     }
 
     /// Whether [`Tracer::trace_at_level`] traces the mean mip chain at a level (the searching
-    /// methods) or level 0 at every level (`maxmip`, `depthmap-exact`, `exact`, whose bounds are
-    /// level 0's). A hit is shaded with the normal of the surface it lies on.
+    /// methods) or level 0 at every level: the exact methods of the registry
+    /// ([`MethodInfo::exact`]: `maxmip`, `depthmap-exact`, `exact`), whose bounds are level 0's
+    /// and which stay exact against it. A hit is shaded with the normal of the surface it lies
+    /// on.
     #[must_use]
     pub fn traces_levels(&self) -> bool {
-        !matches!(
-            self.method,
-            Method::DepthMapExact(_) | Method::MaxMip(_) | Method::Exact
-        )
+        !self.method.info().exact
     }
 
     /// The height field.
