@@ -38,6 +38,7 @@ fn setup(field: &HeightField) -> MethodData {
     );
     MethodData::build_for(MethodId::gpu_methods(), field, &settings)
         .unwrap()
+        // The default has the lowest fade start of `LodParams::for_method`: a base for every method.
         .with_lod(field, visible_base(field, &LodParams::default()))
 }
 
@@ -113,54 +114,69 @@ fn the_gpu_traces_the_ground_as_its_cpu_twin_at_every_level() {
     let ctx = context();
     let field = Builtin::Bumps.build(256);
     let data = setup(&field);
-    let lod = LodParams::default();
     let lod_data = data.lod_data().unwrap();
     let params = ground(160, 120);
     for id in MethodId::gpu_methods() {
-        let method = id.default_method();
-        let record = render(
-            &ctx,
-            &field,
-            &data,
-            &params,
-            &method,
-            Some((&lod, &lod_data)),
-        );
-        let tracer = data.tracer(&field, method).unwrap();
-        let s = replay_lod(&record, &tracer, &lod, 1e-3, 0.0).unwrap();
-        let relief = (0..record.pixels())
-            .filter(|&i| record.is_relief(i))
-            .count();
-        // Nearly every relief pixel's quad lies on the relief (all but the horizon's edge).
-        assert!(
-            s.relief_pixels as f64 >= 0.98 * relief as f64,
-            "{id}: {} of {relief} replayed",
-            s.relief_pixels
-        );
-        eprintln!(
-            "{id}: {} pixels replayed, hits within 1e-3 {:.5}, counts equal {:.5}",
-            s.relief_pixels, s.hit_within_share, s.counts_equal_share
-        );
-        assert!(
-            s.hit_within_share >= 0.999 && s.counts_equal_share >= 0.999,
-            "{id}: hits {:.5}, counts {:.5} (max diff {})",
-            s.hit_within_share,
-            s.counts_equal_share,
-            s.max_hit_diff
-        );
-        // The same record replayed a quarter level off is refused: the levels matter.
-        let off = replay_lod(&record, &tracer, &lod, 1e-3, 0.25).unwrap();
-        eprintln!(
-            "{id}: a quarter level off, hits {:.5}, counts {:.5}",
-            off.hit_within_share, off.counts_equal_share
-        );
-        let searches = !id.info().exact;
-        if searches {
-            assert!(
-                off.counts_equal_share < 0.99,
-                "{id}: a perturbed level still agrees on {:.4}",
-                off.counts_equal_share
+        // The method's defaults, and a late fade that leaves most pixels traced, at every
+        // level the ground shows.
+        let late = LodParams {
+            fade_start: 6.0,
+            ..LodParams::for_method(id)
+        };
+        for (what, lod) in [("defaults", LodParams::for_method(id)), ("late fade", late)] {
+            let method = id.default_method();
+            let record = render(
+                &ctx,
+                &field,
+                &data,
+                &params,
+                &method,
+                Some((&lod, &lod_data)),
             );
+            let tracer = data.tracer(&field, method).unwrap();
+            let s = replay_lod(&record, &tracer, &lod, 1e-3, 0.0).unwrap();
+            let relief = (0..record.pixels())
+                .filter(|&i| record.is_relief(i))
+                .count();
+            // Nearly every relief pixel's quad lies on the relief (all but the horizon's edge).
+            assert!(
+                s.relief_pixels as f64 >= 0.98 * relief as f64,
+                "{id} ({what}): {} of {relief} replayed",
+                s.relief_pixels
+            );
+            eprintln!(
+                "{id} ({what}): {} pixels replayed, hits within 1e-3 {:.5}, counts equal {:.5}",
+                s.relief_pixels, s.hit_within_share, s.counts_equal_share
+            );
+            assert!(
+                s.hit_within_share >= 0.999 && s.counts_equal_share >= 0.999,
+                "{id} ({what}): hits {:.5}, counts {:.5} (max diff {})",
+                s.hit_within_share,
+                s.counts_equal_share,
+                s.max_hit_diff
+            );
+            if what == "defaults" {
+                continue;
+            }
+            let (_, fade) = depthrelief::bake::horizon::record_lod(&record, &field, &lod);
+            let traced = fade.iter().filter(|f| **f < 1.0).count();
+            assert!(
+                traced as f64 >= 0.9 * relief as f64,
+                "{id}: {traced} of {relief} traced"
+            );
+            // The same record replayed a quarter level off is refused: the levels matter.
+            let off = replay_lod(&record, &tracer, &lod, 1e-3, 0.25).unwrap();
+            eprintln!(
+                "{id}: a quarter level off, hits {:.5}, counts {:.5}",
+                off.hit_within_share, off.counts_equal_share
+            );
+            if !id.info().exact {
+                assert!(
+                    off.counts_equal_share < 0.99,
+                    "{id}: a perturbed level still agrees on {:.4}",
+                    off.counts_equal_share
+                );
+            }
         }
     }
 }
@@ -170,7 +186,6 @@ fn close_ups_are_unchanged_where_a_pixel_covers_at_most_one_texel() {
     let ctx = context();
     let field = Builtin::Pyramids.build(256);
     let data = setup(&field);
-    let lod = LodParams::default();
     let lod_data = data.lod_data().unwrap();
     // The plane close-up: 1.5 tiles of 256 texels across 512 pixels, most under a texel each;
     // and the default scene (the sphere, whose pixels mostly cover more than a texel).
@@ -182,6 +197,7 @@ fn close_ups_are_unchanged_where_a_pixel_covers_at_most_one_texel() {
     ];
     for ((kind, want_fine), id) in scenes.into_iter().flat_map(|s| methods.map(|m| (s, m))) {
         let params = SceneParams::new(kind, 512, 512).with_depth_scale(DEPTH_SCALE);
+        let lod = LodParams::for_method(id);
         let method = id.default_method();
         let flat = render(&ctx, &field, &data, &params, &method, None);
         let lod_rec = render(
@@ -226,7 +242,6 @@ fn close_ups_are_unchanged_where_a_pixel_covers_at_most_one_texel() {
 fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_methods_exact() {
     let field = Builtin::Bumps.build(256);
     let data = setup(&field);
-    let lod = LodParams::default();
     let lod_data = data.lod_data().unwrap();
     let scene = FrameScene {
         params: ground(128, 96),
@@ -235,6 +250,7 @@ fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_method
     };
     let path = dolly(&scene.params, 4, 1.0 / 64.0);
     for id in [MethodId::Relief, MethodId::DepthMapExact] {
+        let lod = LodParams::for_method(id);
         let tracer = data.tracer(&field, id.default_method()).unwrap();
         let frames = |l: Option<(&LodParams, &LodData<'_>)>| {
             path.iter()

@@ -60,6 +60,7 @@ enum DisplayArg {
     Split,
     Error,
     Depthmaps,
+    Level,
 }
 
 fn parse_display(s: &str) -> Result<DisplayArg, String> {
@@ -69,7 +70,8 @@ fn parse_display(s: &str) -> Result<DisplayArg, String> {
         "split" => DisplayArg::Split,
         "error" => DisplayArg::Error,
         "depthmaps" => DisplayArg::Depthmaps,
-        _ => return Err("expected shaded, heatmap, split, error or depthmaps".into()),
+        "level" => DisplayArg::Level,
+        _ => return Err("expected shaded, heatmap, split, error, depthmaps or level".into()),
     })
 }
 
@@ -111,8 +113,8 @@ struct Args {
     accelerated: MethodChoice,
 
     /// What the window shows: shaded, heatmap (fetches per pixel), split (baseline |
-    /// accelerated, shaded), error (distance from the exact hit) or depthmaps (the depth-map
-    /// browser).
+    /// accelerated, shaded), error (distance from the exact hit), depthmaps (the depth-map
+    /// browser) or level (each pixel's level of detail, log2 of its footprint in texels).
     #[arg(long, value_name = "MODE", default_value = "shaded", value_parser = parse_display)]
     display: DisplayArg,
 
@@ -129,9 +131,15 @@ struct Args {
     #[arg(long)]
     depth_input: bool,
 
-    /// Scene: plane, sphere, teapot or FILE.gltf / FILE.glb.
-    #[arg(long, value_name = "plane|sphere|teapot|FILE.gltf", default_value = "sphere", value_parser = parse_scene)]
+    /// Scene: plane, sphere, ground (a floor to the horizon), teapot or FILE.gltf / FILE.glb.
+    #[arg(long, value_name = "plane|sphere|ground|teapot|FILE.gltf", default_value = "sphere", value_parser = parse_scene)]
     scene: SceneChoice,
+
+    /// Footprint-aware tracing (`render --lod`): each pixel traces at the level of its
+    /// footprint and fades into what the relief shows along the view, with each method's
+    /// `LodParams::for_method`. Shadows, AO and curved silhouettes are off while it is on.
+    #[arg(long)]
+    lod: bool,
 
     /// View angles in degrees, as in `render` (plane: azimuth and polar angle 0..=88; sphere:
     /// longitude and latitude; teapot and glTF: orbit).
@@ -417,6 +425,7 @@ fn main() -> Result<()> {
         DisplayArg::Split => (ViewMode::Shaded, true),
         DisplayArg::Error => (ViewMode::Error, args.split),
         DisplayArg::Depthmaps => (ViewMode::DepthMaps, args.split),
+        DisplayArg::Level => (ViewMode::Level, args.split),
     };
     let options = Options {
         scene: args.scene,
@@ -446,6 +455,7 @@ fn main() -> Result<()> {
         light: args.light,
         shadows: args.shadows,
         ao: args.ao,
+        lod: args.lod,
     };
 
     app::check_options(&options)?;

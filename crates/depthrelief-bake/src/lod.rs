@@ -48,6 +48,7 @@
 
 use crate::baked::MeanMips;
 use crate::height::HeightField;
+use crate::methods::MethodId;
 use glam::Vec2;
 use thiserror::Error;
 
@@ -77,20 +78,41 @@ pub struct LodParams {
 }
 
 impl Default for LodParams {
-    /// Bias 0; the fade from level 2 over 2 levels: past a footprint of 4 texels the traced
-    /// relief gives way to what the relief shows along the view, at 16 texels a pixel reads
-    /// only that (the horizon scene's colour error against the supersampled reference was
-    /// lowest there among the starts measured, 1 to 5).
+    /// The defaults of the methods that trace the level's mean surface (relief, POM, the depth
+    /// maps, the cone maps; [`LodParams::for_method`]): bias 0, the fade from level 0.5 over 2
+    /// levels. Their trace of a level's mean is smoother than the relief it stands for, so
+    /// handing over early to what the relief shows along the view ([`crate::baked::VisibleMeans`])
+    /// lowers both their colour error against the supersampled reference and their fetches;
+    /// `docs/horizon/fade.md` has the measured starts.
     fn default() -> Self {
         Self {
             bias: 0.0,
-            fade_start: 2.0,
+            fade_start: 0.5,
             fade_width: 2.0,
         }
     }
 }
 
+/// The fade start of the exact methods ([`LodParams::for_method`]), in levels.
+pub const EXACT_FADE_START: f32 = 2.0;
+
 impl LodParams {
+    /// The defaults for `method`. The methods that trace level 0 exactly (the registry's
+    /// `exact` flag: `maxmip`, `depthmap-exact`) keep an unbiased point sample of the relief
+    /// below the fade, which a prefiltered plane only beats at larger footprints: they fade
+    /// from [`EXACT_FADE_START`]; every other method takes [`LodParams::default`].
+    #[must_use]
+    pub fn for_method(method: MethodId) -> Self {
+        if method.info().exact {
+            Self {
+                fade_start: EXACT_FADE_START,
+                ..Self::default()
+            }
+        } else {
+            Self::default()
+        }
+    }
+
     /// Checks the parameters.
     ///
     /// # Errors

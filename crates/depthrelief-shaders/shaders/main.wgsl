@@ -36,6 +36,7 @@ const DISPLAY_SHADED: u32 = 0u;
 const DISPLAY_HEIGHT_FETCHES: u32 = 1u;
 const DISPLAY_DEPTHMAP_FETCHES: u32 = 2u;
 const DISPLAY_SHADOW_FETCHES: u32 = 3u;
+const DISPLAY_LEVEL: u32 = 4u;
 
 @group(0) @binding(0) var<uniform> uniforms: ReliefUniforms;
 @group(0) @binding(1) var height_map: texture_2d<f32>;
@@ -309,6 +310,8 @@ fn finish(f: Fragment, trace_in: Trace) -> FragOut {
         rgb = srgb_to_linear(heatmap_color(f32(trace.height_fetches) / uniforms.heatmap_max));
     } else if uniforms.display == DISPLAY_DEPTHMAP_FETCHES {
         rgb = srgb_to_linear(heatmap_color(f32(trace.depthmap_fetches) / uniforms.heatmap_max));
+    } else if uniforms.display == DISPLAY_LEVEL {
+        rgb = srgb_to_linear(heatmap_color(f.lod.level / uniforms.heatmap_max));
     } else {
         rgb = shaded(f, trace, hit_uv);
     }

@@ -20,6 +20,10 @@ pub enum Display {
     /// A heatmap of the shadow ray's fetches per pixel (height and depth-map together; 0 where
     /// shadows are off).
     ShadowFetches,
+    /// A heatmap of each pixel's level of detail, `log2` of its footprint in texels plus the
+    /// bias (`depthrelief_bake::lod`), whether or not the pipeline traces footprint-aware;
+    /// [`ReliefUniforms::heatmap_max`] levels at the top.
+    Level,
 }
 
 impl Display {
@@ -31,6 +35,7 @@ impl Display {
             Display::HeightFetches => 1,
             Display::DepthMapFetches => 2,
             Display::ShadowFetches => 3,
+            Display::Level => 4,
         }
     }
 }

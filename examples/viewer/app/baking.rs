@@ -7,20 +7,24 @@ use super::camera::{Orbit, SceneChoice};
 use super::jobs::{Job, Poll};
 use super::panels::error_view;
 use super::{
-    cone_index, load_bake, load_height, BakeSettings, BakedAoInfo, ConeData, ConeKey, Materials,
-    PyramidData, StartsInfo, ViewMode, Viewer, BAKED_AO_JOB, CONE_KINDS, CONE_MAP_JOB, STARTS_JOB,
+    cone_index, load_bake, load_height, BakeSettings, BakedAoInfo, ConeData, ConeKey, LodKey,
+    LodState, Materials, PyramidData, StartsInfo, ViewMode, Viewer, BAKED_AO_JOB, CONE_KINDS,
+    CONE_MAP_JOB, STARTS_JOB,
 };
 use anyhow::{Context as _, Result};
 use depthrelief::bake::{
     ao::{AoParams, BakedAo},
     baked::{ConeKind, ConeMap, SafeStarts},
+    horizon::visible_base,
+    lod::LodParams,
+    methods::MethodData,
     metrics::{self, PixelError},
     record::RayRecord,
     DepthMapSet,
 };
 use depthrelief::render::{
-    AoMode, AoTexture, ConeTexture, DepthMapTexture, HeightTexture, MaterialTextures, MeshBuffers,
-    ReliefMaterial, ShadowMode,
+    AoMode, AoTexture, ConeTexture, DepthMapTexture, HeightTexture, LodTextures, MaterialTextures,
+    MeshBuffers, ReliefMaterial, ShadowMode,
 };
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -497,6 +501,88 @@ impl Viewer {
         Ok(())
     }
 
+    /// What footprint-aware tracing's data would be built for now.
+    fn lod_key(&self) -> LodKey {
+        (self.height_gen, self.settings.depth_scale.to_bits())
+    }
+
+    /// Whether footprint-aware tracing is on and its data is that of the height map and depth
+    /// scale in use.
+    pub(super) fn lod_active(&self) -> bool {
+        self.settings.lod && self.lod.as_ref().is_some_and(|l| l.key == self.lod_key())
+    }
+
+    /// Whether footprint-aware tracing is on and a job should build its data.
+    pub(super) fn lod_wanted(&self) -> bool {
+        self.settings.lod && !self.lod_active()
+    }
+
+    /// Builds the mean mip chain, mean normals and visible means in the background, and
+    /// uploads them when done (if still for the height map and depth scale in use).
+    fn poll_lod_job(&mut self, ctx: &egui::Context) {
+        if let Some((key, job)) = &self.lod_job {
+            let key = *key;
+            match job.poll() {
+                Poll::Running => {}
+                Poll::Done(data) => {
+                    self.lod_job = None;
+                    if key == self.lod_key() {
+                        let installed =
+                            data.lod_data()
+                                .context("footprint-aware data")
+                                .and_then(|d| {
+                                    LodTextures::new(
+                                        &self.gpu.device,
+                                        &self.gpu.queue,
+                                        &d,
+                                        self.field.addressing(),
+                                    )
+                                    .context("footprint-aware textures")
+                                });
+                        match installed {
+                            Ok(textures) => {
+                                self.lod = Some(LodState {
+                                    key,
+                                    data,
+                                    textures,
+                                });
+                                self.dirty = true;
+                            }
+                            Err(e) => {
+                                self.settings.lod = false;
+                                self.report(e);
+                            }
+                        }
+                    }
+                }
+                Poll::Failed => {
+                    self.lod_job = None;
+                    self.settings.lod = false;
+                    self.report(anyhow::anyhow!("the footprint-aware data thread failed"));
+                }
+            }
+        }
+        if self.lod_job.is_none() && self.lod_wanted() {
+            let field = Arc::clone(&self.field);
+            let depth_scale = self.settings.depth_scale;
+            let what = format!(
+                "mean mips and visible means: {}x{} texels",
+                field.width(),
+                field.height()
+            );
+            let job = Job::spawn(what, 0, ctx, move |_| {
+                // The lowest fade start of `LodParams::for_method` sets the visible means' base.
+                let base = visible_base(&field, &LodParams::default());
+                MethodData {
+                    depth_scale,
+                    ..MethodData::default()
+                }
+                .with_lod(&field, base)
+            });
+            self.lod_job = Some((self.lod_key(), job));
+        }
+    }
+
     pub(super) fn poll_jobs(&mut self, ctx: &egui::Context) {
         if let Some(job) = &self.bake_job {
             match job.poll() {
@@ -531,6 +617,7 @@ impl Viewer {
         }
         self.poll_ao_job(ctx);
         self.poll_starts_job(ctx);
+        self.poll_lod_job(ctx);
         self.poll_cone_jobs(ctx);
         if let Some((gen, job)) = &self.error_job {
             let gen = *gen;

@@ -1,6 +1,6 @@
 //! The scenes of the viewer and its orbit camera.
 //!
-//! The plane and the sphere use the CPU scenes' own cameras ([`Camera::new`]), so at zoom 1 a
+//! The plane, the sphere and the ground use the CPU scenes' own cameras ([`Camera::new`]), so at zoom 1 a
 //! `--view AZ,THETA` shows exactly what `render --view AZ,THETA` shows; the teapot and glTF
 //! meshes get an orbit camera around their bounds, as in `render`. Zoom moves the eye toward
 //! the pivot (the origin, or the centre of the mesh's bounds) along the line of sight.
@@ -28,6 +28,9 @@ pub enum SceneChoice {
     Plane,
     /// The unit sphere (camera of the CPU sphere scene).
     Sphere,
+    /// The plane to the horizon (camera of the CPU ground scene: 1.7 above the plane, the
+    /// second view angle its pitch below the horizon).
+    Ground,
     /// The Utah teapot, orbit camera.
     Teapot,
     /// A glTF file, orbit camera.
@@ -36,24 +39,30 @@ pub enum SceneChoice {
 
 impl SceneChoice {
     /// The built-in scenes, in menu order.
-    pub const BUILTIN: [SceneChoice; 3] =
-        [SceneChoice::Plane, SceneChoice::Sphere, SceneChoice::Teapot];
+    pub const BUILTIN: [SceneChoice; 4] = [
+        SceneChoice::Plane,
+        SceneChoice::Sphere,
+        SceneChoice::Ground,
+        SceneChoice::Teapot,
+    ];
 
-    /// `plane`, `sphere`, `teapot` or the glTF path.
+    /// `plane`, `sphere`, `ground`, `teapot` or the glTF path.
     pub fn name(&self) -> String {
         match self {
             SceneChoice::Plane => "plane".into(),
             SceneChoice::Sphere => "sphere".into(),
+            SceneChoice::Ground => "ground".into(),
             SceneChoice::Teapot => "teapot".into(),
             SceneChoice::Gltf(p) => p.display().to_string(),
         }
     }
 
-    /// The analytic CPU scene, for the plane and the sphere.
+    /// The analytic CPU scene, for the plane, the sphere and the ground.
     pub fn analytic(&self) -> Option<SceneKind> {
         match self {
             SceneChoice::Plane => Some(SceneKind::Plane),
             SceneChoice::Sphere => Some(SceneKind::Sphere),
+            SceneChoice::Ground => Some(SceneKind::Ground),
             _ => None,
         }
     }
@@ -80,22 +89,24 @@ impl SceneChoice {
         Ok(match self {
             SceneChoice::Plane => Mesh::plane(PLANE_HALF_EXTENT, 64),
             SceneChoice::Sphere => Mesh::scene_sphere(128, 64),
+            SceneChoice::Ground => Mesh::for_scene(SceneKind::Ground),
             SceneChoice::Teapot => Mesh::teapot(24),
             SceneChoice::Gltf(path) => Mesh::from_gltf(path).context("scene")?,
         })
     }
 }
 
-/// `--scene`: `plane`, `sphere`, `teapot` or a `FILE.gltf` / `FILE.glb`.
+/// `--scene`: `plane`, `sphere`, `ground`, `teapot` or a `FILE.gltf` / `FILE.glb`.
 pub fn parse_scene(s: &str) -> Result<SceneChoice, String> {
     match s {
         "plane" => Ok(SceneChoice::Plane),
         "sphere" => Ok(SceneChoice::Sphere),
+        "ground" => Ok(SceneChoice::Ground),
         "teapot" => Ok(SceneChoice::Teapot),
         f if SceneChoice::is_gltf_path(std::path::Path::new(f)) => {
             Ok(SceneChoice::Gltf(PathBuf::from(f)))
         }
-        _ => Err("expected plane, sphere, teapot or a FILE.gltf / FILE.glb".to_owned()),
+        _ => Err("expected plane, sphere, ground, teapot or a FILE.gltf / FILE.glb".to_owned()),
     }
 }
 

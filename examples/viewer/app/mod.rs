@@ -36,15 +36,16 @@ use depthrelief::bake::{
     format::{self, FormatError},
     heatmap,
     load::{self, Convention},
-    methods::{Method, MethodId, MethodSettings, StartFilter},
+    lod::LodParams,
+    methods::{Method, MethodData, MethodId, MethodSettings, StartFilter},
     metrics::{ErrorStats, PixelError},
     record::RayRecord,
     shade, Bake, BakeError, BitDepth, DepthMapSet, HeightField,
 };
 use depthrelief::render::{
     set_camera, AoMode, AoTexture, ConeTexture, DepthMapTexture, Display, GpuContext,
-    HeightTexture, MaterialTextures, MeshBuffers, PyramidTexture, ReliefMaterial, ReliefRenderer,
-    ReliefUniforms, ShadowMode,
+    HeightTexture, LodTextures, MaterialTextures, MeshBuffers, PyramidTexture, ReliefMaterial,
+    ReliefRenderer, ReliefUniforms, ShadowMode,
 };
 use jobs::Job;
 use panels::bytes;
@@ -133,6 +134,8 @@ pub enum ViewMode {
     Error,
     /// The depth-map browser.
     DepthMaps,
+    /// A heatmap of each pixel's level of detail (`log2` of its footprint in texels).
+    Level,
 }
 
 impl ViewMode {
@@ -143,6 +146,7 @@ impl ViewMode {
             ViewMode::Heatmap => "Fetch heatmap",
             ViewMode::Error => "Error vs exact",
             ViewMode::DepthMaps => "Depth maps",
+            ViewMode::Level => "Level of detail",
         }
     }
 }
@@ -307,6 +311,11 @@ pub struct Settings {
     pub render_scale: f32,
     /// Draw every frame (to keep measuring GPU time) instead of on change only.
     pub continuous: bool,
+    /// Footprint-aware tracing (`render --lod`) with each method's
+    /// [`LodParams::for_method`]; its data is built in the background when first asked for.
+    /// Shadows, AO and curved silhouettes are off while it is on, as `render --lod` refuses
+    /// them.
+    pub lod: bool,
 }
 
 impl Settings {
@@ -422,6 +431,8 @@ pub struct Options {
     pub shadows: ShadowMode,
     /// Ambient occlusion (off, run-time or baked).
     pub ao: AoMode,
+    /// Footprint-aware tracing.
+    pub lod: bool,
 }
 
 impl Default for Options {
@@ -463,6 +474,7 @@ impl Default for Options {
             ),
             shadows: ShadowMode::Off,
             ao: AoMode::Off,
+            lod: false,
         }
     }
 }
@@ -638,6 +650,24 @@ impl Textures {
 /// use (the order of [`CONE_KINDS`]).
 type Materials = (ReliefMaterial, [Option<ReliefMaterial>; 2]);
 
+/// What footprint-aware tracing's data is built for: the height map (`Viewer::height_gen`) and
+/// the depth scale's bits (the visible means trace the relief at that scale).
+type LodKey = (u64, u32);
+
+/// Footprint-aware tracing's data on the CPU (the visible means' grid goes into the uniforms)
+/// and its textures (the material's group 1).
+struct LodState {
+    key: LodKey,
+    data: MethodData,
+    textures: LodTextures,
+}
+
+/// The top of the level heatmap's scale, levels.
+pub const LEVEL_SCALE: u32 = 8;
+
+/// The title of the level heatmap's legend.
+pub const LEGEND_LEVEL: &str = "level of detail (log2 of the footprint in texels)";
+
 /// The depth-map browser's state.
 struct Browser {
     azimuth_bin: u32,
@@ -679,6 +709,11 @@ pub struct Viewer {
     starts_done_gen: u64,
     /// The running safe-start job and the depth maps whose grid it bakes.
     starts_job: Option<(u64, Job<StartsOutcome>)>,
+    /// Footprint-aware tracing's data and textures, once built for a height map and depth
+    /// scale ([`LodKey`]).
+    lod: Option<LodState>,
+    /// The running job building it, and what for.
+    lod_job: Option<(LodKey, Job<MethodData>)>,
     material: ReliefMaterial,
     /// What the user set.
     pub settings: Settings,
@@ -866,6 +901,7 @@ impl Viewer {
                 .render_scale
                 .unwrap_or(if is_cpu { 0.5 } else { 1.0 }),
             continuous: false,
+            lod: options.lod,
         };
         let path_input = match &options.height {
             HeightSource::File(p) => p.display().to_string(),
@@ -893,6 +929,8 @@ impl Viewer {
             starts: None,
             starts_done_gen: 0,
             starts_job: None,
+            lod: None,
+            lod_job: None,
             material,
             settings,
             orbit: Orbit::new(view),
@@ -925,6 +963,8 @@ impl Viewer {
             || self.error_job.is_some()
             || self.ao_job.is_some()
             || self.starts_job.is_some()
+            || self.lod_job.is_some()
+            || self.lod_wanted()
             || self.ao_wanted()
             || self.cones.iter().any(|s| s.job.is_some())
             || CONE_KINDS.into_iter().any(|k| self.cone_wanted(k));
@@ -940,7 +980,7 @@ impl Viewer {
                         .as_ref()
                         .is_none_or(|e| e.frame_gen != self.frame_gen)
             }
-            ViewMode::Shaded | ViewMode::Heatmap => jobs || drawing,
+            ViewMode::Shaded | ViewMode::Heatmap | ViewMode::Level => jobs || drawing,
         }
     }
 }
@@ -1280,7 +1320,9 @@ impl Viewer {
             u.set_method(&s.method_of(m));
         }
         u.set_addressing(self.field.addressing());
-        if let Some(set) = &self.maps {
+        if self.lod_active() {
+            // Footprint-aware frames have no shadow or AO pass (`render --lod` refuses them).
+        } else if let Some(set) = &self.maps {
             u.set_depth_maps(set);
             // Until its starts are baked, depthmap-exact reads the dummy (start 0: exact from
             // the entry, as maxmip).
@@ -1311,10 +1353,15 @@ impl Viewer {
         set_camera(&mut u, camera, near, far);
         u.display = match s.view {
             ViewMode::Heatmap => s.count.display(),
+            ViewMode::Level => Display::Level,
             _ => Display::Shaded,
         }
         .code();
-        u.heatmap_max = s.heatmap_max.max(1) as f32;
+        u.heatmap_max = if s.view == ViewMode::Level {
+            LEVEL_SCALE as f32
+        } else {
+            s.heatmap_max.max(1) as f32
+        };
         u
     }
 
@@ -1355,13 +1402,25 @@ impl Viewer {
             }
             let (w, h) = self.sides[k].size();
             let (cam, near, far) = camera::camera(&self.scene, self.bounds, &self.orbit, w, h);
-            let u = self.uniforms(&cam, near, far);
+            let mut u = self.uniforms(&cam, near, far);
             let method = self.settings.method_of(m);
-            let Some(material) = self.material_of(&method) else {
+            let Some(mut material) = self.material_of(&method) else {
                 continue;
             };
+            // The exact reference is drawn at level 0, as `render` draws it.
+            let lod = self
+                .lod
+                .as_ref()
+                .filter(|_| self.lod_active() && !matches!(method, Method::Exact));
+            if let (Some(state), Some(visible)) = (lod, lod.and_then(|l| l.data.visible.as_ref())) {
+                u.set_lod(&LodParams::for_method(method.id()), visible);
+                self.renderer
+                    .bind_lod(&self.gpu.device, &mut material, &state.textures);
+            }
+            self.sides[k].set_lod(lod.is_some());
             // Every GPU method traces the curved ray; the exact reference is drawn flat.
-            let silhouettes = self.settings.silhouettes && !matches!(method, Method::Exact);
+            let silhouettes =
+                self.settings.silhouettes && !matches!(method, Method::Exact) && lod.is_none();
             self.sides[k].render(
                 &self.gpu,
                 &mut self.renderer,

@@ -237,8 +237,21 @@ impl Viewer {
             ViewMode::Heatmap,
             ViewMode::Error,
             ViewMode::DepthMaps,
+            ViewMode::Level,
         ] {
             ui.radio_value(&mut self.settings.view, v, v.label());
+        }
+        ui.checkbox(&mut self.settings.lod, "Footprint-aware tracing")
+            .on_hover_text(
+                "Each pixel traces at the level of detail of its footprint (the searching \
+                 methods on the mean mip chain) and fades into what the relief shows along the \
+                 view (docs/method.md §11); shadows, AO and curved silhouettes are off while \
+                 it is on",
+            );
+        if self.settings.lod {
+            if let Some((_, j)) = &self.lod_job {
+                ui.label(format!("{} ... {:.0} s", j.what, j.elapsed_s()));
+            }
         }
         ui.checkbox(
             &mut self.settings.split,
@@ -607,6 +620,7 @@ impl Viewer {
         let legend_title = match self.settings.view {
             ViewMode::Heatmap => Some(self.settings.count.legend(&methods)),
             ViewMode::Error => Some(LEGEND_ERROR.to_owned()),
+            ViewMode::Level => Some(super::LEGEND_LEVEL.to_owned()),
             _ => None,
         };
         let avail = ui.available_size();
@@ -713,6 +727,8 @@ impl Viewer {
         if let Some(title) = legend_title {
             let (top, integer) = if self.settings.view == ViewMode::Error {
                 (ERROR_SCALE_TEXELS, false)
+            } else if self.settings.view == ViewMode::Level {
+                (super::LEVEL_SCALE as f32, true)
             } else {
                 (self.settings.heatmap_max as f32, true)
             };

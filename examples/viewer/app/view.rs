@@ -140,6 +140,12 @@ impl SideView {
         Ok(())
     }
 
+    /// Whether the next frames trace footprint-aware (the material drawn must hold group 1,
+    /// [`ReliefRenderer::bind_lod`]).
+    pub fn set_lod(&mut self, on: bool) {
+        self.target.lod = on;
+    }
+
     /// The median of the kept frame times, milliseconds.
     pub fn median_ms(&self) -> Option<f64> {
         if self.times.is_empty() {

@@ -40,7 +40,7 @@ impl<'a> GpuTiming<'a> {
         field: &'a HeightField,
         data: &'a MethodData,
         params: &SceneParams,
-        lod: (&LodParams, &LodData<'_>),
+        lod: &LodData<'_>,
     ) -> Result<Self> {
         let renderer = ReliefRenderer::new(&ctx.device)?;
         let mesh = Mesh::for_scene(params.kind);
@@ -57,7 +57,6 @@ impl<'a> GpuTiming<'a> {
             uniforms.set_safe_starts(s);
         }
         uniforms.set_addressing(field.addressing());
-        uniforms.set_lod(lod.0, lod.1.visible);
         set_camera(&mut uniforms, &Camera::new(params), 0.01, 1600.0);
         let dummy = || DepthMapTexture::dummy(&ctx.device, &ctx.queue);
         Ok(Self {
@@ -74,7 +73,7 @@ impl<'a> GpuTiming<'a> {
                 Some(p) => PyramidTexture::new(&ctx.device, &ctx.queue, p)?,
                 None => PyramidTexture::dummy(&ctx.device)?,
             },
-            lod: LodTextures::new(&ctx.device, &ctx.queue, lod.1, field.addressing())?,
+            lod: LodTextures::new(&ctx.device, &ctx.queue, lod, field.addressing())?,
             adapter: ctx.adapter_info().name,
             ctx,
             renderer,
@@ -112,9 +111,15 @@ impl<'a> GpuTiming<'a> {
         Ok(material)
     }
 
-    /// The median GPU ms of `method` without and with footprint-aware tracing, over `rounds`
-    /// alternated rounds (one warm-up round first).
-    pub fn time(&mut self, method: &Method, rounds: u32) -> Result<(f64, f64)> {
+    /// The median GPU ms of `method` without and with footprint-aware tracing at `lod`, over
+    /// `rounds` alternated rounds (one warm-up round first).
+    pub fn time(
+        &mut self,
+        method: &Method,
+        lod: (&LodParams, &LodData<'_>),
+        rounds: u32,
+    ) -> Result<(f64, f64)> {
+        self.uniforms.set_lod(lod.0, lod.1.visible);
         let materials = [self.material(method, false)?, self.material(method, true)?];
         let ms = depthrelief_tools::timing::alternated_medians(2, rounds, |k| {
             let target = if k == 0 {

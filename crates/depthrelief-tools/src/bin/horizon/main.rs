@@ -69,12 +69,17 @@ struct Args {
     /// Level bias (levels added to log2 of the footprint).
     #[arg(long, default_value_t = LodParams::default().bias, allow_negative_numbers = true)]
     lod_bias: f32,
-    /// Level at which the relief starts to fade to the level's normal-mapped plane.
-    #[arg(long, default_value_t = LodParams::default().fade_start)]
-    fade_start: f32,
+    /// Level at which the relief starts to fade to the level's normal-mapped plane [default:
+    /// each method's, `LodParams::for_method`].
+    #[arg(long)]
+    fade_start: Option<f32>,
     /// Levels over which it fades.
     #[arg(long, default_value_t = LodParams::default().fade_width)]
     fade_width: f32,
+    /// Also measure every method footprint-aware at each of these fade starts (fetches and
+    /// colour error, no dolly) and write them into fade.md and fade.json.
+    #[arg(long, value_delimiter = ',', value_name = "L,L,...")]
+    fade_sweep: Vec<f32>,
     /// GPU frame time with and without, alternated rounds (0: none; needs an adapter).
     #[arg(long, value_name = "N", default_value_t = 0)]
     gpu_rounds: u32,
@@ -85,6 +90,8 @@ struct Args {
 struct Row {
     method: String,
     lod: bool,
+    /// The fade start of the footprint-aware mode (none without).
+    fade_start: Option<f32>,
     mean_fetches: f64,
     charged_8: f64,
     charged_32: f64,
@@ -120,8 +127,21 @@ struct Report {
 #[derive(Debug, Serialize)]
 struct LodReport {
     bias: f32,
-    fade_start: f32,
+    /// `--fade-start` where given; otherwise each method's (the rows' `fade_start`).
+    fade_start: Option<f32>,
     fade_width: f32,
+}
+
+/// One point of `--fade-sweep`.
+#[derive(Debug, Serialize)]
+struct FadePoint {
+    method: String,
+    fade_start: f32,
+    charged_8: f64,
+    colour_error_mean: f64,
+    /// Against the same method without footprint-aware tracing.
+    charged_ratio: f64,
+    error_ratio: f64,
 }
 
 fn methods(only: &[String]) -> Result<Vec<MethodId>> {
@@ -153,14 +173,27 @@ fn fetches(frame: &Frame) -> (f64, f64, f64) {
 fn main() -> Result<()> {
     let args = Args::parse();
     let field = args.height.load(args.depth_input)?;
-    let lod = LodParams {
+    let ids = methods(&args.methods)?;
+    let lod_of = |id: MethodId, fade_start: Option<f32>| LodParams {
         bias: args.lod_bias,
-        fade_start: args.fade_start,
+        fade_start: fade_start.unwrap_or_else(|| LodParams::for_method(id).fade_start),
         fade_width: args.fade_width,
     };
-    lod.validate()
-        .context("--lod-bias, --fade-start, --fade-width")?;
-    let ids = methods(&args.methods)?;
+    for id in &ids {
+        lod_of(*id, args.fade_start)
+            .validate()
+            .context("--lod-bias, --fade-start, --fade-width")?;
+    }
+    for &f in &args.fade_sweep {
+        lod_of(ids[0], Some(f)).validate().context("--fade-sweep")?;
+    }
+    // The visible means serve every fade start measured: their base is the lowest's.
+    let lowest = ids
+        .iter()
+        .map(|id| lod_of(*id, args.fade_start))
+        .chain(args.fade_sweep.iter().map(|f| lod_of(ids[0], Some(*f))))
+        .min_by(|a, b| a.fade_start.total_cmp(&b.fade_start))
+        .context("--methods: none")?;
     let params = SceneParams::new(SceneKind::Ground, args.size, args.size)
         .with_depth_scale(args.depth_scale);
     params.validate().context("scene")?;
@@ -172,7 +205,7 @@ fn main() -> Result<()> {
     eprintln!("horizon: baking {} methods' data", ids.len());
     let settings = DataSettings::new(args.depth_scale);
     let data = MethodData::build_for(ids.iter().copied(), &field, &settings)?
-        .with_lod(&field, visible_base(&field, &lod));
+        .with_lod(&field, visible_base(&field, &lowest));
     let lod_data = data.lod_data().context("footprint-aware data")?;
     let pyramid = match &data.pyramid {
         Some(p) => p.clone(),
@@ -206,22 +239,17 @@ fn main() -> Result<()> {
         None
     };
     let mut timing = match &ctx {
-        Some(ctx) => Some(gpu::GpuTiming::new(
-            ctx,
-            &field,
-            &data,
-            &params,
-            (&lod, &lod_data),
-        )?),
+        Some(ctx) => Some(gpu::GpuTiming::new(ctx, &field, &data, &params, &lod_data)?),
         None => None,
     };
     let mut rows = Vec::new();
     for id in &ids {
         let method = id.default_method();
         let tracer = data.tracer(&field, method)?;
+        let lod = lod_of(*id, args.fade_start);
         let gpu_ms = match &mut timing {
             Some(t) => {
-                let ms = t.time(&method, args.gpu_rounds)?;
+                let ms = t.time(&method, (&lod, &lod_data), args.gpu_rounds)?;
                 eprintln!(
                     "horizon: {:<15} GPU {:.2} ms without, {:.2} ms with",
                     id.name(),
@@ -282,6 +310,7 @@ fn main() -> Result<()> {
             rows.push(Row {
                 method: id.name().to_owned(),
                 lod: with,
+                fade_start: with.then_some(lod.fade_start),
                 mean_fetches,
                 charged_8,
                 charged_32,
@@ -313,21 +342,57 @@ fn main() -> Result<()> {
         gpu_adapter: timing.as_ref().map(|t| t.adapter.clone()),
         gpu_rounds: args.gpu_rounds,
         lod: LodReport {
-            bias: lod.bias,
-            fade_start: lod.fade_start,
-            fade_width: lod.fade_width,
+            bias: args.lod_bias,
+            fade_start: args.fade_start,
+            fade_width: args.fade_width,
         },
         rows,
     };
+    let mut sweep = Vec::new();
+    for id in &ids {
+        if args.fade_sweep.is_empty() {
+            break;
+        }
+        let tracer = data.tracer(&field, id.default_method())?;
+        let off = report
+            .rows
+            .iter()
+            .find(|r| r.method == id.name() && !r.lod)
+            .context("a row without footprint-aware tracing")?;
+        for &f in &args.fade_sweep {
+            let lod = lod_of(*id, Some(f));
+            let frame = render_frame(&scene, &tracer, Some((&lod, &lod_data)))?;
+            let charged_8 = fetches(&frame).1;
+            let err = colour_error(&frame, &reference)?.mean;
+            eprintln!(
+                "horizon: {:<15} fade start {f:4.1}: 8-lane {charged_8:7.2}, colour error {err:.5}",
+                id.name()
+            );
+            sweep.push(FadePoint {
+                method: id.name().to_owned(),
+                fade_start: f,
+                charged_8,
+                colour_error_mean: err,
+                charged_ratio: charged_8 / off.charged_8.max(f64::MIN_POSITIVE),
+                error_ratio: err / off.colour_error_mean.max(f64::MIN_POSITIVE),
+            });
+        }
+    }
     let mut json = serde_json::to_vec_pretty(&report).context("encoding horizon.json")?;
     json.push(b'\n');
     let md = markdown(&report);
+    let mut files: Vec<(&str, Vec<u8>)> =
+        vec![("horizon.json", json), ("horizon.md", md.into_bytes())];
+    if !sweep.is_empty() {
+        let mut j = serde_json::to_vec_pretty(&sweep).context("encoding fade.json")?;
+        j.push(b'\n');
+        files.push(("fade.json", j));
+        files.push(("fade.md", fade_markdown(&report, &sweep).into_bytes()));
+    }
     std::fs::create_dir_all(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
-    write_set_atomic(
-        &args.out,
-        &[("horizon.json", &json), ("horizon.md", md.as_bytes())],
-    )
-    .with_context(|| format!("writing into {}", args.out.display()))?;
+    let refs: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (*n, b.as_slice())).collect();
+    write_set_atomic(&args.out, &refs)
+        .with_context(|| format!("writing into {}", args.out.display()))?;
     println!(
         "horizon: {} rows -> {}",
         report.rows.len(),
@@ -354,7 +419,10 @@ fn markdown(r: &Report) -> String {
         r.reference_flicker
             .map_or("not measured".to_owned(), |f| format!("reference flicker {f:.5}")),
         r.lod.bias,
-        r.lod.fade_start,
+        r.lod.fade_start.map_or_else(
+            || "`LodParams::for_method` (the column fade start)".to_owned(),
+            |f| f.to_string()
+        ),
         r.lod.fade_width,
         r2 = r.reference_rate,
     ));
@@ -364,8 +432,8 @@ fn markdown(r: &Report) -> String {
             r.gpu_rounds
         ));
     }
-    s.push_str("| method | footprint-aware | fetches | charged (8 lanes) | charged (32 lanes) | colour error | p99 | flicker | wrong surface | mean level | GPU ms | with / without (8 lanes) | error with / without | flicker with / without | GPU with / without |\n");
-    s.push_str("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    s.push_str("| method | fade start | fetches | charged (8 lanes) | charged (32 lanes) | colour error | p99 | flicker | wrong surface | mean level | GPU ms | with / without (8 lanes) | error with / without | flicker with / without | GPU with / without |\n");
+    s.push_str("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for pair in r.rows.chunks(2) {
         let [off, on] = pair else { continue };
         for row in [off, on] {
@@ -395,7 +463,7 @@ fn markdown(r: &Report) -> String {
             s.push_str(&format!(
                 "| {} | {} | {:.2} | {:.2} | {:.2} | {:.5} | {:.4} | {} | {:.3} % | {:.2} | {} | {} | {} | {} | {} |\n",
                 row.method,
-                if row.lod { "yes" } else { "no" },
+                row.fade_start.map_or("without".to_owned(), |f| f.to_string()),
                 row.mean_fetches,
                 row.charged_8,
                 row.charged_32,
@@ -411,6 +479,32 @@ fn markdown(r: &Report) -> String {
                 rg
             ));
         }
+    }
+    s
+}
+
+/// `fade.md`: every method footprint-aware at each fade start of `--fade-sweep`.
+fn fade_markdown(r: &Report, sweep: &[FadePoint]) -> String {
+    let mut s = format!(
+        "# The fade start\n\nGenerated by `cargo run --release -p depthrelief-tools --bin horizon -- --fade-sweep …`. Ground scene, {} at depth scale {}, {}² pixels, CPU reference, bias {}, fade width {}. Each method footprint-aware at each fade start against itself without: fetches charged by 8-lane groups and the mean colour error against the {r2} × {r2} supersampled reference (the acceptance's floors: ≤ 0.5 and ≤ 0.8). `LodParams::for_method`'s start is marked *.\n\n| method | fade start | charged (8 lanes) | colour error | fetches with / without | error with / without |\n| --- | ---: | ---: | ---: | ---: | ---: |\n",
+        r.height_map, r.depth_scale, r.size, r.lod.bias, r.lod.fade_width,
+        r2 = r.reference_rate,
+    );
+    for p in sweep {
+        let default = p
+            .method
+            .parse::<MethodId>()
+            .is_ok_and(|id| LodParams::for_method(id).fade_start == p.fade_start);
+        s.push_str(&format!(
+            "| {} | {}{} | {:.2} | {:.5} | {:.3} | {:.3} |\n",
+            p.method,
+            p.fade_start,
+            if default { " *" } else { "" },
+            p.charged_8,
+            p.colour_error_mean,
+            p.charged_ratio,
+            p.error_ratio
+        ));
     }
     s
 }

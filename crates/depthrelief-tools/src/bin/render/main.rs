@@ -374,9 +374,10 @@ struct Args {
     #[arg(long, value_name = "L", default_value_t = depthrelief::bake::lod::LodParams::default().bias, allow_negative_numbers = true)]
     lod_bias: f32,
 
-    /// With --lod: the level at which the relief starts to fade.
-    #[arg(long, value_name = "L", default_value_t = depthrelief::bake::lod::LodParams::default().fade_start)]
-    fade_start: f32,
+    /// With --lod: the level at which the relief starts to fade [default: the method's,
+    /// `LodParams::for_method`: 2 for maxmip and depthmap-exact, 0.5 for the others].
+    #[arg(long, value_name = "L")]
+    fade_start: Option<f32>,
 
     /// With --lod: the levels over which it fades.
     #[arg(long, value_name = "L", default_value_t = depthrelief::bake::lod::LodParams::default().fade_width)]

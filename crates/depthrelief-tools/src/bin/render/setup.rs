@@ -254,11 +254,14 @@ pub(crate) fn prepare(args: &Args, needs_maps: bool, bake: &Bake) -> Result<Prep
     })
 }
 
-/// The footprint-aware parameters of the flags.
+/// The footprint-aware parameters of the flags (the fade start of `--method` where
+/// `--fade-start` is not given).
 pub(crate) fn lod_params(args: &Args) -> LodParams {
     LodParams {
         bias: args.lod_bias,
-        fade_start: args.fade_start,
+        fade_start: args
+            .fade_start
+            .unwrap_or_else(|| LodParams::for_method(args.method).fade_start),
         fade_width: args.fade_width,
     }
 }
