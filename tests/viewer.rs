@@ -75,10 +75,15 @@ fn render_state() -> egui_wgpu::RenderState {
 }
 
 fn harness(options: Options) -> Harness<'static, Viewer> {
+    harness_sized(options, 640.0)
+}
+
+/// A harness `height` points tall (the settings panel's lower rows need more than 640).
+fn harness_sized(options: Options, height: f32) -> Harness<'static, Viewer> {
     let rs = render_state();
     let viewer = Viewer::new(&rs, options).expect("viewer starts");
     Harness::builder()
-        .with_size(egui::vec2(1000.0, 640.0))
+        .with_size(egui::vec2(1000.0, height))
         .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
         .build_ui_state(|ui, viewer: &mut Viewer| viewer.ui(ui), viewer)
 }
@@ -1179,4 +1184,58 @@ fn the_viewer_offers_every_gpu_method() {
         assert_eq!(offered.contains(&id), drawn, "{id}");
         assert_eq!(app::parse_method(id.name()).is_ok(), drawn, "{id}");
     }
+}
+
+#[test]
+fn footprint_aware_tracing_on_the_ground_fetches_less_and_the_level_view_shows_its_legend() {
+    let mut h = harness_sized(
+        Options {
+            scene: app::camera::SceneChoice::Ground,
+            height: HeightSource::Builtin(Builtin::Bumps),
+            ..options(MethodChoice::Relief, ViewMode::Shaded)
+        },
+        900.0,
+    );
+    settle(&mut h);
+    let without = h.state().side_stats()[0].mean_height;
+    let flat = h.render().expect("harness renders");
+    h.get_by_label("Footprint-aware tracing").click();
+    settle(&mut h);
+    assert!(
+        h.state().settings.lod,
+        "the toggle is on: {:?}",
+        h.state().messages()
+    );
+    let with = h.state().side_stats()[0].mean_height;
+    // Far pixels trace a few fetches at their level, or none where the relief has faded out.
+    assert!(
+        with < 0.75 * without,
+        "footprint-aware {with:.2} fetches against {without:.2} without"
+    );
+    let lod = h.render().expect("harness renders");
+    assert!(
+        differing(&flat, &lod) > 0,
+        "the toggle changed nothing drawn"
+    );
+
+    assert!(h.query_by_label(app::LEGEND_LEVEL).is_none());
+    h.get_by_label("Level of detail").click();
+    settle(&mut h);
+    let title = h.get_by_label(app::LEGEND_LEVEL).rect();
+    let img = h.render().expect("harness renders");
+    let band = image::imageops::crop_imm(&img, title.left() as u32, title.bottom() as u32, 600, 30)
+        .to_image();
+    // The legend's ends, and the view's levels: the low end near the camera, the top at the
+    // horizon.
+    for t in [0.5 / 96.0, 95.5 / 96.0] {
+        let rgb = heatmap::heatmap_color(t);
+        assert!(shows_colour(&band, rgb), "legend bar lacks {rgb:?}");
+    }
+    let top = heatmap::heatmap_color(1.0);
+    let (w, hgt, px) = h.state().side_pixels().remove(0);
+    let view = image::RgbaImage::from_raw(w, hgt, px).expect("a whole frame");
+    assert!(
+        shows_colour(&view, top),
+        "no pixel at the scale's top (the horizon)"
+    );
 }

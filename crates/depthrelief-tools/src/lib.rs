@@ -1,13 +1,15 @@
 //! The code the command-line tools of depthrelief share: the binaries `render`, `bake`,
 //! `compare` and `start_bound` (`src/bin/`), the example `tradeoff` (`examples/tradeoff`) and
 //! the root package's `viewer` example all parse their common flags with [`args`]; the
-//! comparison and the sweep measure the same [`scenes`]; every GPU timing loop is
+//! comparison and the sweep measure the same [`scenes`], the comparison and the `horizon` tool
+//! the same [`ground`] figures; every GPU timing loop is
 //! [`timing::alternated`]. The methods and their ladders come from the method registry
 //! (`depthrelief::bake::methods::REGISTRY`). See `README.md` for the tools and how to run them.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod args;
+pub mod ground;
 pub mod scenes;
 pub mod timing;
 

@@ -59,12 +59,92 @@ struct Args {
     /// No GPU timing (CPU figures only).
     #[arg(long)]
     no_gpu: bool,
-    /// Only these scenes (default, rocks, bevy-cube), comma-separated.
+    /// Only these scenes (default, rocks, bevy-cube, ground), comma-separated.
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
     /// Only these view angles, comma-separated degrees.
     #[arg(long, value_delimiter = ',')]
     thetas: Vec<f32>,
+    /// The ground scene's supersampled reference: N x N rays per pixel.
+    #[arg(long, value_name = "N", default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
+    ground_rate: u32,
+}
+
+/// The scene of the ground section (not one of the view-angle scenes).
+const GROUND: &str = "ground";
+/// The ground section's height map (one of the shared scenes).
+const GROUND_MAP: &str = "rocks";
+
+/// One row of the ground section: a method at its default setting, with or without
+/// footprint-aware tracing.
+struct GroundRow {
+    method: &'static str,
+    /// The fade start of the footprint-aware mode (none without).
+    fade_start: Option<f32>,
+    figures: depthrelief_tools::ground::Figures,
+    gpu_ms: Option<f64>,
+}
+
+/// The ground section: every compared method at its default setting on the ground scene
+/// (the rocks), without and with footprint-aware tracing at `LodParams::for_method`, against
+/// the `rate` × `rate` supersampled reference; GPU ms of the two modes alternated.
+fn ground_rows(ctx: Option<&GpuContext>, args: &Args) -> Result<(String, Vec<GroundRow>)> {
+    use depthrelief::bake::baked::MinPyramid;
+    use depthrelief::bake::horizon::{supersampled_reference, visible_base, FrameScene};
+    use depthrelief::bake::lod::LodParams;
+    use depthrelief_tools::ground::{measure, GpuTiming};
+
+    let spec = depthrelief_tools::scenes::select(&[GROUND_MAP])?
+        .into_iter()
+        .next()
+        .context("the ground's height map")?;
+    let field = spec.load()?;
+    let params =
+        SceneParams::new(SceneKind::Ground, args.size, args.size).with_depth_scale(DEPTH_SCALE);
+    let scene = FrameScene {
+        params,
+        field: &field,
+        light_world: shade::default_light(),
+    };
+    eprintln!(
+        "ground: baking, the {0} x {0} reference ...",
+        args.ground_rate
+    );
+    // The default has the lowest fade start of `LodParams::for_method`: a base for every method.
+    let data = MethodData::build_for(compared(), &field, &DataSettings::new(DEPTH_SCALE))?
+        .with_lod(&field, visible_base(&field, &LodParams::default()));
+    let lod_data = data.lod_data().context("footprint-aware data")?;
+    let pyramid = data
+        .pyramid
+        .clone()
+        .unwrap_or_else(|| MinPyramid::build(&field));
+    let reference = supersampled_reference(&scene, &pyramid, args.ground_rate)?;
+    let mut timing = match ctx {
+        Some(c) => Some(GpuTiming::new(c, &field, &data, &params, &lod_data)?),
+        None => None,
+    };
+    let mut rows = Vec::new();
+    for id in compared() {
+        let method = id.default_method();
+        let tracer = data.tracer(&field, method)?;
+        let lod = LodParams::for_method(id);
+        let ms = match timing.as_mut() {
+            Some(t) => Some(t.time(&method, (&lod, &lod_data), args.rounds)?),
+            None => None,
+        };
+        for with in [false, true] {
+            let l = with.then_some((&lod, &lod_data));
+            let (_, figures) = measure(&scene, &tracer, l, &reference)?;
+            rows.push(GroundRow {
+                method: id.name(),
+                fade_start: with.then_some(lod.fade_start),
+                figures,
+                gpu_ms: ms.map(|m| if with { m.1 } else { m.0 }),
+            });
+        }
+        eprintln!("ground: {} done", id.name());
+    }
+    Ok((spec.height_map.to_owned(), rows))
 }
 
 /// A scene: its field and camera kind.
@@ -339,7 +419,18 @@ impl<'a> GpuScene<'a> {
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let specs = scenes(&args.scenes)?;
+    let with_ground = args.scenes.is_empty() || args.scenes.iter().any(|s| s == GROUND);
+    let others: Vec<String> = args
+        .scenes
+        .iter()
+        .filter(|s| *s != GROUND)
+        .cloned()
+        .collect();
+    let specs = if !args.scenes.is_empty() && others.is_empty() {
+        Vec::new()
+    } else {
+        scenes(&others)?
+    };
     let thetas: Vec<f32> = if args.thetas.is_empty() {
         THETAS.to_vec()
     } else {
@@ -415,17 +506,23 @@ fn main() -> Result<()> {
             );
         }
     }
+    let ground = if with_ground {
+        Some(ground_rows(ctx.as_ref(), &args)?)
+    } else {
+        None
+    };
     let csv = to_csv(&rows);
-    let md = to_markdown(&rows, &args, &adapter, t0.elapsed().as_secs_f64());
+    let mut md = to_markdown(&rows, &args, &adapter, t0.elapsed().as_secs_f64());
+    let mut files = vec![("comparison.csv", csv.into_bytes())];
+    if let Some((map, g)) = &ground {
+        md.push_str(&ground_markdown(map, g, &args));
+        files.push(("ground.csv", ground_csv(g).into_bytes()));
+    }
+    files.push(("comparison.md", md.into_bytes()));
     std::fs::create_dir_all(&args.out).with_context(|| args.out.display().to_string())?;
-    write_set_atomic(
-        &args.out,
-        &[
-            ("comparison.csv", csv.as_bytes()),
-            ("comparison.md", md.as_bytes()),
-        ],
-    )
-    .with_context(|| format!("writing into {}", args.out.display()))?;
+    let refs: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (*n, b.as_slice())).collect();
+    write_set_atomic(&args.out, &refs)
+        .with_context(|| format!("writing into {}", args.out.display()))?;
     println!(
         "compare: {} rows in {:.0} s -> {}",
         rows.len(),
@@ -512,5 +609,72 @@ fn to_markdown(rows: &[Row], args: &Args, adapter: &str, secs: f64) -> String {
         }
         s.push('\n');
     }
+    s
+}
+
+fn ground_csv(rows: &[GroundRow]) -> String {
+    let mut s = String::from(
+        "method,footprint_aware,fade_start,mean_fetches,charged_8,charged_32,colour_error_mean,colour_error_p99,wrong_surface_share,faded_share,mean_level,gpu_ms\n",
+    );
+    for r in rows {
+        let f = &r.figures;
+        s.push_str(&format!(
+            "{},{},{},{:.3},{:.3},{:.3},{:.6},{:.6},{:.6},{:.6},{:.3},{}\n",
+            r.method,
+            r.fade_start.is_some(),
+            r.fade_start.map_or(String::new(), |f| f.to_string()),
+            f.mean_fetches,
+            f.charged_8,
+            f.charged_32,
+            f.colour_error_mean,
+            f.colour_error_p99,
+            f.wrong_surface_share,
+            f.faded_share,
+            f.mean_level,
+            r.gpu_ms.map_or(String::new(), |m| format!("{m:.2}")),
+        ));
+    }
+    s
+}
+
+fn ground_markdown(map: &str, rows: &[GroundRow], args: &Args) -> String {
+    let mut s = format!(
+        "## ground (footprint-aware tracing)\n\nThe ground scene (a floor to the horizon: camera 1.7 above the plane, 15° below the horizon, vertical field of view 60°), {map}, {}² pixels, each method at its default setting without and with footprint-aware tracing at `LodParams::for_method` (`docs/method.md` §11; `docs/horizon` has the flicker along a dolly). Colour error: mean absolute linear difference against the {r} × {r} supersampled reference over relief pixels. Wrong: traced pixels (not faded out) off the exact hit of level 0. Ratios: with / without.\n\n| method | fade start | fetches | charged (8 lanes) | charged (32 lanes) | colour error | p99 | wrong | faded | GPU ms | fetches (8 lanes) with / without | error with / without | GPU with / without |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+        args.size,
+        r = args.ground_rate
+    );
+    for pair in rows.chunks(2) {
+        let [off, on] = pair else { continue };
+        for r in [off, on] {
+            let f = &r.figures;
+            let ratio = |a: f64, b: f64| {
+                if r.fade_start.is_some() && b > 0.0 {
+                    format!("{:.3}", a / b)
+                } else {
+                    String::new()
+                }
+            };
+            s.push_str(&format!(
+                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.5} | {:.4} | {:.3} % | {:.1} % | {} | {} | {} | {} |\n",
+                r.method,
+                r.fade_start.map_or("without".to_owned(), |f| f.to_string()),
+                f.mean_fetches,
+                f.charged_8,
+                f.charged_32,
+                f.colour_error_mean,
+                f.colour_error_p99,
+                100.0 * f.wrong_surface_share,
+                100.0 * f.faded_share,
+                r.gpu_ms.map_or("–".to_owned(), |m| format!("{m:.1}")),
+                ratio(on.figures.charged_8, off.figures.charged_8),
+                ratio(on.figures.colour_error_mean, off.figures.colour_error_mean),
+                match (on.gpu_ms, off.gpu_ms) {
+                    (Some(a), Some(b)) => ratio(a, b),
+                    _ => String::new(),
+                },
+            ));
+        }
+    }
+    s.push('\n');
     s
 }

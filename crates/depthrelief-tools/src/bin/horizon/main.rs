@@ -11,25 +11,21 @@
 //! Writes `horizon.json` and `horizon.md` into `--out` (all-or-nothing). See this tool's
 //! `README.md`.
 
-mod gpu;
-
 use std::path::PathBuf;
-use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Parser;
 use depthrelief::bake::atomic::write_set_atomic;
 use depthrelief::bake::baked::MinPyramid;
 use depthrelief::bake::horizon::{
-    colour_error, dolly, flicker, render_frame, supersampled_reference, traced_errors,
-    visible_base, Frame, FrameScene,
+    dolly, flicker, render_frame, supersampled_reference, visible_base, Frame, FrameScene,
 };
 use depthrelief::bake::lod::LodParams;
 use depthrelief::bake::methods::{DataSettings, MethodData, MethodId};
-use depthrelief::bake::record::{SIMD_GROUP_32, SIMD_GROUP_8};
 use depthrelief::bake::scene::{SceneKind, SceneParams};
 use depthrelief::bake::shade;
 use depthrelief_tools::args::{parse_height, HeightSource};
+use depthrelief_tools::ground::{measure, GpuTiming};
 use serde::Serialize;
 
 /// Every method on the ground scene, with and without footprint-aware tracing.
@@ -153,23 +149,6 @@ fn methods(only: &[String]) -> Result<Vec<MethodId>> {
         .collect()
 }
 
-fn fetches(frame: &Frame) -> (f64, f64, f64) {
-    let r = &frame.record;
-    let (mut sum, mut n) = (0u64, 0u64);
-    for i in 0..r.pixels() {
-        if r.is_relief(i) {
-            sum += u64::from(r.height_fetches[i]) + u64::from(r.depthmap_fetches[i]);
-            n += 1;
-        }
-    }
-    let mean = if n == 0 { 0.0 } else { sum as f64 / n as f64 };
-    (
-        mean,
-        r.group_fetches(SIMD_GROUP_8),
-        r.group_fetches(SIMD_GROUP_32),
-    )
-}
-
 fn main() -> Result<()> {
     let args = Args::parse();
     let field = args.height.load(args.depth_input)?;
@@ -239,7 +218,7 @@ fn main() -> Result<()> {
         None
     };
     let mut timing = match &ctx {
-        Some(ctx) => Some(gpu::GpuTiming::new(ctx, &field, &data, &params, &lod_data)?),
+        Some(ctx) => Some(GpuTiming::new(ctx, &field, &data, &params, &lod_data)?),
         None => None,
     };
     let mut rows = Vec::new();
@@ -262,20 +241,7 @@ fn main() -> Result<()> {
         };
         for with in [false, true] {
             let l = with.then_some((&lod, &lod_data));
-            let t = Instant::now();
-            let frame = render_frame(&scene, &tracer, l)?;
-            let trace_ms = t.elapsed().as_secs_f64() * 1e3;
-            let (mean_fetches, charged_8, charged_32) = fetches(&frame);
-            let err = colour_error(&frame, &reference)?;
-            // Against the exact hit of level 0, over the pixels traced (at fade 1 nothing is).
-            let wrong = traced_errors(&field, &frame.record, &frame.fade).wrong_surface_share;
-            let faded_share = frame
-                .fade
-                .iter()
-                .zip(&frame.coverage)
-                .filter(|(f, c)| **f >= 1.0 && **c > 0.0)
-                .count() as f64
-                / frame.coverage.iter().filter(|c| **c > 0.0).count().max(1) as f64;
+            let (_, fig) = measure(&scene, &tracer, l, &reference)?;
             let flick = match reference_flicker {
                 Some(rf) => {
                     let frames: Vec<Frame> = path
@@ -299,28 +265,28 @@ fn main() -> Result<()> {
                 "horizon: {:<15} lod {:<5} fetches {:7.2} (8-lane {:7.2}) colour error {:.5} p99 {:.4} flicker {} wrong {:.3} % level {:.2}",
                 id.name(),
                 with,
-                mean_fetches,
-                charged_8,
-                err.mean,
-                err.p99,
+                fig.mean_fetches,
+                fig.charged_8,
+                fig.colour_error_mean,
+                fig.colour_error_p99,
                 flick.map_or("-".to_owned(), |f| format!("{f:.5}")),
-                100.0 * wrong,
-                frame.mean_level()
+                100.0 * fig.wrong_surface_share,
+                fig.mean_level
             );
             rows.push(Row {
                 method: id.name().to_owned(),
                 lod: with,
                 fade_start: with.then_some(lod.fade_start),
-                mean_fetches,
-                charged_8,
-                charged_32,
-                colour_error_mean: err.mean,
-                colour_error_p99: err.p99,
+                mean_fetches: fig.mean_fetches,
+                charged_8: fig.charged_8,
+                charged_32: fig.charged_32,
+                colour_error_mean: fig.colour_error_mean,
+                colour_error_p99: fig.colour_error_p99,
                 flicker: flick,
-                wrong_surface_share: wrong,
-                faded_share,
-                lod_mean_level: frame.mean_level(),
-                trace_ms,
+                wrong_surface_share: fig.wrong_surface_share,
+                faded_share: fig.faded_share,
+                lod_mean_level: fig.mean_level,
+                trace_ms: fig.trace_ms,
                 gpu_ms: gpu_ms.map(|ms| if with { ms.1 } else { ms.0 }),
             });
         }
@@ -361,9 +327,8 @@ fn main() -> Result<()> {
             .context("a row without footprint-aware tracing")?;
         for &f in &args.fade_sweep {
             let lod = lod_of(*id, Some(f));
-            let frame = render_frame(&scene, &tracer, Some((&lod, &lod_data)))?;
-            let charged_8 = fetches(&frame).1;
-            let err = colour_error(&frame, &reference)?.mean;
+            let (_, fig) = measure(&scene, &tracer, Some((&lod, &lod_data)), &reference)?;
+            let (charged_8, err) = (fig.charged_8, fig.colour_error_mean);
             eprintln!(
                 "horizon: {:<15} fade start {f:4.1}: 8-lane {charged_8:7.2}, colour error {err:.5}",
                 id.name()
