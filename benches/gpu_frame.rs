@@ -15,6 +15,12 @@
 //! (`sphere-pyramids-512-silhouettes`, [`HeadlessTarget::silhouettes`]: the curved ray of the
 //! sphere's exact per-vertex curvature).
 //!
+//! Then the ground scene (`ground-rocks-512`: a floor to the horizon tiled with the rocks,
+//! `SceneKind::Ground`) for every method the GPU draws itself, at level 0
+//! (`ground-rocks-512`) and footprint-aware at its `LodParams::for_method`
+//! (`ground-rocks-512-lod`); the colour error and fetches of the same frames are
+//! `docs/horizon`'s and the comparison's ground section's.
+//!
 //! Flat sampling, 10 samples, 4 s each method and case: on the 2-core machine with lavapipe that is 1 or 2
 //! frames a sample for relief, POM, the depth-map methods, maxmip and the cone methods, and one for exact (seconds
 //! a frame; criterion warns that it cannot complete the samples in 4 s, which is expected), about
@@ -139,5 +145,83 @@ fn gpu_frame(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, gpu_frame);
+fn gpu_frame_ground(c: &mut Criterion) {
+    use depthrelief::bake::horizon::visible_base;
+    use depthrelief::bake::lod::LodParams;
+    use depthrelief::bake::methods::MethodId;
+    use depthrelief::render::LodTextures;
+
+    let ctx = GpuContext::new_headless().unwrap_or_else(|e| panic!("gpu_frame: {e}"));
+    let fail = |e: depthrelief::render::GpuError| -> ! { panic!("gpu_frame: {e}") };
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gray_rocks_disp_512.png");
+    let field = depthrelief::bake::load::load(&path, depthrelief::bake::load::Convention::Height)
+        .unwrap_or_else(|e| panic!("gpu_frame: {}: {e}", path.display()));
+    // The default has the lowest fade start of `LodParams::for_method`: a base for every method.
+    let data =
+        baked(&field, DEPTH_SCALE).with_lod(&field, visible_base(&field, &LodParams::default()));
+    let lod_data = data.lod_data().expect("footprint-aware data");
+    let textures = LodTextures::new(&ctx.device, &ctx.queue, &lod_data, field.addressing())
+        .unwrap_or_else(|e| fail(e));
+    let params = SceneParams::new(SceneKind::Ground, SIZE, SIZE).with_depth_scale(DEPTH_SCALE);
+    let mesh = Mesh::for_scene(SceneKind::Ground);
+    let buffers =
+        MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices).unwrap_or_else(|e| fail(e));
+    let mut renderer = ReliefRenderer::new(&ctx.device).unwrap_or_else(|e| fail(e));
+    let plain = HeadlessTarget::new(&ctx, SIZE, SIZE).unwrap_or_else(|e| fail(e));
+    let mut lod_target = HeadlessTarget::new(&ctx, SIZE, SIZE).unwrap_or_else(|e| fail(e));
+    lod_target.lod = true;
+
+    let mut group = c.benchmark_group("gpu_frame");
+    group.sample_size(10);
+    group.sampling_mode(SamplingMode::Flat);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(4));
+    for id in MethodId::gpu_methods() {
+        let method = id.default_method();
+        let plain_material = renderer
+            .material(&ctx.device, &ctx.queue, &field, &method, &data)
+            .unwrap_or_else(|e| fail(e));
+        let mut lod_material = renderer
+            .material(&ctx.device, &ctx.queue, &field, &method, &data)
+            .unwrap_or_else(|e| fail(e));
+        lod_material.bind_lod(
+            &renderer,
+            &ctx.device,
+            &textures,
+            &lod_data,
+            &LodParams::for_method(id),
+        );
+        for (case, target, material) in [
+            ("ground-rocks-512", &plain, &plain_material),
+            ("ground-rocks-512-lod", &lod_target, &lod_material),
+        ] {
+            let mut uniforms = *material.uniforms();
+            uniforms.set_light(shade::default_light());
+            set_camera(&mut uniforms, &Camera::new(&params), NEAR, FAR);
+            group.bench_function(BenchmarkId::new(id.name(), case), |b| {
+                b.iter_custom(|iters| {
+                    let mut gpu = Duration::ZERO;
+                    for _ in 0..iters {
+                        let t = target
+                            .render_timed(
+                                &ctx,
+                                &mut renderer,
+                                material.gpu(),
+                                &buffers,
+                                &method,
+                                &uniforms,
+                            )
+                            .unwrap_or_else(|e| fail(e));
+                        gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
+                    }
+                    gpu
+                });
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, gpu_frame, gpu_frame_ground);
 criterion_main!(benches);

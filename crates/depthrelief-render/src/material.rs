@@ -148,6 +148,23 @@ impl Material {
         self.uniforms.camera_pos = [eye.x, eye.y, eye.z, 1.0];
     }
 
+    /// Makes the material footprint-aware: binds `textures` (built from `data`, shared by any
+    /// number of materials) as its group 1 and sets the level-of-detail uniforms of `params`
+    /// (usually [`LodParams::for_method`](depthrelief_bake::lod::LodParams::for_method) of its
+    /// method). Draw it with a pipeline of [`ReliefPipelineKey::lod`](crate::ReliefPipelineKey)
+    /// (`HeadlessTarget::lod`).
+    pub fn bind_lod(
+        &mut self,
+        renderer: &ReliefRenderer,
+        device: &wgpu::Device,
+        textures: &crate::LodTextures,
+        data: &depthrelief_bake::horizon::LodData<'_>,
+        params: &depthrelief_bake::lod::LodParams,
+    ) {
+        renderer.bind_lod(device, &mut self.gpu, textures);
+        self.uniforms.set_lod(params, data.visible);
+    }
+
     /// Sets the unit world direction **toward** the light.
     pub fn set_light(&mut self, toward_light: glam::Vec3) {
         self.uniforms.set_light(toward_light);
