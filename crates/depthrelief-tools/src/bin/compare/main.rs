@@ -10,8 +10,9 @@
 //!
 //! See this tool's `README.md`. The cheapest setting is searched on the CPU reference at
 //! `--search-size` (each method's ladder of steps, cheapest first, the first at ≤ 1 %), then
-//! measured like the defaults at `--size`. Writes `comparison.csv` and `comparison.md`
-//! (all-or-nothing).
+//! measured like the defaults at `--size`. Then the ground scene: every method with and
+//! without footprint-aware tracing against the supersampled reference ([`ground_rows`]).
+//! Writes `comparison.csv`, `comparison.md` and `ground.csv` (all-or-nothing).
 
 use std::path::PathBuf;
 use std::time::Instant;
