@@ -56,10 +56,17 @@ pub mod material;
 pub mod shaders;
 pub mod textures;
 
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Arc;
+
 use bevy::app::{App, Plugin, Update};
 use bevy::asset::Assets;
+use bevy::ecs::resource::Resource;
 use bevy::ecs::schedule::IntoScheduleConfigs;
+use bevy::ecs::system::{Local, Res};
 use bevy::pbr::MaterialPlugin;
+use bevy::render::render_resource::{CachedPipelineState, PipelineCache};
+use bevy::render::{Render, RenderApp, RenderSystems};
 use bevy::shader::Shader;
 use thiserror::Error;
 
@@ -96,7 +103,62 @@ pub enum ReliefError {
     Cache(String),
 }
 
-/// Registers [`DepthReliefMaterial`], the WGSL library module and the baking systems.
+/// Whether the render pipelines Bevy was asked for are compiled: what a capture, a read-back
+/// or a timing waits for before it trusts a frame. Bevy skips a mesh whose pipeline is still
+/// compiling (on a software adapter that takes seconds, and its count of frames varies), so a
+/// frame drawn too early shows the clear colour where the relief should be.
+///
+/// [`DepthReliefPlugin`] inserts it into the main world; the render world counts the frames in
+/// a row in which every pipeline of its `PipelineCache` was settled (compiled, or failed with
+/// Bevy's own error log) and none was added. A pipeline is only asked for once its material is
+/// prepared, so wait for your assets (and [`ReliefBaked`]) first, then for
+/// [`PipelineReadiness::ready`].
+#[derive(Resource, Clone, Debug, Default)]
+pub struct PipelineReadiness(Arc<AtomicU32>);
+
+impl PipelineReadiness {
+    /// The settled frames in a row [`PipelineReadiness::ready`] asks for: one to see the cache
+    /// settle, and two more in which nothing new was asked for.
+    pub const SETTLED_FRAMES: u32 = 3;
+
+    /// Render-world frames in a row in which every pipeline was settled and none was added.
+    #[must_use]
+    pub fn settled_frames(&self) -> u32 {
+        self.0.load(Ordering::Acquire)
+    }
+
+    /// Whether the pipelines have been settled for [`PipelineReadiness::SETTLED_FRAMES`]
+    /// frames in a row.
+    #[must_use]
+    pub fn ready(&self) -> bool {
+        self.settled_frames() >= Self::SETTLED_FRAMES
+    }
+}
+
+/// Render world, after the frame's pipelines were processed: counts the settled frames.
+fn track_pipelines(
+    cache: Res<PipelineCache>,
+    readiness: Res<PipelineReadiness>,
+    mut last_count: Local<usize>,
+) {
+    let count = cache.pipelines().count();
+    let settled = cache.waiting_pipelines().next().is_none()
+        && cache.pipelines().all(|p| {
+            matches!(
+                p.state,
+                CachedPipelineState::Ok(_) | CachedPipelineState::Err(_)
+            )
+        });
+    if settled && count == *last_count {
+        readiness.0.fetch_add(1, Ordering::AcqRel);
+    } else {
+        readiness.0.store(0, Ordering::Release);
+    }
+    *last_count = count;
+}
+
+/// Registers [`DepthReliefMaterial`], the WGSL library module, the baking systems and
+/// [`PipelineReadiness`].
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DepthReliefPlugin;
 
@@ -108,7 +170,14 @@ impl Plugin for DepthReliefPlugin {
             let _ = shaders.insert(shaders::LIBRARY_SHADER.id(), shaders::library_shader());
             let _ = shaders.insert(shaders::MATERIAL_SHADER.id(), shaders::material_shader());
         }
+        let readiness = PipelineReadiness::default();
         app.add_plugins(MaterialPlugin::<DepthReliefMaterial>::default())
+            .insert_resource(readiness.clone())
             .add_systems(Update, (bake::start_bakes, bake::finish_bakes).chain());
+        if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
+            render_app
+                .insert_resource(readiness)
+                .add_systems(Render, track_pipelines.in_set(RenderSystems::Cleanup));
+        }
     }
 }

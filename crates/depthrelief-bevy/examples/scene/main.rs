@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release -p depthrelief-bevy --example scene
-//!   -- --screenshot out.png    save the first frames once the bake is in, then exit
+//!   -- --screenshot out.png    save a frame once the bake is in and the pipelines are compiled, then exit
 //!   -- --bench 40              time relief against depth maps, 40 frames a block, then exit
 //!   -- --size 512x512          window size (default 1024x640)
 //!   -- --display hit           first view: shaded (default), fetches, height-fetches,
@@ -30,6 +30,7 @@ use depthrelief_bevy::bake_crate::load::Convention;
 use depthrelief_bevy::bake_crate::teapot::teapot;
 use depthrelief_bevy::methods::{Method, MethodId};
 use depthrelief_bevy::textures::height_image;
+use depthrelief_bevy::PipelineReadiness;
 use depthrelief_bevy::{
     BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin, ReliefAssetRoot,
     ReliefBakeFailed, ReliefBaked, ReliefDisplay, ReliefTextures,
@@ -352,15 +353,19 @@ fn screenshot(
     mut commands: Commands,
     args: Res<Args>,
     baked: Query<Has<ReliefBaked>, With<Baker>>,
+    readiness: Res<PipelineReadiness>,
     mut frames: Local<u32>,
+    mut taken: Local<bool>,
 ) {
     let Some(path) = args.screenshot.clone() else {
         return;
     };
-    // A few frames for the pipelines of the new textures, then one shot.
-    if !frames_since_bake(&baked, &mut frames) || *frames != 8 {
+    // After the bakes, once the materials' pipelines are compiled (however many frames that
+    // takes), one shot.
+    if !frames_since_bake(&baked, &mut frames) || *frames < 2 || !readiness.ready() || *taken {
         return;
     }
+    *taken = true;
     commands
         .spawn(Screenshot::primary_window())
         .observe(save_to_disk(path))
@@ -388,6 +393,10 @@ struct Bench {
     /// The opaque pass's GPU time (timestamp queries), where the device has them.
     pass_times: [Vec<f64>; BENCH_SERIES.len()],
     flat: bool,
+    /// The series whose pipelines are compiled (each drawn once before the timed blocks), and
+    /// the frames since the one being prepared was set.
+    prepared: usize,
+    preparing_frames: u32,
 }
 
 /// The plain twin of a relief entity's material, for the bench's baseline.
@@ -419,17 +428,39 @@ fn bench(
     mut choice: ResMut<Choice>,
     time: Res<Time<Real>>,
     diagnostics: Res<DiagnosticsStore>,
+    readiness: Res<PipelineReadiness>,
     mut state: Local<Bench>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let Some(block) = args.bench else {
         return;
     };
-    let mut since = state.frames;
-    if !frames_since_bake(&baked, &mut since) {
+    if !baked.iter().all(|done| done) {
         return;
     }
-    state.frames = since;
+    // Every series drawn once first, until its pipelines are compiled: no timed block waits
+    // for a compile.
+    let n = BENCH_SERIES.len();
+    if state.prepared < n {
+        let which = state.prepared;
+        if state.preparing_frames == 0 {
+            let flat = BENCH_SERIES[which].1.is_none();
+            if flat != state.flat {
+                set_flat(&mut commands, &twins, flat);
+                state.flat = flat;
+            }
+            if let Some(m) = BENCH_SERIES[which].1 {
+                choice.method = m;
+            }
+        }
+        state.preparing_frames += 1;
+        if state.preparing_frames > 2 && readiness.ready() {
+            state.prepared += 1;
+            state.preparing_frames = 0;
+        }
+        return;
+    }
+    state.frames += 1;
     const WARMUP: u32 = 20;
     const SETTLE: u32 = 4;
     const ROUNDS: u32 = 3;
@@ -438,7 +469,7 @@ fn bench(
     }
     let f = state.frames - WARMUP - 1;
     let (b, i) = (f / block, f % block);
-    let n = BENCH_SERIES.len() as u32;
+    let n = n as u32;
     if b >= ROUNDS * n {
         let med = |v: &[f64]| {
             let mut v = v.to_vec();
