@@ -65,7 +65,7 @@ use bevy::ecs::resource::Resource;
 use bevy::ecs::schedule::IntoScheduleConfigs;
 use bevy::ecs::system::{Local, Res};
 use bevy::pbr::MaterialPlugin;
-use bevy::render::render_resource::{CachedPipelineState, PipelineCache};
+use bevy::render::render_resource::{CachedPipelineState, PipelineCache, PipelineDescriptor};
 use bevy::render::{Render, RenderApp, RenderSystems};
 use bevy::shader::Shader;
 use thiserror::Error;
@@ -109,10 +109,10 @@ pub enum ReliefError {
 /// frame drawn too early shows the clear colour where the relief should be.
 ///
 /// [`DepthReliefPlugin`] inserts it into the main world; the render world counts the frames in
-/// a row in which every pipeline of its `PipelineCache` was settled (compiled, or failed with
-/// Bevy's own error log) and none was added. A pipeline is only asked for once its material is
-/// prepared, so wait for your assets (and [`ReliefBaked`]) first, then for
-/// [`PipelineReadiness::ready`].
+/// a row in which no pipeline of its `PipelineCache` was being created, every pipeline that
+/// draws [`DepthReliefMaterial`] was compiled (or failed, with Bevy's own error log), at least
+/// one such pipeline exists, and none was added. A pipeline is only asked for once its material is prepared and a mesh shows it, so
+/// wait for your assets (and [`ReliefBaked`]) first, then for [`PipelineReadiness::ready`].
 #[derive(Resource, Clone, Debug, Default)]
 pub struct PipelineReadiness(Arc<AtomicU32>);
 
@@ -135,21 +135,38 @@ impl PipelineReadiness {
     }
 }
 
-/// Render world, after the frame's pipelines were processed: counts the settled frames.
+/// Render world, after the frame's pipelines were processed: counts the settled frames. A
+/// frame is settled when no pipeline is still being created, at least one pipeline draws the
+/// plugin's material and every such pipeline is compiled (or failed, with Bevy's error log),
+/// and the cache holds as many pipelines as the frame before. A pipeline left `Queued` after
+/// the cache's processing is one retrying for a shader that is not loaded (Bevy retries those
+/// every frame, some forever): it is not waited for, unless it is the material's.
 fn track_pipelines(
     cache: Res<PipelineCache>,
     readiness: Res<PipelineReadiness>,
     mut last_count: Local<usize>,
 ) {
-    let count = cache.pipelines().count();
-    let settled = cache.waiting_pipelines().next().is_none()
-        && cache.pipelines().all(|p| {
-            matches!(
-                p.state,
-                CachedPipelineState::Ok(_) | CachedPipelineState::Err(_)
-            )
-        });
-    if settled && count == *last_count {
+    let (mut count, mut creating, mut relief_ok, mut relief_pending) = (0usize, false, 0u32, false);
+    for p in cache.pipelines() {
+        count += 1;
+        let relief = match &p.descriptor {
+            PipelineDescriptor::RenderPipelineDescriptor(d) => d
+                .fragment
+                .as_ref()
+                .is_some_and(|f| f.shader.id() == shaders::MATERIAL_SHADER.id()),
+            PipelineDescriptor::ComputePipelineDescriptor(_) => false,
+        };
+        match &p.state {
+            CachedPipelineState::Creating(_) => creating = true,
+            CachedPipelineState::Ok(_) if relief => relief_ok += 1,
+            CachedPipelineState::Queued if relief => relief_pending = true,
+            _ => {}
+        }
+        if relief && matches!(p.state, CachedPipelineState::Creating(_)) {
+            relief_pending = true;
+        }
+    }
+    if !creating && !relief_pending && relief_ok > 0 && count == *last_count {
         readiness.0.fetch_add(1, Ordering::AcqRel);
     } else {
         readiness.0.store(0, Ordering::Release);

@@ -32,7 +32,7 @@ use depthrelief_bevy::bake_crate::methods::{Method, MethodId, Precomputed, Trace
 use depthrelief_bevy::bake_crate::{Bake, Directions, HeightField, ViewRay};
 use depthrelief_bevy::{
     BakeCache, BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin,
-    ReliefBaked, ReliefDisplay, ReliefTextures,
+    PipelineReadiness, ReliefBaked, ReliefDisplay, ReliefTextures,
 };
 
 const SIZE: u32 = 256;
@@ -139,14 +139,15 @@ fn setup(
     ));
 }
 
-/// After the bake, for each method in turn: set it, then capture every few frames until a
-/// capture shows the plane. Bevy skips a mesh whose pipeline is still compiling (seconds on
-/// lavapipe), so the first capture with coverage, requested after the switch, is the method's.
+/// After the bake, for each method in turn: set it, wait until its pipeline is compiled
+/// ([`PipelineReadiness`]: Bevy skips a mesh whose pipeline is still compiling, seconds on
+/// lavapipe), then capture every few frames until a capture shows the plane.
 fn drive(
     mut commands: Commands,
     baked: Query<(), (With<Plane>, With<ReliefBaked>)>,
     handles: Res<Handles>,
     shared: Res<Shared>,
+    readiness: Res<PipelineReadiness>,
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
     mut state: Local<Option<(usize, u32)>>,
     mut exit: MessageWriter<AppExit>,
@@ -169,7 +170,7 @@ fn drive(
         return;
     }
     *frames += 1;
-    if *frames >= 3 && *frames % 4 == 0 {
+    if *frames >= 3 && *frames % 4 == 0 && readiness.ready() {
         let shared = shared.0.clone();
         let k = *k;
         commands
