@@ -145,9 +145,7 @@ fn setup(
 fn drive(
     mut commands: Commands,
     baked: Query<(), (With<Plane>, With<ReliefBaked>)>,
-    handles: Res<Handles>,
-    shared: Res<Shared>,
-    readiness: Res<PipelineReadiness>,
+    (handles, shared, readiness): (Res<Handles>, Res<Shared>, Res<PipelineReadiness>),
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
     mut state: Local<Option<(usize, u32)>>,
     mut exit: MessageWriter<AppExit>,
