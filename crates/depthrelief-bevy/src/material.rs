@@ -7,11 +7,11 @@ use bevy::image::Image;
 use bevy::mesh::{Mesh, MeshVertexBufferLayoutRef};
 use bevy::pbr::{
     ExtendedMaterial, MaterialExtension, MaterialExtensionKey, MaterialExtensionPipeline,
-    StandardMaterial,
+    MeshPipelineKey, StandardMaterial,
 };
 use bevy::reflect::TypePath;
 use bevy::render::render_resource::{
-    AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
+    AsBindGroup, FragmentState, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
 };
 use bevy::shader::{ShaderDefVal, ShaderRef};
 use depthrelief_bake::methods::{DepthMapParams, Method, MethodId, StartFilter};
@@ -87,8 +87,9 @@ pub struct DepthReliefExtension {
     pub heatmap_max: f32,
     /// Linear steps of [`Method::Exact`]'s GPU stand-in.
     pub reference_steps: u32,
-    /// Writes the hit's depth (`frag_depth`), so the relief intersects other geometry. Needs a
-    /// camera without a depth prepass (the prepass stays on the polygon).
+    /// Writes the hit's depth (`frag_depth`) in the main pass, so the relief intersects other
+    /// geometry. On a camera with a depth prepass the prepass holds the hit's depth (and its
+    /// normal with a normal prepass) and the main pass writes it whatever this says.
     pub depth_write: bool,
     /// Layout of the baked textures (directions, quantisation, addressing).
     pub layout: ReliefLayout,
@@ -315,8 +316,98 @@ pub fn method_shader_def(method: MethodId) -> String {
     )
 }
 
+/// The shader defs of the prepass vertex outputs the relief's trace needs beside Bevy's own:
+/// the world normal and tangent (the tangent frame), at the locations of Bevy's
+/// `prepass_io::VertexOutput`. Not `PREPASS_FRAGMENT`: a depth-only pass has no target, and
+/// Bevy's `prepass_io::FragmentOutput` would have no member.
+const PREPASS_TRACE_DEFS: [&str; 3] = [
+    "NORMAL_PREPASS_OR_DEFERRED_PREPASS",
+    "VERTEX_NORMALS",
+    "VERTEX_TANGENTS",
+];
+
+/// Makes a prepass pipeline (Bevy's depth or normal prepass, or a shadow pass) trace the
+/// relief: the vertex stage passes the normal and the tangent, and a depth-only pass gets the
+/// material's fragment shader, which writes the hit's depth. A deferred prepass is left as Bevy
+/// builds it.
+fn specialize_prepass(
+    descriptor: &mut RenderPipelineDescriptor,
+    layout: &MeshVertexBufferLayoutRef,
+) -> Result<(), SpecializedMeshPipelineError> {
+    let defs = &descriptor.vertex.shader_defs;
+    if !defs.contains(&ShaderDefVal::from("PREPASS_PIPELINE"))
+        || defs.contains(&ShaderDefVal::from("DEFERRED_PREPASS"))
+    {
+        return Ok(());
+    }
+    let missing: Vec<ShaderDefVal> = PREPASS_TRACE_DEFS
+        .iter()
+        .map(|d| ShaderDefVal::from(*d))
+        .filter(|d| !descriptor.vertex.shader_defs.contains(d))
+        .collect();
+    descriptor
+        .vertex
+        .shader_defs
+        .extend(missing.iter().cloned());
+    // The vertex buffer again, with the normal and the tangent (each at Bevy's location).
+    let by_location = [
+        Mesh::ATTRIBUTE_POSITION,
+        Mesh::ATTRIBUTE_UV_0,
+        Mesh::ATTRIBUTE_UV_1,
+        Mesh::ATTRIBUTE_NORMAL,
+        Mesh::ATTRIBUTE_TANGENT,
+        Mesh::ATTRIBUTE_JOINT_INDEX,
+        Mesh::ATTRIBUTE_JOINT_WEIGHT,
+        Mesh::ATTRIBUTE_COLOR,
+    ];
+    let mut locations: Vec<u32> = descriptor
+        .vertex
+        .buffers
+        .first()
+        .map(|b| b.attributes.iter().map(|a| a.shader_location).collect())
+        .unwrap_or_default();
+    for l in [3, 4] {
+        if !locations.contains(&l) {
+            locations.push(l);
+        }
+    }
+    locations.sort_unstable();
+    let attributes: Vec<_> = locations
+        .iter()
+        .filter_map(|&l| {
+            by_location
+                .get(l as usize)
+                .map(|a| a.clone().at_shader_location(l))
+        })
+        .collect();
+    if attributes.len() == locations.len() {
+        descriptor.vertex.buffers = vec![layout.0.get_layout(&attributes)?];
+    } else {
+        // A vertex input Bevy's prepass gained that this table does not know: keep Bevy's
+        // buffer (the relief then needs a normal prepass for its tangents).
+        return Ok(());
+    }
+    match descriptor.fragment.as_mut() {
+        Some(fragment) => fragment.shader_defs.extend(missing),
+        None => {
+            descriptor.fragment = Some(FragmentState {
+                shader: MATERIAL_SHADER,
+                shader_defs: descriptor.vertex.shader_defs.clone(),
+                ..Default::default()
+            });
+        }
+    }
+    Ok(())
+}
+
 impl MaterialExtension for DepthReliefExtension {
     fn fragment_shader() -> ShaderRef {
+        ShaderRef::Handle(MATERIAL_SHADER)
+    }
+
+    /// The same shader: its `PREPASS_PIPELINE` half writes the hit's depth (and normal), so the
+    /// depth prepass and the shadow maps hold the relief.
+    fn prepass_fragment_shader() -> ShaderRef {
         ShaderRef::Handle(MATERIAL_SHADER)
     }
 
@@ -330,13 +421,21 @@ impl MaterialExtension for DepthReliefExtension {
         layout
             .0
             .get_layout(&[Mesh::ATTRIBUTE_TANGENT.at_shader_location(4)])?;
+        specialize_prepass(descriptor, layout)?;
         if let Some(fragment) = descriptor.fragment.as_mut() {
             fragment
                 .shader_defs
                 .push(ShaderDefVal::from(method_shader_def(
                     key.bind_group_data.method,
                 )));
-            if key.bind_group_data.depth_write {
+            // With a depth prepass on the view, the main pass is tested against the prepass's
+            // hit depths: it writes the same depth, or a polygon in front of another mesh's
+            // surface would pass where its hit lies behind it.
+            let main_after_prepass = key.mesh_key.contains(MeshPipelineKey::DEPTH_PREPASS)
+                && !fragment
+                    .shader_defs
+                    .contains(&ShaderDefVal::from("PREPASS_PIPELINE"));
+            if key.bind_group_data.depth_write || main_after_prepass {
                 fragment
                     .shader_defs
                     .push(ShaderDefVal::from("DEPTHRELIEF_DEPTH_WRITE"));

@@ -6,6 +6,7 @@
 //!   -- --screenshot out.png    save a frame once the bake is in and the pipelines are compiled, then exit
 //!   -- --bench 40              time relief against depth maps, 40 frames a block, then exit
 //!   -- --size 512x512          window size (default 1024x640)
+//!   -- --prepass               a depth and normal prepass on the camera (they hold the relief)
 //!   -- --display hit           first view: shaded (default), fetches, height-fetches,
 //!                              depthmap-fetches, hit (the hit record, unlit)
 //! ```
@@ -19,6 +20,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use bevy::asset::io::file::FileAssetReader;
 use bevy::asset::RenderAssetUsages;
+use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
 use bevy::diagnostic::{DiagnosticPath, DiagnosticsStore};
 use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
@@ -47,6 +49,8 @@ struct Args {
     bench: Option<u32>,
     size: (u32, u32),
     display: ReliefDisplay,
+    /// A depth and normal prepass on the camera (the relief traced there too).
+    prepass: bool,
 }
 
 fn parse_args() -> anyhow::Result<Args> {
@@ -55,6 +59,7 @@ fn parse_args() -> anyhow::Result<Args> {
         bench: None,
         size: (1024, 640),
         display: ReliefDisplay::Shaded,
+        prepass: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -97,9 +102,10 @@ fn parse_args() -> anyhow::Result<Args> {
                     ),
                 };
             }
+            "--prepass" => args.prepass = true,
             "-h" | "--help" => {
                 println!(
-                    "scene [--screenshot PATH] [--bench FRAMES] [--size WxH] [--display VIEW]\n\
+                    "scene [--screenshot PATH] [--bench FRAMES] [--size WxH] [--display VIEW] [--prepass]\n\
                      keys: M/Space method, H view"
                 );
                 std::process::exit(0);
@@ -223,6 +229,7 @@ fn setup(
     mut images: ResMut<Assets<Image>>,
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
     mut flat_materials: ResMut<Assets<StandardMaterial>>,
+    args: Res<Args>,
 ) -> Result {
     let placeholders = ReliefTextures::placeholders(&mut images);
     let mut relief = |color: Color| {
@@ -274,10 +281,13 @@ fn setup(
         },
         Transform::from_xyz(2.0, 3.0, 1.5).looking_at(Vec3::ZERO, Vec3::Y),
     ));
-    commands.spawn((
+    let mut camera = commands.spawn((
         Camera3d::default(),
         Transform::from_xyz(-0.6, 1.45, 2.3).looking_at(Vec3::new(0.05, 0.25, 0.0), Vec3::Y),
     ));
+    if args.prepass {
+        camera.insert((DepthPrepass, NormalPrepass));
+    }
     commands.insert_resource(GlobalAmbientLight {
         brightness: 250.0,
         ..default()

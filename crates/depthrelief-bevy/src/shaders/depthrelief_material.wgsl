@@ -1,9 +1,12 @@
 // depthrelief-bevy: the fragment shader of `DepthReliefMaterial`
 // (`ExtendedMaterial<StandardMaterial, DepthReliefExtension>`). It finds the relief hit with
 // one of depthrelief's methods (imported from `depthrelief::library`: the WGSL of
-// depthrelief-shaders, which depthrelief-render draws with too), moves the fragment there (uv, normal, world position, optionally depth)
-// and hands it to Bevy's own PBR: lights, shadows of other objects, fog and tonemapping keep
-// working.
+// depthrelief-shaders, which depthrelief-render draws with too), moves the fragment there (uv,
+// normal, world position, optionally depth) and hands it to Bevy's own PBR: lights, shadows,
+// fog and tonemapping keep working. The same trace (`relief_hit`) runs in Bevy's prepass
+// pipelines (PREPASS_PIPELINE): the depth prepass and the shadow passes get the hit's depth,
+// the normal prepass its normal, so SSAO, fog and the shadow maps see the relief, and the
+// relief shadows itself and other meshes from Bevy's lights.
 //
 // The method is a pipeline key: one of the shader defs DEPTHRELIEF_RELIEF, DEPTHRELIEF_POM,
 // DEPTHRELIEF_DEPTHMAP, DEPTHRELIEF_MAXMIP, DEPTHRELIEF_DEPTHMAP_EXACT, DEPTHRELIEF_CONE,
@@ -15,11 +18,15 @@
 #import bevy_pbr::{
     pbr_fragment::pbr_input_from_standard_material,
     pbr_functions::alpha_discard,
-    forward_io::VertexOutput,
     pbr_functions::{apply_pbr_lighting, main_pass_post_lighting_processing},
     pbr_types::STANDARD_MATERIAL_FLAGS_UNLIT_BIT,
     mesh_view_bindings::view,
 }
+#ifdef PREPASS_PIPELINE
+#import bevy_pbr::{prepass_io::VertexOutput, pbr_prepass_functions::calculate_motion_vector}
+#else
+#import bevy_pbr::forward_io::VertexOutput
+#endif
 #import depthrelief::library::{
     ViewRay, Trace, MethodUniforms, view_ray_from_tangent, tangent_normal, heatmap_color,
     srgb_to_linear,
@@ -71,6 +78,104 @@ fn run_trace(ray: ViewRay) -> Trace {
     return trace_method(ray, p);
 }
 
+fn heat(count: u32) -> vec4<f32> {
+    return vec4<f32>(srgb_to_linear(heatmap_color(f32(count) / relief.heatmap_max)), 1.0);
+}
+
+/// The unit direction from the view toward `world`: the view's own axis for an orthographic
+/// view (a directional light's shadow view), from its position otherwise (as Bevy's
+/// `calculate_view`).
+fn view_direction(world: vec3<f32>) -> vec3<f32> {
+    if view.clip_from_view[3].w == 1.0 {
+        return -normalize(vec3<f32>(view.view_from_world[0].z, view.view_from_world[1].z, view.view_from_world[2].z));
+    }
+    return normalize(world - view.world_position);
+}
+
+/// What the view sees of the relief at a fragment of the polygon.
+struct ReliefHit {
+    trace: Trace,
+    /// The hit's uv.
+    uv: vec2<f32>,
+    /// The relief's unit world normal at the hit.
+    normal: vec3<f32>,
+    /// The hit's world position.
+    world: vec3<f32>,
+}
+
+/// The relief hit of the view's ray through the fragment at uv and world position `world` of
+/// the polygon whose vertex normal and tangent are `world_normal` and `world_tangent`: the one
+/// trace the main pass and the prepass (depth, normals, shadow maps) share. Call it first, in
+/// uniform control flow (it takes derivatives).
+fn relief_hit(uv: vec2<f32>, world: vec3<f32>, world_normal: vec3<f32>, world_tangent: vec4<f32>) -> ReliefHit {
+    // World units per uv unit, from derivatives in uniform control flow (before any branch).
+    let dw = length(dpdx(world)) + length(dpdy(world));
+    let du = length(dpdx(uv)) + length(dpdy(uv));
+    let world_per_uv = dw / max(du, 1e-12);
+
+    // The tangent frame: T along +u, B = sign * cross(N, T) along +v (mikktspace, as Bevy's
+    // normal mapping and depthrelief-render use it).
+    let n = normalize(world_normal);
+    let t = normalize(world_tangent.xyz - n * dot(n, world_tangent.xyz));
+    let b = world_tangent.w * cross(n, t);
+    let v_world = view_direction(world);
+    let v_t = vec3<f32>(dot(v_world, t), dot(v_world, b), dot(v_world, n));
+
+    var h = ReliefHit(Trace(0.0, 0u, 0u), uv, n, world);
+    if v_t.z < 0.0 {
+        let ray = view_ray_from_tangent(uv, normalize(v_t), relief.method.depth_scale);
+        h.trace = run_trace(ray);
+        h.uv = ray.entry + ray.slope * h.trace.hit_d;
+        let nt = tangent_normal(relief_height, gather_sampler, h.uv, relief.method.depth_scale, relief.method.addressing);
+        h.normal = normalize(t * nt.x + b * nt.y + n * nt.z);
+        let dist = h.trace.hit_d * relief.method.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
+        h.world = world + v_world * dist;
+    }
+    return h;
+}
+
+/// The view's depth (Bevy's reverse Z) of the world position `world`: clamped to the view's
+/// range, except where Bevy emulates unclipped depth for a directional light's shadow view.
+fn hit_depth(world: vec3<f32>) -> f32 {
+    let clip = view.clip_from_world * vec4<f32>(world, 1.0);
+#ifdef UNCLIPPED_DEPTH_ORTHO_EMULATION
+    return clip.z / clip.w;
+#else
+    return clamp(clip.z / clip.w, 0.0, 1.0);
+#endif
+}
+
+#ifdef PREPASS_PIPELINE
+
+/// The prepass's targets (Bevy's `prepass_io::FragmentOutput`, with the depth always written).
+struct ReliefPrepassOutput {
+#ifdef NORMAL_PREPASS
+    @location(0) normal: vec4<f32>,
+#endif
+#ifdef MOTION_VECTOR_PREPASS
+    @location(1) motion_vector: vec2<f32>,
+#endif
+    @builtin(frag_depth) depth: f32,
+}
+
+/// The prepass and the shadow passes: the hit's depth, and its normal with a normal prepass
+/// (the motion vector is the polygon's).
+@fragment
+fn fragment(in: VertexOutput) -> ReliefPrepassOutput {
+    let h = relief_hit(in.uv, in.world_position.xyz, in.world_normal, in.world_tangent);
+    var out: ReliefPrepassOutput;
+    out.depth = hit_depth(h.world);
+#ifdef NORMAL_PREPASS
+    out.normal = vec4<f32>(h.normal * 0.5 + vec3<f32>(0.5), 1.0);
+#endif
+#ifdef MOTION_VECTOR_PREPASS
+    out.motion_vector = calculate_motion_vector(in.world_position, in.previous_world_position);
+#endif
+    return out;
+}
+
+#else
+
 struct ReliefOutput {
     @location(0) color: vec4<f32>,
 #ifdef DEPTHRELIEF_DEPTH_WRITE
@@ -78,66 +183,37 @@ struct ReliefOutput {
 #endif
 }
 
-fn heat(count: u32) -> vec4<f32> {
-    return vec4<f32>(srgb_to_linear(heatmap_color(f32(count) / relief.heatmap_max)), 1.0);
-}
-
 @fragment
 fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) -> ReliefOutput {
     var in = vertex_output;
-    // World units per uv unit, from derivatives in uniform control flow (before any branch).
-    let dw = length(dpdx(in.world_position.xyz)) + length(dpdy(in.world_position.xyz));
-    let du = length(dpdx(in.uv)) + length(dpdy(in.uv));
-    let world_per_uv = dw / max(du, 1e-12);
-
-    // The tangent frame: T along +u, B = sign * cross(N, T) along +v (mikktspace, as Bevy's
-    // normal mapping and depthrelief-render use it).
-    let n = normalize(in.world_normal);
-    let t = normalize(in.world_tangent.xyz - n * dot(n, in.world_tangent.xyz));
-    let b = in.world_tangent.w * cross(n, t);
-    let v_world = normalize(in.world_position.xyz - view.world_position);
-    let v_t = vec3<f32>(dot(v_world, t), dot(v_world, b), dot(v_world, n));
-
-    var trace = Trace(0.0, 0u, 0u);
-    var hit_uv = in.uv;
-    var normal_world = n;
-    var world_hit = in.world_position.xyz;
-    if v_t.z < 0.0 {
-        let ray = view_ray_from_tangent(in.uv, normalize(v_t), relief.method.depth_scale);
-        trace = run_trace(ray);
-        hit_uv = ray.entry + ray.slope * trace.hit_d;
-        let nt = tangent_normal(relief_height, gather_sampler, hit_uv, relief.method.depth_scale, relief.method.addressing);
-        normal_world = normalize(t * nt.x + b * nt.y + n * nt.z);
-        let dist = trace.hit_d * relief.method.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
-        world_hit = in.world_position.xyz + v_world * dist;
-    }
+    let h = relief_hit(in.uv, in.world_position.xyz, in.world_normal, in.world_tangent);
 
     var out: ReliefOutput;
 #ifdef DEPTHRELIEF_DEPTH_WRITE
-    let clip = view.clip_from_world * vec4<f32>(world_hit, 1.0);
-    out.depth = clamp(clip.z / clip.w, 0.0, 1.0);
+    out.depth = hit_depth(h.world);
 #endif
     if relief.display == DISPLAY_HEIGHT_FETCHES {
-        out.color = heat(trace.height_fetches);
+        out.color = heat(h.trace.height_fetches);
         return out;
     } else if relief.display == DISPLAY_DEPTHMAP_FETCHES {
-        out.color = heat(trace.depthmap_fetches);
+        out.color = heat(h.trace.depthmap_fetches);
         return out;
     } else if relief.display == DISPLAY_ALL_FETCHES {
-        out.color = heat(trace.height_fetches + trace.depthmap_fetches);
+        out.color = heat(h.trace.height_fetches + h.trace.depthmap_fetches);
         return out;
     } else if relief.display == DISPLAY_HIT {
-        out.color = vec4<f32>(fract(hit_uv), trace.hit_d, 1.0);
+        out.color = vec4<f32>(fract(h.uv), h.trace.hit_d, 1.0);
         return out;
     }
 
     // Bevy's PBR at the hit: the material's textures sampled at the hit uv, the relief's
-    // normal. Lights and shadow maps are evaluated at the polygon, not at the hit: the shadow
-    // maps hold the flat polygon (the prepass has no relief), so a point below it would
-    // shadow itself.
-    in.uv = hit_uv;
+    // normal, the lights and shadow maps evaluated at the hit's world position (the shadow
+    // maps hold the relief: the shadow passes trace it from the light), with Bevy's own depth
+    // and normal biases keeping the surface from shadowing itself.
+    in.uv = h.uv;
+    in.world_position = vec4<f32>(h.world, 1.0);
     var pbr_input = pbr_input_from_standard_material(in, is_front);
-    pbr_input.N = normal_world;
+    pbr_input.N = h.normal;
     pbr_input.material.base_color = alpha_discard(pbr_input.material, pbr_input.material.base_color);
     if (pbr_input.material.flags & STANDARD_MATERIAL_FLAGS_UNLIT_BIT) == 0u {
         out.color = apply_pbr_lighting(pbr_input);
@@ -147,3 +223,5 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
     out.color = main_pass_post_lighting_processing(pbr_input, out.color);
     return out;
 }
+
+#endif
