@@ -40,16 +40,21 @@ pub enum ReliefDisplay {
     /// the polygon). Render it to an `Rgba16Float` or wider target with tonemapping off to read
     /// it back (the plugin's GPU test does).
     Hit,
+    /// The depth the view's depth prepass holds at the pixel and the main pass's hit depth,
+    /// unlit: `(prepass depth, hit depth, 0, 1)` in Bevy's reverse-Z NDC (the prepass depth is
+    /// 0 on a camera without `DepthPrepass`). Read it back as [`ReliefDisplay::Hit`].
+    PrepassDepth,
 }
 
 impl ReliefDisplay {
     /// Every display, in the order of their codes.
-    pub const ALL: [ReliefDisplay; 5] = [
+    pub const ALL: [ReliefDisplay; 6] = [
         ReliefDisplay::Shaded,
         ReliefDisplay::HeightFetches,
         ReliefDisplay::DepthMapFetches,
         ReliefDisplay::AllFetches,
         ReliefDisplay::Hit,
+        ReliefDisplay::PrepassDepth,
     ];
 
     /// The code of `DepthReliefUniform::display` (`DISPLAY_*` in the shader).
@@ -61,6 +66,7 @@ impl ReliefDisplay {
             ReliefDisplay::DepthMapFetches => 2,
             ReliefDisplay::AllFetches => 3,
             ReliefDisplay::Hit => 4,
+            ReliefDisplay::PrepassDepth => 5,
         }
     }
 }

@@ -12,6 +12,11 @@
 //!
 //! The same comparison is run against a perturbed reference (the CPU with 1.25 × the depth
 //! scale) and must fail, so the test can tell a wrong render.
+//!
+//! With a depth prepass on the camera, the prepass depth at each pixel (read in the main pass
+//! through the material's depth view) must lie within one texel's travel along the ray of the
+//! CPU hit's depth, the same tolerance as the hits', on ≥ 99 % of the covered pixels; the flat
+//! polygon's depth must not.
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -19,6 +24,7 @@ use std::time::Duration;
 use bevy::app::ScheduleRunnerPlugin;
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::RenderTarget;
+use bevy::core_pipeline::prepass::DepthPrepass;
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::mesh::VertexAttributeValues;
 use bevy::prelude::*;
@@ -60,6 +66,15 @@ struct Handles {
 #[derive(Component)]
 struct Plane;
 
+/// What one app renders: the cases in turn, in one display, with or without a depth prepass
+/// on the camera.
+#[derive(Resource, Clone)]
+struct Run {
+    cases: Vec<(Method, bool)>,
+    display: ReliefDisplay,
+    prepass: bool,
+}
+
 /// The renders: every method of the registry the GPU draws itself that reads no cone map (the
 /// test's bake carries none), and depthmap-exact once more with depth write (its own pipeline;
 /// the hit record must not change).
@@ -96,6 +111,7 @@ fn setup(
     mut meshes: ResMut<Assets<Mesh>>,
     mut images: ResMut<Assets<Image>>,
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
+    run: Res<Run>,
 ) {
     let mut target = Image::new_target_texture(SIZE, SIZE, TextureFormat::Rgba32Float, None);
     target.texture_descriptor.usage |= TextureUsages::COPY_SRC;
@@ -103,11 +119,11 @@ fn setup(
     let target = images.add(target);
 
     let mut extension = DepthReliefExtension::new(
-        cases()[0].0,
+        run.cases[0].0,
         DEPTH_SCALE,
         &ReliefTextures::placeholders(&mut images),
     );
-    extension.display = ReliefDisplay::Hit;
+    extension.display = run.display;
     let material = materials.add(DepthReliefMaterial {
         base: StandardMaterial::default(),
         extension,
@@ -124,7 +140,7 @@ fn setup(
         bake,
         Plane,
     ));
-    commands.spawn((
+    let mut camera = commands.spawn((
         Camera3d::default(),
         Camera {
             clear_color: ClearColorConfig::Custom(Color::NONE),
@@ -137,6 +153,9 @@ fn setup(
         Msaa::Off,
         camera_transform(),
     ));
+    if run.prepass {
+        camera.insert(DepthPrepass);
+    }
 }
 
 /// After the bake, for each method in turn: set it, wait until its pipeline is compiled
@@ -145,7 +164,12 @@ fn setup(
 fn drive(
     mut commands: Commands,
     baked: Query<(), (With<Plane>, With<ReliefBaked>)>,
-    (handles, shared, readiness): (Res<Handles>, Res<Shared>, Res<PipelineReadiness>),
+    (handles, shared, readiness, run): (
+        Res<Handles>,
+        Res<Shared>,
+        Res<PipelineReadiness>,
+        Res<Run>,
+    ),
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
     mut state: Local<Option<(usize, u32)>>,
     mut exit: MessageWriter<AppExit>,
@@ -154,7 +178,7 @@ fn drive(
         return;
     }
     let current = shared.0.lock().unwrap().images.len();
-    if current >= cases().len() {
+    if current >= run.cases.len() {
         exit.write(AppExit::Success);
         return;
     }
@@ -163,7 +187,7 @@ fn drive(
         *k = current;
         *frames = 0;
         if let Some(mut m) = materials.get_mut(&handles.relief) {
-            (m.extension.method, m.extension.depth_write) = cases()[current];
+            (m.extension.method, m.extension.depth_write) = run.cases[current];
         }
         return;
     }
@@ -198,8 +222,8 @@ fn timeout(time: Res<Time<Real>>, mut exit: MessageWriter<AppExit>) {
     }
 }
 
-/// The Bevy app: renders each method once into the target and returns the captures.
-fn render() -> Vec<(usize, Image)> {
+/// The Bevy app: renders each case of `run` once into the target and returns the captures.
+fn render(run: Run) -> Vec<(usize, Image)> {
     let shared = Shared(Arc::new(Mutex::new(Captured::default())));
     let mut app = App::new();
     app.add_plugins(
@@ -218,6 +242,7 @@ fn render() -> Vec<(usize, Image)> {
     .add_plugins(ScheduleRunnerPlugin::run_loop(Duration::from_millis(1)))
     .add_plugins(DepthReliefPlugin)
     .insert_resource(shared.clone())
+    .insert_resource(run)
     .add_systems(Startup, setup)
     .add_systems(Update, (drive, timeout));
     let exit = app.run();
@@ -375,7 +400,11 @@ fn require_vulkan() {
 #[test]
 fn bevy_render_agrees_with_the_cpu_reference() {
     require_vulkan();
-    let images = render();
+    let images = render(Run {
+        cases: cases(),
+        display: ReliefDisplay::Hit,
+        prepass: false,
+    });
     assert_eq!(
         images.len(),
         cases().len(),
@@ -415,6 +444,153 @@ fn bevy_render_agrees_with_the_cpu_reference() {
             "{}: a perturbed reference still agrees ({:.3} %): the test cannot fail",
             method.name(),
             perturbed * 100.0
+        );
+    }
+}
+
+/// The camera's reverse-Z NDC depth of world point `p` (Bevy's default perspective: infinite
+/// far plane, `ndc = near / distance along the view axis`).
+fn ndc_depth(p: Vec3) -> f32 {
+    let cam = camera_transform();
+    let near = PerspectiveProjection::default().near;
+    near / (p - cam.translation).dot(cam.forward().as_vec3())
+}
+
+/// Share of the covered pixels whose prepass depth (the red channel of the depth view) lies
+/// within one texel's travel along the ray of the CPU hit's depth, and the count. With
+/// `polygon`, the CPU "hit" is the polygon's point instead (what a prepass without relief
+/// holds): the check must then fail.
+fn prepass_agreement(
+    image: &Image,
+    field: &HeightField,
+    method: Method,
+    polygon: bool,
+) -> (f64, usize) {
+    let maps = method
+        .needs_depth_maps()
+        .then(|| Bake::new(DEPTH_SCALE).build(field).expect("bake"));
+    let pyramid = method.needs_pyramid().then(|| MinPyramid::build(field));
+    let starts = method.needs_safe_starts().then(|| {
+        SafeStarts::build(
+            field,
+            DEPTH_SCALE,
+            Directions::default(),
+            32,
+            depthrelief_bevy::bake_crate::BitDepth::Eight,
+        )
+        .expect("safe starts")
+    });
+    let data = Precomputed {
+        maps: maps.as_ref(),
+        pyramid: pyramid.as_ref(),
+        starts: starts.as_ref(),
+        cones: None,
+        mips: None,
+    };
+    let tracer = Tracer::with_precomputed(field, DEPTH_SCALE, method, data).expect("tracer");
+    let data = image.data.as_ref().expect("captured data");
+    let frame = plane_frame();
+    let cam = camera_transform();
+    // World units per uv unit of the plane, and a texel's width in world units.
+    let world_per_uv = 1.0 / frame.du.length();
+    let texel = world_per_uv / field.width() as f32;
+    let (mut covered, mut good) = (0usize, 0usize);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let o = ((y * SIZE + x) * 16) as usize;
+            let px: [f32; 4] = std::array::from_fn(|c| {
+                f32::from_le_bytes(data[o + 4 * c..o + 4 * c + 4].try_into().unwrap())
+            });
+            if px[3] < 0.5 {
+                continue;
+            }
+            let Some(ray) = pixel_ray(x, y, &frame, DEPTH_SCALE) else {
+                continue;
+            };
+            covered += 1;
+            let d = if polygon {
+                0.0
+            } else {
+                tracer.trace(&ray).hit_d
+            };
+            // The pixel's world ray, its point on the plane, and the hit below it: the travel
+            // along the unit ray is d · scale · (world per uv) / |v_z|.
+            let fov = PerspectiveProjection::default().fov;
+            let h = (fov * 0.5).tan();
+            let ndc = Vec2::new(
+                (x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0,
+                1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0,
+            );
+            let dir = cam.rotation * Vec3::new(ndc.x * h, ndc.y * h, -1.0).normalize();
+            let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
+            let vz = dir.dot(frame.n).abs().max(1e-4);
+            let travel = d * DEPTH_SCALE * world_per_uv / vz;
+            // One texel of horizontal travel along the ray, in NDC around the hit.
+            let horizontal = (1.0 - vz * vz).sqrt().max(1e-4);
+            let slack = texel / horizontal;
+            let near_ndc = ndc_depth(on_plane + dir * (travel - slack));
+            let far_ndc = ndc_depth(on_plane + dir * (travel + slack));
+            if px[0] <= near_ndc && px[0] >= far_ndc {
+                good += 1;
+            }
+        }
+    }
+    (good as f64 / covered.max(1) as f64, covered)
+}
+
+/// With a depth prepass on the camera, the prepass holds the relief's hit depth: read back
+/// through the material's depth view (the prepass texture at each pixel), it agrees with the
+/// CPU reference's hit, and not with the flat polygon's depth.
+#[test]
+fn the_depth_prepass_holds_the_relief_hit() {
+    require_vulkan();
+    let methods = [
+        MethodId::Relief,
+        MethodId::DepthMap,
+        MethodId::DepthMapExact,
+    ];
+    let images = render(Run {
+        cases: methods
+            .iter()
+            .map(|m| (m.default_method(), false))
+            .collect(),
+        display: ReliefDisplay::PrepassDepth,
+        prepass: true,
+    });
+    assert_eq!(
+        images.len(),
+        methods.len(),
+        "expected one capture per method"
+    );
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets")
+        .join(ROCKS);
+    let field = load::load(&path, Convention::Height).expect("rocks");
+    for (k, image) in &images {
+        let method = methods[*k].default_method();
+        let (share, covered) = prepass_agreement(image, &field, method, false);
+        let (flat, _) = prepass_agreement(image, &field, method, true);
+        println!(
+            "{}: {covered} covered pixels, prepass depth within a texel of the CPU hit on {:.3} %; of the flat polygon on {:.3} %",
+            method.name(),
+            share * 100.0,
+            flat * 100.0
+        );
+        assert!(
+            covered > (SIZE * SIZE / 4) as usize,
+            "the plane covers too little"
+        );
+        assert!(
+            share >= 0.99,
+            "{}: only {:.3} % agree",
+            method.name(),
+            share * 100.0
+        );
+        assert!(
+            flat < 0.99,
+            "{}: the flat polygon's depth agrees too ({:.3} %): the test cannot fail",
+            method.name(),
+            flat * 100.0
         );
     }
 }

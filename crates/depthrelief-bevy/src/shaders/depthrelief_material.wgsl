@@ -26,6 +26,9 @@
 #import bevy_pbr::{prepass_io::VertexOutput, pbr_prepass_functions::calculate_motion_vector}
 #else
 #import bevy_pbr::forward_io::VertexOutput
+#ifdef DEPTH_PREPASS
+#import bevy_pbr::prepass_utils::prepass_depth
+#endif
 #endif
 #import depthrelief::library::{
     ViewRay, Trace, MethodUniforms, view_ray_from_tangent, tangent_normal, heatmap_color,
@@ -43,13 +46,14 @@ struct DepthReliefUniform {
 }
 
 /// Display modes (`depthrelief_bevy::ReliefDisplay`): Bevy's PBR at the hit, the heatmap of the
-/// height fetches, of the depth-map fetches, of both, and the hit record (fract(u), fract(v),
-/// d, 1) for tests and tools.
+/// height fetches, of the depth-map fetches, of both, the hit record (fract(u), fract(v), d, 1)
+/// and the depths (prepass depth, hit depth, 0, 1) for tests and tools.
 const DISPLAY_SHADED: u32 = 0u;
 const DISPLAY_HEIGHT_FETCHES: u32 = 1u;
 const DISPLAY_DEPTHMAP_FETCHES: u32 = 2u;
 const DISPLAY_ALL_FETCHES: u32 = 3u;
 const DISPLAY_HIT: u32 = 4u;
+const DISPLAY_PREPASS_DEPTH: u32 = 5u;
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(100) var<uniform> relief: DepthReliefUniform;
 /// Depth in [0, 1] (0 = the polygon), R8Unorm or R32Float, read with textureGather.
@@ -203,6 +207,13 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
         return out;
     } else if relief.display == DISPLAY_HIT {
         out.color = vec4<f32>(fract(h.uv), h.trace.hit_d, 1.0);
+        return out;
+    } else if relief.display == DISPLAY_PREPASS_DEPTH {
+#ifdef DEPTH_PREPASS
+        out.color = vec4<f32>(prepass_depth(vertex_output.position, 0u), hit_depth(h.world), 0.0, 1.0);
+#else
+        out.color = vec4<f32>(0.0, hit_depth(h.world), 0.0, 1.0);
+#endif
         return out;
     }
 
