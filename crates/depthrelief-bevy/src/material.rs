@@ -44,17 +44,22 @@ pub enum ReliefDisplay {
     /// unlit: `(prepass depth, hit depth, 0, 1)` in Bevy's reverse-Z NDC (the prepass depth is
     /// 0 on a camera without `DepthPrepass`). Read it back as [`ReliefDisplay::Hit`].
     PrepassDepth,
+    /// The shadow of the first directional light at the hit as Bevy's lighting reads it
+    /// (1 lit, 0 in shadow; 1 without a shadowed directional light), unlit:
+    /// `(shadow, d, 0, 1)`. Read it back as [`ReliefDisplay::Hit`].
+    Shadow,
 }
 
 impl ReliefDisplay {
     /// Every display, in the order of their codes.
-    pub const ALL: [ReliefDisplay; 6] = [
+    pub const ALL: [ReliefDisplay; 7] = [
         ReliefDisplay::Shaded,
         ReliefDisplay::HeightFetches,
         ReliefDisplay::DepthMapFetches,
         ReliefDisplay::AllFetches,
         ReliefDisplay::Hit,
         ReliefDisplay::PrepassDepth,
+        ReliefDisplay::Shadow,
     ];
 
     /// The code of `DepthReliefUniform::display` (`DISPLAY_*` in the shader).
@@ -67,6 +72,7 @@ impl ReliefDisplay {
             ReliefDisplay::AllFetches => 3,
             ReliefDisplay::Hit => 4,
             ReliefDisplay::PrepassDepth => 5,
+            ReliefDisplay::Shadow => 6,
         }
     }
 }

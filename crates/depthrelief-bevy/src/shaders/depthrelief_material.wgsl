@@ -26,6 +26,7 @@
 #import bevy_pbr::{prepass_io::VertexOutput, pbr_prepass_functions::calculate_motion_vector}
 #else
 #import bevy_pbr::forward_io::VertexOutput
+#import bevy_pbr::{mesh_view_bindings::lights, mesh_view_types::DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT, shadows::fetch_directional_shadow}
 #ifdef DEPTH_PREPASS
 #import bevy_pbr::prepass_utils::prepass_depth
 #endif
@@ -46,14 +47,16 @@ struct DepthReliefUniform {
 }
 
 /// Display modes (`depthrelief_bevy::ReliefDisplay`): Bevy's PBR at the hit, the heatmap of the
-/// height fetches, of the depth-map fetches, of both, the hit record (fract(u), fract(v), d, 1)
-/// and the depths (prepass depth, hit depth, 0, 1) for tests and tools.
+/// height fetches, of the depth-map fetches, of both, the hit record (fract(u), fract(v), d, 1),
+/// the depths (prepass depth, hit depth, 0, 1) and the first directional light's shadow at the
+/// hit (shadow, d, 0, 1) for tests and tools.
 const DISPLAY_SHADED: u32 = 0u;
 const DISPLAY_HEIGHT_FETCHES: u32 = 1u;
 const DISPLAY_DEPTHMAP_FETCHES: u32 = 2u;
 const DISPLAY_ALL_FETCHES: u32 = 3u;
 const DISPLAY_HIT: u32 = 4u;
 const DISPLAY_PREPASS_DEPTH: u32 = 5u;
+const DISPLAY_SHADOW: u32 = 6u;
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(100) var<uniform> relief: DepthReliefUniform;
 /// Depth in [0, 1] (0 = the polygon), R8Unorm or R32Float, read with textureGather.
@@ -214,6 +217,17 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
 #else
         out.color = vec4<f32>(0.0, hit_depth(h.world), 0.0, 1.0);
 #endif
+        return out;
+    } else if relief.display == DISPLAY_SHADOW {
+        // As Bevy's `apply_pbr_lighting` reads it at the hit: the polygon's normal for the
+        // normal bias, the view depth of the hit for the cascade.
+        let p = vec4<f32>(h.world, 1.0);
+        let view_z = dot(vec4<f32>(view.view_from_world[0].z, view.view_from_world[1].z, view.view_from_world[2].z, view.view_from_world[3].z), p);
+        var shadow = 1.0;
+        if lights.n_directional_lights > 0u && (lights.directional_lights[0].flags & DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT) != 0u {
+            shadow = fetch_directional_shadow(0u, p, normalize(in.world_normal), view_z, in.position.xy);
+        }
+        out.color = vec4<f32>(shadow, h.trace.hit_d, 0.0, 1.0);
         return out;
     }
 
