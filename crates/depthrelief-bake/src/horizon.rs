@@ -730,8 +730,15 @@ mod tests {
             .unwrap();
         let flat = render_frame(&scene, &tracer, None).unwrap();
         let lod_data = data.lod_data().unwrap();
-        let lod = render_frame(&scene, &tracer, Some((&LodParams::default(), &lod_data))).unwrap();
+        // A fade past every level: each pixel is traced at its level (at the default's early
+        // fade most of this small frame fades out and traces nothing).
+        let late = LodParams {
+            fade_start: 16.0,
+            ..LodParams::default()
+        };
+        let lod = render_frame(&scene, &tracer, Some((&late, &lod_data))).unwrap();
         assert!(lod.mean_level() > 1.0, "{}", lod.mean_level());
+        assert!(lod.fade.iter().all(|f| *f < 1.0));
         let fetches = |f: &Frame| {
             f.record
                 .height_fetches
@@ -748,7 +755,7 @@ mod tests {
         let t = bare
             .tracer(&field, Method::Relief(ReliefParams::default()))
             .unwrap();
-        assert!(render_frame(&scene, &t, Some((&LodParams::default(), &lod_data))).is_err());
+        assert!(render_frame(&scene, &t, Some((&late, &lod_data))).is_err());
     }
 
     #[test]
