@@ -14,17 +14,16 @@
 //! Per direction of a [`Directions`] grid, origins on a grid of texel centres of the field (every
 //! `2^(base_level − 2)`-th, so 16 per block of the base level; 64 measured no lower error) are traced exactly (the bake's
 //! tracer), and at each hit its unit shading normal `n` (the renderer's,
-//! `normalize(s ∂H/∂u, s ∂H/∂v, 1)`), the products `n nᵀ` and its depth are averaged over blocks
-//! of `2^base_level` texels: level `base_level` of the chain; each further level averages 2 × 2
-//! blocks (addressed as the field is). The first and second moments of the visible normals give
-//! the mean Lambert term of any light ([`visible_lambert`]): the mean of `max(0, n·l)`, not the
-//! Lambert of the mean normal, which at a grazing view is far too dark where many visible faces
-//! turn away from the light. Sums run in `f64` in a fixed order: byte-identical whatever the
-//! thread count.
+//! `normalize(s ∂H/∂u, s ∂H/∂v, 1)`) and its depth are averaged over blocks of `2^base_level`
+//! texels: level `base_level` of the chain; each further level averages 2 × 2 blocks
+//! (addressed as the field is). The mean normal's length tells how far the visible normals
+//! spread, which gives the mean Lambert term of any light ([`visible_lambert`]): the mean of
+//! `max(0, n·l)`, not the Lambert of the mean normal, which at a grazing view is far too dark
+//! where many visible faces turn away from the light. Sums run in `f64` in a fixed order:
+//! byte-identical whatever the thread count.
 //!
-//! Three planes per texel, as the GPU stores them (three layers per direction of an
-//! `Rgba16Float` array texture whose mip levels are the levels): `[n̄x, n̄y, n̄z, d̄]`,
-//! `[E nx², E ny², E nz², E nx ny]`, `[E nx nz, E ny nz, 0, 0]`.
+//! One texel `[n̄x, n̄y, n̄z, d̄]` per block, as the GPU stores it: a layer per direction of an
+//! `Rgba16Float` array texture whose mip levels are the levels.
 
 use super::BakedError;
 use crate::bake::tracer::MipTracer;
