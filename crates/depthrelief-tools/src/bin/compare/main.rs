@@ -1,15 +1,16 @@
 //! `compare`: the README's comparison of every method, at its usual defaults and at the cheapest
-//! setting that reaches ≤ 1 % wrong surface, on the three scenes of the trade-off sweep at
-//! θ = 0°, 45°, 60°, 70°, 80°, 85°: fetches (every texture instruction), GPU ms (median of
-//! alternated rounds), wrong-surface share and p99 error against the exact intersector on the
-//! same pixels, memory and build time of the method's baked data.
+//! settings that reach ≤ 1 % and ≤ 0.1 % wrong surface, on the three scenes of the trade-off
+//! sweep at θ = 0°, 45°, 60°, 70°, 80°, 85°: fetches (every texture instruction, the mean and
+//! charged by 8- and 32-lane groups), GPU ms (median of alternated rounds), wrong-surface share
+//! and p99 error against the exact intersector on the same pixels, memory and build time of the
+//! method's baked data.
 //!
 //! ```text
 //! cargo run --release -p depthrelief-tools --bin compare -- --out docs/comparison
 //! ```
 //!
-//! See this tool's `README.md`. The cheapest setting is searched on the CPU reference at
-//! `--search-size` (each method's ladder of steps, cheapest first, the first at ≤ 1 %), then
+//! See this tool's `README.md`. The cheapest settings are searched on the CPU reference at
+//! `--search-size` (each method's ladder of steps, cheapest first, the first under each floor), then
 //! measured like the defaults at `--size`. Then the ground scene: every method with and
 //! without footprint-aware tracing against the supersampled reference ([`ground_rows`]).
 //! Writes `comparison.csv`, `comparison.md` and `ground.csv` (all-or-nothing).
@@ -26,6 +27,7 @@ use depthrelief::bake::methods::{
     BakedData, DataSettings, Method, MethodData, MethodId, MethodSettings,
 };
 use depthrelief::bake::metrics::pixel_error_from;
+use depthrelief::bake::record::{RayRecord, SIMD_GROUP_32, SIMD_GROUP_8};
 use depthrelief::bake::scene::{self, Camera, SceneKind, SceneParams};
 use depthrelief::bake::{shade, HeightField, ViewRay};
 use depthrelief::render::{
@@ -38,8 +40,9 @@ const THETAS: [f32; 6] = [0.0, 45.0, 60.0, 70.0, 80.0, 85.0];
 /// Azimuth of the plane views (off the axes and the direction bins' centres).
 const PLANE_AZIMUTH: f32 = 30.0;
 const PLANE_HALF_EXTENT: f32 = 400.0;
-/// The accuracy floor of the "cheapest setting" search: at most 1 % of the pixels on a wrong surface.
-const FLOOR: f64 = 0.01;
+/// The accuracy floors of the "cheapest setting" searches: at most 1 % and at most 0.1 % of the
+/// pixels on a wrong surface, each with its row label.
+const FLOORS: [(f64, &str); 2] = [(0.01, "cheapest ≤ 1 %"), (0.001, "cheapest ≤ 0.1 %")];
 
 /// The comparison table of every method (README).
 #[derive(Debug, Parser)]
@@ -275,9 +278,13 @@ fn setting(method: &Method) -> String {
     }
 }
 
-/// The rays of a view and their exact hits.
+/// The rays of a view (with their pixels) and their exact hits.
 struct View {
     rays: Vec<ViewRay>,
+    /// The pixel (row-major index) of each ray.
+    pixels: Vec<usize>,
+    /// The image side.
+    size: u32,
     exact: Vec<f64>,
 }
 
@@ -289,30 +296,41 @@ fn view_of(spec: &SceneSpec, theta: f32, size: u32) -> Result<(SceneParams, View
     let params = SceneParams::new(spec.kind, size, size)
         .with_view(az, theta)
         .with_depth_scale(DEPTH_SCALE);
-    let rays: Vec<ViewRay> = scene::pixel_rays(&params)
+    let (pixels, rays): (Vec<usize>, Vec<ViewRay>) = scene::pixel_rays(&params)
         .context("scene")?
         .into_iter()
-        .flatten()
-        .map(|p| p.ray)
-        .collect();
+        .enumerate()
+        .filter_map(|(i, p)| p.map(|p| (i, p.ray)))
+        .unzip();
     let exact = rays
         .par_iter()
         .map(|r| exact::first_hit(&spec.field, r).d)
         .collect();
-    Ok((params, View { rays, exact }))
+    Ok((
+        params,
+        View {
+            rays,
+            pixels,
+            size,
+            exact,
+        },
+    ))
 }
 
 /// CPU figures of one method on one view.
 #[derive(Clone, Copy, Debug, Default)]
 struct Figures {
     fetches: f64,
+    /// Fetches charged by 8- and 32-lane groups (`RayRecord::group_fetches`).
+    charged_8: f64,
+    charged_32: f64,
     wrong: f64,
     p99: f64,
 }
 
 fn measure(field: &HeightField, baked: &Baked, method: &Method, view: &View) -> Result<Figures> {
     let tracer = baked.data.tracer(field, *method)?;
-    let per: Vec<(u32, bool, f64)> = view
+    let per: Vec<(u32, bool, f64, depthrelief::bake::methods::Trace)> = view
         .rays
         .par_iter()
         .zip(&view.exact)
@@ -323,9 +341,14 @@ fn measure(field: &HeightField, baked: &Baked, method: &Method, view: &View) -> 
                 t.height_fetches + t.depthmap_fetches,
                 err.wrong_surface(),
                 err.texels,
+                t,
             )
         })
         .collect();
+    let mut record = RayRecord::new(view.size, view.size);
+    for ((&i, r), p) in view.pixels.iter().zip(&view.rays).zip(&per) {
+        record.set(i, r, p.3.hit_d, p.3.height_fetches, p.3.depthmap_fetches);
+    }
     let n = per.len().max(1) as f64;
     let mut texels: Vec<f64> = per.iter().map(|p| p.2).collect();
     texels.sort_by(f64::total_cmp);
@@ -335,6 +358,8 @@ fn measure(field: &HeightField, baked: &Baked, method: &Method, view: &View) -> 
         .unwrap_or(0.0);
     Ok(Figures {
         fetches: per.iter().map(|p| f64::from(p.0)).sum::<f64>() / n,
+        charged_8: record.group_fetches(SIMD_GROUP_8),
+        charged_32: record.group_fetches(SIMD_GROUP_32),
         wrong: per.iter().filter(|p| p.1).count() as f64 / n,
         p99,
     })
@@ -460,15 +485,24 @@ fn main() -> Result<()> {
             let mut points: Vec<(&'static str, &'static str, Method)> = Vec::new();
             for id in compared() {
                 points.push((id.name(), "default", id.default_method()));
-                let mut cheapest = None;
-                for m in &id.ladder(&MethodSettings::default()) {
-                    if measure(&spec.field, &baked, m, &search)?.wrong <= FLOOR {
-                        cheapest = Some(*m);
+                // The ladder walked once, cheapest first: the first setting under each floor.
+                let ladder = id.ladder(&MethodSettings::default());
+                let mut found: Vec<Option<Method>> = vec![None; FLOORS.len()];
+                for m in &ladder {
+                    let wrong = measure(&spec.field, &baked, m, &search)?.wrong;
+                    for (k, (floor, _)) in FLOORS.iter().enumerate() {
+                        if found[k].is_none() && wrong <= *floor {
+                            found[k] = Some(*m);
+                        }
+                    }
+                    if found.iter().all(Option::is_some) {
                         break;
                     }
                 }
-                if let Some(m) = cheapest {
-                    points.push((id.name(), "cheapest ≤ 1 %", m));
+                for ((_, label), m) in FLOORS.iter().zip(found) {
+                    if let Some(m) = m {
+                        points.push((id.name(), label, m));
+                    }
                 }
             }
             let figures: Vec<Figures> = points
@@ -535,11 +569,11 @@ fn main() -> Result<()> {
 
 fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scene,theta,method,which,setting,mean_fetches,wrong_surface_share,p99_err_texels,gpu_ms,memory_bytes,bake_ms\n",
+        "scene,theta,method,which,setting,mean_fetches,wrong_surface_share,p99_err_texels,gpu_ms,memory_bytes,bake_ms,charged_8,charged_32\n",
     );
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},\"{}\",{:.3},{:.6},{:.3},{},{},{:.1}\n",
+            "{},{},{},{},\"{}\",{:.3},{:.6},{:.3},{},{},{:.1},{:.3},{:.3}\n",
             r.scene,
             r.theta,
             r.method,
@@ -550,7 +584,9 @@ fn to_csv(rows: &[Row]) -> String {
             r.figures.p99,
             r.gpu_ms.map_or(String::new(), |m| format!("{m:.2}")),
             r.bytes,
-            r.bake_ms
+            r.bake_ms,
+            r.figures.charged_8,
+            r.figures.charged_32,
         ));
     }
     s
@@ -570,7 +606,7 @@ fn to_markdown(rows: &[Row], args: &Args, adapter: &str, secs: f64) -> String {
     let mut s = format!(
         "# Every method on the same pixels\n\n`cargo run --release -p depthrelief-tools --bin compare -- --out DIR` \
          ({}² pixels, search for the cheapest setting at {}², GPU: {adapter}, median of {} \
-         alternated rounds; {secs:.0} s). Fetches: every texture instruction (docs/method.md §5). \
+         alternated rounds; {secs:.0} s). Fetches: every texture instruction (docs/method.md §5), the mean and charged by 8- and 32-lane groups (each 4 × 2 or 8 × 4 tile paying for its slowest pixel). \
          Wrong: share of relief pixels more than one texel or 0.05 in depth from the exact hit. \
          Memory and bake: the method's baked data beside the height map. Depth maps: 32 × 16 \
          directions at 32², 8 bits, oversampled at 512². The default scene is the pyramids on \
@@ -582,21 +618,23 @@ fn to_markdown(rows: &[Row], args: &Args, adapter: &str, secs: f64) -> String {
     scenes.dedup();
     for scene in scenes {
         s.push_str(&format!(
-            "## {scene}\n\n| θ | method | setting | fetches | GPU ms | wrong | p99 (texels) | memory | bake |\n| ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n"
+            "## {scene}\n\n| θ | method | setting | fetches | charged (8 / 32 lanes) | GPU ms | wrong | p99 (texels) | memory | bake |\n| ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
         ));
         for r in rows.iter().filter(|r| r.scene == scene) {
             let which = if r.which == "default" {
                 String::new()
             } else {
-                " (cheapest ≤ 1 %)".to_owned()
+                format!(" ({})", r.which)
             };
             s.push_str(&format!(
-                "| {} | {}{} | {} | {:.1} | {} | {:.2} % | {:.2} | {} | {} |\n",
+                "| {} | {}{} | {} | {:.1} | {:.1} / {:.1} | {} | {:.2} % | {:.2} | {} | {} |\n",
                 r.theta,
                 r.method,
                 which,
                 r.setting,
                 r.figures.fetches,
+                r.figures.charged_8,
+                r.figures.charged_32,
                 r.gpu_ms.map_or("–".to_owned(), |m| format!("{m:.1}")),
                 100.0 * r.figures.wrong,
                 r.figures.p99,
