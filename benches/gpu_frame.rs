@@ -47,6 +47,29 @@ const SIZE: u32 = 512;
 const NEAR: f32 = 0.01;
 const FAR: f32 = 1600.0;
 
+/// The GPU's own time of `iters` frames of `target` ([`HeadlessTarget::render_timed`]'s
+/// milliseconds, summed, so the CPU's recording and submitting are not counted).
+#[allow(clippy::too_many_arguments)]
+fn gpu_time(
+    ctx: &GpuContext,
+    renderer: &mut ReliefRenderer,
+    target: &HeadlessTarget,
+    material: &depthrelief::render::ReliefMaterial,
+    buffers: &MeshBuffers,
+    method: &Method,
+    uniforms: &depthrelief::render::ReliefUniforms,
+    iters: u64,
+) -> Duration {
+    let mut gpu = Duration::ZERO;
+    for _ in 0..iters {
+        let t = target
+            .render_timed(ctx, renderer, material, buffers, method, uniforms)
+            .unwrap_or_else(|e| panic!("gpu_frame: {e}"));
+        gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
+    }
+    gpu
+}
+
 fn gpu_frame(c: &mut Criterion) {
     let ctx = GpuContext::new_headless().unwrap_or_else(|e| panic!("gpu_frame: {e}"));
     let fail = |e: depthrelief::render::GpuError| -> ! { panic!("gpu_frame: {e}") };
@@ -123,21 +146,16 @@ fn gpu_frame(c: &mut Criterion) {
         for (case, target) in runs {
             group.bench_function(BenchmarkId::new(name.as_str(), case), |b| {
                 b.iter_custom(|iters| {
-                    let mut gpu = Duration::ZERO;
-                    for _ in 0..iters {
-                        let t = target
-                            .render_timed(
-                                &ctx,
-                                &mut renderer,
-                                material.gpu(),
-                                &buffers,
-                                method,
-                                &uniforms,
-                            )
-                            .unwrap_or_else(|e| fail(e));
-                        gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
-                    }
-                    gpu
+                    gpu_time(
+                        &ctx,
+                        &mut renderer,
+                        target,
+                        material.gpu(),
+                        &buffers,
+                        method,
+                        &uniforms,
+                        iters,
+                    )
                 });
             });
         }
@@ -201,21 +219,16 @@ fn gpu_frame_ground(c: &mut Criterion) {
             set_camera(&mut uniforms, &Camera::new(&params), NEAR, FAR);
             group.bench_function(BenchmarkId::new(id.name(), case), |b| {
                 b.iter_custom(|iters| {
-                    let mut gpu = Duration::ZERO;
-                    for _ in 0..iters {
-                        let t = target
-                            .render_timed(
-                                &ctx,
-                                &mut renderer,
-                                material.gpu(),
-                                &buffers,
-                                &method,
-                                &uniforms,
-                            )
-                            .unwrap_or_else(|e| fail(e));
-                        gpu += Duration::from_secs_f64(t.ms * 1.0e-3);
-                    }
-                    gpu
+                    gpu_time(
+                        &ctx,
+                        &mut renderer,
+                        target,
+                        material.gpu(),
+                        &buffers,
+                        &method,
+                        &uniforms,
+                        iters,
+                    )
                 });
             });
         }

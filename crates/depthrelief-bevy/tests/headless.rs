@@ -303,13 +303,7 @@ fn plane_frame() -> PlaneFrame {
 /// The CPU ray of pixel (x, y): the camera ray through the pixel's centre meeting the plane.
 fn pixel_ray(x: u32, y: u32, frame: &PlaneFrame, depth_scale: f32) -> Option<ViewRay> {
     let cam = camera_transform();
-    let fov = PerspectiveProjection::default().fov;
-    let h = (fov * 0.5).tan();
-    let ndc = Vec2::new(
-        (x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0,
-        1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0,
-    );
-    let dir = cam.rotation * Vec3::new(ndc.x * h, ndc.y * h, -1.0).normalize();
+    let dir = pixel_dir(x, y);
     if dir.y >= 0.0 {
         return None;
     }
@@ -327,8 +321,14 @@ fn pixel_ray(x: u32, y: u32, frame: &PlaneFrame, depth_scale: f32) -> Option<Vie
     )
 }
 
-/// Share of covered pixels whose GPU hit is within one texel of the CPU's, and the count.
-fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f32) -> (f64, usize) {
+/// `f` with the CPU tracer of `method` over `field` at `depth_scale`, its baked data built as
+/// the plugin bakes it.
+fn with_tracer<R>(
+    field: &HeightField,
+    method: Method,
+    depth_scale: f32,
+    f: impl FnOnce(&Tracer<'_>) -> R,
+) -> R {
     let maps = method
         .needs_depth_maps()
         .then(|| Bake::new(depth_scale).build(field).expect("bake"));
@@ -351,35 +351,56 @@ fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f3
         mips: None,
     };
     let tracer = Tracer::with_precomputed(field, depth_scale, method, data).expect("tracer");
-    let data = image.data.as_ref().expect("captured data");
-    let frame = plane_frame();
-    let (w, h) = (field.width() as f32, field.height() as f32);
-    let (mut covered, mut good) = (0usize, 0usize);
-    for y in 0..SIZE {
-        for x in 0..SIZE {
-            let o = ((y * SIZE + x) * 16) as usize;
-            let px: [f32; 4] = std::array::from_fn(|c| {
-                f32::from_le_bytes(data[o + 4 * c..o + 4 * c + 4].try_into().unwrap())
-            });
-            if px[3] < 0.5 {
-                continue;
-            }
-            let Some(ray) = pixel_ray(x, y, &frame, depth_scale) else {
-                continue;
-            };
-            covered += 1;
-            let hit = tracer.trace(&ray);
-            let uv = ray.uv_at(hit.hit_d);
-            let wrap = |a: f32, b: f32| {
-                let d = (a - b).rem_euclid(1.0);
-                d.min(1.0 - d)
-            };
-            if wrap(px[0], uv.x) * w <= 1.0 && wrap(px[1], uv.y) * h <= 1.0 {
-                good += 1;
+    f(&tracer)
+}
+
+/// Pixel (x, y) of an `Rgba32Float` capture.
+fn pixel(data: &[u8], x: u32, y: u32) -> [f32; 4] {
+    let o = ((y * SIZE + x) * 16) as usize;
+    std::array::from_fn(|c| f32::from_le_bytes(data[o + 4 * c..o + 4 * c + 4].try_into().unwrap()))
+}
+
+/// The unit world direction of the camera ray through the centre of pixel (x, y).
+fn pixel_dir(x: u32, y: u32) -> Vec3 {
+    let cam = camera_transform();
+    let h = (PerspectiveProjection::default().fov * 0.5).tan();
+    let ndc = Vec2::new(
+        (x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0,
+        1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0,
+    );
+    cam.rotation * Vec3::new(ndc.x * h, ndc.y * h, -1.0).normalize()
+}
+
+/// Share of covered pixels whose GPU hit is within one texel of the CPU's, and the count.
+fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f32) -> (f64, usize) {
+    with_tracer(field, method, depth_scale, |tracer| {
+        let data = image.data.as_ref().expect("captured data");
+        let frame = plane_frame();
+        let (w, h) = (field.width() as f32, field.height() as f32);
+        let (mut covered, mut good) = (0usize, 0usize);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let px = pixel(data, x, y);
+                if px[3] < 0.5 {
+                    continue;
+                }
+                let Some(ray) = pixel_ray(x, y, &frame, depth_scale) else {
+                    continue;
+                };
+                covered += 1;
+                let hit = tracer.trace(&ray);
+                let uv = ray.uv_at(hit.hit_d);
+                let wrap = |a: f32, b: f32| {
+                    let d = (a - b).rem_euclid(1.0);
+                    d.min(1.0 - d)
+                };
+                if wrap(px[0], uv.x) * w <= 1.0 && wrap(px[1], uv.y) * h <= 1.0 {
+                    good += 1;
+                }
             }
         }
-    }
-    (good as f64 / covered.max(1) as f64, covered)
+        (good as f64 / covered.max(1) as f64, covered)
+    })
 }
 
 /// Fails with what to install when the machine has no Vulkan driver at all (Bevy's own panic
@@ -466,76 +487,47 @@ fn prepass_agreement(
     method: Method,
     polygon: bool,
 ) -> (f64, usize) {
-    let maps = method
-        .needs_depth_maps()
-        .then(|| Bake::new(DEPTH_SCALE).build(field).expect("bake"));
-    let pyramid = method.needs_pyramid().then(|| MinPyramid::build(field));
-    let starts = method.needs_safe_starts().then(|| {
-        SafeStarts::build(
-            field,
-            DEPTH_SCALE,
-            Directions::default(),
-            32,
-            depthrelief_bevy::bake_crate::BitDepth::Eight,
-        )
-        .expect("safe starts")
-    });
-    let data = Precomputed {
-        maps: maps.as_ref(),
-        pyramid: pyramid.as_ref(),
-        starts: starts.as_ref(),
-        cones: None,
-        mips: None,
-    };
-    let tracer = Tracer::with_precomputed(field, DEPTH_SCALE, method, data).expect("tracer");
-    let data = image.data.as_ref().expect("captured data");
-    let frame = plane_frame();
-    let cam = camera_transform();
-    // World units per uv unit of the plane, and a texel's width in world units.
-    let world_per_uv = 1.0 / frame.du.length();
-    let texel = world_per_uv / field.width() as f32;
-    let (mut covered, mut good) = (0usize, 0usize);
-    for y in 0..SIZE {
-        for x in 0..SIZE {
-            let o = ((y * SIZE + x) * 16) as usize;
-            let px: [f32; 4] = std::array::from_fn(|c| {
-                f32::from_le_bytes(data[o + 4 * c..o + 4 * c + 4].try_into().unwrap())
-            });
-            if px[3] < 0.5 {
-                continue;
-            }
-            let Some(ray) = pixel_ray(x, y, &frame, DEPTH_SCALE) else {
-                continue;
-            };
-            covered += 1;
-            let d = if polygon {
-                0.0
-            } else {
-                tracer.trace(&ray).hit_d
-            };
-            // The pixel's world ray, its point on the plane, and the hit below it: the travel
-            // along the unit ray is d · scale · (world per uv) / |v_z|.
-            let fov = PerspectiveProjection::default().fov;
-            let h = (fov * 0.5).tan();
-            let ndc = Vec2::new(
-                (x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0,
-                1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0,
-            );
-            let dir = cam.rotation * Vec3::new(ndc.x * h, ndc.y * h, -1.0).normalize();
-            let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
-            let vz = dir.dot(frame.n).abs().max(1e-4);
-            let travel = d * DEPTH_SCALE * world_per_uv / vz;
-            // One texel of horizontal travel along the ray, in NDC around the hit.
-            let horizontal = (1.0 - vz * vz).sqrt().max(1e-4);
-            let slack = texel / horizontal;
-            let near_ndc = ndc_depth(on_plane + dir * (travel - slack));
-            let far_ndc = ndc_depth(on_plane + dir * (travel + slack));
-            if px[0] <= near_ndc && px[0] >= far_ndc {
-                good += 1;
+    with_tracer(field, method, DEPTH_SCALE, |tracer| {
+        let data = image.data.as_ref().expect("captured data");
+        let frame = plane_frame();
+        let cam = camera_transform();
+        // World units per uv unit of the plane, and a texel's width in world units.
+        let world_per_uv = 1.0 / frame.du.length();
+        let texel = world_per_uv / field.width() as f32;
+        let (mut covered, mut good) = (0usize, 0usize);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let px = pixel(data, x, y);
+                if px[3] < 0.5 {
+                    continue;
+                }
+                let Some(ray) = pixel_ray(x, y, &frame, DEPTH_SCALE) else {
+                    continue;
+                };
+                covered += 1;
+                let d = if polygon {
+                    0.0
+                } else {
+                    tracer.trace(&ray).hit_d
+                };
+                // The pixel's world ray, its point on the plane, and the hit below it: the travel
+                // along the unit ray is d · scale · (world per uv) / |v_z|.
+                let dir = pixel_dir(x, y);
+                let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
+                let vz = dir.dot(frame.n).abs().max(1e-4);
+                let travel = d * DEPTH_SCALE * world_per_uv / vz;
+                // One texel of horizontal travel along the ray, in NDC around the hit.
+                let horizontal = (1.0 - vz * vz).sqrt().max(1e-4);
+                let slack = texel / horizontal;
+                let near_ndc = ndc_depth(on_plane + dir * (travel - slack));
+                let far_ndc = ndc_depth(on_plane + dir * (travel + slack));
+                if px[0] <= near_ndc && px[0] >= far_ndc {
+                    good += 1;
+                }
             }
         }
-    }
-    (good as f64 / covered.max(1) as f64, covered)
+        (good as f64 / covered.max(1) as f64, covered)
+    })
 }
 
 /// With a depth prepass on the camera, the prepass holds the relief's hit depth: read back

@@ -429,6 +429,25 @@ fn set_flat(commands: &mut Commands, twins: &Query<(Entity, &FlatTwin)>, flat: b
     }
 }
 
+/// Draws series `which` of [`BENCH_SERIES`]: the plain twins or the relief materials (`flat`:
+/// which are on the meshes now), and the relief's method.
+fn show_series(
+    which: usize,
+    flat: &mut bool,
+    commands: &mut Commands,
+    twins: &Query<(Entity, &FlatTwin)>,
+    choice: &mut Choice,
+) {
+    let want_flat = BENCH_SERIES[which].1.is_none();
+    if want_flat != *flat {
+        set_flat(commands, twins, want_flat);
+        *flat = want_flat;
+    }
+    if let Some(m) = BENCH_SERIES[which].1 {
+        choice.method = m;
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn bench(
     mut commands: Commands,
@@ -454,14 +473,7 @@ fn bench(
     if state.prepared < n {
         let which = state.prepared;
         if state.preparing_frames == 0 {
-            let flat = BENCH_SERIES[which].1.is_none();
-            if flat != state.flat {
-                set_flat(&mut commands, &twins, flat);
-                state.flat = flat;
-            }
-            if let Some(m) = BENCH_SERIES[which].1 {
-                choice.method = m;
-            }
+            show_series(which, &mut state.flat, &mut commands, &twins, &mut choice);
         }
         state.preparing_frames += 1;
         if state.preparing_frames > 2 && readiness.ready() {
@@ -528,14 +540,7 @@ fn bench(
     }
     let which = (b % n) as usize;
     if i == 0 {
-        let flat = BENCH_SERIES[which].1.is_none();
-        if flat != state.flat {
-            set_flat(&mut commands, &twins, flat);
-            state.flat = flat;
-        }
-        if let Some(m) = BENCH_SERIES[which].1 {
-            choice.method = m;
-        }
+        show_series(which, &mut state.flat, &mut commands, &twins, &mut choice);
     } else if i >= SETTLE {
         let dt = time.delta().as_secs_f64();
         state.times[which].push(dt);
