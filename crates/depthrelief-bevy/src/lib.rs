@@ -45,10 +45,10 @@
 //! ```
 //!
 //! Conventions are depthrelief's (`docs/method.md`): the height texture stores **depth** in
-//! `[0, 1]` (0 on the polygon), `v` grows downward, the tangent frame is mikktspace's (`T`
-//! along `+u`, `B = sign · N × T` along `+v`), so meshes need tangents
-//! (`Mesh::with_generated_tangents`); a mesh without them is refused with Bevy's
-//! missing-attribute error.
+//! `[0, 1]` (0 on the polygon), `v` grows downward. Meshes need Bevy's tangents
+//! (`Mesh::with_generated_tangents`, or glTF's): `T` along `+u` and the sign `w` with
+//! `w · N × T` along `-v`, as Bevy's normal mapping reads them; the relief's `+v` is
+//! `-w · N × T`. A mesh without tangents is refused with Bevy's missing-attribute error.
 #![warn(missing_docs)]
 
 pub mod bake;

@@ -103,6 +103,14 @@ pub struct DepthReliefExtension {
     /// geometry. On a camera with a depth prepass the prepass holds the hit's depth (and its
     /// normal with a normal prepass) and the main pass writes it whatever this says.
     pub depth_write: bool,
+    /// Whether Bevy's prepasses and shadow passes hold the polygon instead of the relief. Off
+    /// (the default), they trace the relief: the depth prepass holds the hit's depth (and the
+    /// normal prepass its normal), and the shadow maps hold the relief as the light sees it,
+    /// so it shadows itself and other meshes. On, they hold the flat polygon, as Bevy's own
+    /// parallax mapping does: a trace less per pass and per light, shadows cast by the polygon,
+    /// and no depth write in the main pass of a camera with a depth prepass (its hit lies
+    /// behind the polygon's depth there, and would fail the depth test).
+    pub flat_prepass: bool,
     /// Layout of the baked textures (directions, quantisation, addressing).
     pub layout: ReliefLayout,
     /// Depth in `[0, 1]`, `R8Unorm` or `R32Float` ([`crate::textures::height_image`]).
@@ -147,6 +155,7 @@ impl DepthReliefExtension {
             heatmap_max: 64.0,
             reference_steps: 512,
             depth_write: false,
+            flat_prepass: false,
             layout: textures.layout,
             height: textures.height.clone(),
             depth_maps: textures.depth_maps.clone(),
@@ -296,6 +305,8 @@ pub struct DepthReliefKey {
     pub method: MethodId,
     /// `DEPTHRELIEF_DEPTH_WRITE`.
     pub depth_write: bool,
+    /// `DEPTHRELIEF_FLAT_PREPASS`: the prepasses and shadow passes hold the polygon.
+    pub flat_prepass: bool,
     /// `DEPTHRELIEF_BRACKET_START`: the depth maps' bracket start is compiled (only with
     /// `StartFilter::Bracket`; the single bin alone is cheaper to run).
     pub bracket_start: bool,
@@ -306,6 +317,7 @@ impl From<&DepthReliefExtension> for DepthReliefKey {
         Self {
             method: e.method.id(),
             depth_write: e.depth_write,
+            flat_prepass: e.flat_prepass,
             bracket_start: matches!(
                 e.method,
                 Method::DepthMap(DepthMapParams {
@@ -433,7 +445,9 @@ impl MaterialExtension for DepthReliefExtension {
         layout
             .0
             .get_layout(&[Mesh::ATTRIBUTE_TANGENT.at_shader_location(4)])?;
-        specialize_prepass(descriptor, layout)?;
+        if !key.bind_group_data.flat_prepass {
+            specialize_prepass(descriptor, layout)?;
+        }
         if let Some(fragment) = descriptor.fragment.as_mut() {
             fragment
                 .shader_defs
@@ -443,11 +457,24 @@ impl MaterialExtension for DepthReliefExtension {
             // With a depth prepass on the view, the main pass is tested against the prepass's
             // hit depths: it writes the same depth, or a polygon in front of another mesh's
             // surface would pass where its hit lies behind it.
-            let main_after_prepass = key.mesh_key.contains(MeshPipelineKey::DEPTH_PREPASS)
-                && !fragment
+            let prepass = fragment
+                .shader_defs
+                .contains(&ShaderDefVal::from("PREPASS_PIPELINE"));
+            let main_after_prepass =
+                key.mesh_key.contains(MeshPipelineKey::DEPTH_PREPASS) && !prepass;
+            let flat = key.bind_group_data.flat_prepass;
+            if flat && prepass {
+                fragment
                     .shader_defs
-                    .contains(&ShaderDefVal::from("PREPASS_PIPELINE"));
-            if key.bind_group_data.depth_write || main_after_prepass {
+                    .push(ShaderDefVal::from("DEPTHRELIEF_FLAT_PREPASS"));
+            }
+            // A flat prepass holds the polygon's depth: the main pass then keeps it too.
+            let write = if main_after_prepass {
+                !flat
+            } else {
+                key.bind_group_data.depth_write
+            };
+            if write {
                 fragment
                     .shader_defs
                     .push(ShaderDefVal::from("DEPTHRELIEF_DEPTH_WRITE"));
@@ -560,7 +587,11 @@ mod tests {
                 "{def}"
             );
         }
-        for def in ["DEPTHRELIEF_DEPTH_WRITE", "DEPTHRELIEF_BRACKET_START"] {
+        for def in [
+            "DEPTHRELIEF_DEPTH_WRITE",
+            "DEPTHRELIEF_BRACKET_START",
+            "DEPTHRELIEF_FLAT_PREPASS",
+        ] {
             assert!(
                 // `#ifdef` or `#ifndef`.
                 crate::shaders::MATERIAL_WGSL.contains(&format!("def {def}")),

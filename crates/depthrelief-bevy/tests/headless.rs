@@ -17,6 +17,11 @@
 //! through the material's depth view) must lie within one texel's travel along the ray of the
 //! CPU hit's depth, the same tolerance as the hits', on ≥ 99 % of the covered pixels; the flat
 //! polygon's depth must not.
+//!
+//! Under a shadowed directional light, the lit / shadowed verdict Bevy's lighting reads at
+//! each pixel's hit (the material's shadow view) must agree with the CPU's exact shadow test
+//! at the CPU hit on ≥ 95 % of the relief pixels; with shadow maps of the flat polygon it must
+//! not.
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -35,6 +40,7 @@ use bevy::winit::WinitPlugin;
 use depthrelief_bevy::bake_crate::baked::{MinPyramid, SafeStarts};
 use depthrelief_bevy::bake_crate::load::{self, Convention};
 use depthrelief_bevy::bake_crate::methods::{Method, MethodId, Precomputed, Tracer};
+use depthrelief_bevy::bake_crate::shadow::{light_slope, shadow_exact, SHADOW_TOLERANCE};
 use depthrelief_bevy::bake_crate::{Bake, Directions, HeightField, ViewRay};
 use depthrelief_bevy::{
     BakeCache, BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin,
@@ -66,25 +72,61 @@ struct Handles {
 #[derive(Component)]
 struct Plane;
 
+/// One render: the method, depth write, and whether the prepasses and shadow passes hold the
+/// flat polygon.
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    method: Method,
+    depth_write: bool,
+    flat_prepass: bool,
+}
+
+impl Case {
+    /// `id` at its defaults, without depth write, the relief in the prepasses.
+    fn of(id: MethodId) -> Self {
+        Self {
+            method: id.default_method(),
+            depth_write: false,
+            flat_prepass: false,
+        }
+    }
+}
+
 /// What one app renders: the cases in turn, in one display, with or without a depth prepass
-/// on the camera.
+/// on the camera, with or without a shadowed light.
 #[derive(Resource, Clone)]
 struct Run {
-    cases: Vec<(Method, bool)>,
+    cases: Vec<Case>,
     display: ReliefDisplay,
     prepass: bool,
+    light: Option<ShadowLight>,
+}
+
+/// A shadowed directional light over the plane: the unit world direction toward it, its
+/// shadow map's resolution and Bevy's biases (world units), in one cascade reaching
+/// `max_distance` from the camera.
+#[derive(Clone, Copy, Debug)]
+struct ShadowLight {
+    toward: Vec3,
+    map_size: usize,
+    depth_bias: f32,
+    normal_bias: f32,
+    max_distance: f32,
 }
 
 /// The renders: every method of the registry the GPU draws itself that reads no cone map (the
 /// test's bake carries none), and depthmap-exact once more with depth write (its own pipeline;
 /// the hit record must not change).
-fn cases() -> Vec<(Method, bool)> {
-    let mut cases: Vec<(Method, bool)> = MethodId::gpu_methods()
+fn cases() -> Vec<Case> {
+    let mut cases: Vec<Case> = MethodId::gpu_methods()
         .into_iter()
         .filter(|m| m.info().reads.cones.is_none())
-        .map(|m| (m.default_method(), false))
+        .map(Case::of)
         .collect();
-    cases.push((MethodId::DepthMapExact.default_method(), true));
+    cases.push(Case {
+        depth_write: true,
+        ..Case::of(MethodId::DepthMapExact)
+    });
     cases
 }
 
@@ -119,7 +161,7 @@ fn setup(
     let target = images.add(target);
 
     let mut extension = DepthReliefExtension::new(
-        run.cases[0].0,
+        run.cases[0].method,
         DEPTH_SCALE,
         &ReliefTextures::placeholders(&mut images),
     );
@@ -156,6 +198,29 @@ fn setup(
     if run.prepass {
         camera.insert(DepthPrepass);
     }
+    if let Some(light) = run.light {
+        camera.insert(bevy::light::ShadowFilteringMethod::Hardware2x2);
+        commands.insert_resource(bevy::light::DirectionalLightShadowMap {
+            size: light.map_size,
+        });
+        commands.spawn((
+            DirectionalLight {
+                shadow_maps_enabled: true,
+                shadow_depth_bias: light.depth_bias,
+                shadow_normal_bias: light.normal_bias,
+                ..default()
+            },
+            bevy::light::CascadeShadowConfigBuilder {
+                num_cascades: 1,
+                minimum_distance: 0.1,
+                maximum_distance: light.max_distance,
+                first_cascade_far_bound: light.max_distance,
+                overlap_proportion: 0.0,
+            }
+            .build(),
+            Transform::default().looking_to(-light.toward, Vec3::Y),
+        ));
+    }
 }
 
 /// After the bake, for each method in turn: set it, wait until its pipeline is compiled
@@ -187,7 +252,10 @@ fn drive(
         *k = current;
         *frames = 0;
         if let Some(mut m) = materials.get_mut(&handles.relief) {
-            (m.extension.method, m.extension.depth_write) = run.cases[current];
+            let case = run.cases[current];
+            m.extension.method = case.method;
+            m.extension.depth_write = case.depth_write;
+            m.extension.flat_prepass = case.flat_prepass;
         }
         return;
     }
@@ -286,10 +354,23 @@ fn plane_frame() -> PlaneFrame {
     let duv = Mat2::from_cols(Vec2::from(uv[b]) - uva, Vec2::from(uv[c]) - uva);
     // uv - uva = duv * m^-1 * (xz - xz_a)
     let j = duv * m.inverse();
+    // The frame from the geometry, not from a sign convention: T and B are the world
+    // directions in which u and v grow (the columns of d(xz)/d(uv)).
     let n = Vec3::from(nrm[0]).normalize();
+    let dxz = j.inverse();
+    let t = Vec3::new(dxz.col(0).x, 0.0, dxz.col(0).y).normalize();
+    let b = Vec3::new(dxz.col(1).x, 0.0, dxz.col(1).y).normalize();
+    // Bevy's tangent agrees with the geometry's T, and its `w · N × T` is B's opposite (the
+    // convention the material relies on).
     let t0 = Vec3::new(tan[0][0], tan[0][1], tan[0][2]);
-    let t = (t0 - n * n.dot(t0)).normalize();
-    let b = tan[0][3] * n.cross(t);
+    assert!(
+        t0.normalize().dot(t) > 0.9999,
+        "the mesh's tangent is not along +u"
+    );
+    assert!(
+        (tan[0][3] * n.cross(t)).dot(b) < -0.9999,
+        "Bevy's bitangent sign no longer points along -v"
+    );
     PlaneFrame {
         origin: uva - j * q(a),
         du: j.col(0),
@@ -425,6 +506,7 @@ fn bevy_render_agrees_with_the_cpu_reference() {
         cases: cases(),
         display: ReliefDisplay::Hit,
         prepass: false,
+        light: None,
     });
     assert_eq!(
         images.len(),
@@ -437,7 +519,11 @@ fn bevy_render_agrees_with_the_cpu_reference() {
     let field = load::load(&path, Convention::Height).expect("rocks");
     for (k, image) in &images {
         assert_eq!(image.texture_descriptor.format, TextureFormat::Rgba32Float);
-        let (method, depth_write) = cases()[*k];
+        let Case {
+            method,
+            depth_write,
+            ..
+        } = cases()[*k];
         let (share, covered) = agreement(image, &field, method, DEPTH_SCALE);
         let (perturbed, _) = agreement(image, &field, method, DEPTH_SCALE * 1.25);
         // Accuracy, reported: the same comparison against the exact intersector.
@@ -542,12 +628,10 @@ fn the_depth_prepass_holds_the_relief_hit() {
         MethodId::DepthMapExact,
     ];
     let images = render(Run {
-        cases: methods
-            .iter()
-            .map(|m| (m.default_method(), false))
-            .collect(),
+        cases: methods.iter().copied().map(Case::of).collect(),
         display: ReliefDisplay::PrepassDepth,
         prepass: true,
+        light: None,
     });
     assert_eq!(
         images.len(),
@@ -584,5 +668,172 @@ fn the_depth_prepass_holds_the_relief_hit() {
             method.name(),
             flat * 100.0
         );
+    }
+}
+
+/// The light's θ from the plane's normal and its azimuth (world, from `+x` toward `+z`).
+const LIGHT_THETA_DEG: f32 = 60.0;
+const LIGHT_AZIMUTH_DEG: f32 = 200.0;
+/// The directional shadow map's resolution.
+const SHADOW_MAP_SIZE: usize = 4096;
+
+/// The unit world direction toward the light.
+fn light_toward() -> Vec3 {
+    let (t, az) = (LIGHT_THETA_DEG.to_radians(), LIGHT_AZIMUTH_DEG.to_radians());
+    Vec3::new(t.sin() * az.cos(), t.cos(), t.sin() * az.sin())
+}
+
+/// The light of the shadow test. Its depth bias is the CPU verdict's tolerance
+/// (`SHADOW_TOLERANCE` of the relief's depth) as a distance along the light ray in world units,
+/// so both call the same points lit; no normal bias (the shadow map's texel, a quarter of a
+/// height texel, is below the trace's own resolution).
+fn shadow_light() -> ShadowLight {
+    let frame = plane_frame();
+    let world_per_uv = 1.0 / frame.du.length();
+    let toward = light_toward();
+    ShadowLight {
+        toward,
+        map_size: SHADOW_MAP_SIZE,
+        depth_bias: SHADOW_TOLERANCE * DEPTH_SCALE * world_per_uv / toward.dot(frame.n),
+        normal_bias: 0.0,
+        max_distance: 3.0,
+    }
+}
+
+/// What the shadow comparison found.
+struct ShadowAgreement {
+    /// Share of the compared pixels whose verdicts agree.
+    share: f64,
+    /// Relief pixels compared.
+    compared: usize,
+    /// Relief pixels left out: their light ray meets the polygon's plane beyond the mesh,
+    /// where the CPU's height field goes on (it tiles) and the mesh casts nothing.
+    beyond_mesh: usize,
+    /// Share of the compared pixels the CPU calls lit.
+    cpu_lit: f64,
+}
+
+/// The shadow view's verdict (red > 0.5: lit) against the CPU's exact shadow test at the CPU
+/// hit of `method` for the same pixel's ray.
+fn shadow_agreement(image: &Image, field: &HeightField, method: Method) -> ShadowAgreement {
+    with_tracer(field, method, DEPTH_SCALE, |tracer| {
+        let data = image.data.as_ref().expect("captured data");
+        let frame = plane_frame();
+        let cam = camera_transform();
+        let world_per_uv = 1.0 / frame.du.length();
+        let toward = light_toward();
+        let light_t = depthrelief_bevy::bake_crate::glam::Vec3::new(
+            toward.dot(frame.t),
+            toward.dot(frame.b),
+            toward.dot(frame.n),
+        );
+        let slope = light_slope(light_t, DEPTH_SCALE).expect("the light is above the plane");
+        let (mut compared, mut good, mut beyond_mesh, mut lit_count) = (0usize, 0, 0, 0);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let px = pixel(data, x, y);
+                if px[3] < 0.5 {
+                    continue;
+                }
+                let Some(ray) = pixel_ray(x, y, &frame, DEPTH_SCALE) else {
+                    continue;
+                };
+                let hit = tracer.trace(&ray);
+                // The hit in world space, and where its light ray meets the polygon's plane.
+                let dir = pixel_dir(x, y);
+                let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
+                let travel = hit.hit_d * DEPTH_SCALE * world_per_uv / dir.dot(frame.n).abs();
+                let world = on_plane + dir * travel;
+                let entry = world + toward * (-world.y / toward.y);
+                let edge = 1.0 - world_per_uv / field.width() as f32;
+                if entry.x.abs() > edge || entry.z.abs() > edge {
+                    beyond_mesh += 1;
+                    continue;
+                }
+                compared += 1;
+                let lit = shadow_exact(
+                    field,
+                    ray.uv_at(hit.hit_d),
+                    hit.hit_d,
+                    slope,
+                    SHADOW_TOLERANCE,
+                )
+                .lit;
+                lit_count += usize::from(lit);
+                if lit == (px[0] > 0.5) {
+                    good += 1;
+                }
+            }
+        }
+        ShadowAgreement {
+            share: good as f64 / compared.max(1) as f64,
+            compared,
+            beyond_mesh,
+            cpu_lit: lit_count as f64 / compared.max(1) as f64,
+        }
+    })
+}
+
+/// Under a shadowed directional light, the shadow maps hold the relief as the light sees it
+/// and the main pass reads them at the hit: Bevy's verdict at each hit agrees with the CPU's
+/// exact shadow test, and the shadow maps of the flat polygon do not.
+#[test]
+fn the_shadow_maps_hold_the_relief() {
+    require_vulkan();
+    let mut cases: Vec<Case> = [
+        MethodId::Relief,
+        MethodId::DepthMap,
+        MethodId::DepthMapExact,
+    ]
+    .into_iter()
+    .map(Case::of)
+    .collect();
+    cases.push(Case {
+        flat_prepass: true,
+        ..Case::of(MethodId::DepthMapExact)
+    });
+    let light = shadow_light();
+    let images = render(Run {
+        cases: cases.clone(),
+        display: ReliefDisplay::Shadow,
+        prepass: false,
+        light: Some(light),
+    });
+    assert_eq!(images.len(), cases.len(), "expected one capture per case");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets")
+        .join(ROCKS);
+    let field = load::load(&path, Convention::Height).expect("rocks");
+    for (k, image) in &images {
+        let case = cases[*k];
+        let a = shadow_agreement(image, &field, case.method);
+        println!(
+            "{}{}: light θ {LIGHT_THETA_DEG}° azimuth {LIGHT_AZIMUTH_DEG}°, shadow map {SHADOW_MAP_SIZE}², depth bias {:.4}: verdict agrees with the CPU's exact shadow test on {:.3} % of {} relief pixels (CPU lit {:.2} %; {} left out, their light ray enters beyond the mesh)",
+            case.method.name(),
+            if case.flat_prepass { " (flat polygon in the shadow map)" } else { "" },
+            light.depth_bias,
+            a.share * 100.0,
+            a.compared,
+            a.cpu_lit * 100.0,
+            a.beyond_mesh
+        );
+        assert!(
+            a.compared > (SIZE * SIZE / 4) as usize,
+            "too few relief pixels compared"
+        );
+        if case.flat_prepass {
+            assert!(
+                a.share < 0.95,
+                "the flat polygon's shadow maps agree too ({:.3} %): the test cannot fail",
+                a.share * 100.0
+            );
+        } else {
+            assert!(
+                a.share >= 0.95,
+                "{}: the shadow verdict agrees on only {:.3} %",
+                case.method.name(),
+                a.share * 100.0
+            );
+        }
     }
 }

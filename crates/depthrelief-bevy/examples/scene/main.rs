@@ -22,6 +22,7 @@ use bevy::asset::io::file::FileAssetReader;
 use bevy::asset::RenderAssetUsages;
 use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
 use bevy::diagnostic::{DiagnosticPath, DiagnosticsStore};
+use bevy::light::{CascadeShadowConfigBuilder, DirectionalLightShadowMap};
 use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
 use bevy::render::diagnostic::RenderDiagnosticsPlugin;
@@ -29,6 +30,7 @@ use bevy::render::view::screenshot::{save_to_disk, Screenshot, ScreenshotCapture
 use bevy::window::{PresentMode, WindowResolution};
 use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load::Convention;
+use depthrelief_bevy::bake_crate::shadow::SHADOW_TOLERANCE;
 use depthrelief_bevy::bake_crate::teapot::teapot;
 use depthrelief_bevy::methods::{Method, MethodId};
 use depthrelief_bevy::textures::height_image;
@@ -179,7 +181,8 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The Utah teapot of `depthrelief-bake` as a Bevy mesh (its tangents are the renderer's).
+/// The Utah teapot of `depthrelief-bake` as a Bevy mesh. Its tangents' sign `w` puts
+/// `w · N × T` along `+v`; Bevy's puts it along `-v` (glTF's convention), so `w` is negated.
 fn teapot_mesh() -> Mesh {
     let t = teapot(12);
     let mut mesh = Mesh::new(
@@ -200,7 +203,10 @@ fn teapot_mesh() -> Mesh {
     );
     mesh.insert_attribute(
         Mesh::ATTRIBUTE_TANGENT,
-        t.vertices.iter().map(|v| v.tangent).collect::<Vec<_>>(),
+        t.vertices
+            .iter()
+            .map(|v| [v.tangent[0], v.tangent[1], v.tangent[2], -v.tangent[3]])
+            .collect::<Vec<_>>(),
     );
     mesh.insert_indices(Indices::U32(t.indices));
     mesh
@@ -273,13 +279,34 @@ fn setup(
         Baker,
         Transform::from_xyz(0.35, 0.5, -0.2),
     ));
+    // The light 60° from the zenith, so the rocks shadow each other. Its depth bias is the
+    // relief's own scale, not Bevy's default (0.02 world units, a fifth of this relief's
+    // depth, which would light the rocks' shadowed flanks): a fiftieth of the relief's depth
+    // along the light ray (`depthrelief_bake::shadow::SHADOW_TOLERANCE`). The cascades end
+    // where the scene does, so the shadow map's texels stay below the height map's.
+    let (theta, azimuth) = (60f32.to_radians(), 35f32.to_radians());
+    let toward = Vec3::new(
+        theta.sin() * azimuth.cos(),
+        theta.cos(),
+        theta.sin() * azimuth.sin(),
+    );
+    commands.insert_resource(DirectionalLightShadowMap { size: 4096 });
     commands.spawn((
         DirectionalLight {
             illuminance: 8000.0,
             shadow_maps_enabled: true,
+            shadow_depth_bias: SHADOW_TOLERANCE * DEPTH_SCALE / theta.cos(),
+            shadow_normal_bias: 0.6,
             ..default()
         },
-        Transform::from_xyz(2.0, 3.0, 1.5).looking_at(Vec3::ZERO, Vec3::Y),
+        CascadeShadowConfigBuilder {
+            num_cascades: 2,
+            maximum_distance: 8.0,
+            first_cascade_far_bound: 3.0,
+            ..default()
+        }
+        .build(),
+        Transform::default().looking_to(-toward, Vec3::Y),
     ));
     let mut camera = commands.spawn((
         Camera3d::default(),

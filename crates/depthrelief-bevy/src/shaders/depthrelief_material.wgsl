@@ -12,7 +12,8 @@
 // DEPTHRELIEF_DEPTHMAP, DEPTHRELIEF_MAXMIP, DEPTHRELIEF_DEPTHMAP_EXACT, DEPTHRELIEF_CONE,
 // DEPTHRELIEF_RELAXED_CONE, DEPTHRELIEF_EXACT (`depthrelief_bevy::method_shader_def`, named
 // after the method registry); DEPTHRELIEF_DEPTH_WRITE adds frag_depth,
-// DEPTHRELIEF_BRACKET_START compiles the depth maps' bracket start.
+// DEPTHRELIEF_BRACKET_START compiles the depth maps' bracket start, DEPTHRELIEF_FLAT_PREPASS
+// makes the prepass and shadow passes hold the polygon instead of the relief.
 // Needs vertex normals, uvs and tangents (`Mesh::generate_tangents`).
 
 #import bevy_pbr::{
@@ -120,11 +121,12 @@ fn relief_hit(uv: vec2<f32>, world: vec3<f32>, world_normal: vec3<f32>, world_ta
     let du = length(dpdx(uv)) + length(dpdy(uv));
     let world_per_uv = dw / max(du, 1e-12);
 
-    // The tangent frame: T along +u, B = sign * cross(N, T) along +v (mikktspace, as Bevy's
-    // normal mapping and depthrelief-render use it).
+    // The tangent frame: T along +u, B along +v. Bevy's tangents (its mikktspace and glTF's)
+    // put `w * cross(N, T)` along -v, the "up" of an OpenGL-style normal map with v growing
+    // downward, so the trace's +v is the opposite.
     let n = normalize(world_normal);
     let t = normalize(world_tangent.xyz - n * dot(n, world_tangent.xyz));
-    let b = world_tangent.w * cross(n, t);
+    let b = -world_tangent.w * cross(n, t);
     let v_world = view_direction(world);
     let v_t = vec3<f32>(dot(v_world, t), dot(v_world, b), dot(v_world, n));
 
@@ -169,7 +171,15 @@ struct ReliefPrepassOutput {
 /// (the motion vector is the polygon's).
 @fragment
 fn fragment(in: VertexOutput) -> ReliefPrepassOutput {
+#ifdef DEPTHRELIEF_FLAT_PREPASS
+    // The polygon, as Bevy's own prepass holds it (no trace).
+    var h = ReliefHit(Trace(0.0, 0u, 0u), in.uv, vec3<f32>(0.0, 0.0, 1.0), in.world_position.xyz);
+#ifdef NORMAL_PREPASS_OR_DEFERRED_PREPASS
+    h.normal = normalize(in.world_normal);
+#endif
+#else
     let h = relief_hit(in.uv, in.world_position.xyz, in.world_normal, in.world_tangent);
+#endif
     var out: ReliefPrepassOutput;
     out.depth = hit_depth(h.world);
 #ifdef NORMAL_PREPASS
