@@ -8,7 +8,9 @@
 //! Every [`Mesh`] is an indexed triangle list whose front faces are **counter-clockwise** seen
 //! from the side the normal points to (from outside). Every [`Vertex`] carries a unit normal,
 //! texture coordinates and a unit tangent `T` along `+u` with the sign `w` such that
-//! `B = w · cross(N, T)` points along `+v` (glTF's and MikkTSpace's convention).
+//! `B = w · cross(N, T)` points along `+v` (the sign the `mikktspace` crate returns). A glTF
+//! file's `w` is the opposite (its `w · N × T` points along `-v`, the +Y of its normal maps with
+//! v growing downward, as Bevy reads it): [`Mesh::from_gltf`] negates it.
 //!
 //! | mesh | surface | uv | `T` | `B` | `w` |
 //! |---|---|---|---|---|---|
@@ -776,7 +778,9 @@ fn load_primitive(
             let dir = linear * Vec4::from(*t).truncate();
             let dir = (dir - n * n.dot(dir)).normalize_or_zero();
             generate |= dir == Vec3::ZERO || !dir.is_finite();
-            let mut w = if t[3] < 0.0 { -1.0 } else { 1.0 };
+            // glTF's bitangent `w · N × T` points along -v (the +Y of its normal maps is up
+            // with v growing downward); this crate's along +v.
+            let mut w = if t[3] < 0.0 { 1.0 } else { -1.0 };
             if mirrored {
                 w = -w;
             }

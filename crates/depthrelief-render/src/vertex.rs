@@ -6,7 +6,8 @@ use bytemuck::{Pod, Zeroable};
 /// twin: `struct VertexIn` in `shaders/main.wgsl` (locations 0 to 4).
 ///
 /// `tangent.xyz` is the unit tangent along `+u`; `tangent.w` is the sign such that the
-/// bitangent `B = w · cross(N, T)` points along `+v` (glTF's and MikkTSpace's convention).
+/// bitangent `B = w · cross(N, T)` points along `+v` (the sign the `mikktspace` crate
+/// returns; glTF's and Bevy's `w` is the opposite, and the glTF loader negates it).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Vertex {

@@ -820,18 +820,22 @@ fn gltf_node_transforms_apply_normals_by_the_inverse_transpose() {
     for v in &mesh.vertices {
         assert!((normal(v) - expect_n).length() < 1e-6, "N {}", normal(v));
         assert!((tangent(v) - expect_t).length() < 1e-6, "T {}", tangent(v));
-        assert_eq!(v.tangent[3], 1.0, "the file's w is kept");
+        // glTF's `w · N × T` points along -v (its normal maps' +Y is up, v grows downward);
+        // the renderer's along +v: the file's w = 1 is read as -1.
+        assert_eq!(v.tangent[3], -1.0, "the file's w, negated");
     }
+    assert_eq!(check_tangents_follow_uv(&mesh, "slanted"), 1);
     assert_eq!(mesh.indices, vec![0, 2, 1]);
 
-    // A mirroring transform rewinds the triangle and flips w.
+    // A mirroring transform rewinds the triangle and flips w once more.
     let spec = GltfSpec {
         node_extra: r#", "scale": [-1, 1, 1]"#,
         ..spec
     };
     let mesh = Mesh::from_gltf_slice(gltf_json(&spec).as_bytes(), "mirrored").expect("loads");
     assert_eq!(mesh.indices, vec![0, 1, 2]);
-    assert!(mesh.vertices.iter().all(|v| v.tangent[3] == -1.0));
+    assert!(mesh.vertices.iter().all(|v| v.tangent[3] == 1.0));
+    assert_eq!(check_tangents_follow_uv(&mesh, "mirrored"), 1);
     let expect_n = Vec3::new(1.0, 1.0, 0.0).normalize();
     for v in &mesh.vertices {
         assert!((normal(v) - expect_n).length() < 1e-6, "N {}", normal(v));
