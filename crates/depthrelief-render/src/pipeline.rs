@@ -55,7 +55,7 @@ pub struct ReliefPipelineKey {
     /// target: the shader's other outputs are then discarded.
     pub aovs: bool,
     /// Whether the colour pass carries the shadow and AO code (the WGSL override `LIGHTING`).
-    /// Needed when [`ReliefUniforms`](crate::ReliefUniforms) turns shadows or AO on
+    /// Needed when [`ReliefUniforms`] turns shadows or AO on
     /// ([`ReliefUniforms::needs_lighting`](crate::ReliefUniforms::needs_lighting)); off, the
     /// compiler drops that code, which makes the pass markedly cheaper on some drivers (about
     /// 130 ms of a 512² lavapipe frame). On in [`ReliefPipelineKey::headless`] and
