@@ -109,7 +109,8 @@ pub struct DepthReliefExtension {
     /// so it shadows itself and other meshes. On, they hold the flat polygon, as Bevy's own
     /// parallax mapping does: a trace less per pass and per light, shadows cast by the polygon,
     /// and no depth write in the main pass of a camera with a depth prepass (its hit lies
-    /// behind the polygon's depth there, and would fail the depth test).
+    /// behind the polygon's depth there, and would fail the depth test). Bevy's deferred
+    /// prepass, the only pass of a deferred material, traces the relief whatever this says.
     pub flat_prepass: bool,
     /// Layout of the baked textures (directions, quantisation, addressing).
     pub layout: ReliefLayout,
@@ -353,7 +354,7 @@ const PREPASS_TRACE_DEFS: [&str; 3] = [
 /// Makes a prepass pipeline (Bevy's depth or normal prepass, or a shadow pass) trace the
 /// relief: the vertex stage passes the normal and the tangent, and a depth-only pass gets the
 /// material's fragment shader, which writes the hit's depth. A deferred prepass is left as Bevy
-/// builds it.
+/// builds it (it has both, and the fragment shader writes the G-buffer at the hit).
 fn specialize_prepass(
     descriptor: &mut RenderPipelineDescriptor,
     layout: &MeshVertexBufferLayoutRef,
@@ -362,6 +363,8 @@ fn specialize_prepass(
     if !defs.contains(&ShaderDefVal::from("PREPASS_PIPELINE"))
         || defs.contains(&ShaderDefVal::from("DEFERRED_PREPASS"))
     {
+        // Not a prepass, or Bevy's deferred prepass, which passes the normal and the tangent
+        // and runs the material's fragment shader already.
         return Ok(());
     }
     let missing: Vec<ShaderDefVal> = PREPASS_TRACE_DEFS
@@ -435,6 +438,11 @@ impl MaterialExtension for DepthReliefExtension {
         ShaderRef::Handle(MATERIAL_SHADER)
     }
 
+    /// The same shader again: in Bevy's deferred prepass it writes the G-buffer at the hit.
+    fn deferred_fragment_shader() -> ShaderRef {
+        ShaderRef::Handle(MATERIAL_SHADER)
+    }
+
     fn specialize(
         _pipeline: &MaterialExtensionPipeline,
         descriptor: &mut RenderPipelineDescriptor,
@@ -463,7 +471,11 @@ impl MaterialExtension for DepthReliefExtension {
             let main_after_prepass =
                 key.mesh_key.contains(MeshPipelineKey::DEPTH_PREPASS) && !prepass;
             let flat = key.bind_group_data.flat_prepass;
-            if flat && prepass {
+            // Bevy's deferred prepass is the surface's only pass: it traces whatever this says.
+            let deferred = fragment
+                .shader_defs
+                .contains(&ShaderDefVal::from("DEFERRED_PREPASS"));
+            if flat && prepass && !deferred {
                 fragment
                     .shader_defs
                     .push(ShaderDefVal::from("DEPTHRELIEF_FLAT_PREPASS"));

@@ -22,6 +22,10 @@
 //! each pixel's hit (the material's shadow view) must agree with the CPU's exact shadow test
 //! at the CPU hit on ≥ 95 % of the relief pixels; with shadow maps of the flat polygon it must
 //! not.
+//!
+//! Bevy's deferred renderer (the material's `OpaqueRendererMethod::Deferred`, a deferred
+//! prepass on the camera) must give the forward frame, within 1 % in every channel, on ≥ 99 %
+//! of the pixels; another method's deferred frame must not.
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -29,8 +33,9 @@ use std::time::Duration;
 use bevy::app::ScheduleRunnerPlugin;
 use bevy::asset::RenderAssetUsages;
 use bevy::camera::RenderTarget;
-use bevy::core_pipeline::prepass::DepthPrepass;
+use bevy::core_pipeline::prepass::{DeferredPrepass, DepthPrepass};
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
+use bevy::material::OpaqueRendererMethod;
 use bevy::mesh::VertexAttributeValues;
 use bevy::prelude::*;
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
@@ -100,6 +105,9 @@ struct Run {
     display: ReliefDisplay,
     prepass: bool,
     light: Option<ShadowLight>,
+    /// Bevy's deferred renderer: the material's `OpaqueRendererMethod::Deferred` and a
+    /// deferred prepass on the camera.
+    deferred: bool,
 }
 
 /// A shadowed directional light over the plane: the unit world direction toward it, its
@@ -167,7 +175,14 @@ fn setup(
     );
     extension.display = run.display;
     let material = materials.add(DepthReliefMaterial {
-        base: StandardMaterial::default(),
+        base: StandardMaterial {
+            opaque_render_method: if run.deferred {
+                OpaqueRendererMethod::Deferred
+            } else {
+                OpaqueRendererMethod::Forward
+            },
+            ..default()
+        },
         extension,
     });
     commands.insert_resource(Handles {
@@ -197,6 +212,9 @@ fn setup(
     ));
     if run.prepass {
         camera.insert(DepthPrepass);
+    }
+    if run.deferred {
+        camera.insert((DepthPrepass, DeferredPrepass));
     }
     if let Some(light) = run.light {
         camera.insert(bevy::light::ShadowFilteringMethod::Hardware2x2);
@@ -507,6 +525,7 @@ fn bevy_render_agrees_with_the_cpu_reference() {
         display: ReliefDisplay::Hit,
         prepass: false,
         light: None,
+        deferred: false,
     });
     assert_eq!(
         images.len(),
@@ -632,6 +651,7 @@ fn the_depth_prepass_holds_the_relief_hit() {
         display: ReliefDisplay::PrepassDepth,
         prepass: true,
         light: None,
+        deferred: false,
     });
     assert_eq!(
         images.len(),
@@ -798,6 +818,7 @@ fn the_shadow_maps_hold_the_relief() {
         display: ReliefDisplay::Shadow,
         prepass: false,
         light: Some(light),
+        deferred: false,
     });
     assert_eq!(images.len(), cases.len(), "expected one capture per case");
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -836,4 +857,92 @@ fn the_shadow_maps_hold_the_relief() {
             );
         }
     }
+}
+
+/// Per-channel tolerance of the deferred frame against the forward one, relative to the
+/// forward value (at least 1/256 absolute). The G-buffer stores the base colour in 8 bits and
+/// the normal octahedrally in 2 × 16 bits, and the deferred lighting pass reconstructs the
+/// position from the depth buffer: the lit colour then differs by a few parts in a thousand
+/// (under 0.5 % on 99.3 % of the pixels of this scene, under 2 % on all).
+const DEFERRED_TOLERANCE: f32 = 0.01;
+
+/// Share of the pixels covered in either frame on which the deferred frame's colour is within
+/// [`DEFERRED_TOLERANCE`] of the forward frame's in every channel, and the count.
+fn frame_agreement(forward: &Image, deferred: &Image) -> (f64, usize) {
+    let (a, b) = (
+        forward.data.as_ref().expect("captured data"),
+        deferred.data.as_ref().expect("captured data"),
+    );
+    let (mut covered, mut good) = (0usize, 0usize);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let (p, q) = (pixel(a, x, y), pixel(b, x, y));
+            if p[3] < 0.5 && q[3] < 0.5 {
+                continue;
+            }
+            covered += 1;
+            let close = (0..3)
+                .all(|c| (p[c] - q[c]).abs() <= (DEFERRED_TOLERANCE * p[c].abs()).max(1.0 / 256.0))
+                && (p[3] > 0.5) == (q[3] > 0.5);
+            good += usize::from(close);
+        }
+    }
+    (good as f64 / covered.max(1) as f64, covered)
+}
+
+/// Bevy's deferred renderer draws the relief as its forward renderer does: the G-buffer is
+/// written at the hit (uv, normal, depth) and the deferred lighting pass lights it there, with
+/// the relief's shadow maps. A deferred frame of another method must not agree.
+#[test]
+fn the_deferred_frame_equals_the_forward_frame() {
+    require_vulkan();
+    let methods = [MethodId::DepthMap, MethodId::DepthMapExact];
+    let run = |deferred: bool, ids: &[MethodId]| {
+        render(Run {
+            cases: ids.iter().copied().map(Case::of).collect(),
+            display: ReliefDisplay::Shaded,
+            prepass: false,
+            light: Some(shadow_light()),
+            deferred,
+        })
+    };
+    let forward = run(false, &methods);
+    let deferred = run(true, &[methods[0], methods[1], MethodId::Pom]);
+    assert_eq!(
+        forward.len(),
+        methods.len(),
+        "expected one capture per method"
+    );
+    assert_eq!(
+        deferred.len(),
+        methods.len() + 1,
+        "expected one capture per method"
+    );
+    for (k, id) in methods.iter().enumerate() {
+        let (share, covered) = frame_agreement(&forward[k].1, &deferred[k].1);
+        println!(
+            "{}: deferred frame within {:.1} % of the forward frame on {:.3} % of {covered} pixels",
+            id.name(),
+            DEFERRED_TOLERANCE * 100.0,
+            share * 100.0
+        );
+        assert!(covered > (SIZE * SIZE / 4) as usize, "too few pixels");
+        assert!(
+            share >= 0.99,
+            "{}: the deferred frame agrees on only {:.3} %",
+            id.name(),
+            share * 100.0
+        );
+    }
+    // The control: POM's deferred frame against depthmap-exact's forward frame.
+    let (control, _) = frame_agreement(&forward[1].1, &deferred[2].1);
+    println!(
+        "control: pom deferred against depthmap-exact forward, {:.3} %",
+        control * 100.0
+    );
+    assert!(
+        control < 0.99,
+        "another method's frame agrees ({:.3} %): the test cannot fail",
+        control * 100.0
+    );
 }

@@ -25,6 +25,9 @@
 }
 #ifdef PREPASS_PIPELINE
 #import bevy_pbr::{prepass_io::VertexOutput, pbr_prepass_functions::calculate_motion_vector}
+#ifdef DEFERRED_PREPASS
+#import bevy_pbr::pbr_deferred_functions::deferred_output
+#endif
 #else
 #import bevy_pbr::forward_io::VertexOutput
 #import bevy_pbr::{mesh_view_bindings::lights, mesh_view_types::DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT, shadows::fetch_directional_shadow}
@@ -164,13 +167,20 @@ struct ReliefPrepassOutput {
 #ifdef MOTION_VECTOR_PREPASS
     @location(1) motion_vector: vec2<f32>,
 #endif
+#ifdef DEFERRED_PREPASS
+    @location(2) deferred: vec4<u32>,
+    @location(3) deferred_lighting_pass_id: u32,
+#endif
     @builtin(frag_depth) depth: f32,
 }
 
 /// The prepass and the shadow passes: the hit's depth, and its normal with a normal prepass
-/// (the motion vector is the polygon's).
+/// (the motion vector is the polygon's). In Bevy's deferred prepass, the G-buffer of
+/// `StandardMaterial` at the hit too: its textures read at the hit's uv, the relief's normal;
+/// the deferred lighting pass then lights the hit (its position comes from the hit's depth).
 @fragment
-fn fragment(in: VertexOutput) -> ReliefPrepassOutput {
+fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) -> ReliefPrepassOutput {
+    var in = vertex_output;
 #ifdef DEPTHRELIEF_FLAT_PREPASS
     // The polygon, as Bevy's own prepass holds it (no trace).
     var h = ReliefHit(Trace(0.0, 0u, 0u), in.uv, vec3<f32>(0.0, 0.0, 1.0), in.world_position.xyz);
@@ -187,6 +197,17 @@ fn fragment(in: VertexOutput) -> ReliefPrepassOutput {
 #endif
 #ifdef MOTION_VECTOR_PREPASS
     out.motion_vector = calculate_motion_vector(in.world_position, in.previous_world_position);
+#endif
+#ifdef DEFERRED_PREPASS
+    in.uv = h.uv;
+    in.world_position = vec4<f32>(h.world, 1.0);
+    in.world_normal = h.normal;
+    var pbr_input = pbr_input_from_standard_material(in, is_front);
+    pbr_input.N = h.normal;
+    pbr_input.material.base_color = alpha_discard(pbr_input.material, pbr_input.material.base_color);
+    let gbuffer = deferred_output(in, pbr_input);
+    out.deferred = gbuffer.deferred;
+    out.deferred_lighting_pass_id = gbuffer.deferred_lighting_pass_id;
 #endif
     return out;
 }
