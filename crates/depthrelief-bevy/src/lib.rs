@@ -11,8 +11,8 @@
 //!
 //! ```no_run
 //! use bevy::prelude::*;
-//! use depthrelief_bevy::{BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin, ReliefTextures};
-//! use depthrelief_bevy::methods::{DepthMapParams, Method};
+//! use depthrelief_bevy::methods::MethodId;
+//! use depthrelief_bevy::{relief, DepthReliefMaterial, DepthReliefPlugin};
 //!
 //! fn setup(
 //!     mut commands: Commands,
@@ -21,20 +21,17 @@
 //!     mut images: ResMut<Assets<Image>>,
 //!     mut materials: ResMut<Assets<DepthReliefMaterial>>,
 //! ) {
-//!     let height = server.load("rocks.png");
-//!     let material = materials.add(DepthReliefMaterial {
-//!         base: StandardMaterial::default(),
-//!         extension: DepthReliefExtension::new(
-//!             Method::DepthMap(DepthMapParams::default()),
-//!             0.1,
-//!             &ReliefTextures::placeholders(&mut images),
-//!         ),
-//!     });
 //!     let plane = Plane3d::default().mesh().size(2.0, 2.0).build().with_generated_tangents().unwrap();
 //!     commands.spawn((
 //!         Mesh3d(meshes.add(plane)),
-//!         MeshMaterial3d(material),
-//!         BakeRelief::new(height, 0.1), // baked on the async pool, cached as rocks.drdm
+//!         // Baked on the async pool (cached as rocks.drdm), then drawn with depthmap-exact.
+//!         relief(
+//!             StandardMaterial::default(),
+//!             server.load("rocks.png"),
+//!             MethodId::DepthMapExact.default_method(),
+//!             0.1,
+//!             (&mut materials, &mut images),
+//!         ),
 //!     ));
 //! }
 //!
@@ -43,6 +40,9 @@
 //!     .add_systems(Startup, setup)
 //!     .run();
 //! ```
+//!
+//! [`relief`] is [`DepthReliefExtension::new`] over placeholder textures and
+//! [`BakeRelief::for_method`]; build those yourself for other settings.
 //!
 //! Conventions are depthrelief's (`docs/method.md`): the height texture stores **depth** in
 //! `[0, 1]` (0 on the polygon), `v` grows downward. Meshes need Bevy's tangents
@@ -60,11 +60,12 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
 use bevy::app::{App, Plugin, Update};
-use bevy::asset::Assets;
+use bevy::asset::{Assets, Handle};
 use bevy::ecs::resource::Resource;
 use bevy::ecs::schedule::IntoScheduleConfigs;
 use bevy::ecs::system::{Local, Res};
-use bevy::pbr::MaterialPlugin;
+use bevy::image::Image;
+use bevy::pbr::{MaterialPlugin, MeshMaterial3d, StandardMaterial};
 use bevy::render::render_resource::{CachedPipelineState, PipelineCache, PipelineDescriptor};
 use bevy::render::{Render, RenderApp, RenderSystems};
 use bevy::shader::Shader;
@@ -80,6 +81,54 @@ pub use material::{
     DepthReliefUniform, ReliefDisplay,
 };
 pub use textures::{ReliefData, ReliefLayout, ReliefTextures};
+
+/// A relief material from a `StandardMaterial` and a height image, in one call: the mesh's
+/// material (Bevy's PBR of `base` at the relief's hit, drawn with `method` at `depth_scale` uv
+/// units deep) and the [`BakeRelief`] that bakes exactly what `method` reads
+/// ([`BakeRelief::for_method`]) once `height` has loaded, then fills the material's textures
+/// in. Until then the mesh draws flat. Spawn both with the mesh (which needs normals, uvs and
+/// tangents):
+///
+/// ```no_run
+/// # use bevy::prelude::*;
+/// # use depthrelief_bevy::{relief, DepthReliefMaterial};
+/// # use depthrelief_bevy::methods::MethodId;
+/// fn setup(
+///     mut commands: Commands,
+///     server: Res<AssetServer>,
+///     mut meshes: ResMut<Assets<Mesh>>,
+///     mut materials: ResMut<Assets<DepthReliefMaterial>>,
+///     mut images: ResMut<Assets<Image>>,
+/// ) {
+///     let plane = Plane3d::default().mesh().size(2.0, 2.0).build().with_generated_tangents().unwrap();
+///     commands.spawn((
+///         Mesh3d(meshes.add(plane)),
+///         relief(
+///             StandardMaterial::default(),
+///             server.load("rocks.png"),
+///             MethodId::DepthMapExact.default_method(),
+///             0.1,
+///             (&mut materials, &mut images),
+///         ),
+///     ));
+/// }
+/// ```
+#[must_use]
+pub fn relief(
+    base: StandardMaterial,
+    height: Handle<Image>,
+    method: methods::Method,
+    depth_scale: f32,
+    (materials, images): (&mut Assets<DepthReliefMaterial>, &mut Assets<Image>),
+) -> (MeshMaterial3d<DepthReliefMaterial>, BakeRelief) {
+    let extension =
+        DepthReliefExtension::new(method, depth_scale, &ReliefTextures::placeholders(images));
+    let bake = BakeRelief::for_method(height, &method, depth_scale);
+    (
+        MeshMaterial3d(materials.add(DepthReliefMaterial { base, extension })),
+        bake,
+    )
+}
 
 /// Errors of the plugin's baking and image conversion.
 #[derive(Debug, Error)]

@@ -48,11 +48,20 @@ pub enum ReliefDisplay {
     /// (1 lit, 0 in shadow; 1 without a shadowed directional light), unlit:
     /// `(shadow, d, 0, 1)`. Read it back as [`ReliefDisplay::Hit`].
     Shadow,
+    /// The view ray in uv space, unlit: `(fract(entry u), fract(entry v), slope u, slope v)`
+    /// rounded to `f16`, the `ViewRay` the trace starts from (`depthrelief_bake::ViewRay::new`
+    /// of the same entry and slope is the same ray on the CPU, so a tool can trace the exact hit
+    /// of any mesh's pixels). Its alpha is the slope's `v`: take the coverage from a
+    /// [`ReliefDisplay::Hit`] capture.
+    Ray,
+    /// What [`ReliefDisplay::Ray`] rounded off, times 4096: `ray + low / 4096` is the ray to
+    /// about 22 bits through an `Rgba16Float` target (Bevy's HDR main texture).
+    RayLow,
 }
 
 impl ReliefDisplay {
     /// Every display, in the order of their codes.
-    pub const ALL: [ReliefDisplay; 7] = [
+    pub const ALL: [ReliefDisplay; 9] = [
         ReliefDisplay::Shaded,
         ReliefDisplay::HeightFetches,
         ReliefDisplay::DepthMapFetches,
@@ -60,6 +69,8 @@ impl ReliefDisplay {
         ReliefDisplay::Hit,
         ReliefDisplay::PrepassDepth,
         ReliefDisplay::Shadow,
+        ReliefDisplay::Ray,
+        ReliefDisplay::RayLow,
     ];
 
     /// The code of `DepthReliefUniform::display` (`DISPLAY_*` in the shader).
@@ -73,6 +84,8 @@ impl ReliefDisplay {
             ReliefDisplay::Hit => 4,
             ReliefDisplay::PrepassDepth => 5,
             ReliefDisplay::Shadow => 6,
+            ReliefDisplay::Ray => 7,
+            ReliefDisplay::RayLow => 8,
         }
     }
 }

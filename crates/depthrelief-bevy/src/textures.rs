@@ -3,7 +3,7 @@
 //! in, and the way back from a loaded height image to a [`HeightField`].
 
 use bevy::asset::{Assets, Handle, RenderAssetUsages};
-use bevy::image::{Image, ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
+use bevy::image::{Image, ImageAddressMode, ImageFilterMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::render::render_resource::{
     Extent3d, TextureDimension, TextureFormat, TextureViewDescriptor, TextureViewDimension,
 };
@@ -192,6 +192,58 @@ pub fn height_image(field: &HeightField) -> Image {
         )
     };
     image_2d(field.width(), field.height(), 1, data, format)
+}
+
+/// The height field as a depth map for Bevy's own parallax mapping
+/// (`StandardMaterial::depth_map`, white = deep, the field's depths as they are): `R16Float`
+/// (filterable everywhere, about 11 bits of precision), sampled bilinearly and repeating, as
+/// the plugin reads its height. For comparing Bevy's Occlusion and Relief methods with the
+/// plugin's on the same surface.
+#[must_use]
+pub fn parallax_depth_image(field: &HeightField) -> Image {
+    let data = field
+        .depths()
+        .iter()
+        .flat_map(|&d| f32_to_f16(d).to_le_bytes())
+        .collect();
+    let mut image = image_2d(
+        field.width(),
+        field.height(),
+        1,
+        data,
+        TextureFormat::R16Float,
+    );
+    image.sampler = ImageSampler::Descriptor(ImageSamplerDescriptor {
+        address_mode_u: ImageAddressMode::Repeat,
+        address_mode_v: ImageAddressMode::Repeat,
+        mag_filter: ImageFilterMode::Linear,
+        min_filter: ImageFilterMode::Linear,
+        ..ImageSamplerDescriptor::default()
+    });
+    image
+}
+
+/// IEEE half of `x`, rounded to nearest (ties away from zero), for building `f16` images:
+/// infinities and NaN kept, values beyond the half range to infinity, below its smallest
+/// normal to zero.
+#[must_use]
+pub fn f32_to_f16(x: f32) -> u16 {
+    let bits = x.to_bits();
+    let sign = ((bits >> 16) & 0x8000) as u16;
+    if x.is_nan() {
+        return sign | 0x7e00;
+    }
+    let exp = ((bits >> 23) & 0xff) as i32 - 127 + 15;
+    let mant = bits & 0x7f_ffff;
+    if exp >= 31 {
+        return sign | 0x7c00;
+    }
+    if exp <= 0 {
+        return sign;
+    }
+    // Rounding may carry into the exponent, which is the right result (up to infinity).
+    let h = ((exp as u32) << 10) | (mant >> 13);
+    sign | (h + ((mant >> 12) & 1)) as u16
 }
 
 /// One `R8Uint` texel whose only use is its sampler, [`gather_sampler`]: the material binds it
@@ -386,6 +438,27 @@ fn f16_to_f32(h: u16) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn f16_round_trips() {
+        for x in [
+            0.0f32,
+            1.0,
+            0.5,
+            0.25,
+            1.0 / 255.0,
+            0.999,
+            2048.0,
+            -3.5,
+            65504.0,
+        ] {
+            let back = f16_to_f32(f32_to_f16(x));
+            assert!((back - x).abs() <= x.abs() / 2048.0, "{x} -> {back}");
+        }
+        assert_eq!(f16_to_f32(f32_to_f16(1e6)), f32::INFINITY);
+        assert_eq!(f32_to_f16(1.0), 0x3c00);
+        assert!(f16_to_f32(f32_to_f16(f32::NAN)).is_nan());
+    }
 
     fn image(width: u32, height: u32, format: TextureFormat, data: Vec<u8>) -> Image {
         let mut i = image_2d(width, height, 1, data, format);

@@ -4,16 +4,18 @@
 //! ```text
 //! cargo run --release -p depthrelief-bevy --example scene
 //!   -- --screenshot out.png    save a frame once the bake is in and the pipelines are compiled, then exit
-//!   -- --bench 40              time relief against depth maps, 40 frames a block, then exit
+//!   -- --bench 40              time the plain StandardMaterial, relief, depth maps, depthmap-exact
+//!                              and Bevy's own parallax, 40 frames a block, then exit
 //!   -- --size 512x512          window size (default 1024x640)
 //!   -- --prepass               a depth and normal prepass on the camera (they hold the relief)
 //!   -- --display hit           first view: shaded (default), fetches, height-fetches,
 //!                              depthmap-fetches, hit (the hit record, unlit)
 //! ```
 //!
-//! Keys: `M` or `Space` cycles the method (relief 32 + 6, the paper's depth maps,
-//! depthmap-exact, maxmip, POM), `H` cycles the view (shaded, fetch heatmap, height fetches,
-//! depth-map fetches).
+//! Keys: `M` or `Space` cycles the method (the plugin's: relief 32 + 6, the paper's depth maps,
+//! depthmap-exact, maxmip, POM; then Bevy's own parallax: Occlusion with 16 layers, Relief with
+//! 5 steps), `H` cycles the plugin's view (shaded, fetch heatmap, height fetches, depth-map
+//! fetches).
 
 use std::path::PathBuf;
 
@@ -24,16 +26,18 @@ use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
 use bevy::diagnostic::{DiagnosticPath, DiagnosticsStore};
 use bevy::light::{CascadeShadowConfigBuilder, DirectionalLightShadowMap};
 use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
+use bevy::pbr::ParallaxMappingMethod;
 use bevy::prelude::*;
 use bevy::render::diagnostic::RenderDiagnosticsPlugin;
 use bevy::render::view::screenshot::{save_to_disk, Screenshot, ScreenshotCaptured};
 use bevy::window::{PresentMode, WindowResolution};
 use depthrelief_bevy::bake_crate::builtin::Builtin;
+use depthrelief_bevy::bake_crate::load;
 use depthrelief_bevy::bake_crate::load::Convention;
 use depthrelief_bevy::bake_crate::shadow::SHADOW_TOLERANCE;
 use depthrelief_bevy::bake_crate::teapot::teapot;
 use depthrelief_bevy::methods::{Method, MethodId};
-use depthrelief_bevy::textures::height_image;
+use depthrelief_bevy::textures::{height_image, parallax_depth_image};
 use depthrelief_bevy::PipelineReadiness;
 use depthrelief_bevy::{
     BakeRelief, DepthReliefExtension, DepthReliefMaterial, DepthReliefPlugin, ReliefAssetRoot,
@@ -128,6 +132,48 @@ fn methods() -> Vec<Method> {
         .collect()
 }
 
+/// Bevy's own parallax mapping at its defaults, after the plugin's methods in the `M` cycle:
+/// `StandardMaterial` twins of the relief materials with the same surface as their depth map.
+const BEVY_PARALLAX: [(&str, ParallaxMappingMethod); 2] = [
+    (
+        "Bevy Occlusion, 16 layers",
+        ParallaxMappingMethod::Occlusion,
+    ),
+    (
+        "Bevy Relief, 5 steps",
+        ParallaxMappingMethod::Relief { max_steps: 5 },
+    ),
+];
+
+/// What the meshes show: Bevy's plain `StandardMaterial`, one of the plugin's methods
+/// (an index into [`methods`]), or Bevy's parallax (an index into [`BEVY_PARALLAX`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Shown {
+    Flat,
+    Method(usize),
+    Bevy(usize),
+}
+
+impl Shown {
+    /// The `M` cycle's entry `k`.
+    fn of_choice(k: usize) -> Self {
+        let n = methods().len();
+        if k < n {
+            Shown::Method(k)
+        } else {
+            Shown::Bevy(k - n)
+        }
+    }
+
+    fn label(self) -> String {
+        match self {
+            Shown::Flat => "flat StandardMaterial".into(),
+            Shown::Method(k) => method_label(&methods()[k]),
+            Shown::Bevy(k) => BEVY_PARALLAX[k].0.into(),
+        }
+    }
+}
+
 fn method_label(m: &Method) -> String {
     format!("{} {}", m.info().label, m.setting_label())
 }
@@ -137,6 +183,8 @@ fn method_label(m: &Method) -> String {
 struct Choice {
     method: usize,
     display: usize,
+    /// The bench's baseline: Bevy's plain `StandardMaterial` on the meshes.
+    flat: bool,
 }
 
 /// The relief materials of the scene.
@@ -235,10 +283,17 @@ fn setup(
     mut images: ResMut<Assets<Image>>,
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
     mut flat_materials: ResMut<Assets<StandardMaterial>>,
-    args: Res<Args>,
+    (args, root): (Res<Args>, Res<ReliefAssetRoot>),
 ) -> Result {
     let placeholders = ReliefTextures::placeholders(&mut images);
-    let mut relief = |color: Color| {
+    // Bevy's parallax twins read the same surfaces as depth maps (made here on the CPU; the
+    // relief materials get theirs from the bakes).
+    let rocks_path = root.0.join(ROCKS);
+    let rocks_field = load::load(&rocks_path, Convention::Height)?;
+    let bricks_field = Builtin::Bricks.build(256);
+    let rocks_depth = images.add(parallax_depth_image(&rocks_field));
+    let bricks_depth = images.add(parallax_depth_image(&bricks_field));
+    let mut relief = |color: Color, depth: Handle<Image>| {
         let base = StandardMaterial {
             base_color: color,
             perceptual_roughness: 0.85,
@@ -248,13 +303,26 @@ fn setup(
             base: base.clone(),
             extension: DepthReliefExtension::new(methods()[0], DEPTH_SCALE, &placeholders),
         });
+        let parallax = BEVY_PARALLAX
+            .iter()
+            .map(|(_, method)| {
+                flat_materials.add(StandardMaterial {
+                    depth_map: Some(depth.clone()),
+                    parallax_depth_scale: DEPTH_SCALE,
+                    parallax_mapping_method: *method,
+                    max_parallax_layer_count: 16.0,
+                    ..base.clone()
+                })
+            })
+            .collect();
         FlatTwin {
             flat: flat_materials.add(base),
             relief,
+            parallax,
         }
     };
-    let rocks = relief(Color::srgb(0.78, 0.74, 0.68));
-    let bricks = relief(Color::srgb(0.80, 0.52, 0.38));
+    let rocks = relief(Color::srgb(0.78, 0.74, 0.68), rocks_depth);
+    let bricks = relief(Color::srgb(0.80, 0.52, 0.38), bricks_depth);
     commands.insert_resource(Reliefs(vec![rocks.relief.clone(), bricks.relief.clone()]));
 
     // The rocks from the asset folder: baked once, then read from gray_rocks_disp_512.drdm.
@@ -267,7 +335,7 @@ fn setup(
     ));
     // The teapot with depthrelief's built-in bricks, a height image made in code (stored as
     // depth, R32Float; not cached, it has no file).
-    let mut bricks_image = height_image(&Builtin::Bricks.build(256));
+    let mut bricks_image = height_image(&bricks_field);
     bricks_image.asset_usage = RenderAssetUsages::default();
     let mut bake = BakeRelief::new(images.add(bricks_image), DEPTH_SCALE);
     bake.convention = Convention::Depth;
@@ -327,7 +395,7 @@ fn keys(input: Res<ButtonInput<KeyCode>>, mut choice: ResMut<Choice>, args: Res<
         return;
     }
     if input.just_pressed(KeyCode::KeyM) || input.just_pressed(KeyCode::Space) {
-        choice.method = (choice.method + 1) % methods().len();
+        choice.method = (choice.method + 1) % (methods().len() + BEVY_PARALLAX.len());
     }
     if input.just_pressed(KeyCode::KeyH) {
         choice.display = (choice.display + 1) % 4;
@@ -342,16 +410,34 @@ const DISPLAYS: [ReliefDisplay; 4] = [
 ];
 
 fn apply_choice(
-    choice: Res<Choice>,
-    args: Res<Args>,
-    reliefs: Res<Reliefs>,
+    mut commands: Commands,
+    (choice, args, reliefs): (Res<Choice>, Res<Args>, Res<Reliefs>),
+    twins: Query<(Entity, &FlatTwin)>,
     mut materials: ResMut<Assets<DepthReliefMaterial>>,
     mut window: Single<&mut Window>,
+    mut on_meshes: Local<Option<Shown>>,
 ) {
-    if !choice.is_changed() {
+    if !choice.is_changed() && twins.iter().count() > 0 && on_meshes.is_some() {
         return;
     }
-    let method = methods()[choice.method];
+    let shown = if choice.flat {
+        Shown::Flat
+    } else {
+        Shown::of_choice(choice.method)
+    };
+    // The mesh's material: the relief (whose method changes below) or Bevy's parallax twin.
+    let want = match shown {
+        Shown::Method(_) => Shown::Method(0),
+        other => other,
+    };
+    if *on_meshes != Some(want) && twins.iter().count() > 0 {
+        put_materials(&mut commands, &twins, want);
+        *on_meshes = Some(want);
+    }
+    let method = match shown {
+        Shown::Method(k) => methods()[k],
+        _ => methods()[0],
+    };
     for handle in &reliefs.0 {
         if let Some(mut m) = materials.get_mut(handle) {
             m.extension.method = method;
@@ -364,7 +450,7 @@ fn apply_choice(
     }
     window.title = format!(
         "depthrelief-bevy: {} ({:?}), M: method, H: view",
-        method_label(&method),
+        shown.label(),
         DISPLAYS[choice.display]
     );
     info!("{}", window.title);
@@ -415,11 +501,13 @@ fn screenshot(
 
 /// The series of `--bench`: Bevy's plain `StandardMaterial` on the same meshes (what the frame
 /// costs without relief), then three methods of the `M` list.
-const BENCH_SERIES: [(&str, Option<usize>); 4] = [
-    ("flat StandardMaterial", None),
-    ("relief 32 + 6", Some(0)),
-    ("depth maps 32 + 6", Some(1)),
-    ("depthmap-exact", Some(2)),
+const BENCH_SERIES: [(&str, Shown); 6] = [
+    ("flat StandardMaterial", Shown::Flat),
+    ("relief 32 + 6", Shown::Method(0)),
+    ("depth maps 32 + 6", Shown::Method(1)),
+    ("depthmap-exact", Shown::Method(2)),
+    ("Bevy Occlusion 16", Shown::Bevy(0)),
+    ("Bevy Relief 5", Shown::Bevy(1)),
 ];
 
 /// Alternating blocks of the series; the median frame time of each.
@@ -429,58 +517,51 @@ struct Bench {
     times: [Vec<f64>; BENCH_SERIES.len()],
     /// The opaque pass's GPU time (timestamp queries), where the device has them.
     pass_times: [Vec<f64>; BENCH_SERIES.len()],
-    flat: bool,
     /// The series whose pipelines are compiled (each drawn once before the timed blocks), and
     /// the frames since the one being prepared was set.
     prepared: usize,
     preparing_frames: u32,
 }
 
-/// The plain twin of a relief entity's material, for the bench's baseline.
+/// A relief entity's materials: the relief, its plain `StandardMaterial` twin (the bench's
+/// baseline) and its twins with Bevy's parallax ([`BEVY_PARALLAX`]).
 #[derive(Component)]
 struct FlatTwin {
     flat: Handle<StandardMaterial>,
     relief: Handle<DepthReliefMaterial>,
+    parallax: Vec<Handle<StandardMaterial>>,
 }
 
-fn set_flat(commands: &mut Commands, twins: &Query<(Entity, &FlatTwin)>, flat: bool) {
+/// Puts the materials of `shown` on every relief entity.
+fn put_materials(commands: &mut Commands, twins: &Query<(Entity, &FlatTwin)>, shown: Shown) {
     for (e, twin) in twins {
         let mut e = commands.entity(e);
-        if flat {
-            e.remove::<MeshMaterial3d<DepthReliefMaterial>>()
-                .insert(MeshMaterial3d(twin.flat.clone()));
-        } else {
-            e.remove::<MeshMaterial3d<StandardMaterial>>()
-                .insert(MeshMaterial3d(twin.relief.clone()));
-        }
+        e.remove::<MeshMaterial3d<DepthReliefMaterial>>()
+            .remove::<MeshMaterial3d<StandardMaterial>>();
+        match shown {
+            Shown::Flat => e.insert(MeshMaterial3d(twin.flat.clone())),
+            Shown::Method(_) => e.insert(MeshMaterial3d(twin.relief.clone())),
+            Shown::Bevy(k) => e.insert(MeshMaterial3d(twin.parallax[k].clone())),
+        };
     }
 }
 
-/// Draws series `which` of [`BENCH_SERIES`]: the plain twins or the relief materials (`flat`:
-/// which are on the meshes now), and the relief's method.
-fn show_series(
-    which: usize,
-    flat: &mut bool,
-    commands: &mut Commands,
-    twins: &Query<(Entity, &FlatTwin)>,
-    choice: &mut Choice,
-) {
-    let want_flat = BENCH_SERIES[which].1.is_none();
-    if want_flat != *flat {
-        set_flat(commands, twins, want_flat);
-        *flat = want_flat;
-    }
-    if let Some(m) = BENCH_SERIES[which].1 {
-        choice.method = m;
+/// Draws series `which` of [`BENCH_SERIES`]: the plain twins, the relief materials with the
+/// series' method, or Bevy's parallax twins.
+fn show_series(which: usize, choice: &mut Choice) {
+    let shown = BENCH_SERIES[which].1;
+    choice.flat = shown == Shown::Flat;
+    match shown {
+        Shown::Flat => {}
+        Shown::Method(k) => choice.method = k,
+        Shown::Bevy(k) => choice.method = methods().len() + k,
     }
 }
 
 #[allow(clippy::too_many_arguments)]
 fn bench(
-    mut commands: Commands,
     args: Res<Args>,
     baked: Query<Has<ReliefBaked>, With<Baker>>,
-    twins: Query<(Entity, &FlatTwin)>,
     mut choice: ResMut<Choice>,
     time: Res<Time<Real>>,
     diagnostics: Res<DiagnosticsStore>,
@@ -500,7 +581,7 @@ fn bench(
     if state.prepared < n {
         let which = state.prepared;
         if state.preparing_frames == 0 {
-            show_series(which, &mut state.flat, &mut commands, &twins, &mut choice);
+            show_series(which, &mut choice);
         }
         state.preparing_frames += 1;
         if state.preparing_frames > 2 && readiness.ready() {
@@ -567,7 +648,7 @@ fn bench(
     }
     let which = (b % n) as usize;
     if i == 0 {
-        show_series(which, &mut state.flat, &mut commands, &twins, &mut choice);
+        show_series(which, &mut choice);
     } else if i >= SETTLE {
         let dt = time.delta().as_secs_f64();
         state.times[which].push(dt);

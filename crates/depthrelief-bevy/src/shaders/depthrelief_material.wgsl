@@ -53,7 +53,7 @@ struct DepthReliefUniform {
 /// Display modes (`depthrelief_bevy::ReliefDisplay`): Bevy's PBR at the hit, the heatmap of the
 /// height fetches, of the depth-map fetches, of both, the hit record (fract(u), fract(v), d, 1),
 /// the depths (prepass depth, hit depth, 0, 1) and the first directional light's shadow at the
-/// hit (shadow, d, 0, 1) for tests and tools.
+/// hit (shadow, d, 0, 1), the view ray (fract(entry), slope) for tests and tools.
 const DISPLAY_SHADED: u32 = 0u;
 const DISPLAY_HEIGHT_FETCHES: u32 = 1u;
 const DISPLAY_DEPTHMAP_FETCHES: u32 = 2u;
@@ -61,6 +61,13 @@ const DISPLAY_ALL_FETCHES: u32 = 3u;
 const DISPLAY_HIT: u32 = 4u;
 const DISPLAY_PREPASS_DEPTH: u32 = 5u;
 const DISPLAY_SHADOW: u32 = 6u;
+const DISPLAY_RAY: u32 = 7u;
+const DISPLAY_RAY_LOW: u32 = 8u;
+
+/// `x` rounded to the nearest `f16` (what an `Rgba16Float` target stores exactly).
+fn f16_round(x: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(unpack2x16float(pack2x16float(x.xy)), unpack2x16float(pack2x16float(x.zw)));
+}
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(100) var<uniform> relief: DepthReliefUniform;
 /// Depth in [0, 1] (0 = the polygon), R8Unorm or R32Float, read with textureGather.
@@ -105,6 +112,8 @@ fn view_direction(world: vec3<f32>) -> vec3<f32> {
 
 /// What the view sees of the relief at a fragment of the polygon.
 struct ReliefHit {
+    /// The view ray in uv space (entry and slope; a zero slope where the view does not enter).
+    ray: ViewRay,
     trace: Trace,
     /// The hit's uv.
     uv: vec2<f32>,
@@ -133,9 +142,10 @@ fn relief_hit(uv: vec2<f32>, world: vec3<f32>, world_normal: vec3<f32>, world_ta
     let v_world = view_direction(world);
     let v_t = vec3<f32>(dot(v_world, t), dot(v_world, b), dot(v_world, n));
 
-    var h = ReliefHit(Trace(0.0, 0u, 0u), uv, n, world);
+    var h = ReliefHit(ViewRay(uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), uv, n, world);
     if v_t.z < 0.0 {
         let ray = view_ray_from_tangent(uv, normalize(v_t), relief.method.depth_scale);
+        h.ray = ray;
         h.trace = run_trace(ray);
         h.uv = ray.entry + ray.slope * h.trace.hit_d;
         let nt = tangent_normal(relief_height, gather_sampler, h.uv, relief.method.depth_scale, relief.method.addressing);
@@ -183,7 +193,7 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
     var in = vertex_output;
 #ifdef DEPTHRELIEF_FLAT_PREPASS
     // The polygon, as Bevy's own prepass holds it (no trace).
-    var h = ReliefHit(Trace(0.0, 0u, 0u), in.uv, vec3<f32>(0.0, 0.0, 1.0), in.world_position.xyz);
+    var h = ReliefHit(ViewRay(in.uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), in.uv, vec3<f32>(0.0, 0.0, 1.0), in.world_position.xyz);
 #ifdef NORMAL_PREPASS_OR_DEFERRED_PREPASS
     h.normal = normalize(in.world_normal);
 #endif
@@ -241,6 +251,13 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
         return out;
     } else if relief.display == DISPLAY_HIT {
         out.color = vec4<f32>(fract(h.uv), h.trace.hit_d, 1.0);
+        return out;
+    } else if relief.display == DISPLAY_RAY {
+        out.color = f16_round(vec4<f32>(fract(h.ray.entry), h.ray.slope));
+        return out;
+    } else if relief.display == DISPLAY_RAY_LOW {
+        let ray = vec4<f32>(fract(h.ray.entry), h.ray.slope);
+        out.color = (ray - f16_round(ray)) * 4096.0;
         return out;
     } else if relief.display == DISPLAY_PREPASS_DEPTH {
 #ifdef DEPTH_PREPASS
