@@ -321,6 +321,10 @@ pub struct DepthReliefKey {
     pub depth_write: bool,
     /// `DEPTHRELIEF_FLAT_PREPASS`: the prepasses and shadow passes hold the polygon.
     pub flat_prepass: bool,
+    /// `DEPTHRELIEF_DEBUG_VIEW`: a display other than [`ReliefDisplay::Shaded`]. The debug
+    /// views live in a pipeline of their own, so the shaded one carries none of their code
+    /// (on lavapipe their branches cost as much as the trace).
+    pub debug_view: bool,
     /// `DEPTHRELIEF_BRACKET_START`: the depth maps' bracket start is compiled (only with
     /// `StartFilter::Bracket`; the single bin alone is cheaper to run).
     pub bracket_start: bool,
@@ -332,6 +336,7 @@ impl From<&DepthReliefExtension> for DepthReliefKey {
             method: e.method.id(),
             depth_write: e.depth_write,
             flat_prepass: e.flat_prepass,
+            debug_view: e.display != ReliefDisplay::Shaded,
             bracket_start: matches!(
                 e.method,
                 Method::DepthMap(DepthMapParams {
@@ -504,6 +509,11 @@ impl MaterialExtension for DepthReliefExtension {
                     .shader_defs
                     .push(ShaderDefVal::from("DEPTHRELIEF_DEPTH_WRITE"));
             }
+            if key.bind_group_data.debug_view {
+                fragment
+                    .shader_defs
+                    .push(ShaderDefVal::from("DEPTHRELIEF_DEBUG_VIEW"));
+            }
             if key.bind_group_data.bracket_start {
                 fragment
                     .shader_defs
@@ -616,6 +626,7 @@ mod tests {
             "DEPTHRELIEF_DEPTH_WRITE",
             "DEPTHRELIEF_BRACKET_START",
             "DEPTHRELIEF_FLAT_PREPASS",
+            "DEPTHRELIEF_DEBUG_VIEW",
         ] {
             assert!(
                 // `#ifdef` or `#ifndef`.

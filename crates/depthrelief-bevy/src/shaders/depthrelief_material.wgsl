@@ -13,7 +13,8 @@
 // DEPTHRELIEF_RELAXED_CONE, DEPTHRELIEF_EXACT (`depthrelief_bevy::method_shader_def`, named
 // after the method registry); DEPTHRELIEF_DEPTH_WRITE adds frag_depth,
 // DEPTHRELIEF_BRACKET_START compiles the depth maps' bracket start, DEPTHRELIEF_FLAT_PREPASS
-// makes the prepass and shadow passes hold the polygon instead of the relief.
+// makes the prepass and shadow passes hold the polygon instead of the relief,
+// DEPTHRELIEF_DEBUG_VIEW compiles the debug views (`ReliefDisplay` other than shaded).
 // Needs vertex normals, uvs and tangents (`Mesh::generate_tangents`).
 
 #import bevy_pbr::{
@@ -240,6 +241,10 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
 #ifdef DEPTHRELIEF_DEPTH_WRITE
     out.depth = hit_depth(h.world);
 #endif
+    // The debug views, compiled only into their own pipeline (DEPTHRELIEF_DEBUG_VIEW): as
+    // branches on the uniform in the shaded pipeline they cost a software rasterizer as much
+    // as the relief itself.
+#ifdef DEPTHRELIEF_DEBUG_VIEW
     if relief.display == DISPLAY_HEIGHT_FETCHES {
         out.color = heat(h.trace.height_fetches);
         return out;
@@ -278,6 +283,7 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
         out.color = vec4<f32>(shadow, h.trace.hit_d, 0.0, 1.0);
         return out;
     }
+#endif
 
     // Bevy's PBR at the hit: the material's textures sampled at the hit uv, the relief's
     // normal, the lights and shadow maps evaluated at the hit's world position (the shadow
