@@ -3,7 +3,7 @@
 //! depthrelief's relief methods as a Bevy material: [`DepthReliefMaterial`], an
 //! `ExtendedMaterial` over `StandardMaterial`, so Bevy's PBR lighting, shadows of other
 //! objects, fog and tonemapping keep working on the relief. The methods are the crate
-//! `depthrelief-bake`'s ([`Method`]): relief mapping, POM, the paper's depth maps (T. Suzuki,
+//! `depthrelief-bake`'s ([`methods::Method`]): relief mapping, POM, the paper's depth maps (T. Suzuki,
 //! "An Accelerated Relief Mapping Using Depth Maps"), maximum mipmaps, cone and relaxed cone
 //! stepping and the exact `depthmap-exact`; their WGSL is the same files as
 //! `depthrelief-render`'s, imported as the naga_oil module `depthrelief::library`
