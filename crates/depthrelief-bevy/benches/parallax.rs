@@ -40,7 +40,6 @@ use bevy::camera::RenderTarget;
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::diagnostic::{DiagnosticPath, DiagnosticsStore};
 use bevy::image::{ImageAddressMode, ImageFilterMode, ImageSampler, ImageSamplerDescriptor};
-use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::pbr::ParallaxMappingMethod;
 use bevy::prelude::*;
 use bevy::render::diagnostic::RenderDiagnosticsPlugin;
@@ -54,8 +53,8 @@ use depthrelief_bevy::bake_crate::baked::{
 use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load::{self, Convention};
 use depthrelief_bevy::bake_crate::metrics::{WRONG_SURFACE_DEPTH, WRONG_SURFACE_TEXELS};
-use depthrelief_bevy::bake_crate::teapot::teapot;
 use depthrelief_bevy::bake_crate::{exact, glam, Bake, BitDepth, Directions, HeightField, ViewRay};
+use depthrelief_bevy::mesh::teapot_mesh;
 use depthrelief_bevy::methods::MethodId;
 use depthrelief_bevy::textures::{f32_to_f16, parallax_depth_image};
 use depthrelief_bevy::{
@@ -290,36 +289,6 @@ fn plane_mesh() -> Mesh {
         .expect("the plane has uvs and normals")
 }
 
-/// The teapot of `depthrelief-bake` with Bevy's tangent sign (`w · N × T` along `-v`).
-fn teapot_mesh() -> Mesh {
-    let t = teapot(12);
-    let mut mesh = Mesh::new(
-        PrimitiveTopology::TriangleList,
-        RenderAssetUsages::default(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_POSITION,
-        t.vertices.iter().map(|v| v.position).collect::<Vec<_>>(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_NORMAL,
-        t.vertices.iter().map(|v| v.normal).collect::<Vec<_>>(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_UV_0,
-        t.vertices.iter().map(|v| v.uv).collect::<Vec<_>>(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_TANGENT,
-        t.vertices
-            .iter()
-            .map(|v| [v.tangent[0], v.tangent[1], v.tangent[2], -v.tangent[3]])
-            .collect::<Vec<_>>(),
-    );
-    mesh.insert_indices(Indices::U32(t.indices));
-    mesh
-}
-
 fn camera_transform(subject: Subject) -> Transform {
     match subject {
         Subject::Plane(theta) => {
@@ -388,7 +357,7 @@ fn setup(
         .collect();
     let mesh = match job.subject {
         Subject::Plane(_) => plane_mesh(),
-        Subject::Teapot => teapot_mesh(),
+        Subject::Teapot => teapot_mesh(12),
     };
     let mesh = commands
         .spawn((Mesh3d(meshes.add(mesh)), MeshMaterial3d(relief.clone())))

@@ -53,6 +53,7 @@
 
 pub mod bake;
 pub mod material;
+pub mod mesh;
 pub mod shaders;
 pub mod textures;
 

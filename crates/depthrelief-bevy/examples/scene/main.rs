@@ -25,7 +25,7 @@ use bevy::asset::RenderAssetUsages;
 use bevy::core_pipeline::prepass::{DepthPrepass, NormalPrepass};
 use bevy::diagnostic::{DiagnosticPath, DiagnosticsStore};
 use bevy::light::{CascadeShadowConfigBuilder, DirectionalLightShadowMap};
-use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
+use bevy::mesh::VertexAttributeValues;
 use bevy::pbr::ParallaxMappingMethod;
 use bevy::prelude::*;
 use bevy::render::diagnostic::RenderDiagnosticsPlugin;
@@ -35,7 +35,7 @@ use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load;
 use depthrelief_bevy::bake_crate::load::Convention;
 use depthrelief_bevy::bake_crate::shadow::SHADOW_TOLERANCE;
-use depthrelief_bevy::bake_crate::teapot::teapot;
+use depthrelief_bevy::mesh::teapot_mesh;
 use depthrelief_bevy::methods::{Method, MethodId};
 use depthrelief_bevy::textures::{height_image, parallax_depth_image};
 use depthrelief_bevy::PipelineReadiness;
@@ -229,37 +229,6 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The Utah teapot of `depthrelief-bake` as a Bevy mesh. Its tangents' sign `w` puts
-/// `w · N × T` along `+v`; Bevy's puts it along `-v` (glTF's convention), so `w` is negated.
-fn teapot_mesh() -> Mesh {
-    let t = teapot(12);
-    let mut mesh = Mesh::new(
-        PrimitiveTopology::TriangleList,
-        RenderAssetUsages::default(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_POSITION,
-        t.vertices.iter().map(|v| v.position).collect::<Vec<_>>(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_NORMAL,
-        t.vertices.iter().map(|v| v.normal).collect::<Vec<_>>(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_UV_0,
-        t.vertices.iter().map(|v| v.uv).collect::<Vec<_>>(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_TANGENT,
-        t.vertices
-            .iter()
-            .map(|v| [v.tangent[0], v.tangent[1], v.tangent[2], -v.tangent[3]])
-            .collect::<Vec<_>>(),
-    );
-    mesh.insert_indices(Indices::U32(t.indices));
-    mesh
-}
-
 /// A plane `size` wide whose uvs repeat every world unit (the relief keeps its proportions).
 fn tiled_plane(size: f32) -> Result<Mesh> {
     let mut plane = Plane3d::default()
@@ -340,7 +309,7 @@ fn setup(
     let mut bake = BakeRelief::new(images.add(bricks_image), DEPTH_SCALE);
     bake.convention = Convention::Depth;
     commands.spawn((
-        Mesh3d(meshes.add(teapot_mesh())),
+        Mesh3d(meshes.add(teapot_mesh(12))),
         MeshMaterial3d(bricks.relief.clone()),
         bricks,
         bake,
