@@ -6,6 +6,7 @@
 //! cargo bench -p depthrelief-bevy --bench parallax               # writes docs/bevy/
 //! cargo bench -p depthrelief-bevy --bench parallax -- --quick    # one view, short blocks
 //! cargo bench -p depthrelief-bevy --bench parallax -- --out DIR --size 512 --block 12
+//! cargo bench -p depthrelief-bevy --bench parallax -- --view plane:60 --series occlusion-16,pom
 //! ```
 //!
 //! Views: the rocks plane (`assets/gray_rocks_disp_512.png`, one tile, depth scale 0.1 uv)
@@ -94,6 +95,17 @@ impl Series {
             Series::BevyOcclusion(n) => format!("Bevy Occlusion {n} layers"),
             Series::BevyRelief(n) => format!("Bevy Relief {n} steps"),
             Series::Plugin(m) => format!("depthrelief {}", m.name()),
+        }
+    }
+
+    /// The name `--series` takes: `plain`, `occlusion-N`, `bevy-relief-N`, or a method's
+    /// registry name.
+    fn key(self) -> String {
+        match self {
+            Series::Plain => "plain".into(),
+            Series::BevyOcclusion(n) => format!("occlusion-{n}"),
+            Series::BevyRelief(n) => format!("bevy-relief-{n}"),
+            Series::Plugin(m) => m.name().into(),
         }
     }
 
@@ -871,6 +883,7 @@ fn main() -> anyhow::Result<()> {
     let mut out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/bevy");
     let (mut size, mut block, mut quick) = (512u32, 24u32, false);
     let (mut rounds, mut only): (Option<u32>, Option<Subject>) = (None, None);
+    let mut series = all_series();
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -878,6 +891,25 @@ fn main() -> anyhow::Result<()> {
             "--size" => size = it.next().context("--size needs a number")?.parse()?,
             "--block" => block = it.next().context("--block needs a number")?.parse()?,
             "--quick" => quick = true,
+            "--series" => {
+                let keys = it
+                    .next()
+                    .context("--series needs a list: plain,occlusion-16,pom")?;
+                let keys: Vec<&str> = keys.split(',').collect();
+                let all = all_series();
+                if let Some(k) = keys.iter().find(|k| !all.iter().any(|s| s.key() == **k)) {
+                    let known: Vec<String> = all.iter().map(|s| s.key()).collect();
+                    bail!(
+                        "--series: no series {k:?}; the series: {}",
+                        known.join(", ")
+                    );
+                }
+                // The plain material stays: every relief-added time is measured against it.
+                series = all
+                    .into_iter()
+                    .filter(|s| *s == Series::Plain || keys.contains(&s.key().as_str()))
+                    .collect();
+            }
             "--rounds" => rounds = Some(it.next().context("--rounds needs a number")?.parse()?),
             "--view" => {
                 let v = it.next().context("--view needs plane:THETA or teapot")?;
@@ -925,7 +957,7 @@ fn main() -> anyhow::Result<()> {
             Job {
                 subject,
                 surface,
-                series: all_series(),
+                series: series.clone(),
                 size,
                 block: if quick { 12 } else { block },
                 rounds,
@@ -935,7 +967,7 @@ fn main() -> anyhow::Result<()> {
     }
     let md = report(&results, size, block, rounds);
     print!("{md}");
-    if !quick && only.is_none() && rounds >= 3 {
+    if !quick && only.is_none() && rounds >= 3 && series.len() == all_series().len() {
         std::fs::create_dir_all(&out).with_context(|| format!("{}", out.display()))?;
         let path = out.join("parallax.md");
         std::fs::write(&path, md).with_context(|| format!("{}", path.display()))?;
