@@ -44,8 +44,9 @@ pub enum ReliefDisplay {
     /// unlit: `(prepass depth, hit depth, 0, 1)` in Bevy's reverse-Z NDC (the prepass depth is
     /// 0 on a camera without `DepthPrepass`). Read it back as [`ReliefDisplay::Hit`].
     PrepassDepth,
-    /// The shadow of the first directional light at the hit as Bevy's lighting reads it
-    /// (1 lit, 0 in shadow; 1 without a shadowed directional light), unlit:
+    /// The shadow at the hit as Bevy's lighting reads it, of the first directional light, or
+    /// in a scene without one of the first point or spot light of the hit's light cluster
+    /// (1 lit, 0 in shadow; 1 where that light casts no shadows), unlit:
     /// `(shadow, d, 0, 1)`. Read it back as [`ReliefDisplay::Hit`].
     Shadow,
     /// The view ray in uv space, unlit: `(fract(entry u), fract(entry v), slope u, slope v)`

@@ -18,10 +18,10 @@
 //! CPU hit's depth, the same tolerance as the hits', on ≥ 99 % of the covered pixels; the flat
 //! polygon's depth must not.
 //!
-//! Under a shadowed directional light, the lit / shadowed verdict Bevy's lighting reads at
-//! each pixel's hit (the material's shadow view) must agree with the CPU's exact shadow test
-//! at the CPU hit on ≥ 95 % of the relief pixels; with shadow maps of the flat polygon it must
-//! not.
+//! Under a shadowed directional, spot or point light, the lit / shadowed verdict Bevy's
+//! lighting reads at each pixel's hit (the material's shadow view) must agree with the CPU's
+//! exact shadow test at the CPU hit (toward the light's position for spot and point lights) on
+//! ≥ 95 % of the relief pixels; with shadow maps of the flat polygon it must not.
 //!
 //! Bevy's deferred renderer (the material's `OpaqueRendererMethod::Deferred`, a deferred
 //! prepass on the camera) must give the forward frame, within 1 % in every channel, on ≥ 99 %
@@ -110,16 +110,53 @@ struct Run {
     deferred: bool,
 }
 
-/// A shadowed directional light over the plane: the unit world direction toward it, its
-/// shadow map's resolution and Bevy's biases (world units), in one cascade reaching
-/// `max_distance` from the camera.
+/// Which of Bevy's lights casts the shadows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum LightKind {
+    /// A `DirectionalLight`, one cascade reaching `max_distance` from the camera.
+    Directional,
+    /// A `SpotLight` at `LIGHT_DISTANCE` along `toward`, aimed at the plane's centre.
+    Spot,
+    /// A `PointLight` at `LIGHT_DISTANCE` along `toward` (cube shadow maps).
+    Point,
+}
+
+impl LightKind {
+    fn name(self) -> &'static str {
+        match self {
+            LightKind::Directional => "directional",
+            LightKind::Spot => "spot",
+            LightKind::Point => "point",
+        }
+    }
+}
+
+/// A shadowed light over the plane: its kind, the unit world direction toward it from the
+/// plane's centre, its shadow map's resolution (a cube face's for a point light) and Bevy's
+/// biases (world units).
 #[derive(Clone, Copy, Debug)]
 struct ShadowLight {
+    kind: LightKind,
     toward: Vec3,
     map_size: usize,
     depth_bias: f32,
     normal_bias: f32,
     max_distance: f32,
+}
+
+impl ShadowLight {
+    /// The point and spot lights' position.
+    fn position(&self) -> Vec3 {
+        self.toward * LIGHT_DISTANCE
+    }
+
+    /// The unit world direction toward the light from `world`.
+    fn toward_from(&self, world: Vec3) -> Vec3 {
+        match self.kind {
+            LightKind::Directional => self.toward,
+            LightKind::Spot | LightKind::Point => (self.position() - world).normalize(),
+        }
+    }
 }
 
 /// The renders: every method of the registry the GPU draws itself that reads no cone map (the
@@ -218,26 +255,62 @@ fn setup(
     }
     if let Some(light) = run.light {
         camera.insert(bevy::light::ShadowFilteringMethod::Hardware2x2);
+        // Spot lights' shadow maps share the directional lights' texture array and size.
         commands.insert_resource(bevy::light::DirectionalLightShadowMap {
             size: light.map_size,
         });
-        commands.spawn((
-            DirectionalLight {
-                shadow_maps_enabled: true,
-                shadow_depth_bias: light.depth_bias,
-                shadow_normal_bias: light.normal_bias,
-                ..default()
-            },
-            bevy::light::CascadeShadowConfigBuilder {
-                num_cascades: 1,
-                minimum_distance: 0.1,
-                maximum_distance: light.max_distance,
-                first_cascade_far_bound: light.max_distance,
-                overlap_proportion: 0.0,
+        commands.insert_resource(bevy::light::PointLightShadowMap {
+            size: light.map_size,
+        });
+        let at = Transform::from_translation(light.position()).looking_at(Vec3::ZERO, Vec3::Y);
+        match light.kind {
+            LightKind::Directional => {
+                commands.spawn((
+                    DirectionalLight {
+                        shadow_maps_enabled: true,
+                        shadow_depth_bias: light.depth_bias,
+                        shadow_normal_bias: light.normal_bias,
+                        ..default()
+                    },
+                    bevy::light::CascadeShadowConfigBuilder {
+                        num_cascades: 1,
+                        minimum_distance: 0.1,
+                        maximum_distance: light.max_distance,
+                        first_cascade_far_bound: light.max_distance,
+                        overlap_proportion: 0.0,
+                    }
+                    .build(),
+                    Transform::default().looking_to(-light.toward, Vec3::Y),
+                ));
             }
-            .build(),
-            Transform::default().looking_to(-light.toward, Vec3::Y),
-        ));
+            LightKind::Spot => {
+                commands.spawn((
+                    SpotLight {
+                        shadow_maps_enabled: true,
+                        shadow_depth_bias: light.depth_bias,
+                        shadow_normal_bias: light.normal_bias,
+                        range: 4.0 * LIGHT_DISTANCE,
+                        // The whole 2 × 2 plane inside the cone, seen from the light.
+                        outer_angle: 0.75,
+                        inner_angle: 0.6,
+                        ..default()
+                    },
+                    at,
+                ));
+            }
+            LightKind::Point => {
+                commands.spawn((
+                    PointLight {
+                        shadow_maps_enabled: true,
+                        shadow_depth_bias: light.depth_bias,
+                        shadow_normal_bias: light.normal_bias,
+                        range: 4.0 * LIGHT_DISTANCE,
+                        ..default()
+                    },
+                    at,
+                ));
+            }
+        }
     }
 }
 
@@ -703,15 +776,20 @@ fn light_toward() -> Vec3 {
     Vec3::new(t.sin() * az.cos(), t.cos(), t.sin() * az.sin())
 }
 
-/// The light of the shadow test. Its depth bias is the CPU verdict's tolerance
-/// (`SHADOW_TOLERANCE` of the relief's depth) as a distance along the light ray in world units,
-/// so both call the same points lit; no normal bias (the shadow map's texel, a quarter of a
-/// height texel, is below the trace's own resolution).
-fn shadow_light() -> ShadowLight {
+/// The point and spot lights' distance from the plane's centre.
+const LIGHT_DISTANCE: f32 = 3.0;
+
+/// A light of the shadow test. Its depth bias is the CPU verdict's tolerance
+/// (`SHADOW_TOLERANCE` of the relief's depth) as a distance along the light ray in world units
+/// (at the plane's centre for the point and spot lights, whose rays fan out), so both call the
+/// same points lit; no normal bias (the shadow map's texel at the plane, under a height texel,
+/// is below the trace's own resolution).
+fn shadow_light(kind: LightKind) -> ShadowLight {
     let frame = plane_frame();
     let world_per_uv = 1.0 / frame.du.length();
     let toward = light_toward();
     ShadowLight {
+        kind,
         toward,
         map_size: SHADOW_MAP_SIZE,
         depth_bias: SHADOW_TOLERANCE * DEPTH_SCALE * world_per_uv / toward.dot(frame.n),
@@ -735,19 +813,17 @@ struct ShadowAgreement {
 
 /// The shadow view's verdict (red > 0.5: lit) against the CPU's exact shadow test at the CPU
 /// hit of `method` for the same pixel's ray.
-fn shadow_agreement(image: &Image, field: &HeightField, method: Method) -> ShadowAgreement {
+fn shadow_agreement(
+    image: &Image,
+    field: &HeightField,
+    method: Method,
+    light: &ShadowLight,
+) -> ShadowAgreement {
     with_tracer(field, method, DEPTH_SCALE, |tracer| {
         let data = image.data.as_ref().expect("captured data");
         let frame = plane_frame();
         let cam = camera_transform();
         let world_per_uv = 1.0 / frame.du.length();
-        let toward = light_toward();
-        let light_t = depthrelief_bevy::bake_crate::glam::Vec3::new(
-            toward.dot(frame.t),
-            toward.dot(frame.b),
-            toward.dot(frame.n),
-        );
-        let slope = light_slope(light_t, DEPTH_SCALE).expect("the light is above the plane");
         let (mut compared, mut good, mut beyond_mesh, mut lit_count) = (0usize, 0, 0, 0);
         for y in 0..SIZE {
             for x in 0..SIZE {
@@ -764,6 +840,14 @@ fn shadow_agreement(image: &Image, field: &HeightField, method: Method) -> Shado
                 let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
                 let travel = hit.hit_d * DEPTH_SCALE * world_per_uv / dir.dot(frame.n).abs();
                 let world = on_plane + dir * travel;
+                let toward = light.toward_from(world);
+                let light_t = depthrelief_bevy::bake_crate::glam::Vec3::new(
+                    toward.dot(frame.t),
+                    toward.dot(frame.b),
+                    toward.dot(frame.n),
+                );
+                let slope =
+                    light_slope(light_t, DEPTH_SCALE).expect("the light is above the plane");
                 let entry = world + toward * (-world.y / toward.y);
                 let edge = 1.0 - world_per_uv / field.width() as f32;
                 if entry.x.abs() > edge || entry.z.abs() > edge {
@@ -794,25 +878,17 @@ fn shadow_agreement(image: &Image, field: &HeightField, method: Method) -> Shado
     })
 }
 
-/// Under a shadowed directional light, the shadow maps hold the relief as the light sees it
-/// and the main pass reads them at the hit: Bevy's verdict at each hit agrees with the CPU's
-/// exact shadow test, and the shadow maps of the flat polygon do not.
-#[test]
-fn the_shadow_maps_hold_the_relief() {
+/// Renders `methods` and depthmap-exact with the flat polygon in the shadow maps under a
+/// shadowed light of `kind`, and checks each capture's verdicts against the CPU's exact shadow
+/// test: ≥ 95 % agree for the relief, < 95 % for the flat polygon.
+fn check_shadows(kind: LightKind, methods: &[MethodId]) {
     require_vulkan();
-    let mut cases: Vec<Case> = [
-        MethodId::Relief,
-        MethodId::DepthMap,
-        MethodId::DepthMapExact,
-    ]
-    .into_iter()
-    .map(Case::of)
-    .collect();
+    let mut cases: Vec<Case> = methods.iter().copied().map(Case::of).collect();
     cases.push(Case {
         flat_prepass: true,
         ..Case::of(MethodId::DepthMapExact)
     });
-    let light = shadow_light();
+    let light = shadow_light(kind);
     let images = render(Run {
         cases: cases.clone(),
         display: ReliefDisplay::Shadow,
@@ -827,11 +903,13 @@ fn the_shadow_maps_hold_the_relief() {
     let field = load::load(&path, Convention::Height).expect("rocks");
     for (k, image) in &images {
         let case = cases[*k];
-        let a = shadow_agreement(image, &field, case.method);
+        let a = shadow_agreement(image, &field, case.method, &light);
         println!(
-            "{}{}: light θ {LIGHT_THETA_DEG}° azimuth {LIGHT_AZIMUTH_DEG}°, shadow map {SHADOW_MAP_SIZE}², depth bias {:.4}: verdict agrees with the CPU's exact shadow test on {:.3} % of {} relief pixels (CPU lit {:.2} %; {} left out, their light ray enters beyond the mesh)",
+            "{}{}: {} light θ {LIGHT_THETA_DEG}° azimuth {LIGHT_AZIMUTH_DEG}°{}, shadow map {SHADOW_MAP_SIZE}², depth bias {:.4}: verdict agrees with the CPU's exact shadow test on {:.3} % of {} relief pixels (CPU lit {:.2} %; {} left out, their light ray enters beyond the mesh)",
             case.method.name(),
             if case.flat_prepass { " (flat polygon in the shadow map)" } else { "" },
+            kind.name(),
+            if kind == LightKind::Directional { String::new() } else { format!(" at {LIGHT_DISTANCE} units") },
             light.depth_bias,
             a.share * 100.0,
             a.compared,
@@ -845,18 +923,43 @@ fn the_shadow_maps_hold_the_relief() {
         if case.flat_prepass {
             assert!(
                 a.share < 0.95,
-                "the flat polygon's shadow maps agree too ({:.3} %): the test cannot fail",
+                "{} light: the flat polygon's shadow maps agree too ({:.3} %): the test cannot fail",
+                kind.name(),
                 a.share * 100.0
             );
         } else {
             assert!(
                 a.share >= 0.95,
-                "{}: the shadow verdict agrees on only {:.3} %",
+                "{} light, {}: the shadow verdict agrees on only {:.3} %",
+                kind.name(),
                 case.method.name(),
                 a.share * 100.0
             );
         }
     }
+}
+
+/// Under a shadowed directional light, the shadow maps hold the relief as the light sees it
+/// and the main pass reads them at the hit: Bevy's verdict at each hit agrees with the CPU's
+/// exact shadow test, and the shadow maps of the flat polygon do not.
+#[test]
+fn the_shadow_maps_hold_the_relief() {
+    check_shadows(
+        LightKind::Directional,
+        &[
+            MethodId::Relief,
+            MethodId::DepthMap,
+            MethodId::DepthMapExact,
+        ],
+    );
+}
+
+/// The same under a spot light (its perspective shadow view traces from the light's
+/// position) and a point light (six cube faces).
+#[test]
+fn the_spot_and_point_shadow_maps_hold_the_relief() {
+    check_shadows(LightKind::Spot, &[MethodId::DepthMapExact]);
+    check_shadows(LightKind::Point, &[MethodId::DepthMapExact]);
 }
 
 /// Per-channel tolerance of the deferred frame against the forward one, relative to the
@@ -902,7 +1005,7 @@ fn the_deferred_frame_equals_the_forward_frame() {
             cases: ids.iter().copied().map(Case::of).collect(),
             display: ReliefDisplay::Shaded,
             prepass: false,
-            light: Some(shadow_light()),
+            light: Some(shadow_light(LightKind::Directional)),
             deferred,
         })
     };

@@ -31,7 +31,12 @@
 #endif
 #else
 #import bevy_pbr::forward_io::VertexOutput
-#import bevy_pbr::{mesh_view_bindings::lights, mesh_view_types::DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT, shadows::fetch_directional_shadow}
+#import bevy_pbr::{
+    mesh_view_bindings::{lights, clustered_lights},
+    mesh_view_types::{DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT, POINT_LIGHT_FLAGS_SHADOWS_ENABLED_BIT},
+    shadows::{fetch_directional_shadow, fetch_point_shadow, fetch_spot_shadow},
+    clustered_forward::{view_fragment_cluster_index, unpack_clusterable_object_index_ranges, get_clusterable_object_id},
+}
 #ifdef DEPTH_PREPASS
 #import bevy_pbr::prepass_utils::prepass_depth
 #endif
@@ -53,8 +58,9 @@ struct DepthReliefUniform {
 
 /// Display modes (`depthrelief_bevy::ReliefDisplay`): Bevy's PBR at the hit, the heatmap of the
 /// height fetches, of the depth-map fetches, of both, the hit record (fract(u), fract(v), d, 1),
-/// the depths (prepass depth, hit depth, 0, 1) and the first directional light's shadow at the
-/// hit (shadow, d, 0, 1), the view ray (fract(entry), slope) for tests and tools.
+/// the depths (prepass depth, hit depth, 0, 1) and the shadow at the hit of the first
+/// directional light, or without one of the first point or spot light of the hit's cluster
+/// (shadow, d, 0, 1), the view ray (fract(entry), slope) for tests and tools.
 const DISPLAY_SHADED: u32 = 0u;
 const DISPLAY_HEIGHT_FETCHES: u32 = 1u;
 const DISPLAY_DEPTHMAP_FETCHES: u32 = 2u;
@@ -276,9 +282,27 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
         // normal bias, the view depth of the hit for the cascade.
         let p = vec4<f32>(h.world, 1.0);
         let view_z = dot(vec4<f32>(view.view_from_world[0].z, view.view_from_world[1].z, view.view_from_world[2].z, view.view_from_world[3].z), p);
+        let polygon_normal = normalize(in.world_normal);
         var shadow = 1.0;
-        if lights.n_directional_lights > 0u && (lights.directional_lights[0].flags & DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT) != 0u {
-            shadow = fetch_directional_shadow(0u, p, normalize(in.world_normal), view_z, in.position.xy);
+        if lights.n_directional_lights > 0u {
+            if (lights.directional_lights[0].flags & DIRECTIONAL_LIGHT_FLAGS_SHADOWS_ENABLED_BIT) != 0u {
+                shadow = fetch_directional_shadow(0u, p, polygon_normal, view_z, in.position.xy);
+            }
+        } else {
+            // Without a directional light: the first point or spot light of the hit's
+            // cluster, as Bevy's lighting loops meet it.
+            let ranges = unpack_clusterable_object_index_ranges(view_fragment_cluster_index(in.position.xy, view_z, view.clip_from_view[3].w == 1.0));
+            if ranges.first_point_light_index_offset < ranges.first_spot_light_index_offset {
+                let id = get_clusterable_object_id(ranges.first_point_light_index_offset);
+                if (clustered_lights.data[id].flags & POINT_LIGHT_FLAGS_SHADOWS_ENABLED_BIT) != 0u {
+                    shadow = fetch_point_shadow(id, p, polygon_normal, in.position.xy);
+                }
+            } else if ranges.first_spot_light_index_offset < ranges.first_reflection_probe_index_offset {
+                let id = get_clusterable_object_id(ranges.first_spot_light_index_offset);
+                if (clustered_lights.data[id].flags & POINT_LIGHT_FLAGS_SHADOWS_ENABLED_BIT) != 0u {
+                    shadow = fetch_spot_shadow(id, p, polygon_normal, clustered_lights.data[id].shadow_map_near_z, in.position.xy);
+                }
+            }
         }
         out.color = vec4<f32>(shadow, h.trace.hit_d, 0.0, 1.0);
         return out;
