@@ -53,7 +53,9 @@ use depthrelief_bevy::bake_crate::baked::{
 };
 use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load::{self, Convention};
+use depthrelief_bevy::bake_crate::methods::{Method, PomParams, Precomputed, Tracer};
 use depthrelief_bevy::bake_crate::metrics::{WRONG_SURFACE_DEPTH, WRONG_SURFACE_TEXELS};
+use depthrelief_bevy::bake_crate::record::{RayRecord, SIMD_GROUP_8};
 use depthrelief_bevy::bake_crate::{exact, glam, Bake, BitDepth, Directions, HeightField, ViewRay};
 use depthrelief_bevy::mesh::teapot_mesh;
 use depthrelief_bevy::methods::MethodId;
@@ -726,9 +728,60 @@ fn wrong_share(
     wrong as f64 / rays.len().max(1) as f64
 }
 
+/// Fetches per relief pixel of a series' trace on the rays read back, from its CPU twin: the
+/// mean, and the mean charged by lavapipe's 8-lane groups (each 4 × 2 tile of pixels pays for
+/// its longest trace, `RayRecord::group_fetches`). Bevy's Occlusion is the plugin's `pom` twin
+/// at its layer count (the loop of Bevy's `parallaxed_uv`); the plain material and Bevy's
+/// Relief have no twin here (`None`).
+fn fetches(
+    surface: &Surface,
+    s: Series,
+    rays: &[(u32, u32, ViewRay, f64)],
+    size: u32,
+) -> anyhow::Result<Option<(f64, f64)>> {
+    use rayon::prelude::*;
+    let (method, data) = match s {
+        Series::Plugin(id) if id == MethodId::Cone => (id.default_method(), &surface.cone_data),
+        Series::Plugin(id) => (id.default_method(), &surface.data),
+        Series::BevyOcclusion(n) => (
+            Method::Pom(PomParams {
+                max_layers: n as f32,
+            }),
+            &surface.data,
+        ),
+        Series::Plain | Series::BevyRelief(_) => return Ok(None),
+    };
+    let tracer = Tracer::with_precomputed(
+        &data.field,
+        DEPTH_SCALE,
+        method,
+        Precomputed {
+            maps: data.maps.as_ref(),
+            pyramid: data.pyramid.as_ref(),
+            starts: data.starts.as_ref(),
+            cones: data.cones.as_ref(),
+            mips: None,
+        },
+    )?;
+    let traces: Vec<_> = rays.par_iter().map(|r| tracer.trace(&r.2)).collect();
+    let mut record = RayRecord::new(size, size);
+    let mut total = 0u64;
+    for (&(x, y, _, _), t) in rays.iter().zip(&traces) {
+        let i = (y * size + x) as usize;
+        record.hit_d[i] = t.hit_d;
+        record.height_fetches[i] = t.height_fetches;
+        record.depthmap_fetches[i] = t.depthmap_fetches;
+        total += u64::from(t.height_fetches + t.depthmap_fetches);
+    }
+    let mean = total as f64 / rays.len().max(1) as f64;
+    Ok(Some((mean, record.group_fetches(SIMD_GROUP_8))))
+}
+
 struct Row {
     series: Series,
     wrong: Option<f64>,
+    /// Mean and 8-lane charged fetches per relief pixel (`fetches`).
+    fetches: Option<(f64, f64)>,
     /// Median and least opaque-pass time, ms.
     pass_ms: Option<(f64, f64)>,
 }
@@ -742,7 +795,8 @@ struct ViewResult {
 fn measure(job: Job, first: bool) -> anyhow::Result<ViewResult> {
     let subject = job.subject;
     let series = job.series.clone();
-    let field = job.surface.data.field.clone();
+    let surface = job.surface.clone();
+    let field = surface.data.field.clone();
     eprintln!(
         "parallax bench: {} ({} series)",
         subject.name(),
@@ -781,10 +835,9 @@ fn measure(job: Job, first: bool) -> anyhow::Result<ViewResult> {
         rays.par_iter_mut()
             .for_each(|r| r.3 = exact::first_hit(&field, &r.2).d);
     }
-    let rows = series
-        .iter()
-        .enumerate()
-        .map(|(k, &s)| Row {
+    let mut rows = Vec::with_capacity(series.len());
+    for (k, &s) in series.iter().enumerate() {
+        rows.push(Row {
             series: s,
             wrong: (s != Series::Plain).then(|| {
                 wrong_share(
@@ -794,9 +847,10 @@ fn measure(job: Job, first: bool) -> anyhow::Result<ViewResult> {
                     matches!(s, Series::Plugin(_)),
                 )
             }),
+            fetches: fetches(&surface, s, &rays, size)?,
             pass_ms: captures.pass_ms.get(k).copied().flatten(),
-        })
-        .collect();
+        });
+    }
     Ok(ViewResult {
         subject,
         pixels: rays.len(),
@@ -814,11 +868,15 @@ fn report(results: &[ViewResult], size: u32, block: u32, rounds: u32) -> String 
         "{size}², {rounds} rounds of alternating blocks of {block} frames per series (the first 10 of each \
          block dropped: Bevy reads the timestamps back late); wrong surface: \
          more than 1 texel or 0.05 in depth from the exact hit of the pixel's own ray. Relief-added: \
-         the opaque pass's GPU time minus that of the plain `StandardMaterial`.\n\n"
+         the opaque pass's GPU time minus that of the plain `StandardMaterial`. Fetches: per relief \
+         pixel, from each trace's CPU twin on the same rays (Bevy's Occlusion: the plugin's `pom`, \
+         the same loop, at that layer count; none for Bevy's Relief): the mean, and charged by \
+         lavapipe's 8-lane groups (4 × 2 pixels pay for their longest trace); ms per fetch: the \
+         median relief-added time over the 8-lane charged fetches.\n\n"
     );
     for r in results {
         md += &format!("## {}\n\n{} relief pixels.\n\n", r.subject.name(), r.pixels);
-        md += "| series | wrong surface | opaque pass, median (ms) | least (ms) | relief-added, median (ms) | relief-added, least (ms) |\n|---|---|---|---|---|---|\n";
+        md += "| series | wrong surface | fetches, mean / 8-lane | opaque pass, median (ms) | least (ms) | relief-added, median (ms) | relief-added, least (ms) | ms per 8-lane fetch |\n|---|---|---|---|---|---|---|---|\n";
         let plain = r
             .rows
             .iter()
@@ -827,15 +885,22 @@ fn report(results: &[ViewResult], size: u32, block: u32, rounds: u32) -> String 
         let added = |w: &Row| w.pass_ms.zip(plain).map(|(a, b)| a.0 - b.0);
         let added_least = |w: &Row| w.pass_ms.zip(plain).map(|(a, b)| a.1 - b.1);
         for w in &r.rows {
+            let per_fetch = added(w)
+                .zip(w.fetches)
+                .filter(|(_, f)| f.1 > 0.0)
+                .map(|(t, f)| t / f.1);
             md += &format!(
-                "| {} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 w.series.label(),
                 w.wrong
                     .map_or("—".into(), |s| format!("{:.3} %", s * 100.0)),
+                w.fetches
+                    .map_or("—".into(), |f| format!("{:.1} / {:.1}", f.0, f.1)),
                 w.pass_ms.map_or("n/a".into(), |t| format!("{:.2}", t.0)),
                 w.pass_ms.map_or("n/a".into(), |t| format!("{:.2}", t.1)),
                 added(w).map_or("n/a".into(), |t| format!("{t:.2}")),
                 added_least(w).map_or("n/a".into(), |t| format!("{t:.2}")),
+                per_fetch.map_or("—".into(), |t| format!("{t:.3}")),
             );
         }
         let bevy = r.rows.iter().find(|w| {
