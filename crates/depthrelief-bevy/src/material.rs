@@ -14,6 +14,7 @@ use bevy::render::render_resource::{
     AsBindGroup, FragmentState, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
 };
 use bevy::shader::{ShaderDefVal, ShaderRef};
+use depthrelief_bake::lod::LodParams;
 use depthrelief_bake::methods::{DepthMapParams, Method, MethodId, StartFilter};
 use depthrelief_shaders::MethodUniforms;
 
@@ -126,6 +127,17 @@ pub struct DepthReliefExtension {
     /// behind the polygon's depth there, and would fail the depth test). Bevy's deferred
     /// prepass, the only pass of a deferred material, traces the relief whatever this says.
     pub flat_prepass: bool,
+    /// Footprint-aware tracing (`None`, the default: every pixel traces the height field
+    /// itself). With it, each pixel traces at the level of detail of its footprint in texels
+    /// (from the uv's derivatives): the methods that search (relief, POM, the depth maps, the
+    /// cone maps) trace that level of the mean mip chain ([`Self::mip_atlas`]) with step
+    /// counts scaled to it, the exact ones (`maxmip`, `depthmap-exact`) trace level 0 exactly;
+    /// from `fade_start` over `fade_width` levels the relief fades into the
+    /// `StandardMaterial` itself (its uv, its normal, normal map included, and the polygon's
+    /// depth), and a pixel faded out traces nothing. The same trace as
+    /// `depthrelief_bake::methods::Tracer::trace_at_level` at the pixel's level
+    /// (`LodParams::lod`); [`LodParams::validate`] says which values are usable.
+    pub lod: Option<LodParams>,
     /// Layout of the baked textures (directions, quantisation, addressing).
     pub layout: ReliefLayout,
     /// Depth in `[0, 1]`, `R8Unorm` or `R32Float` ([`crate::textures::height_image`]).
@@ -156,6 +168,10 @@ pub struct DepthReliefExtension {
     #[texture(107, sample_type = "u_int")]
     #[sampler(106, sampler_type = "non_filtering")]
     pub gather: Handle<Image>,
+    /// The mean mip chain's levels from 1 up in one `R32Float` atlas, read by footprint-aware
+    /// tracing ([`crate::textures::mip_atlas_image`]).
+    #[texture(108, sample_type = "float", filterable = false)]
+    pub mip_atlas: Handle<Image>,
 }
 
 impl DepthReliefExtension {
@@ -171,6 +187,7 @@ impl DepthReliefExtension {
             reference_steps: 512,
             depth_write: false,
             flat_prepass: false,
+            lod: None,
             layout: textures.layout,
             height: textures.height.clone(),
             depth_maps: textures.depth_maps.clone(),
@@ -178,6 +195,7 @@ impl DepthReliefExtension {
             cone_map: textures.cone_map.clone(),
             safe_starts: textures.safe_starts.clone(),
             gather: textures.gather.clone(),
+            mip_atlas: textures.mip_atlas.clone(),
         }
     }
 
@@ -190,11 +208,12 @@ impl DepthReliefExtension {
         self.cone_map = textures.cone_map.clone();
         self.safe_starts = textures.safe_starts.clone();
         self.gather = textures.gather.clone();
+        self.mip_atlas = textures.mip_atlas.clone();
     }
 }
 
 /// The uniform of [`DepthReliefExtension`] at binding 100. WGSL twin: `DepthReliefUniform` in
-/// `shaders/depthrelief_material.wgsl` (same fields, same order, 80 bytes).
+/// `shaders/depthrelief_material.wgsl` (same fields, same order, 96 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct DepthReliefUniform {
@@ -234,10 +253,18 @@ pub struct DepthReliefUniform {
     pub display: u32,
     /// The heatmap's hot end.
     pub heatmap_max: f32,
+    /// [`LodParams::bias`] (read with footprint-aware tracing only).
+    pub lod_bias: f32,
+    /// [`LodParams::fade_start`].
+    pub lod_fade_start: f32,
+    /// [`LodParams::fade_width`].
+    pub lod_fade_width: f32,
     /// Padding to 16 bytes.
     pub _pad0: u32,
     /// Padding to 16 bytes.
     pub _pad1: u32,
+    /// Padding to 16 bytes.
+    pub _pad2: u32,
 }
 
 impl DepthReliefUniform {
@@ -297,8 +324,12 @@ impl DepthReliefUniform {
             reference_steps,
             display: 0,
             heatmap_max: 64.0,
+            lod_bias: 0.0,
+            lod_fade_start: 0.0,
+            lod_fade_width: 1.0,
             _pad0: 0,
             _pad1: 0,
+            _pad2: 0,
         }
     }
 }
@@ -309,6 +340,16 @@ impl From<&DepthReliefExtension> for DepthReliefUniform {
         u.display = e.display.code();
         u.heatmap_max = e.heatmap_max.max(1.0);
         u.reference_steps = e.reference_steps.max(1);
+        if let Some(lod) = e.lod {
+            u.lod_bias = lod.bias;
+            u.lod_fade_start = lod.fade_start;
+            // The fade divides by its width: a width that is not positive fades at once.
+            u.lod_fade_width = if lod.fade_width > 0.0 {
+                lod.fade_width
+            } else {
+                f32::MIN_POSITIVE
+            };
+        }
         u
     }
 }
@@ -329,6 +370,8 @@ pub struct DepthReliefKey {
     /// `DEPTHRELIEF_BRACKET_START`: the depth maps' bracket start is compiled (only with
     /// `StartFilter::Bracket`; the single bin alone is cheaper to run).
     pub bracket_start: bool,
+    /// `DEPTHRELIEF_LOD`: footprint-aware tracing ([`DepthReliefExtension::lod`]).
+    pub lod: bool,
 }
 
 impl From<&DepthReliefExtension> for DepthReliefKey {
@@ -345,6 +388,7 @@ impl From<&DepthReliefExtension> for DepthReliefKey {
                     ..
                 })
             ),
+            lod: e.lod.is_some(),
         }
     }
 }
@@ -481,6 +525,13 @@ impl MaterialExtension for DepthReliefExtension {
                 .push(ShaderDefVal::from(method_shader_def(
                     key.bind_group_data.method,
                 )));
+            // In every pass: each view traces at its own pixels' footprint (the depth prepass
+            // at the main pass's, a shadow pass at its shadow map's).
+            if key.bind_group_data.lod {
+                fragment
+                    .shader_defs
+                    .push(ShaderDefVal::from("DEPTHRELIEF_LOD"));
+            }
             // With a depth prepass on the view, the main pass is tested against the prepass's
             // hit depths: it writes the same depth, or a polygon in front of another mesh's
             // surface would pass where its hit lies behind it.
@@ -558,14 +609,14 @@ mod tests {
         out
     }
 
-    /// The uniform and its WGSL twin: the same fields in the same order, 80 bytes, the first 16
+    /// The uniform and its WGSL twin: the same fields in the same order, 96 bytes, the first 16
     /// those of `MethodUniforms`.
     #[test]
     fn the_uniform_matches_its_wgsl_twin() {
-        assert_eq!(std::mem::size_of::<DepthReliefUniform>(), 80);
-        assert_eq!(DepthReliefUniform::SHADER_SIZE.get(), 80);
+        assert_eq!(std::mem::size_of::<DepthReliefUniform>(), 96);
+        assert_eq!(DepthReliefUniform::SHADER_SIZE.get(), 96);
         assert_eq!(
-            std::mem::size_of::<MethodUniforms>() + 16,
+            std::mem::size_of::<MethodUniforms>() + 32,
             std::mem::size_of::<DepthReliefUniform>()
         );
         let wgsl = wgsl_fields(crate::shaders::MATERIAL_WGSL, "DepthReliefUniform");
@@ -615,6 +666,17 @@ mod tests {
         assert!(key.bracket_start);
         let u = DepthReliefUniform::from(&e);
         assert_eq!((u.linear_steps, u.binary_steps, u.start_filter), (32, 6, 1));
+        assert!(!key.lod);
+        e.lod = Some(LodParams {
+            bias: -0.5,
+            fade_start: 2.0,
+            fade_width: 0.0,
+        });
+        assert!(DepthReliefKey::from(&e).lod);
+        let u = DepthReliefUniform::from(&e);
+        assert_eq!((u.lod_bias, u.lod_fade_start), (-0.5, 2.0));
+        // A zero width fades at once instead of dividing by zero.
+        assert!(u.lod_fade_width > 0.0);
         // Every method's shader def is one the shader tests (relief is its `#else`).
         for id in MethodId::ALL.into_iter().filter(|m| *m != MethodId::Relief) {
             let def = method_shader_def(id);
@@ -628,6 +690,7 @@ mod tests {
             "DEPTHRELIEF_BRACKET_START",
             "DEPTHRELIEF_FLAT_PREPASS",
             "DEPTHRELIEF_DEBUG_VIEW",
+            "DEPTHRELIEF_LOD",
         ] {
             assert!(
                 // `#ifdef` or `#ifndef`.

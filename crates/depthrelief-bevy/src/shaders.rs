@@ -45,23 +45,41 @@ const BINDINGS: depthrelief_shaders::Bindings<'static> = depthrelief_shaders::Bi
     cone_map: "relief_cone_map",
 };
 
-/// The material's fragment shader: an import of every method's engine function, then
-/// [`MATERIAL_WGSL`], then `trace_method`, the dispatch on the key's shader def
-/// ([`crate::method_shader_def`]) generated from the method registry, relief when none is set.
+/// The material's binding of the mean mip chain's atlas.
+const MIP_ATLAS: &str = "relief_mip_atlas";
+
+/// The material's fragment shader: an import of every method's engine function (and the
+/// footprint-aware `_at` ones), then [`MATERIAL_WGSL`], then `trace_method`, the dispatch on
+/// the key's shader def ([`crate::method_shader_def`]) generated from the method registry,
+/// relief when none is set, and with `DEPTHRELIEF_LOD` its footprint-aware twin
+/// `trace_method_at`.
 #[must_use]
 pub fn material_wgsl() -> String {
     use depthrelief_bake::methods::MethodId;
-    let entries: Vec<&str> = MethodId::ALL
+    let mut entries: Vec<String> = MethodId::ALL
         .into_iter()
-        .map(|m| m.info().gpu.entry)
+        .map(|m| m.info().gpu.entry.to_owned())
         .collect();
+    entries.extend(
+        MethodId::ALL
+            .into_iter()
+            .filter(|m| !m.info().exact)
+            .map(|m| format!("{}_at", m.info().gpu.entry)),
+    );
     format!(
-        "#import {LIBRARY_IMPORT_PATH}::{{{}}}\n{MATERIAL_WGSL}\n{}",
+        "#import {LIBRARY_IMPORT_PATH}::{{{}}}\n{MATERIAL_WGSL}\n{}#ifdef DEPTHRELIEF_LOD\n{}#endif\n",
         entries.join(", "),
         depthrelief_shaders::shader_def_dispatch_wgsl(
             "trace_method",
             crate::method_shader_def,
             &BINDINGS,
+            MethodId::Relief,
+        ),
+        depthrelief_shaders::shader_def_dispatch_lod_wgsl(
+            "trace_method_at",
+            crate::method_shader_def,
+            &BINDINGS,
+            MIP_ATLAS,
             MethodId::Relief,
         )
     )

@@ -1,5 +1,5 @@
 //! The relief's textures as Bevy [`Image`]s: the height field, the depth maps, the min
-//! pyramid, the cone map and the safe starts, in the formats `depthrelief-render` uploads them
+//! pyramid, the cone map, the safe starts and the mean mip chain's atlas, in the formats `depthrelief-render` uploads them
 //! in, and the way back from a loaded height image to a [`HeightField`].
 
 use bevy::asset::{Assets, Handle, RenderAssetUsages};
@@ -7,9 +7,10 @@ use bevy::image::{Image, ImageAddressMode, ImageFilterMode, ImageSampler, ImageS
 use bevy::render::render_resource::{
     Extent3d, TextureDimension, TextureFormat, TextureViewDescriptor, TextureViewDimension,
 };
-use depthrelief_bake::baked::{ConeMap, MinPyramid, SafeStarts};
+use depthrelief_bake::baked::{ConeMap, MeanMips, MinPyramid, SafeStarts};
 use depthrelief_bake::load::Convention;
 use depthrelief_bake::{Addressing, DepthMapSet, HeightError, HeightField};
+use depthrelief_shaders::MipAtlas;
 
 use crate::ReliefError;
 
@@ -56,6 +57,8 @@ pub struct ReliefTextures {
     pub safe_starts: Handle<Image>,
     /// The carrier of the gather sampler ([`gather_image`]).
     pub gather: Handle<Image>,
+    /// The mean mip chain's atlas ([`mip_atlas_image`]), for footprint-aware tracing.
+    pub mip_atlas: Handle<Image>,
     /// Their layout.
     pub layout: ReliefLayout,
 }
@@ -122,6 +125,7 @@ impl ReliefTextures {
                     .map_or_else(placeholder_u32_array, |s| depth_map_image(&s.maps)),
             ),
             gather: images.add(gather_image()),
+            mip_atlas: images.add(mip_atlas_image(&data.field)),
             layout: data.layout(),
         }
     }
@@ -135,6 +139,7 @@ impl ReliefTextures {
             cone_map: images.add(placeholder(TextureFormat::Rg32Float, 8)),
             safe_starts: images.add(placeholder_u32_array()),
             gather: images.add(gather_image()),
+            mip_atlas: images.add(placeholder(TextureFormat::R32Float, 4)),
             layout: ReliefLayout::default(),
         }
     }
@@ -192,6 +197,23 @@ pub fn height_image(field: &HeightField) -> Image {
         )
     };
     image_2d(field.width(), field.height(), 1, data, format)
+}
+
+/// The mean mip chain of `field` (`MeanMips`: each level the mean of the one below) as the
+/// footprint-aware trace reads it: its levels from 1 up side by side in one `R32Float` atlas,
+/// each with a border of its addressed neighbours (`depthrelief_shaders::MipAtlas`), gathered
+/// through [`gather_sampler`] so the surface traced is the CPU's bit for bit. Built in
+/// milliseconds; a height field with no level above 0 gives a one-texel atlas.
+#[must_use]
+pub fn mip_atlas_image(field: &HeightField) -> Image {
+    let atlas = MipAtlas::new(&MeanMips::build(field));
+    image_2d(
+        atlas.width,
+        atlas.height,
+        1,
+        bytemuck::cast_slice(&atlas.texels).to_vec(),
+        TextureFormat::R32Float,
+    )
 }
 
 /// The height field as a depth map for Bevy's own parallax mapping

@@ -42,8 +42,9 @@ use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
-use depthrelief_bevy::bake_crate::baked::{MinPyramid, SafeStarts};
+use depthrelief_bevy::bake_crate::baked::{MeanMips, MinPyramid, SafeStarts};
 use depthrelief_bevy::bake_crate::load::{self, Convention};
+use depthrelief_bevy::bake_crate::lod::{footprint_texels, LodParams};
 use depthrelief_bevy::bake_crate::methods::{Method, MethodId, Precomputed, Tracer};
 use depthrelief_bevy::bake_crate::shadow::{light_slope, shadow_exact, SHADOW_TOLERANCE};
 use depthrelief_bevy::bake_crate::{Bake, Directions, HeightField, ViewRay};
@@ -84,6 +85,8 @@ struct Case {
     method: Method,
     depth_write: bool,
     flat_prepass: bool,
+    /// Footprint-aware tracing.
+    lod: Option<LodParams>,
 }
 
 impl Case {
@@ -93,6 +96,7 @@ impl Case {
             method: id.default_method(),
             depth_write: false,
             flat_prepass: false,
+            lod: None,
         }
     }
 }
@@ -347,6 +351,7 @@ fn drive(
             m.extension.method = case.method;
             m.extension.depth_write = case.depth_write;
             m.extension.flat_prepass = case.flat_prepass;
+            m.extension.lod = case.lod;
         }
         return;
     }
@@ -472,6 +477,25 @@ fn plane_frame() -> PlaneFrame {
     }
 }
 
+/// The uv where the camera ray through the centre of pixel (x, y) meets the plane's plane (the
+/// mesh's own or its extension: the quad's neighbour of an edge pixel may miss the mesh).
+fn pixel_uv(x: u32, y: u32, frame: &PlaneFrame) -> Vec2 {
+    let cam = camera_transform();
+    let dir = pixel_dir(x, y);
+    let p = cam.translation + dir * (-cam.translation.y / dir.y);
+    frame.origin + frame.du * p.x + frame.dv * p.z
+}
+
+/// The footprint in texels of pixel (x, y) as the shader's `dpdxFine` and `dpdyFine` of the uv
+/// give it: the differences across the pixel's 2 × 2 quad, in its row and in its column.
+fn pixel_footprint(x: u32, y: u32, frame: &PlaneFrame, field: &HeightField) -> f32 {
+    let (x0, y0) = (x & !1, y & !1);
+    let dx = pixel_uv(x0 + 1, y, frame) - pixel_uv(x0, y, frame);
+    let dy = pixel_uv(x, y0 + 1, frame) - pixel_uv(x, y0, frame);
+    let g = |v: Vec2| depthrelief_bevy::bake_crate::glam::Vec2::new(v.x, v.y);
+    footprint_texels(g(dx), g(dy), field.width(), field.height())
+}
+
 /// The CPU ray of pixel (x, y): the camera ray through the pixel's centre meeting the plane.
 fn pixel_ray(x: u32, y: u32, frame: &PlaneFrame, depth_scale: f32) -> Option<ViewRay> {
     let cam = camera_transform();
@@ -515,12 +539,13 @@ fn with_tracer<R>(
         )
         .expect("safe starts")
     });
+    let mips = MeanMips::build(field);
     let data = Precomputed {
         maps: maps.as_ref(),
         pyramid: pyramid.as_ref(),
         starts: starts.as_ref(),
         cones: None,
-        mips: None,
+        mips: Some(&mips),
     };
     let tracer = Tracer::with_precomputed(field, depth_scale, method, data).expect("tracer");
     f(&tracer)
@@ -960,6 +985,132 @@ fn the_shadow_maps_hold_the_relief() {
 fn the_spot_and_point_shadow_maps_hold_the_relief() {
     check_shadows(LightKind::Spot, &[MethodId::DepthMapExact]);
     check_shadows(LightKind::Point, &[MethodId::DepthMapExact]);
+}
+
+/// Share of covered pixels whose footprint-aware GPU hit is within one texel of the CPU's at
+/// the pixel's level (`Tracer::trace_at_level` at `LodParams::lod` of the pixel's footprint,
+/// the hit's depth scaled by `1 - fade`), or of the CPU's level-0 hit with `level0`; the count,
+/// the mean level and the share faded out.
+fn lod_agreement(
+    image: &Image,
+    field: &HeightField,
+    method: Method,
+    lod: LodParams,
+    level0: bool,
+) -> (f64, usize, f64, f64) {
+    with_tracer(field, method, DEPTH_SCALE, |tracer| {
+        let data = image.data.as_ref().expect("captured data");
+        let frame = plane_frame();
+        let (w, h) = (field.width() as f32, field.height() as f32);
+        let (mut covered, mut good, mut level_sum, mut faded) = (0usize, 0usize, 0.0f64, 0usize);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let px = pixel(data, x, y);
+                if px[3] < 0.5 {
+                    continue;
+                }
+                let Some(ray) = pixel_ray(x, y, &frame, DEPTH_SCALE) else {
+                    continue;
+                };
+                covered += 1;
+                let l = lod.lod(pixel_footprint(x, y, &frame, field));
+                level_sum += f64::from(l.level);
+                faded += usize::from(l.fade >= 1.0);
+                let d = if level0 {
+                    tracer.trace(&ray).hit_d
+                } else if l.fade >= 1.0 {
+                    0.0
+                } else {
+                    tracer.trace_at_level(&ray, l.level).expect("mips").hit_d * (1.0 - l.fade)
+                };
+                let uv = ray.uv_at(d);
+                let wrap = |a: f32, b: f32| {
+                    let d = (a - b).rem_euclid(1.0);
+                    d.min(1.0 - d)
+                };
+                if wrap(px[0], uv.x) * w <= 1.0 && wrap(px[1], uv.y) * h <= 1.0 {
+                    good += 1;
+                }
+            }
+        }
+        let n = covered.max(1) as f64;
+        (good as f64 / n, covered, level_sum / n, faded as f64 / n)
+    })
+}
+
+/// Footprint-aware tracing (`DepthReliefExtension::lod`) traces each pixel at the level of its
+/// footprint and fades into the polygon beyond `fade_start`: the GPU's hits agree with the
+/// CPU's `trace_at_level` at each pixel's level on ≥ 99 % of the pixels, for a searching
+/// method at the default fade and a late one, for the depth maps and for depthmap-exact (level
+/// 0 exactly); the same frames against the CPU at level 0 must not agree (the searching
+/// methods' control).
+#[test]
+fn footprint_aware_tracing_matches_the_cpu_at_each_pixels_level() {
+    require_vulkan();
+    let early = LodParams {
+        bias: 0.0,
+        fade_start: 1.0,
+        fade_width: 1.0,
+    };
+    let late = LodParams {
+        fade_start: 3.0,
+        ..early
+    };
+    let cases: Vec<Case> = [
+        (MethodId::Relief, late),
+        (MethodId::Relief, early),
+        (MethodId::DepthMap, late),
+        (MethodId::DepthMapExact, late),
+    ]
+    .into_iter()
+    .map(|(id, lod)| Case {
+        lod: Some(lod),
+        ..Case::of(id)
+    })
+    .collect();
+    let images = render(Run {
+        cases: cases.clone(),
+        display: ReliefDisplay::Hit,
+        prepass: false,
+        light: None,
+        deferred: false,
+    });
+    assert_eq!(images.len(), cases.len(), "expected one capture per case");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets")
+        .join(ROCKS);
+    let field = load::load(&path, Convention::Height).expect("rocks");
+    for (k, image) in &images {
+        let case = cases[*k];
+        let lod = case.lod.expect("a footprint-aware case");
+        let (share, covered, mean_level, faded) =
+            lod_agreement(image, &field, case.method, lod, false);
+        let (share0, ..) = lod_agreement(image, &field, case.method, lod, true);
+        println!(
+            "{} footprint-aware (fade from level {} over {}): hit within a texel of the CPU's at the pixel's level on {:.3} % of {covered} pixels (mean level {mean_level:.2}, {:.1} % faded out); against the CPU at level 0: {:.3} %",
+            case.method.name(),
+            lod.fade_start,
+            lod.fade_width,
+            share * 100.0,
+            faded * 100.0,
+            share0 * 100.0
+        );
+        assert!(covered > (SIZE * SIZE / 4) as usize, "too few pixels");
+        assert!(
+            share >= 0.99,
+            "{}: the footprint-aware hit agrees with the CPU on only {:.3} %",
+            case.method.name(),
+            share * 100.0
+        );
+        if !case.method.info().exact {
+            assert!(
+                share0 < 0.99,
+                "{}: the CPU at level 0 agrees too ({:.3} %): the test cannot fail",
+                case.method.name(),
+                share0 * 100.0
+            );
+        }
+    }
 }
 
 /// Per-channel tolerance of the deferred frame against the forward one, relative to the

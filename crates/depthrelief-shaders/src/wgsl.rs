@@ -231,6 +231,64 @@ pub fn entry_call(id: MethodId, bindings: &Bindings<'_>, ray: &str, params: &str
     format!("{}({})", id.info().gpu.entry, args.join(", "))
 }
 
+/// The WGSL call of `id`'s footprint-aware engine function on the surface expression `surface`
+/// (a `Surface` of `lod.wgsl`), the mean mip chain's atlas being `mips`: `{entry}_at` in
+/// `method.wgsl`, with the arguments of [`entry_call`] and `mips` after the height, `surface`
+/// after the ray, for a method that traces the level's surface; [`entry_call`] itself for the
+/// exact methods, which trace level 0 at every level (`Tracer::traces_levels` on the CPU).
+#[must_use]
+pub fn lod_entry_call(
+    id: MethodId,
+    bindings: &Bindings<'_>,
+    mips: &str,
+    ray: &str,
+    surface: &str,
+    params: &str,
+) -> String {
+    let call = entry_call(id, bindings, ray, params);
+    if id.info().exact {
+        return call;
+    }
+    let entry = id.info().gpu.entry;
+    let args = call
+        .strip_prefix(entry)
+        .and_then(|a| a.strip_prefix('('))
+        .and_then(|a| a.strip_suffix(')'))
+        .unwrap_or_default();
+    let mut args: Vec<&str> = args.split(", ").collect();
+    args.insert(1, mips);
+    let ray_at = args.len() - 1;
+    args.insert(ray_at, surface);
+    format!("{entry}_at({})", args.join(", "))
+}
+
+/// `#ifdef` over every method's shader def, `call` in each branch, `fallback`'s when none is set.
+fn def_dispatch(
+    header: &str,
+    def: impl Fn(MethodId) -> String,
+    fallback: MethodId,
+    call: impl Fn(MethodId) -> String,
+) -> String {
+    let mut out = format!(
+        "// ---- the method dispatch, generated from depthrelief_bake::methods::REGISTRY\n{header} {{\n"
+    );
+    let mut first = true;
+    for id in MethodId::ALL.into_iter().filter(|m| *m != fallback) {
+        let keyword = if first { "#ifdef" } else { "#else ifdef" };
+        first = false;
+        out.push_str(&format!(
+            "{keyword} {}\n    return {};\n",
+            def(id),
+            call(id)
+        ));
+    }
+    out.push_str(&format!(
+        "#else\n    return {};\n#endif\n}}\n",
+        call(fallback)
+    ));
+    out
+}
+
 /// A WGSL function `fn {name}(ray: ViewRay, p: MethodUniforms) -> Trace` that traces with the
 /// method whose shader def (`def(id)`) is set, by `#ifdef` (naga_oil's preprocessor, as Bevy
 /// composes shaders), `fallback` when none is: generated from the registry, so a new method
@@ -242,24 +300,31 @@ pub fn shader_def_dispatch_wgsl(
     bindings: &Bindings<'_>,
     fallback: MethodId,
 ) -> String {
-    let mut out = format!(
-        "// ---- the method dispatch, generated from depthrelief_bake::methods::REGISTRY\nfn {name}(ray: ViewRay, p: MethodUniforms) -> Trace {{\n"
-    );
-    let mut first = true;
-    for id in MethodId::ALL.into_iter().filter(|m| *m != fallback) {
-        let keyword = if first { "#ifdef" } else { "#else ifdef" };
-        first = false;
-        out.push_str(&format!(
-            "{keyword} {}\n    return {};\n",
-            def(id),
-            entry_call(id, bindings, "ray", "p")
-        ));
-    }
-    out.push_str(&format!(
-        "#else\n    return {};\n#endif\n}}\n",
-        entry_call(fallback, bindings, "ray", "p")
-    ));
-    out
+    def_dispatch(
+        &format!("fn {name}(ray: ViewRay, p: MethodUniforms) -> Trace"),
+        def,
+        fallback,
+        |id| entry_call(id, bindings, "ray", "p"),
+    )
+}
+
+/// As [`shader_def_dispatch_wgsl`], footprint-aware: `fn {name}(ray: ViewRay, p: MethodUniforms,
+/// s: Surface) -> Trace` traces surface `s` of the mean mip chain whose atlas is `mips`
+/// ([`lod_entry_call`]).
+#[must_use]
+pub fn shader_def_dispatch_lod_wgsl(
+    name: &str,
+    def: impl Fn(MethodId) -> String,
+    bindings: &Bindings<'_>,
+    mips: &str,
+    fallback: MethodId,
+) -> String {
+    def_dispatch(
+        &format!("fn {name}(ray: ViewRay, p: MethodUniforms, s: Surface) -> Trace"),
+        def,
+        fallback,
+        |id| lod_entry_call(id, bindings, mips, "ray", "s", "p"),
+    )
 }
 
 #[cfg(test)]
@@ -325,6 +390,47 @@ mod tests {
                 };
                 assert_eq!(*a, want, "{id}: {call} against ({sig})");
             }
+        }
+        // The footprint-aware entries of the methods that trace a level's surface.
+        for id in MethodId::ALL.into_iter().filter(|m| !m.info().exact) {
+            let entry = format!("{}_at", id.info().gpu.entry);
+            let sig = METHOD_WGSL
+                .split(&format!("fn {entry}("))
+                .nth(1)
+                .and_then(|s| s.split(')').next())
+                .unwrap_or_else(|| panic!("{id}: no fn {entry}"));
+            let params: Vec<&str> = sig
+                .split(',')
+                .map(|p| p.split(':').next().unwrap_or("").trim())
+                .collect();
+            let call = lod_entry_call(id, &b, "mm", "ray", "su", "p");
+            let args: Vec<&str> = call
+                .trim_start_matches(entry.as_str())
+                .trim_matches(|c| c == '(' || c == ')')
+                .split(", ")
+                .collect();
+            assert_eq!(args.len(), params.len(), "{id}: {call} against ({sig})");
+            for (a, p) in args.iter().zip(&params) {
+                let want = match *p {
+                    "height" => "h",
+                    "mips" => "mm",
+                    "gather_sampler" => "s",
+                    "maps" => "dm",
+                    "cones" => "cm",
+                    "ray" => "ray",
+                    "s" => "su",
+                    "p" => "p",
+                    other => panic!("{id}: unexpected parameter {other}"),
+                };
+                assert_eq!(*a, want, "{id}: {call} against ({sig})");
+            }
+        }
+        for id in MethodId::ALL.into_iter().filter(|m| m.info().exact) {
+            assert_eq!(
+                lod_entry_call(id, &b, "mm", "ray", "su", "p"),
+                entry_call(id, &b, "ray", "p"),
+                "{id}: an exact method traces level 0"
+            );
         }
         let d = shader_def_dispatch_wgsl("t", |m| format!("D_{}", m.name()), &b, MethodId::Relief);
         assert_eq!(d.matches("#ifdef").count(), 1);

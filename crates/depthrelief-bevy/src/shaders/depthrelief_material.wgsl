@@ -14,7 +14,8 @@
 // after the method registry); DEPTHRELIEF_DEPTH_WRITE adds frag_depth,
 // DEPTHRELIEF_BRACKET_START compiles the depth maps' bracket start, DEPTHRELIEF_FLAT_PREPASS
 // makes the prepass and shadow passes hold the polygon instead of the relief,
-// DEPTHRELIEF_DEBUG_VIEW compiles the debug views (`ReliefDisplay` other than shaded).
+// DEPTHRELIEF_DEBUG_VIEW compiles the debug views (`ReliefDisplay` other than shaded),
+// DEPTHRELIEF_LOD traces at the pixel's footprint and fades into the polygon beyond it.
 // Needs vertex normals, uvs and tangents (`Mesh::generate_tangents`).
 
 #import bevy_pbr::{
@@ -43,17 +44,21 @@
 #endif
 #import depthrelief::library::{
     ViewRay, Trace, MethodUniforms, view_ray_from_tangent, tangent_normal, heatmap_color,
-    srgb_to_linear,
+    srgb_to_linear, Lod, Surface, lod_of, footprint_texels, surface_at_level,
 }
 
-/// WGSL twin of `depthrelief_bevy::DepthReliefUniform` (the same 80 bytes: its first 16 fields
+/// WGSL twin of `depthrelief_bevy::DepthReliefUniform` (the same 96 bytes: its first 16 fields
 /// are `MethodUniforms`'s, in its order).
 struct DepthReliefUniform {
     method: MethodUniforms,
     display: u32,
     heatmap_max: f32,
+    lod_bias: f32,
+    lod_fade_start: f32,
+    lod_fade_width: f32,
     _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
 }
 
 /// Display modes (`depthrelief_bevy::ReliefDisplay`): Bevy's PBR at the hit, the heatmap of the
@@ -90,17 +95,25 @@ fn f16_round(x: vec4<f32>) -> vec4<f32> {
 /// The gather image's sampler (repeat, nearest; textures::gather_sampler): every textureGather
 /// of the library goes through it.
 @group(#{MATERIAL_BIND_GROUP}) @binding(106) var gather_sampler: sampler;
+/// The mean mip chain's atlas (R32Float, lod.wgsl), gathered: read with DEPTHRELIEF_LOD.
+@group(#{MATERIAL_BIND_GROUP}) @binding(108) var relief_mip_atlas: texture_2d<f32>;
 
 /// The trace of the method the key's shader def selects (`trace_method`, generated from the
 /// method registry by `depthrelief_bevy::shaders::material_wgsl`). Without the bracket start in
 /// the key the depth maps' single bin is compiled alone (as depthrelief-render's BRACKET_START
 /// override does).
-fn run_trace(ray: ViewRay) -> Trace {
+fn run_trace(ray: ViewRay, lod: Lod) -> Trace {
     var p = relief.method;
 #ifndef DEPTHRELIEF_BRACKET_START
     p.start_filter = 0u;
 #endif
+#ifdef DEPTHRELIEF_LOD
+    // The surface at the pixel's level (`trace_method_at`: the searching methods trace it,
+    // the exact ones level 0).
+    return trace_method_at(ray, p, surface_at_level(vec2<i32>(textureDimensions(relief_height)), lod.level));
+#else
     return trace_method(ray, p);
+#endif
 }
 
 fn heat(count: u32) -> vec4<f32> {
@@ -128,6 +141,10 @@ struct ReliefHit {
     normal: vec3<f32>,
     /// The hit's world position.
     world: vec3<f32>,
+    /// How far the relief has faded into the polygon (footprint-aware tracing; 0 without):
+    /// `uv`, `world` and `trace.hit_d` are already blended toward the polygon's by it, the
+    /// shading normal is blended by the caller (toward Bevy's own normal in the main pass).
+    fade: f32,
 }
 
 /// The relief hit of the view's ray through the fragment at uv and world position `world` of
@@ -139,6 +156,14 @@ fn relief_hit(uv: vec2<f32>, world: vec3<f32>, world_normal: vec3<f32>, world_ta
     let dw = length(dpdx(world)) + length(dpdy(world));
     let du = length(dpdx(uv)) + length(dpdy(uv));
     let world_per_uv = dw / max(du, 1e-12);
+#ifdef DEPTHRELIEF_LOD
+    // The pixel's footprint in texels from the quad's own differences of the uv (the CPU
+    // reproduces them from neighbouring pixels' entries): its level and fade (`LodParams::lod`).
+    let footprint = footprint_texels(dpdxFine(uv), dpdyFine(uv), vec2<f32>(textureDimensions(relief_height)));
+    let lod = lod_of(footprint, relief.lod_bias, relief.lod_fade_start, relief.lod_fade_width);
+#else
+    let lod = Lod(0.0, 0.0);
+#endif
 
     // The tangent frame: T along +u, B along +v. Bevy's tangents (its mikktspace and glTF's)
     // put `w * cross(N, T)` along -v, the "up" of an OpenGL-style normal map with v growing
@@ -149,18 +174,31 @@ fn relief_hit(uv: vec2<f32>, world: vec3<f32>, world_normal: vec3<f32>, world_ta
     let v_world = view_direction(world);
     let v_t = vec3<f32>(dot(v_world, t), dot(v_world, b), dot(v_world, n));
 
-    var h = ReliefHit(ViewRay(uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), uv, n, world);
+    var h = ReliefHit(ViewRay(uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), uv, n, world, lod.fade);
     if v_t.z < 0.0 {
         let ray = view_ray_from_tangent(uv, normalize(v_t), relief.method.depth_scale);
         h.ray = ray;
-        h.trace = run_trace(ray);
-        h.uv = ray.entry + ray.slope * h.trace.hit_d;
-        let nt = tangent_normal(relief_height, gather_sampler, h.uv, relief.method.depth_scale, relief.method.addressing);
-        h.normal = normalize(t * nt.x + b * nt.y + n * nt.z);
-        let dist = h.trace.hit_d * relief.method.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
-        h.world = world + v_world * dist;
+        // Faded out: the polygon itself, nothing traced.
+        if lod.fade < 1.0 {
+            h.trace = run_trace(ray, lod);
+            h.trace.hit_d = h.trace.hit_d * (1.0 - lod.fade);
+            h.uv = ray.entry + ray.slope * h.trace.hit_d;
+            let nt = tangent_normal(relief_height, gather_sampler, h.uv, relief.method.depth_scale, relief.method.addressing);
+            h.normal = normalize(t * nt.x + b * nt.y + n * nt.z);
+            let dist = h.trace.hit_d * relief.method.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
+            h.world = world + v_world * dist;
+        }
     }
     return h;
+}
+
+/// The shading normal of hit `h` where Bevy's own normal at the polygon (its normal map
+/// included) is `bevy_normal`: the relief's, blended into Bevy's by the footprint-aware fade.
+fn faded_normal(h: ReliefHit, bevy_normal: vec3<f32>) -> vec3<f32> {
+    if h.fade <= 0.0 {
+        return h.normal;
+    }
+    return normalize(h.normal + (bevy_normal - h.normal) * h.fade);
 }
 
 /// The view's depth (Bevy's reverse Z) of the world position `world`: clamped to the view's
@@ -200,7 +238,7 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
     var in = vertex_output;
 #ifdef DEPTHRELIEF_FLAT_PREPASS
     // The polygon, as Bevy's own prepass holds it (no trace).
-    var h = ReliefHit(ViewRay(in.uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), in.uv, vec3<f32>(0.0, 0.0, 1.0), in.world_position.xyz);
+    var h = ReliefHit(ViewRay(in.uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), in.uv, vec3<f32>(0.0, 0.0, 1.0), in.world_position.xyz, 0.0);
 #ifdef NORMAL_PREPASS_OR_DEFERRED_PREPASS
     h.normal = normalize(in.world_normal);
 #endif
@@ -210,7 +248,7 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
     var out: ReliefPrepassOutput;
     out.depth = hit_depth(h.world);
 #ifdef NORMAL_PREPASS
-    out.normal = vec4<f32>(h.normal * 0.5 + vec3<f32>(0.5), 1.0);
+    out.normal = vec4<f32>(faded_normal(h, normalize(in.world_normal)) * 0.5 + vec3<f32>(0.5), 1.0);
 #endif
 #ifdef MOTION_VECTOR_PREPASS
     out.motion_vector = calculate_motion_vector(in.world_position, in.previous_world_position);
@@ -218,9 +256,11 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
 #ifdef DEFERRED_PREPASS
     in.uv = h.uv;
     in.world_position = vec4<f32>(h.world, 1.0);
-    in.world_normal = h.normal;
     var pbr_input = pbr_input_from_standard_material(in, is_front);
-    pbr_input.N = h.normal;
+    let normal = faded_normal(h, pbr_input.N);
+    pbr_input.N = normal;
+    pbr_input.world_normal = normal;
+    in.world_normal = normal;
     pbr_input.material.base_color = alpha_discard(pbr_input.material, pbr_input.material.base_color);
     let gbuffer = deferred_output(in, pbr_input);
     out.deferred = gbuffer.deferred;
@@ -316,7 +356,7 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
     in.uv = h.uv;
     in.world_position = vec4<f32>(h.world, 1.0);
     var pbr_input = pbr_input_from_standard_material(in, is_front);
-    pbr_input.N = h.normal;
+    pbr_input.N = faded_normal(h, pbr_input.N);
     pbr_input.material.base_color = alpha_discard(pbr_input.material, pbr_input.material.base_color);
     if (pbr_input.material.flags & STANDARD_MATERIAL_FLAGS_UNLIT_BIT) == 0u {
         out.color = apply_pbr_lighting(pbr_input);
