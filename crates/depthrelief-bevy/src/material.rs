@@ -16,6 +16,7 @@ use bevy::render::render_resource::{
 use bevy::shader::{ShaderDefVal, ShaderRef};
 use depthrelief_bake::lod::LodParams;
 use depthrelief_bake::methods::{DepthMapParams, Method, MethodId, StartFilter};
+use depthrelief_bake::Addressing;
 use depthrelief_shaders::MethodUniforms;
 
 use crate::shaders::MATERIAL_SHADER;
@@ -372,6 +373,9 @@ pub struct DepthReliefKey {
     pub bracket_start: bool,
     /// `DEPTHRELIEF_LOD`: footprint-aware tracing ([`DepthReliefExtension::lod`]).
     pub lod: bool,
+    /// `DEPTHRELIEF_CLAMP`: the layout's addressing is clamp (a pipeline constant, so the
+    /// trace's addressing branches fold away).
+    pub clamp: bool,
 }
 
 impl From<&DepthReliefExtension> for DepthReliefKey {
@@ -389,6 +393,7 @@ impl From<&DepthReliefExtension> for DepthReliefKey {
                 })
             ),
             lod: e.lod.is_some(),
+            clamp: e.layout.addressing == Addressing::Clamp,
         }
     }
 }
@@ -531,6 +536,11 @@ impl MaterialExtension for DepthReliefExtension {
                 fragment
                     .shader_defs
                     .push(ShaderDefVal::from("DEPTHRELIEF_LOD"));
+            }
+            if key.bind_group_data.clamp {
+                fragment
+                    .shader_defs
+                    .push(ShaderDefVal::from("DEPTHRELIEF_CLAMP"));
             }
             // With a depth prepass on the view, the main pass is tested against the prepass's
             // hit depths: it writes the same depth, or a polygon in front of another mesh's
@@ -691,6 +701,7 @@ mod tests {
             "DEPTHRELIEF_FLAT_PREPASS",
             "DEPTHRELIEF_DEBUG_VIEW",
             "DEPTHRELIEF_LOD",
+            "DEPTHRELIEF_CLAMP",
         ] {
             assert!(
                 // `#ifdef` or `#ifndef`.

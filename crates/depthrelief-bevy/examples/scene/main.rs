@@ -34,6 +34,7 @@ use bevy::window::{PresentMode, WindowResolution};
 use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load;
 use depthrelief_bevy::bake_crate::load::Convention;
+use depthrelief_bevy::bake_crate::lod::LodParams;
 use depthrelief_bevy::bake_crate::shadow::SHADOW_TOLERANCE;
 use depthrelief_bevy::mesh::teapot_mesh;
 use depthrelief_bevy::methods::{Method, MethodId};
@@ -185,6 +186,8 @@ struct Choice {
     display: usize,
     /// The bench's baseline: Bevy's plain `StandardMaterial` on the meshes.
     flat: bool,
+    /// Footprint-aware tracing (`L`).
+    lod: bool,
 }
 
 /// The relief materials of the scene.
@@ -369,6 +372,9 @@ fn keys(input: Res<ButtonInput<KeyCode>>, mut choice: ResMut<Choice>, args: Res<
     if input.just_pressed(KeyCode::KeyH) {
         choice.display = (choice.display + 1) % 4;
     }
+    if input.just_pressed(KeyCode::KeyL) {
+        choice.lod = !choice.lod;
+    }
 }
 
 const DISPLAYS: [ReliefDisplay; 4] = [
@@ -410,6 +416,12 @@ fn apply_choice(
     for handle in &reliefs.0 {
         if let Some(mut m) = materials.get_mut(handle) {
             m.extension.method = method;
+            // The fade into the StandardMaterial from a footprint of 4 texels to 16.
+            m.extension.lod = choice.lod.then_some(LodParams {
+                bias: 0.0,
+                fade_start: 2.0,
+                fade_width: 2.0,
+            });
             m.extension.display = if choice.display == 0 {
                 args.display
             } else {
@@ -418,9 +430,10 @@ fn apply_choice(
         }
     }
     window.title = format!(
-        "depthrelief-bevy: {} ({:?}), M: method, H: view",
+        "depthrelief-bevy: {} ({:?}{}), M: method, H: view, L: footprint-aware",
         shown.label(),
-        DISPLAYS[choice.display]
+        DISPLAYS[choice.display],
+        if choice.lod { ", footprint-aware" } else { "" }
     );
     info!("{}", window.title);
 }

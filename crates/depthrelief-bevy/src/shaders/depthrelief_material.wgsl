@@ -15,7 +15,8 @@
 // DEPTHRELIEF_BRACKET_START compiles the depth maps' bracket start, DEPTHRELIEF_FLAT_PREPASS
 // makes the prepass and shadow passes hold the polygon instead of the relief,
 // DEPTHRELIEF_DEBUG_VIEW compiles the debug views (`ReliefDisplay` other than shaded),
-// DEPTHRELIEF_LOD traces at the pixel's footprint and fades into the polygon beyond it.
+// DEPTHRELIEF_LOD traces at the pixel's footprint and fades into the polygon beyond it,
+// DEPTHRELIEF_CLAMP says the height field is clamped, not tiled.
 // Needs vertex normals, uvs and tangents (`Mesh::generate_tangents`).
 
 #import bevy_pbr::{
@@ -102,8 +103,18 @@ fn f16_round(x: vec4<f32>) -> vec4<f32> {
 /// method registry by `depthrelief_bevy::shaders::material_wgsl`). Without the bracket start in
 /// the key the depth maps' single bin is compiled alone (as depthrelief-render's BRACKET_START
 /// override does).
+/// The height field's addressing as a constant of the pipeline (DEPTHRELIEF_CLAMP, from the
+/// layout; the uniform holds the same): every texel read and every cell of the pyramid walks
+/// branches on it, and a constant folds those branches away where a uniform leaves them to run.
+#ifdef DEPTHRELIEF_CLAMP
+const RELIEF_ADDRESSING: u32 = 1u;
+#else
+const RELIEF_ADDRESSING: u32 = 0u;
+#endif
+
 fn run_trace(ray: ViewRay, lod: Lod) -> Trace {
     var p = relief.method;
+    p.addressing = RELIEF_ADDRESSING;
 #ifndef DEPTHRELIEF_BRACKET_START
     p.start_filter = 0u;
 #endif
@@ -183,7 +194,7 @@ fn relief_hit(uv: vec2<f32>, world: vec3<f32>, world_normal: vec3<f32>, world_ta
             h.trace = run_trace(ray, lod);
             h.trace.hit_d = h.trace.hit_d * (1.0 - lod.fade);
             h.uv = ray.entry + ray.slope * h.trace.hit_d;
-            let nt = tangent_normal(relief_height, gather_sampler, h.uv, relief.method.depth_scale, relief.method.addressing);
+            let nt = tangent_normal(relief_height, gather_sampler, h.uv, relief.method.depth_scale, RELIEF_ADDRESSING);
             h.normal = normalize(t * nt.x + b * nt.y + n * nt.z);
             let dist = h.trace.hit_d * relief.method.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
             h.world = world + v_world * dist;
