@@ -987,22 +987,34 @@ fn the_spot_and_point_shadow_maps_hold_the_relief() {
     check_shadows(LightKind::Point, &[MethodId::DepthMapExact]);
 }
 
+/// What the footprint-aware comparison found.
+struct LodAgreement {
+    /// Share of the covered pixels that agree.
+    share: f64,
+    covered: usize,
+    mean_level: f64,
+    /// Share of the covered pixels faded out (nothing traced).
+    faded: f64,
+    /// Mean fetches per covered pixel of the CPU twin's trace compared against.
+    fetches: f64,
+}
+
 /// Share of covered pixels whose footprint-aware GPU hit is within one texel of the CPU's at
 /// the pixel's level (`Tracer::trace_at_level` at `LodParams::lod` of the pixel's footprint,
-/// the hit's depth scaled by `1 - fade`), or of the CPU's level-0 hit with `level0`; the count,
-/// the mean level and the share faded out.
+/// the hit's depth scaled by `1 - fade`), or of the CPU's level-0 hit with `level0`.
 fn lod_agreement(
     image: &Image,
     field: &HeightField,
     method: Method,
     lod: LodParams,
     level0: bool,
-) -> (f64, usize, f64, f64) {
+) -> LodAgreement {
     with_tracer(field, method, DEPTH_SCALE, |tracer| {
         let data = image.data.as_ref().expect("captured data");
         let frame = plane_frame();
         let (w, h) = (field.width() as f32, field.height() as f32);
         let (mut covered, mut good, mut level_sum, mut faded) = (0usize, 0usize, 0.0f64, 0usize);
+        let mut fetches = 0u64;
         for y in 0..SIZE {
             for x in 0..SIZE {
                 let px = pixel(data, x, y);
@@ -1016,12 +1028,16 @@ fn lod_agreement(
                 let l = lod.lod(pixel_footprint(x, y, &frame, field));
                 level_sum += f64::from(l.level);
                 faded += usize::from(l.fade >= 1.0);
-                let d = if level0 {
-                    tracer.trace(&ray).hit_d
-                } else if l.fade >= 1.0 {
-                    0.0
+                let d = if level0 || l.fade < 1.0 {
+                    let t = if level0 {
+                        tracer.trace(&ray)
+                    } else {
+                        tracer.trace_at_level(&ray, l.level).expect("mips")
+                    };
+                    fetches += u64::from(t.height_fetches + t.depthmap_fetches);
+                    t.hit_d * if level0 { 1.0 } else { 1.0 - l.fade }
                 } else {
-                    tracer.trace_at_level(&ray, l.level).expect("mips").hit_d * (1.0 - l.fade)
+                    0.0
                 };
                 let uv = ray.uv_at(d);
                 let wrap = |a: f32, b: f32| {
@@ -1034,7 +1050,13 @@ fn lod_agreement(
             }
         }
         let n = covered.max(1) as f64;
-        (good as f64 / n, covered, level_sum / n, faded as f64 / n)
+        LodAgreement {
+            share: good as f64 / n,
+            covered,
+            mean_level: level_sum / n,
+            faded: faded as f64 / n,
+            fetches: fetches as f64 / n,
+        }
     })
 }
 
@@ -1083,19 +1105,23 @@ fn footprint_aware_tracing_matches_the_cpu_at_each_pixels_level() {
     for (k, image) in &images {
         let case = cases[*k];
         let lod = case.lod.expect("a footprint-aware case");
-        let (share, covered, mean_level, faded) =
-            lod_agreement(image, &field, case.method, lod, false);
-        let (share0, ..) = lod_agreement(image, &field, case.method, lod, true);
+        let a = lod_agreement(image, &field, case.method, lod, false);
+        let a0 = lod_agreement(image, &field, case.method, lod, true);
+        let (share, share0) = (a.share, a0.share);
         println!(
-            "{} footprint-aware (fade from level {} over {}): hit within a texel of the CPU's at the pixel's level on {:.3} % of {covered} pixels (mean level {mean_level:.2}, {:.1} % faded out); against the CPU at level 0: {:.3} %",
+            "{} footprint-aware (fade from level {} over {}): hit within a texel of the CPU's at the pixel's level on {:.3} % of {} pixels (mean level {:.2}, {:.1} % faded out; {:.2} fetches per pixel against {:.2} at level 0); against the CPU at level 0: {:.3} %",
             case.method.name(),
             lod.fade_start,
             lod.fade_width,
             share * 100.0,
-            faded * 100.0,
+            a.covered,
+            a.mean_level,
+            a.faded * 100.0,
+            a.fetches,
+            a0.fetches,
             share0 * 100.0
         );
-        assert!(covered > (SIZE * SIZE / 4) as usize, "too few pixels");
+        assert!(a.covered > (SIZE * SIZE / 4) as usize, "too few pixels");
         assert!(
             share >= 0.99,
             "{}: the footprint-aware hit agrees with the CPU on only {:.3} %",
