@@ -525,62 +525,42 @@ impl MaterialExtension for DepthReliefExtension {
             specialize_prepass(descriptor, layout)?;
         }
         if let Some(fragment) = descriptor.fragment.as_mut() {
-            fragment
-                .shader_defs
-                .push(ShaderDefVal::from(method_shader_def(
-                    key.bind_group_data.method,
-                )));
-            // In every pass: each view traces at its own pixels' footprint (the depth prepass
-            // at the main pass's, a shadow pass at its shadow map's).
-            if key.bind_group_data.lod {
-                fragment
-                    .shader_defs
-                    .push(ShaderDefVal::from("DEPTHRELIEF_LOD"));
-            }
-            if key.bind_group_data.clamp {
-                fragment
-                    .shader_defs
-                    .push(ShaderDefVal::from("DEPTHRELIEF_CLAMP"));
-            }
+            let k = key.bind_group_data;
+            let has = |def: &str| fragment.shader_defs.contains(&ShaderDefVal::from(def));
+            let prepass = has("PREPASS_PIPELINE");
+            // Bevy's deferred prepass is the surface's only pass: it traces whatever this says.
+            let deferred = has("DEFERRED_PREPASS");
             // With a depth prepass on the view, the main pass is tested against the prepass's
             // hit depths: it writes the same depth, or a polygon in front of another mesh's
-            // surface would pass where its hit lies behind it.
-            let prepass = fragment
-                .shader_defs
-                .contains(&ShaderDefVal::from("PREPASS_PIPELINE"));
+            // surface would pass where its hit lies behind it. A flat prepass holds the
+            // polygon's depth: the main pass then keeps it too.
             let main_after_prepass =
                 key.mesh_key.contains(MeshPipelineKey::DEPTH_PREPASS) && !prepass;
-            let flat = key.bind_group_data.flat_prepass;
-            // Bevy's deferred prepass is the surface's only pass: it traces whatever this says.
-            let deferred = fragment
-                .shader_defs
-                .contains(&ShaderDefVal::from("DEFERRED_PREPASS"));
-            if flat && prepass && !deferred {
-                fragment
-                    .shader_defs
-                    .push(ShaderDefVal::from("DEPTHRELIEF_FLAT_PREPASS"));
-            }
-            // A flat prepass holds the polygon's depth: the main pass then keeps it too.
             let write = if main_after_prepass {
-                !flat
+                !k.flat_prepass
             } else {
-                key.bind_group_data.depth_write
+                k.depth_write
             };
-            if write {
-                fragment
-                    .shader_defs
-                    .push(ShaderDefVal::from("DEPTHRELIEF_DEPTH_WRITE"));
-            }
-            if key.bind_group_data.debug_view {
-                fragment
-                    .shader_defs
-                    .push(ShaderDefVal::from("DEPTHRELIEF_DEBUG_VIEW"));
-            }
-            if key.bind_group_data.bracket_start {
-                fragment
-                    .shader_defs
-                    .push(ShaderDefVal::from("DEPTHRELIEF_BRACKET_START"));
-            }
+            // The key's shader defs, one table. The method's, the footprint's and the
+            // addressing's go to every pass (each view traces at its own pixels' footprint:
+            // the depth prepass at the main pass's, a shadow pass at its shadow map's).
+            let defs = [
+                (true, method_shader_def(k.method)),
+                (k.lod, "DEPTHRELIEF_LOD".into()),
+                (k.clamp, "DEPTHRELIEF_CLAMP".into()),
+                (
+                    k.flat_prepass && prepass && !deferred,
+                    "DEPTHRELIEF_FLAT_PREPASS".into(),
+                ),
+                (write, "DEPTHRELIEF_DEPTH_WRITE".into()),
+                (k.debug_view, "DEPTHRELIEF_DEBUG_VIEW".into()),
+                (k.bracket_start, "DEPTHRELIEF_BRACKET_START".into()),
+            ];
+            fragment.shader_defs.extend(
+                defs.into_iter()
+                    .filter(|(on, _)| *on)
+                    .map(|(_, def)| ShaderDefVal::from(def)),
+            );
         }
         Ok(())
     }

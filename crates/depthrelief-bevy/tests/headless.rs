@@ -568,32 +568,51 @@ fn pixel_dir(x: u32, y: u32) -> Vec3 {
     cam.rotation * Vec3::new(ndc.x * h, ndc.y * h, -1.0).normalize()
 }
 
+/// The covered pixels of a capture whose camera ray meets the plane: `(x, y, the pixel, its
+/// CPU ray at depth_scale)`.
+fn relief_pixels<'a>(
+    image: &'a Image,
+    frame: &'a PlaneFrame,
+    depth_scale: f32,
+) -> impl Iterator<Item = (u32, u32, [f32; 4], ViewRay)> + 'a {
+    let data = image.data.as_ref().expect("captured data");
+    (0..SIZE)
+        .flat_map(|y| (0..SIZE).map(move |x| (x, y)))
+        .filter_map(move |(x, y)| {
+            let px = pixel(data, x, y);
+            if px[3] < 0.5 {
+                return None;
+            }
+            pixel_ray(x, y, frame, depth_scale).map(|ray| (x, y, px, ray))
+        })
+}
+
+/// Whether the hit record's uv `(px[0], px[1])` (the fraction of the hit's uv) lies within one
+/// texel of `uv` in u and in v, wrapped.
+fn within_texel(
+    px: [f32; 4],
+    uv: depthrelief_bevy::bake_crate::glam::Vec2,
+    field: &HeightField,
+) -> bool {
+    let wrap = |a: f32, b: f32| {
+        let d = (a - b).rem_euclid(1.0);
+        d.min(1.0 - d)
+    };
+    wrap(px[0], uv.x) * field.width() as f32 <= 1.0
+        && wrap(px[1], uv.y) * field.height() as f32 <= 1.0
+}
+
 /// Share of covered pixels whose GPU hit is within one texel of the CPU's, and the count.
 fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f32) -> (f64, usize) {
     with_tracer(field, method, depth_scale, |tracer| {
-        let data = image.data.as_ref().expect("captured data");
         let frame = plane_frame();
-        let (w, h) = (field.width() as f32, field.height() as f32);
         let (mut covered, mut good) = (0usize, 0usize);
-        for y in 0..SIZE {
-            for x in 0..SIZE {
-                let px = pixel(data, x, y);
-                if px[3] < 0.5 {
-                    continue;
-                }
-                let Some(ray) = pixel_ray(x, y, &frame, depth_scale) else {
-                    continue;
-                };
-                covered += 1;
-                let hit = tracer.trace(&ray);
-                let uv = ray.uv_at(hit.hit_d);
-                let wrap = |a: f32, b: f32| {
-                    let d = (a - b).rem_euclid(1.0);
-                    d.min(1.0 - d)
-                };
-                if wrap(px[0], uv.x) * w <= 1.0 && wrap(px[1], uv.y) * h <= 1.0 {
-                    good += 1;
-                }
+        for (_, _, px, ray) in relief_pixels(image, &frame, depth_scale) {
+            covered += 1;
+            let hit = tracer.trace(&ray);
+            let uv = ray.uv_at(hit.hit_d);
+            if within_texel(px, uv, field) {
+                good += 1;
             }
         }
         (good as f64 / covered.max(1) as f64, covered)
@@ -691,42 +710,32 @@ fn prepass_agreement(
     polygon: bool,
 ) -> (f64, usize) {
     with_tracer(field, method, DEPTH_SCALE, |tracer| {
-        let data = image.data.as_ref().expect("captured data");
         let frame = plane_frame();
         let cam = camera_transform();
         // World units per uv unit of the plane, and a texel's width in world units.
         let world_per_uv = 1.0 / frame.du.length();
         let texel = world_per_uv / field.width() as f32;
         let (mut covered, mut good) = (0usize, 0usize);
-        for y in 0..SIZE {
-            for x in 0..SIZE {
-                let px = pixel(data, x, y);
-                if px[3] < 0.5 {
-                    continue;
-                }
-                let Some(ray) = pixel_ray(x, y, &frame, DEPTH_SCALE) else {
-                    continue;
-                };
-                covered += 1;
-                let d = if polygon {
-                    0.0
-                } else {
-                    tracer.trace(&ray).hit_d
-                };
-                // The pixel's world ray, its point on the plane, and the hit below it: the travel
-                // along the unit ray is d · scale · (world per uv) / |v_z|.
-                let dir = pixel_dir(x, y);
-                let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
-                let vz = dir.dot(frame.n).abs().max(1e-4);
-                let travel = d * DEPTH_SCALE * world_per_uv / vz;
-                // One texel of horizontal travel along the ray, in NDC around the hit.
-                let horizontal = (1.0 - vz * vz).sqrt().max(1e-4);
-                let slack = texel / horizontal;
-                let near_ndc = ndc_depth(on_plane + dir * (travel - slack));
-                let far_ndc = ndc_depth(on_plane + dir * (travel + slack));
-                if px[0] <= near_ndc && px[0] >= far_ndc {
-                    good += 1;
-                }
+        for (x, y, px, ray) in relief_pixels(image, &frame, DEPTH_SCALE) {
+            covered += 1;
+            let d = if polygon {
+                0.0
+            } else {
+                tracer.trace(&ray).hit_d
+            };
+            // The pixel's world ray, its point on the plane, and the hit below it: the travel
+            // along the unit ray is d · scale · (world per uv) / |v_z|.
+            let dir = pixel_dir(x, y);
+            let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
+            let vz = dir.dot(frame.n).abs().max(1e-4);
+            let travel = d * DEPTH_SCALE * world_per_uv / vz;
+            // One texel of horizontal travel along the ray, in NDC around the hit.
+            let horizontal = (1.0 - vz * vz).sqrt().max(1e-4);
+            let slack = texel / horizontal;
+            let near_ndc = ndc_depth(on_plane + dir * (travel - slack));
+            let far_ndc = ndc_depth(on_plane + dir * (travel + slack));
+            if px[0] <= near_ndc && px[0] >= far_ndc {
+                good += 1;
             }
         }
         (good as f64 / covered.max(1) as f64, covered)
@@ -845,53 +854,42 @@ fn shadow_agreement(
     light: &ShadowLight,
 ) -> ShadowAgreement {
     with_tracer(field, method, DEPTH_SCALE, |tracer| {
-        let data = image.data.as_ref().expect("captured data");
         let frame = plane_frame();
         let cam = camera_transform();
         let world_per_uv = 1.0 / frame.du.length();
         let (mut compared, mut good, mut beyond_mesh, mut lit_count) = (0usize, 0, 0, 0);
-        for y in 0..SIZE {
-            for x in 0..SIZE {
-                let px = pixel(data, x, y);
-                if px[3] < 0.5 {
-                    continue;
-                }
-                let Some(ray) = pixel_ray(x, y, &frame, DEPTH_SCALE) else {
-                    continue;
-                };
-                let hit = tracer.trace(&ray);
-                // The hit in world space, and where its light ray meets the polygon's plane.
-                let dir = pixel_dir(x, y);
-                let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
-                let travel = hit.hit_d * DEPTH_SCALE * world_per_uv / dir.dot(frame.n).abs();
-                let world = on_plane + dir * travel;
-                let toward = light.toward_from(world);
-                let light_t = depthrelief_bevy::bake_crate::glam::Vec3::new(
-                    toward.dot(frame.t),
-                    toward.dot(frame.b),
-                    toward.dot(frame.n),
-                );
-                let slope =
-                    light_slope(light_t, DEPTH_SCALE).expect("the light is above the plane");
-                let entry = world + toward * (-world.y / toward.y);
-                let edge = 1.0 - world_per_uv / field.width() as f32;
-                if entry.x.abs() > edge || entry.z.abs() > edge {
-                    beyond_mesh += 1;
-                    continue;
-                }
-                compared += 1;
-                let lit = shadow_exact(
-                    field,
-                    ray.uv_at(hit.hit_d),
-                    hit.hit_d,
-                    slope,
-                    SHADOW_TOLERANCE,
-                )
-                .lit;
-                lit_count += usize::from(lit);
-                if lit == (px[0] > 0.5) {
-                    good += 1;
-                }
+        for (x, y, px, ray) in relief_pixels(image, &frame, DEPTH_SCALE) {
+            let hit = tracer.trace(&ray);
+            // The hit in world space, and where its light ray meets the polygon's plane.
+            let dir = pixel_dir(x, y);
+            let on_plane = cam.translation + dir * (-cam.translation.y / dir.y);
+            let travel = hit.hit_d * DEPTH_SCALE * world_per_uv / dir.dot(frame.n).abs();
+            let world = on_plane + dir * travel;
+            let toward = light.toward_from(world);
+            let light_t = depthrelief_bevy::bake_crate::glam::Vec3::new(
+                toward.dot(frame.t),
+                toward.dot(frame.b),
+                toward.dot(frame.n),
+            );
+            let slope = light_slope(light_t, DEPTH_SCALE).expect("the light is above the plane");
+            let entry = world + toward * (-world.y / toward.y);
+            let edge = 1.0 - world_per_uv / field.width() as f32;
+            if entry.x.abs() > edge || entry.z.abs() > edge {
+                beyond_mesh += 1;
+                continue;
+            }
+            compared += 1;
+            let lit = shadow_exact(
+                field,
+                ray.uv_at(hit.hit_d),
+                hit.hit_d,
+                slope,
+                SHADOW_TOLERANCE,
+            )
+            .lit;
+            lit_count += usize::from(lit);
+            if lit == (px[0] > 0.5) {
+                good += 1;
             }
         }
         ShadowAgreement {
@@ -1010,43 +1008,28 @@ fn lod_agreement(
     level0: bool,
 ) -> LodAgreement {
     with_tracer(field, method, DEPTH_SCALE, |tracer| {
-        let data = image.data.as_ref().expect("captured data");
         let frame = plane_frame();
-        let (w, h) = (field.width() as f32, field.height() as f32);
         let (mut covered, mut good, mut level_sum, mut faded) = (0usize, 0usize, 0.0f64, 0usize);
         let mut fetches = 0u64;
-        for y in 0..SIZE {
-            for x in 0..SIZE {
-                let px = pixel(data, x, y);
-                if px[3] < 0.5 {
-                    continue;
-                }
-                let Some(ray) = pixel_ray(x, y, &frame, DEPTH_SCALE) else {
-                    continue;
-                };
-                covered += 1;
-                let l = lod.lod(pixel_footprint(x, y, &frame, field));
-                level_sum += f64::from(l.level);
-                faded += usize::from(l.fade >= 1.0);
-                let d = if level0 || l.fade < 1.0 {
-                    let t = if level0 {
-                        tracer.trace(&ray)
-                    } else {
-                        tracer.trace_at_level(&ray, l.level).expect("mips")
-                    };
-                    fetches += u64::from(t.height_fetches + t.depthmap_fetches);
-                    t.hit_d * if level0 { 1.0 } else { 1.0 - l.fade }
+        for (x, y, px, ray) in relief_pixels(image, &frame, DEPTH_SCALE) {
+            covered += 1;
+            let l = lod.lod(pixel_footprint(x, y, &frame, field));
+            level_sum += f64::from(l.level);
+            faded += usize::from(l.fade >= 1.0);
+            let d = if level0 || l.fade < 1.0 {
+                let t = if level0 {
+                    tracer.trace(&ray)
                 } else {
-                    0.0
+                    tracer.trace_at_level(&ray, l.level).expect("mips")
                 };
-                let uv = ray.uv_at(d);
-                let wrap = |a: f32, b: f32| {
-                    let d = (a - b).rem_euclid(1.0);
-                    d.min(1.0 - d)
-                };
-                if wrap(px[0], uv.x) * w <= 1.0 && wrap(px[1], uv.y) * h <= 1.0 {
-                    good += 1;
-                }
+                fetches += u64::from(t.height_fetches + t.depthmap_fetches);
+                t.hit_d * if level0 { 1.0 } else { 1.0 - l.fade }
+            } else {
+                0.0
+            };
+            let uv = ray.uv_at(d);
+            if within_texel(px, uv, field) {
+                good += 1;
             }
         }
         let n = covered.max(1) as f64;

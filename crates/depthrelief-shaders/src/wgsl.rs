@@ -346,6 +346,34 @@ mod tests {
         assert_eq!(listed, on_disk);
     }
 
+    /// `call` (of `entry` in `method.wgsl`) passes, parameter by parameter, the argument that
+    /// `roles` gives the signature's parameter name: the textures by role.
+    fn assert_call_matches(id: MethodId, entry: &str, call: &str, roles: &[(&str, &str)]) {
+        let sig = METHOD_WGSL
+            .split(&format!("fn {entry}("))
+            .nth(1)
+            .and_then(|s| s.split(')').next())
+            .unwrap_or_else(|| panic!("{id}: no fn {entry}"));
+        let params: Vec<&str> = sig
+            .split(',')
+            .map(|p| p.split(':').next().unwrap_or("").trim())
+            .collect();
+        let args: Vec<&str> = call
+            .trim_start_matches(entry)
+            .trim_matches(|c| c == '(' || c == ')')
+            .split(", ")
+            .collect();
+        assert_eq!(args.len(), params.len(), "{id}: {call} against ({sig})");
+        for (a, p) in args.iter().zip(&params) {
+            let want = roles
+                .iter()
+                .find(|(name, _)| name == p)
+                .map(|(_, arg)| *arg)
+                .unwrap_or_else(|| panic!("{id}: unexpected parameter {p}"));
+            assert_eq!(*a, want, "{id}: {call} against ({sig})");
+        }
+    }
+
     /// Each generated call passes exactly the arguments its `method_*` signature takes.
     #[test]
     fn entry_calls_match_the_signatures() {
@@ -359,71 +387,33 @@ mod tests {
         };
         for id in MethodId::ALL {
             let entry = id.info().gpu.entry;
-            let sig = METHOD_WGSL
-                .split(&format!("fn {entry}("))
-                .nth(1)
-                .and_then(|s| s.split(')').next())
-                .unwrap_or_else(|| panic!("{id}: no fn {entry}"));
-            let params: Vec<&str> = sig
-                .split(',')
-                .map(|p| p.split(':').next().unwrap_or("").trim())
-                .collect();
-            let call = entry_call(id, &b, "ray", "p");
-            let args: Vec<&str> = call
-                .trim_start_matches(entry)
-                .trim_matches(|c| c == '(' || c == ')')
-                .split(", ")
-                .collect();
-            assert_eq!(args.len(), params.len(), "{id}: {call} against ({sig})");
-            // The textures by role: the signature's names say which each is.
-            for (a, p) in args.iter().zip(&params) {
-                let want = match *p {
-                    "height" => "h",
-                    "gather_sampler" => "s",
-                    "maps" => "dm",
-                    "pyramid" => "py",
-                    "starts" => "ss",
-                    "cones" => "cm",
-                    "ray" => "ray",
-                    "p" => "p",
-                    other => panic!("{id}: unexpected parameter {other}"),
-                };
-                assert_eq!(*a, want, "{id}: {call} against ({sig})");
-            }
+            let roles = [
+                ("height", "h"),
+                ("gather_sampler", "s"),
+                ("maps", "dm"),
+                ("pyramid", "py"),
+                ("starts", "ss"),
+                ("cones", "cm"),
+                ("ray", "ray"),
+                ("p", "p"),
+            ];
+            assert_call_matches(id, entry, &entry_call(id, &b, "ray", "p"), &roles);
         }
         // The footprint-aware entries of the methods that trace a level's surface.
         for id in MethodId::ALL.into_iter().filter(|m| !m.info().exact) {
             let entry = format!("{}_at", id.info().gpu.entry);
-            let sig = METHOD_WGSL
-                .split(&format!("fn {entry}("))
-                .nth(1)
-                .and_then(|s| s.split(')').next())
-                .unwrap_or_else(|| panic!("{id}: no fn {entry}"));
-            let params: Vec<&str> = sig
-                .split(',')
-                .map(|p| p.split(':').next().unwrap_or("").trim())
-                .collect();
+            let roles = [
+                ("height", "h"),
+                ("mips", "mm"),
+                ("gather_sampler", "s"),
+                ("maps", "dm"),
+                ("cones", "cm"),
+                ("ray", "ray"),
+                ("s", "su"),
+                ("p", "p"),
+            ];
             let call = lod_entry_call(id, &b, "mm", "ray", "su", "p");
-            let args: Vec<&str> = call
-                .trim_start_matches(entry.as_str())
-                .trim_matches(|c| c == '(' || c == ')')
-                .split(", ")
-                .collect();
-            assert_eq!(args.len(), params.len(), "{id}: {call} against ({sig})");
-            for (a, p) in args.iter().zip(&params) {
-                let want = match *p {
-                    "height" => "h",
-                    "mips" => "mm",
-                    "gather_sampler" => "s",
-                    "maps" => "dm",
-                    "cones" => "cm",
-                    "ray" => "ray",
-                    "s" => "su",
-                    "p" => "p",
-                    other => panic!("{id}: unexpected parameter {other}"),
-                };
-                assert_eq!(*a, want, "{id}: {call} against ({sig})");
-            }
+            assert_call_matches(id, &entry, &call, &roles);
         }
         for id in MethodId::ALL.into_iter().filter(|m| m.info().exact) {
             assert_eq!(
