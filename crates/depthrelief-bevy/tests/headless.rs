@@ -619,6 +619,14 @@ fn agreement(image: &Image, field: &HeightField, method: Method, depth_scale: f3
     })
 }
 
+/// The rocks height field the plane's material bakes, as the CPU reads it.
+fn rocks() -> HeightField {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets")
+        .join(ROCKS);
+    load::load(&path, Convention::Height).expect("rocks")
+}
+
 /// Fails with what to install when the machine has no Vulkan driver at all (Bevy's own panic
 /// says only that no GPU was found).
 fn require_vulkan() {
@@ -649,10 +657,7 @@ fn bevy_render_agrees_with_the_cpu_reference() {
         cases().len(),
         "expected one capture per method"
     );
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets")
-        .join(ROCKS);
-    let field = load::load(&path, Convention::Height).expect("rocks");
+    let field = rocks();
     for (k, image) in &images {
         assert_eq!(image.texture_descriptor.format, TextureFormat::Rgba32Float);
         let Case {
@@ -765,10 +770,7 @@ fn the_depth_prepass_holds_the_relief_hit() {
         methods.len(),
         "expected one capture per method"
     );
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets")
-        .join(ROCKS);
-    let field = load::load(&path, Convention::Height).expect("rocks");
+    let field = rocks();
     for (k, image) in &images {
         let method = methods[*k].default_method();
         let (share, covered) = prepass_agreement(image, &field, method, false);
@@ -920,10 +922,7 @@ fn check_shadows(kind: LightKind, methods: &[MethodId]) {
         deferred: false,
     });
     assert_eq!(images.len(), cases.len(), "expected one capture per case");
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets")
-        .join(ROCKS);
-    let field = load::load(&path, Convention::Height).expect("rocks");
+    let field = rocks();
     for (k, image) in &images {
         let case = cases[*k];
         let a = shadow_agreement(image, &field, case.method, &light);
@@ -1081,10 +1080,7 @@ fn footprint_aware_tracing_matches_the_cpu_at_each_pixels_level() {
         deferred: false,
     });
     assert_eq!(images.len(), cases.len(), "expected one capture per case");
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets")
-        .join(ROCKS);
-    let field = load::load(&path, Convention::Height).expect("rocks");
+    let field = rocks();
     for (k, image) in &images {
         let case = cases[*k];
         let lod = case.lod.expect("a footprint-aware case");
