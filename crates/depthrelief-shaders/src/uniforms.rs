@@ -452,7 +452,7 @@ impl ReliefUniforms {
     }
 
     /// Sets the ambient occlusion and its parameters. With [`AoMode::Runtime`] the subset's
-    /// azimuth stride must divide [`ReliefUniforms::dirs_azimuth`] (checked on the CPU by
+    /// azimuth stride must divide [`MethodUniforms::dirs_azimuth`] (of `method`) (checked on the CPU by
     /// [`depthrelief_bake::ao::AoParams::validate`]); with [`AoMode::Baked`] the material must
     /// have been bound with an AO texture.
     pub fn set_ao(&mut self, mode: AoMode, params: &depthrelief_bake::ao::AoParams) {

@@ -3,8 +3,8 @@
 use crate::methods::{ConeParams, DepthMapParams, MaxMipParams, Method, PomParams, ReliefParams};
 
 /// Every method's parameters at once, as the tools' flags and the viewer's controls set them:
-/// [`MethodId::with_settings`] takes from it the fields its method reads (the registry's
-/// [`MethodInfo::params`]), so a front end fills one of these and never matches on methods.
+/// [`MethodId::with_settings`](super::MethodId::with_settings) takes from it the fields its method reads (the registry's
+/// [`MethodInfo::params`](super::MethodInfo::params)), so a front end fills one of these and never matches on methods.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MethodSettings {
     /// Linear steps (relief, depthmap).
@@ -48,7 +48,7 @@ impl Default for MethodSettings {
 }
 
 impl MethodSettings {
-    /// Sets the field named `field` (a [`Param::field`]: `linear`, `binary`, `max_layers`,
+    /// Sets the field named `field` (a [`Param::field`](super::Param::field): `linear`, `binary`, `max_layers`,
     /// `max_iterations`, `max_steps`) to `value`.
     ///
     /// # Errors
