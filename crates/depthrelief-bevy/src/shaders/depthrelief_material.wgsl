@@ -99,10 +99,6 @@ fn f16_round(x: vec4<f32>) -> vec4<f32> {
 /// The mean mip chain's atlas (R32Float, lod.wgsl), gathered: read with DEPTHRELIEF_LOD.
 @group(#{MATERIAL_BIND_GROUP}) @binding(108) var relief_mip_atlas: texture_2d<f32>;
 
-/// The trace of the method the key's shader def selects (`trace_method`, generated from the
-/// method registry by `depthrelief_bevy::shaders::material_wgsl`). Without the bracket start in
-/// the key the depth maps' single bin is compiled alone (as depthrelief-render's BRACKET_START
-/// override does).
 /// The height field's addressing as a constant of the pipeline (DEPTHRELIEF_CLAMP, from the
 /// layout; the uniform holds the same): every texel read and every cell of the pyramid walks
 /// branches on it, and a constant folds those branches away where a uniform leaves them to run.
@@ -112,6 +108,11 @@ const RELIEF_ADDRESSING: u32 = 1u;
 const RELIEF_ADDRESSING: u32 = 0u;
 #endif
 
+/// The trace of the method the key's shader def selects (`trace_method`, generated from the
+/// method registry by `depthrelief_bevy::shaders::material_wgsl`). Without the bracket start in
+/// the key the depth maps' single bin is compiled alone (as depthrelief-render's BRACKET_START
+/// override does). With DEPTHRELIEF_LOD, `trace_method_at` on the surface at the pixel's
+/// level.
 fn run_trace(ray: ViewRay, lod: Lod) -> Trace {
     var p = relief.method;
     p.addressing = RELIEF_ADDRESSING;
