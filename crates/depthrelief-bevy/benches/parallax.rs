@@ -53,7 +53,7 @@ use depthrelief_bevy::bake_crate::baked::{
 };
 use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load::{self, Convention};
-use depthrelief_bevy::bake_crate::methods::{Method, PomParams, Precomputed, Tracer};
+use depthrelief_bevy::bake_crate::methods::{Method, PomParams, Tracer};
 use depthrelief_bevy::bake_crate::metrics::{WRONG_SURFACE_DEPTH, WRONG_SURFACE_TEXELS};
 use depthrelief_bevy::bake_crate::record::{RayRecord, SIMD_GROUP_8};
 use depthrelief_bevy::bake_crate::{exact, glam, Bake, BitDepth, Directions, HeightField, ViewRay};
@@ -751,18 +751,7 @@ fn fetches(
         ),
         Series::Plain | Series::BevyRelief(_) => return Ok(None),
     };
-    let tracer = Tracer::with_precomputed(
-        &data.field,
-        DEPTH_SCALE,
-        method,
-        Precomputed {
-            maps: data.maps.as_ref(),
-            pyramid: data.pyramid.as_ref(),
-            starts: data.starts.as_ref(),
-            cones: data.cones.as_ref(),
-            mips: None,
-        },
-    )?;
+    let tracer = Tracer::with_precomputed(&data.field, DEPTH_SCALE, method, data.precomputed())?;
     let traces: Vec<_> = rays.par_iter().map(|r| tracer.trace(&r.2)).collect();
     let mut record = RayRecord::new(size, size);
     let mut total = 0u64;

@@ -63,8 +63,7 @@ pub fn material_wgsl() -> String {
     entries.extend(
         MethodId::ALL
             .into_iter()
-            .filter(|m| !m.info().exact)
-            .map(|m| format!("{}_at", m.info().gpu.entry)),
+            .filter_map(depthrelief_shaders::lod_entry),
     );
     format!(
         "#import {LIBRARY_IMPORT_PATH}::{{{}}}\n{MATERIAL_WGSL}\n{}#ifdef DEPTHRELIEF_LOD\n{}#endif\n",

@@ -9,6 +9,7 @@ use bevy::render::render_resource::{
 };
 use depthrelief_bake::baked::{ConeMap, MeanMips, MinPyramid, SafeStarts};
 use depthrelief_bake::load::Convention;
+use depthrelief_bake::methods::Precomputed;
 use depthrelief_bake::{Addressing, DepthMapSet, HeightError, HeightField};
 use depthrelief_shaders::MipAtlas;
 
@@ -79,6 +80,20 @@ pub struct ReliefData {
 }
 
 impl ReliefData {
+    /// This data as the CPU tracer reads it (`Tracer::with_precomputed`), for checking what
+    /// the GPU draws against the method's CPU twin; no mean mip chain (the CPU's footprint-aware
+    /// trace needs `MeanMips::build` of the field beside it).
+    #[must_use]
+    pub fn precomputed(&self) -> Precomputed<'_> {
+        Precomputed {
+            maps: self.maps.as_ref(),
+            pyramid: self.pyramid.as_ref(),
+            starts: self.starts.as_ref(),
+            cones: self.cones.as_ref(),
+            mips: None,
+        }
+    }
+
     /// The layout of this data in the shader.
     #[must_use]
     pub fn layout(&self) -> ReliefLayout {

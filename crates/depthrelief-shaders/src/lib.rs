@@ -66,7 +66,7 @@ pub mod wgsl;
 pub use atlas::MipAtlas;
 pub use uniforms::{AoMode, Display, MethodUniforms, ReliefUniforms, ShadowMode};
 pub use wgsl::{
-    entry_call, fragment_entry, heatmap_table_wgsl, library_wgsl, light_fragment_entry,
+    entry_call, fragment_entry, heatmap_table_wgsl, library_wgsl, light_fragment_entry, lod_entry,
     lod_entry_call, method_dispatch_wgsl, pipeline_wgsl, run_function,
     shader_def_dispatch_lod_wgsl, shader_def_dispatch_wgsl, Bindings, LIBRARY_FILES,
 };

@@ -213,29 +213,40 @@ pub struct Bindings<'a> {
 /// [`MethodInfo::reads`]: depthrelief_bake::methods::MethodInfo::reads
 #[must_use]
 pub fn entry_call(id: MethodId, bindings: &Bindings<'_>, ray: &str, params: &str) -> String {
-    let reads = id.info().reads;
     let mut args = vec![bindings.height, bindings.gather_sampler];
-    if reads.depth_maps {
-        args.push(bindings.depth_maps);
-    }
-    if reads.pyramid {
-        args.push(bindings.pyramid);
-    }
-    if reads.safe_starts {
-        args.push(bindings.safe_starts);
-    }
-    if reads.cones.is_some() {
-        args.push(bindings.cone_map);
-    }
+    args.extend(baked_args(id, bindings));
     args.extend([ray, params]);
     format!("{}({})", id.info().gpu.entry, args.join(", "))
 }
 
-/// The WGSL call of `id`'s footprint-aware engine function on the surface expression `surface`
-/// (a `Surface` of `lod.wgsl`), the mean mip chain's atlas being `mips`: `{entry}_at` in
-/// `method.wgsl`, with the arguments of [`entry_call`] and `mips` after the height, `surface`
-/// after the ray, for a method that traces the level's surface; [`entry_call`] itself for the
-/// exact methods, which trace level 0 at every level (`Tracer::traces_levels` on the CPU).
+/// The baked textures `id` reads ([`MethodInfo::reads`](depthrelief_bake::methods::MethodInfo::reads)),
+/// in the order of every `method_*` signature: depth maps, pyramid, safe starts, cone map.
+fn baked_args<'a>(id: MethodId, bindings: &Bindings<'a>) -> Vec<&'a str> {
+    let reads = id.info().reads;
+    [
+        (reads.depth_maps, bindings.depth_maps),
+        (reads.pyramid, bindings.pyramid),
+        (reads.safe_starts, bindings.safe_starts),
+        (reads.cones.is_some(), bindings.cone_map),
+    ]
+    .into_iter()
+    .filter(|(read, _)| *read)
+    .map(|(_, name)| name)
+    .collect()
+}
+
+/// The name of `id`'s footprint-aware engine function in `method.wgsl` (`{entry}_at`), `None`
+/// for the exact methods, which trace level 0 at every level (`Tracer::traces_levels` on the
+/// CPU).
+#[must_use]
+pub fn lod_entry(id: MethodId) -> Option<String> {
+    (!id.info().exact).then(|| format!("{}_at", id.info().gpu.entry))
+}
+
+/// The WGSL call of `id`'s footprint-aware engine function ([`lod_entry`]) on the surface
+/// expression `surface` (a `Surface` of `lod.wgsl`), the mean mip chain's atlas being `mips`:
+/// the height, `mips`, the sampler, the baked textures as in [`entry_call`], the ray,
+/// `surface`, the parameters; [`entry_call`] itself for the exact methods.
 #[must_use]
 pub fn lod_entry_call(
     id: MethodId,
@@ -245,21 +256,13 @@ pub fn lod_entry_call(
     surface: &str,
     params: &str,
 ) -> String {
-    let call = entry_call(id, bindings, ray, params);
-    if id.info().exact {
-        return call;
-    }
-    let entry = id.info().gpu.entry;
-    let args = call
-        .strip_prefix(entry)
-        .and_then(|a| a.strip_prefix('('))
-        .and_then(|a| a.strip_suffix(')'))
-        .unwrap_or_default();
-    let mut args: Vec<&str> = args.split(", ").collect();
-    args.insert(1, mips);
-    let ray_at = args.len() - 1;
-    args.insert(ray_at, surface);
-    format!("{entry}_at({})", args.join(", "))
+    let Some(entry) = lod_entry(id) else {
+        return entry_call(id, bindings, ray, params);
+    };
+    let mut args = vec![bindings.height, mips, bindings.gather_sampler];
+    args.extend(baked_args(id, bindings));
+    args.extend([ray, surface, params]);
+    format!("{entry}({})", args.join(", "))
 }
 
 /// `#ifdef` over every method's shader def, `call` in each branch, `fallback`'s when none is set.
@@ -400,8 +403,10 @@ mod tests {
             assert_call_matches(id, entry, &entry_call(id, &b, "ray", "p"), &roles);
         }
         // The footprint-aware entries of the methods that trace a level's surface.
-        for id in MethodId::ALL.into_iter().filter(|m| !m.info().exact) {
-            let entry = format!("{}_at", id.info().gpu.entry);
+        for (id, entry) in MethodId::ALL
+            .into_iter()
+            .filter_map(|m| lod_entry(m).map(|e| (m, e)))
+        {
             let roles = [
                 ("height", "h"),
                 ("mips", "mm"),
