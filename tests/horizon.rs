@@ -2,14 +2,16 @@
 //! scene (the GPU's record replayed at the levels the GPU chose, reproduced from the record's
 //! own entries), shown to fail on perturbed levels; close-ups unchanged where the footprint is
 //! below one texel; and the CPU figures the acceptance rests on: fewer fetches, exact methods
-//! exact, less flicker.
+//! exact, less flicker beyond the supersampled reference's.
 //!
 //! The GPU tests need an adapter; on a machine without one they fail with the install line
 //! (`apt-get install -y mesa-vulkan-drivers` brings lavapipe). They never skip.
 
+use depthrelief::bake::baked::MinPyramid;
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::horizon::{
-    dolly, flicker, render_frame, replay_lod, visible_base, FrameScene, LodData,
+    dolly, flicker, render_frame, replay_lod, supersampled_reference, visible_base, FrameScene,
+    LodData,
 };
 use depthrelief::bake::lod::LodParams;
 use depthrelief::bake::methods::{DataSettings, Method, MethodData, MethodId};
@@ -249,6 +251,24 @@ fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_method
         light_world: shade::default_light(),
     };
     let path = dolly(&scene.params, 4, 1.0 / 64.0);
+    // Flicker is measured as the acceptance measures it: the frame-to-frame change beyond the
+    // supersampled reference's own along the same path (the dolly itself changes the image).
+    let pyramid = MinPyramid::build(&field);
+    let reference: Vec<_> = path
+        .iter()
+        .map(|p| {
+            supersampled_reference(
+                &FrameScene {
+                    params: *p,
+                    ..scene
+                },
+                &pyramid,
+                4,
+            )
+            .unwrap()
+        })
+        .collect();
+    let reference_flicker = flicker(&reference).unwrap();
     for id in [MethodId::Relief, MethodId::DepthMapExact] {
         let lod = LodParams::for_method(id);
         let tracer = data.tracer(&field, id.default_method()).unwrap();
@@ -278,7 +298,15 @@ fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_method
             charged(&on[0]),
             charged(&off[0])
         );
-        assert!(flicker(&on).unwrap() < 0.5 * flicker(&off).unwrap(), "{id}");
+        let (flicker_on, flicker_off) = (
+            flicker(&on).unwrap() - reference_flicker,
+            flicker(&off).unwrap() - reference_flicker,
+        );
+        eprintln!("{id}: flicker beyond the reference's {flicker_on:.5} against {flicker_off:.5}");
+        assert!(
+            flicker_on < 0.5 * flicker_off,
+            "{id}: flicker {flicker_on} against {flicker_off}"
+        );
         if id == MethodId::DepthMapExact {
             // Traced pixels (not faded out) keep the exact hit of level 0.
             let f = &on[0];

@@ -141,13 +141,14 @@ pub struct FrameScene<'a> {
 }
 
 /// The directions of the visible means [`crate::methods::MethodData::with_lod`] bakes: the
-/// depth maps' 32 azimuths × 16 polar rings (0° to 84.4°; views beyond read the last ring). At
-/// a grazing view what a block shows changes fast with the polar angle (walls hide the floors
-/// between them), so the polar rings matter more than the base level's resolution: on the
-/// horizon scene this grid at a base of 64² texels measured a lower colour error than 16 × 8 at
-/// 128².
+/// depth maps' 32 azimuths, and 16 polar rings from 0° to 88.1°, denser toward the horizon
+/// ([`crate::baked::VISIBLE_POLAR_STRETCH`]; views beyond read the last ring). At a grazing view
+/// what a block shows changes fast with the polar angle (walls hide the floors between them), so
+/// the polar rings matter more than the base level's resolution: on the horizon scene this grid
+/// at a base of 64² texels measured a lower colour error than 16 × 8 at 128², and stretching its
+/// rings toward the horizon lowered it again.
 pub const VISIBLE_DIRECTIONS: Directions = Directions {
-    azimuth: 32,
+    azimuth: 64,
     polar: 16,
 };
 
@@ -156,7 +157,7 @@ pub const VISIBLE_MAX_SIDE_LOG2: u32 = 6;
 
 /// The base level of the visible means for a field and a fade: the fade's start level, but no
 /// finer than 64 texels per side (`log2(max side) − 6`), which bounds them to 64² texels per
-/// direction (about 44 MB at [`VISIBLE_DIRECTIONS`] in `f32` on the CPU, half that in `f16`
+/// direction (about 90 MB at [`VISIBLE_DIRECTIONS`] in `f32` on the CPU, half that in `f16`
 /// on the GPU); a fade that starts below the base reads the base level.
 #[must_use]
 pub fn visible_base(field: &HeightField, lod: &LodParams) -> u32 {

@@ -94,7 +94,7 @@ impl Default for LodParams {
 }
 
 /// The fade start of the exact methods ([`LodParams::for_method`]), in levels.
-pub const EXACT_FADE_START: f32 = 2.0;
+pub const EXACT_FADE_START: f32 = 1.75;
 
 impl LodParams {
     /// The defaults for `method`. The methods that trace level 0 exactly (the registry's

@@ -232,19 +232,29 @@ struct VisibleSample {
     depth: f32,
 }
 
+/// Twin of `VISIBLE_LEVEL_BIAS`: the levels added to a pixel's level where it reads the
+/// visible means (a trilinear read filters twice as wide as the pixel's box).
+const VISIBLE_LEVEL_BIAS: f32 = -1.5;
+
+/// Twin of `VISIBLE_POLAR_STRETCH`: ring j of the visible means lies at
+/// atan(k * tan(j * 90° / polar)), so a view's ring coordinate is atan(tan θ / k) / step.
+const VISIBLE_POLAR_STRETCH: f32 = 3.0;
+
 /// Twin of `VisibleMeans::FETCHES`.
 const VISIBLE_FETCHES: u32 = 4u;
 
-/// The visible means along the tangent-space view v at uv and level: the four directions around
-/// v blended bilinearly in polar angle and azimuth (layer = ring * azimuth + bin), each one
-/// trilinear sample of its layer (mip level = level − base, clamped). Twin of
+/// The visible means along the tangent-space view v at uv to a pixel of level `level`: the four
+/// directions around v blended bilinearly in the rings' coordinate atan(tan θ / k) and azimuth
+/// (layer = ring * azimuth +
+/// bin), each one trilinear sample of its layer (mip level = level + VISIBLE_LEVEL_BIAS − base,
+/// clamped). Twin of
 /// `VisibleMeans::sample`.
 fn sample_visible(visible: texture_2d_array<f32>, filter_sampler: sampler, v: vec3<f32>, uv: vec2<f32>, level: f32, base: u32, azimuth: u32, polar: u32) -> VisibleSample {
     let horizontal = sqrt(v.x * v.x + v.y * v.y);
-    let theta = atan2(horizontal, -v.z);
+    let psi = atan2(horizontal, -v.z * VISIBLE_POLAR_STRETCH);
     let polar_step = 1.5707964 / f32(polar);
     let azimuth_step = 6.2831855 / f32(azimuth);
-    let tp = max(theta / polar_step, 0.0);
+    let tp = max(psi / polar_step, 0.0);
     let j0 = min(u32(floor(tp)), polar - 1u);
     let j1 = min(j0 + 1u, polar - 1u);
     var wj = 0.0;
@@ -261,7 +271,7 @@ fn sample_visible(visible: texture_2d_array<f32>, filter_sampler: sampler, v: ve
     let k0 = u32(k0f) % azimuth;
     let k1 = (k0 + 1u) % azimuth;
     let top = f32(textureNumLevels(visible) - 1u);
-    let m = clamp(level - f32(base), 0.0, top);
+    let m = clamp(level + VISIBLE_LEVEL_BIAS - f32(base), 0.0, top);
     let acc = textureSampleLevel(visible, filter_sampler, uv, j0 * azimuth + k0, m) * ((1.0 - wj) * (1.0 - wk))
         + textureSampleLevel(visible, filter_sampler, uv, j0 * azimuth + k1, m) * ((1.0 - wj) * wk)
         + textureSampleLevel(visible, filter_sampler, uv, j1 * azimuth + k0, m) * (wj * (1.0 - wk))

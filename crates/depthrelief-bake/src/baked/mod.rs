@@ -37,7 +37,7 @@ pub use file::BakedFileError;
 pub use mips::{MeanMips, MeanNormals};
 pub use pyramid::{CellAxis, MinPyramid};
 pub use safe_start::SafeStarts;
-pub use visible::VisibleMeans;
+pub use visible::{visible_ring_angle, VisibleMeans, VISIBLE_LEVEL_BIAS, VISIBLE_POLAR_STRETCH};
 
 use thiserror::Error;
 

@@ -32,6 +32,32 @@ use crate::height::{Addressing, HeightField};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+/// The levels added to a pixel's level where it reads the visible means ([`VisibleMeans::sample`]).
+/// A trilinear read at level `m` filters with a level-`m` block convolved with the bilinear tent
+/// of the same width, a standard deviation of `2^(m−1)` texels, twice that of the pixel's box of
+/// `2^L` texels at `m = L` (`2^L / √12`): matching the box of the footprint's longer axis takes
+/// `m = L − 0.79`, and a grazing footprint's shorter axis asks for a sharper read still. The value
+/// is the one of lowest colour error against the supersampled reference on the horizon scene
+/// (the rocks and a map of thin walls; `docs/method.md` §11). WGSL twin: `VISIBLE_LEVEL_BIAS`.
+pub const VISIBLE_LEVEL_BIAS: f32 = -1.5;
+
+/// How much denser the polar rings of the visible means are toward the horizon than toward the
+/// normal. Ring `j` of `P` lies at `θ_j = atan(k · tan(j · 90° / P))` (uniform in
+/// `ψ = atan(tan θ / k)`): near the normal the rings are `k` times sparser than a uniform grid,
+/// near the horizon `k` times denser. What a block shows changes with the horizontal travel
+/// `tan θ` of a ray through the relief, slowly at a steep view and fast at a grazing one, where
+/// walls start to hide the floors between them; a far pixel of a floor is seen at a grazing
+/// view, so that is where the rings are spent. WGSL twin: `VISIBLE_POLAR_STRETCH`.
+pub const VISIBLE_POLAR_STRETCH: f32 = 3.0;
+
+/// The polar angle of ring `j` of `polar` (radians): `atan(k · tan(j · 90° / polar))`,
+/// `k` [`VISIBLE_POLAR_STRETCH`].
+#[must_use]
+pub fn visible_ring_angle(j: u32, polar: u32) -> f64 {
+    let psi = f64::from(j) * std::f64::consts::FRAC_PI_2 / f64::from(polar);
+    (f64::from(VISIBLE_POLAR_STRETCH) * psi.tan()).atan()
+}
+
 /// Values per texel: the mean normal and the mean depth.
 pub const VISIBLE_VALUES: usize = 4;
 
@@ -155,7 +181,9 @@ impl VisibleMeans {
         let layers: Vec<Vec<Level>> = (0..directions.count())
             .into_par_iter()
             .map(|layer| {
-                let (t, p) = directions.angles(layer);
+                let (j, _) = directions.bins(layer);
+                let (_, p) = directions.angles(layer);
+                let t = visible_ring_angle(j, directions.polar);
                 let slope = f64::from(depth_scale) * t.tan();
                 let (a, b) = (slope * p.cos(), slope * p.sin());
                 let mut sums = vec![[0.0f64; VISIBLE_VALUES + 1]; (bw * bh) as usize];
@@ -310,14 +338,15 @@ impl VisibleMeans {
     }
 
     /// The four directions around the tangent-space view direction `v` (`v.z < 0`) and their
-    /// bilinear weights in polar angle and azimuth (the last ring repeats past it). WGSL twin:
+    /// bilinear weights in the rings' coordinate `ψ = atan(tan θ / k)` ([`visible_ring_angle`])
+    /// and azimuth (the last ring repeats past it). WGSL twin:
     /// `visible_directions`.
     #[must_use]
     pub fn around(&self, v: Vec3) -> [(u32, f32); 4] {
         let d = self.directions;
         let horizontal = (v.x * v.x + v.y * v.y).sqrt();
-        let theta = horizontal.atan2(-v.z);
-        let tp = (theta / d.polar_step()).max(0.0);
+        let psi = horizontal.atan2(-v.z * VISIBLE_POLAR_STRETCH);
+        let tp = (psi / d.polar_step()).max(0.0);
         let j0 = (tp.floor() as u32).min(d.polar - 1);
         let j1 = (j0 + 1).min(d.polar - 1);
         let wj = if j1 == j0 {
@@ -342,13 +371,16 @@ impl VisibleMeans {
         ]
     }
 
-    /// What the relief shows along `v` at `uv` and `level` (fractional; below the base it reads
-    /// the base): blended over the four directions around `v` ([`VisibleMeans::around`]) and
-    /// linearly between the two levels around `level`, as a GPU's trilinear filter does.
+    /// What the relief shows along `v` at `uv` to a pixel of level `level` (fractional): read at
+    /// `level +` [`VISIBLE_LEVEL_BIAS`] (below the base it reads the base), blended over the four
+    /// directions around `v` ([`VisibleMeans::around`]) and linearly between the two levels
+    /// around it, as a GPU's trilinear filter does.
     /// [`VisibleMeans::FETCHES`] fetches.
     #[must_use]
     pub fn sample(&self, v: Vec3, uv: Vec2, level: f32) -> VisibleSample {
-        let level = level.max(self.base_level as f32).min(self.top() as f32);
+        let level = (level + VISIBLE_LEVEL_BIAS)
+            .max(self.base_level as f32)
+            .min(self.top() as f32);
         let l = level.floor() as u32;
         let wl = level - l as f32;
         let mut acc = [0.0f32; VISIBLE_VALUES];
@@ -402,6 +434,40 @@ mod tests {
         assert!(k > 0.1 && k < 0.5, "{k}");
         // A light along the mean keeps most of the mean's Lambert.
         assert!(visible_lambert(&s, Vec3::Z) >= 0.6 - 1e-6);
+    }
+
+    #[test]
+    fn a_view_along_a_baked_direction_reads_that_direction_alone() {
+        // The bake lays ring j at visible_ring_angle and `around` inverts that mapping: a view
+        // along a baked direction puts all its weight on the direction's own layer.
+        let f = HeightField::from_fn(16, 16, |_, _| 0.5);
+        let d = Directions::new(8, 6);
+        let m = VisibleMeans::build(&f, 0.1, d, 2);
+        // Ring 0 is the normal itself, where every azimuth is the same direction.
+        for layer in d.azimuth..d.count() {
+            let (j, k) = d.bins(layer);
+            let theta = visible_ring_angle(j, d.polar) as f32;
+            let phi = (f64::from(k) * std::f64::consts::TAU / f64::from(d.azimuth)) as f32;
+            let v = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                -theta.cos(),
+            );
+            let weight: f32 = m
+                .around(v)
+                .iter()
+                .filter(|(l, _)| *l == layer)
+                .map(|(_, w)| w)
+                .sum();
+            assert!(
+                weight > 0.999,
+                "layer {layer} (ring {j}, bin {k}): weight {weight}"
+            );
+        }
+        // The rings crowd toward the horizon (the last within 2° of it) and thin out toward the
+        // normal (the first off the normal at three times a uniform step).
+        assert!(visible_ring_angle(15, 16).to_degrees() > 88.0);
+        assert!(visible_ring_angle(1, 16).to_degrees() > 16.0);
     }
 
     #[test]
