@@ -10,8 +10,7 @@
 use depthrelief::bake::baked::MinPyramid;
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::horizon::{
-    dolly, flicker, render_frame, replay_lod, supersampled_reference, visible_base, FrameScene,
-    LodData,
+    dolly, flicker, reference_flicker, render_frame, replay_lod, visible_base, FrameScene, LodData,
 };
 use depthrelief::bake::lod::LodParams;
 use depthrelief::bake::methods::{DataSettings, Method, MethodData, MethodId};
@@ -254,21 +253,7 @@ fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_method
     // Flicker is measured as the acceptance measures it: the frame-to-frame change beyond the
     // supersampled reference's own along the same path (the dolly itself changes the image).
     let pyramid = MinPyramid::build(&field);
-    let reference: Vec<_> = path
-        .iter()
-        .map(|p| {
-            supersampled_reference(
-                &FrameScene {
-                    params: *p,
-                    ..scene
-                },
-                &pyramid,
-                4,
-            )
-            .unwrap()
-        })
-        .collect();
-    let reference_flicker = flicker(&reference).unwrap();
+    let reference_flicker = reference_flicker(&scene, &path, &pyramid, 4).unwrap();
     for id in [MethodId::Relief, MethodId::DepthMapExact] {
         let lod = LodParams::for_method(id);
         let tracer = data.tracer(&field, id.default_method()).unwrap();

@@ -661,6 +661,34 @@ pub fn flicker(frames: &[Frame]) -> Result<f64, FrameError> {
     Ok(sum / (frames.len() - 1) as f64)
 }
 
+/// The flicker of the supersampled reference along `path` ([`supersampled_reference`] at `rate`
+/// of each of its camera positions, then [`flicker`]): the change the motion itself makes,
+/// which a frame sequence's own flicker is measured beyond.
+///
+/// # Errors
+/// As [`supersampled_reference`].
+pub fn reference_flicker(
+    scene: &FrameScene<'_>,
+    path: &[SceneParams],
+    pyramid: &MinPyramid,
+    rate: u32,
+) -> Result<f64, FrameError> {
+    let frames = path
+        .iter()
+        .map(|p| {
+            supersampled_reference(
+                &FrameScene {
+                    params: *p,
+                    ..*scene
+                },
+                pyramid,
+                rate,
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    flicker(&frames)
+}
+
 /// The ground scene's dolly: `frames` camera positions `k · step` along the heading, for the
 /// flicker measurement.
 #[must_use]

@@ -18,7 +18,8 @@ use clap::Parser;
 use depthrelief::bake::atomic::write_set_atomic;
 use depthrelief::bake::baked::MinPyramid;
 use depthrelief::bake::horizon::{
-    dolly, flicker, render_frame, supersampled_reference, visible_base, Frame, FrameScene,
+    dolly, flicker, reference_flicker, render_frame, supersampled_reference, visible_base, Frame,
+    FrameScene,
 };
 use depthrelief::bake::lod::LodParams;
 use depthrelief::bake::methods::{DataSettings, MethodData, MethodId};
@@ -195,20 +196,12 @@ fn main() -> Result<()> {
     let path = dolly(&params, args.frames, args.dolly_step);
     let reference_flicker = if args.frames >= 2 {
         eprintln!("horizon: dolly reference, {} frames", args.frames);
-        let frames: Vec<Frame> = path
-            .iter()
-            .map(|p| {
-                supersampled_reference(
-                    &FrameScene {
-                        params: *p,
-                        ..scene
-                    },
-                    &pyramid,
-                    args.flicker_rate,
-                )
-            })
-            .collect::<Result<_, _>>()?;
-        Some(flicker(&frames)?)
+        Some(reference_flicker(
+            &scene,
+            &path,
+            &pyramid,
+            args.flicker_rate,
+        )?)
     } else {
         None
     };
