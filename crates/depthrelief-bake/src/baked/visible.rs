@@ -339,8 +339,8 @@ impl VisibleMeans {
 
     /// The four directions around the tangent-space view direction `v` (`v.z < 0`) and their
     /// bilinear weights in the rings' coordinate `ψ = atan(tan θ / k)` ([`visible_ring_angle`])
-    /// and azimuth (the last ring repeats past it). WGSL twin:
-    /// `visible_directions`.
+    /// and azimuth (the last ring repeats past it). WGSL twin: the first half of
+    /// `sample_visible`, which reads these four layers.
     #[must_use]
     pub fn around(&self, v: Vec3) -> [(u32, f32); 4] {
         let d = self.directions;
