@@ -7,7 +7,6 @@
 //! The GPU tests need an adapter; on a machine without one they fail with the install line
 //! (`apt-get install -y mesa-vulkan-drivers` brings lavapipe). They never skip.
 
-use depthrelief::bake::baked::MinPyramid;
 use depthrelief::bake::builtin::Builtin;
 use depthrelief::bake::horizon::{
     dolly, flicker, reference_flicker, render_frame, replay_lod, visible_base, FrameScene, LodData,
@@ -252,8 +251,11 @@ fn footprint_aware_tracing_fetches_less_flickers_less_and_keeps_the_exact_method
     let path = dolly(&scene.params, 4, 1.0 / 64.0);
     // Flicker is measured as the acceptance measures it: the frame-to-frame change beyond the
     // supersampled reference's own along the same path (the dolly itself changes the image).
-    let pyramid = MinPyramid::build(&field);
-    let reference_flicker = reference_flicker(&scene, &path, &pyramid, 4).unwrap();
+    let pyramid = data
+        .pyramid
+        .as_ref()
+        .expect("the GPU methods' data holds maxmip's pyramid");
+    let reference_flicker = reference_flicker(&scene, &path, pyramid, 4).unwrap();
     for id in [MethodId::Relief, MethodId::DepthMapExact] {
         let lod = LodParams::for_method(id);
         let tracer = data.tracer(&field, id.default_method()).unwrap();

@@ -140,13 +140,13 @@ pub struct FrameScene<'a> {
     pub light_world: Vec3,
 }
 
-/// The directions of the visible means [`crate::methods::MethodData::with_lod`] bakes: the
-/// depth maps' 32 azimuths, and 16 polar rings from 0° to 88.1°, denser toward the horizon
-/// ([`crate::baked::VISIBLE_POLAR_STRETCH`]; views beyond read the last ring). At a grazing view
-/// what a block shows changes fast with the polar angle (walls hide the floors between them), so
-/// the polar rings matter more than the base level's resolution: on the horizon scene this grid
-/// at a base of 64² texels measured a lower colour error than 16 × 8 at 128², and stretching its
-/// rings toward the horizon lowered it again.
+/// The directions of the visible means [`crate::methods::MethodData::with_lod`] bakes: 64
+/// azimuths (twice the depth maps') and 16 polar rings from 0° to 88.1°, denser toward the
+/// horizon ([`crate::baked::VISIBLE_POLAR_STRETCH`]; views beyond read the last ring). At a
+/// grazing view what a block shows changes fast with the view (walls hide the floors between
+/// them), so the directions matter more than the base level's resolution: on the horizon scene
+/// 32 × 16 at a base of 64² texels measured a lower colour error than 16 × 8 at 128², and twice
+/// the azimuths and the rings stretched toward the horizon lowered it again.
 pub const VISIBLE_DIRECTIONS: Directions = Directions {
     azimuth: 64,
     polar: 16,

@@ -245,10 +245,8 @@ const VISIBLE_FETCHES: u32 = 4u;
 
 /// The visible means along the tangent-space view v at uv to a pixel of level `level`: the four
 /// directions around v blended bilinearly in the rings' coordinate atan(tan θ / k) and azimuth
-/// (layer = ring * azimuth +
-/// bin), each one trilinear sample of its layer (mip level = level + VISIBLE_LEVEL_BIAS − base,
-/// clamped). Twin of
-/// `VisibleMeans::sample`.
+/// (layer = ring * azimuth + bin), each one trilinear sample of its layer (mip level = level +
+/// VISIBLE_LEVEL_BIAS − base, clamped). Twin of `VisibleMeans::sample`.
 fn sample_visible(visible: texture_2d_array<f32>, filter_sampler: sampler, v: vec3<f32>, uv: vec2<f32>, level: f32, base: u32, azimuth: u32, polar: u32) -> VisibleSample {
     let horizontal = sqrt(v.x * v.x + v.y * v.y);
     let psi = atan2(horizontal, -v.z * VISIBLE_POLAR_STRETCH);
