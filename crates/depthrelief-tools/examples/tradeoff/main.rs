@@ -1,7 +1,8 @@
 //! `tradeoff`: speed against accuracy for every method of depthrelief.
 //!
 //! Sweeps every method of the registry but the ground truth, and a few named settings of them
-//! (`sweep::VARIANTS`), over their settings on three scenes at five view angles, measures each
+//! (`sweep::VARIANTS`), over their settings on three scenes at five view angles and on the
+//! ground scene with and without footprint-aware tracing (`ground`), measures each
 //! point (fetches and error on the CPU reference against the exact intersector, GPU
 //! milliseconds on the headless wgpu device, bake time and memory of its baked data), and
 //! writes `tradeoff.csv`, the charts `tradeoff.svg` / `tradeoff.png` and `report.md`. The
@@ -11,6 +12,7 @@
 
 mod chart;
 mod gpu;
+mod ground;
 mod report;
 mod sweep;
 
@@ -48,8 +50,8 @@ struct Args {
     #[arg(long, value_name = "DIR", default_value = "out/tradeoff")]
     out: PathBuf,
 
-    /// A reduced sweep that still covers every series, scene and view (about three minutes on
-    /// two cores).
+    /// A reduced sweep that still covers every series, scene and view (about five minutes on
+    /// two cores, half of them the ground scene at its own 512²).
     #[arg(long)]
     quick: bool,
 
@@ -73,9 +75,20 @@ struct Args {
     #[arg(long, value_name = "S", default_value = "0.1", value_parser = args::parse_depth_scale)]
     depth_scale: f32,
 
-    /// Only these scenes (default, rocks, bevy-cube), comma-separated.
+    /// Only these scenes (default, rocks, bevy-cube, and ground: the floor to the horizon,
+    /// every setting on the default data with and without footprint-aware tracing),
+    /// comma-separated.
     #[arg(long, value_name = "A,B", value_delimiter = ',')]
     scenes: Option<Vec<String>>,
+
+    /// The ground scene's supersampled reference: N x N rays per pixel.
+    #[arg(long, value_name = "N", default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
+    ground_rate: u32,
+
+    /// The ground scene's image side, pixels (its own: at the views' smaller sizes a pixel of
+    /// the ground covers so many texels that nearly every relief pixel fades out).
+    #[arg(long, value_name = "N", default_value_t = 512, value_parser = clap::value_parser!(u32).range(16..=4096))]
+    ground_size: u32,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -283,7 +296,13 @@ fn main() -> Result<()> {
         .size
         .unwrap_or(if args.quick { (192, 192) } else { (256, 256) });
     let only: &[String] = args.scenes.as_deref().unwrap_or(&[]);
-    let scenes = depthrelief_tools::scenes::select(only)?;
+    let with_ground = only.is_empty() || only.iter().any(|s| s == ground::GROUND);
+    let views_only: Vec<&String> = only.iter().filter(|s| *s != ground::GROUND).collect();
+    let scenes = if !only.is_empty() && views_only.is_empty() {
+        Vec::new()
+    } else {
+        depthrelief_tools::scenes::select(&views_only)?
+    };
     let points = grid.points();
     let bakes = Grid::bakes_needed(&points);
     let cone_maps = Grid::cone_maps_needed(&points);
@@ -312,7 +331,8 @@ fn main() -> Result<()> {
     // Progress: bakes, CPU points and GPU frames.
     let views = sweep::THETAS.len() as u64;
     let per_view = points.len() as u64 * (1 + u64::from(ctx.is_some()) * u64::from(frames + 1));
-    let total = scenes.len() as u64 * ((bakes.len() + cone_maps.len()) as u64 + views * per_view);
+    let total = scenes.len() as u64 * ((bakes.len() + cone_maps.len()) as u64 + views * per_view)
+        + if with_ground { points.len() as u64 } else { 0 };
     let bar = ProgressBar::new(total);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}")
@@ -561,6 +581,25 @@ fn main() -> Result<()> {
             auto.push((spec.name, choice, t.elapsed().as_secs_f64()));
         }
     }
+    let ground = if with_ground {
+        let g = ground::run(
+            ctx.as_ref(),
+            &points,
+            (args.ground_size, args.ground_size),
+            args.depth_scale,
+            args.ground_rate,
+            frames,
+            &|m: &str| {
+                bar.set_message(m.to_owned());
+                if !m.starts_with("ground: baking") && !m.starts_with("ground: the") {
+                    bar.inc(1);
+                }
+            },
+        )?;
+        Some(g)
+    } else {
+        None
+    };
     bar.finish_and_clear();
 
     let info = RunInfo {
@@ -577,26 +616,38 @@ fn main() -> Result<()> {
     let csv = report::csv(&rows)?;
     let svg = chart::svg(&rows)?;
     let png = chart::png(&rows)?;
-    let md = report::markdown(&rows, &info);
-    depthrelief::bake::atomic::write_set_atomic(
-        &args.out,
-        &[
-            ("tradeoff.csv", csv.as_bytes()),
-            ("tradeoff.svg", svg.as_bytes()),
-            ("tradeoff.png", &png),
-            ("report.md", md.as_bytes()),
-        ],
-    )
-    .with_context(|| format!("--out {}", args.out.display()))?;
+    let mut md = report::markdown(&rows, &info);
+    let ground_csv = match &ground {
+        Some((g, gi)) => {
+            md.push_str(&ground::markdown(g, gi));
+            Some(ground::csv(g)?)
+        }
+        None => None,
+    };
+    let mut files: Vec<(&str, &[u8])> = vec![
+        ("tradeoff.csv", csv.as_bytes()),
+        ("tradeoff.svg", svg.as_bytes()),
+        ("tradeoff.png", &png),
+        ("report.md", md.as_bytes()),
+    ];
+    if let Some(g) = &ground_csv {
+        files.push(("ground.csv", g.as_bytes()));
+    }
+    depthrelief::bake::atomic::write_set_atomic(&args.out, &files)
+        .with_context(|| format!("--out {}", args.out.display()))?;
     let auto_s: f64 = info.auto.iter().map(|a| a.2).sum();
     eprintln!(
         "bakes {:.1} s, CPU traces {:.1} s, GPU {:.1} s, Bake::auto {auto_s:.1} s",
         phases[0], phases[1], phases[2]
     );
+    if let Some((g, gi)) = &ground {
+        eprintln!("ground: {} rows in {:.1} s", g.len(), gi.seconds);
+    }
     eprintln!(
-        "{} points in {:.1} s; wrote tradeoff.csv, tradeoff.svg, tradeoff.png, report.md to {}",
+        "{} points in {:.1} s; wrote tradeoff.csv, tradeoff.svg, tradeoff.png, report.md{} to {}",
         rows.len(),
         info.seconds,
+        if ground.is_some() { ", ground.csv" } else { "" },
         args.out.display()
     );
     Ok(())
