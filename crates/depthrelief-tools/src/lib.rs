@@ -3,12 +3,13 @@
 //! the root package's `viewer` example all parse their common flags with [`args`]; the
 //! comparison and the sweep measure the same [`scenes`], the comparison and the `horizon` tool
 //! the same [`ground`] figures; every GPU timing loop is
-//! [`timing::alternated`]. The methods and their ladders come from the method registry
+//! [`timing::alternated`]; `Method::auto`'s cost is fitted to a GPU by [`auto_cost`]. The methods and their ladders come from the method registry
 //! (`depthrelief::bake::methods::REGISTRY`). See `README.md` for the tools and how to run them.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod args;
+pub mod auto_cost;
 pub mod ground;
 pub mod scenes;
 pub mod timing;

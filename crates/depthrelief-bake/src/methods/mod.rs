@@ -15,6 +15,7 @@
 //! ([`DepthMapSet::fetch`]). A search sample at depth `d >= 1` is solid by definition (`H <= 1`)
 //! and costs no fetch.
 
+pub mod auto;
 pub mod common;
 pub mod cone;
 pub mod depthmap;
@@ -167,6 +168,10 @@ pub enum MethodError {
     /// A parameter is out of range.
     #[error("invalid method parameter: {0}")]
     Invalid(String),
+    /// [`Method::auto`] was given a bad budget, or no setting meets it (the message says
+    /// which, and the most accurate setting where none does).
+    #[error("auto: {0}")]
+    Auto(String),
 }
 
 /// The min pyramid and the safe starts a `depthmap-exact` walk reads (the view ray's and the

@@ -23,6 +23,7 @@ use clap::Parser;
 use depthrelief::bake::atomic::write_set_atomic;
 use depthrelief::bake::baked::ConeKind;
 use depthrelief::bake::exact;
+use depthrelief::bake::methods::auto::{AutoCost, AutoMethodBudget};
 use depthrelief::bake::methods::{
     BakedData, DataSettings, Method, MethodData, MethodId, MethodSettings,
 };
@@ -365,6 +366,101 @@ fn measure(field: &HeightField, baked: &Baked, method: &Method, view: &View) -> 
     })
 }
 
+/// The `method` of the rows `Method::auto` chose.
+const AUTO: &str = "auto";
+
+/// What `Method::auto` said at one row and floor.
+struct AutoNote {
+    scene: &'static str,
+    theta: f32,
+    floor: f64,
+    /// Its reason, or why nothing was chosen.
+    choice: Option<String>,
+    /// Seconds the choice took (the sample's traces, shared by the floors of a row).
+    seconds: f64,
+}
+
+/// The fastest row (GPU ms) among `rows` of one scene and θ that meets `floor` on the rendered
+/// frame and passes `pick`.
+fn fastest<'a>(
+    rows: &'a [Row],
+    scene: &str,
+    theta: f32,
+    floor: f64,
+    pick: impl Fn(&Row) -> bool,
+) -> Option<&'a Row> {
+    rows.iter()
+        .filter(|r| r.scene == scene && r.theta == theta && r.figures.wrong <= floor)
+        .filter(|r| r.gpu_ms.is_some() && pick(r))
+        .min_by(|a, b| a.gpu_ms.unwrap_or(0.0).total_cmp(&b.gpu_ms.unwrap_or(0.0)))
+}
+
+/// Whether a row's method is one of the project's own (the registry's `ours`).
+fn ours(r: &Row) -> Option<bool> {
+    r.method.parse::<MethodId>().ok().map(|m| m.info().ours)
+}
+
+/// The section on speed at equal accuracy: per scene, θ and floor, the fastest row of the
+/// project's methods against the fastest of the peers, and `Method::auto`'s choice against the
+/// fastest of all (GPU ms, the same rounds).
+fn fastest_markdown(rows: &[Row], autos: &[AutoNote]) -> String {
+    let mut s = String::from(
+        "## Fastest at equal accuracy, and `Method::auto`\n\nPer row and floor, among the rows above that meet the floor on the rendered frame (defaults and cheapest settings): the fastest of the project's methods (`depthmap`, `depthmap-exact`) and of the peers, by GPU ms, and their ratio (peer / ours: above 1 when ours is faster). Then `Method::auto` with that budget: its choice, its wrong surface on the frame, its GPU ms over the fastest row of any method that meets the floor. Its cost model: fetches charged by 8-lane groups, fitted to the adapter per method on the scene's plane views (`depthrelief_tools::auto_cost`); its sample: 2 azimuths of the plane at the row's θ (the sphere: every default view angle), one 8 × 4 tile in 16 of a 512² frame, within 70 % of the budget.\n\n| scene | θ | floor | fastest of ours | ms | fastest peer | ms | peer / ours | auto's choice | wrong | ms | auto / fastest | meets | selection s |\n| --- | ---: | ---: | --- | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: | --- | ---: |\n",
+    );
+    let label = |r: &Row| format!("{} {}", r.method, r.setting);
+    for a in autos {
+        let ours_best = fastest(rows, a.scene, a.theta, a.floor, |r| ours(r) == Some(true));
+        let peer_best = fastest(rows, a.scene, a.theta, a.floor, |r| ours(r) == Some(false));
+        let any_best = fastest(rows, a.scene, a.theta, a.floor, |r| r.method != AUTO);
+        let floor_label = FLOORS.iter().find(|f| f.0 == a.floor).map_or("", |f| f.1);
+        let auto_row = rows.iter().find(|r| {
+            r.scene == a.scene && r.theta == a.theta && r.method == AUTO && r.which == floor_label
+        });
+        let ms = |r: Option<&Row>| {
+            r.and_then(|r| r.gpu_ms)
+                .map_or("–".into(), |m| format!("{m:.1}"))
+        };
+        let ratio = |a: Option<&Row>, b: Option<&Row>| match (
+            a.and_then(|r| r.gpu_ms),
+            b.and_then(|r| r.gpu_ms),
+        ) {
+            (Some(x), Some(y)) if y > 0.0 => format!("{:.2}", x / y),
+            _ => "–".into(),
+        };
+        let (choice, wrong, meets) = match auto_row {
+            Some(r) => (
+                r.setting.clone(),
+                format!("{:.2} %", 100.0 * r.figures.wrong),
+                if r.figures.wrong <= a.floor {
+                    "yes"
+                } else {
+                    "no"
+                },
+            ),
+            None => (a.choice.clone().unwrap_or_default(), "–".into(), "–"),
+        };
+        s.push_str(&format!(
+            "| {} | {} | {} % | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
+            a.scene,
+            a.theta,
+            100.0 * a.floor,
+            ours_best.map_or("none".into(), label),
+            ms(ours_best),
+            peer_best.map_or("none".into(), label),
+            ms(peer_best),
+            ratio(peer_best, ours_best),
+            choice,
+            wrong,
+            ms(auto_row),
+            ratio(auto_row, any_best),
+            meets,
+            a.seconds,
+        ));
+    }
+    s.push('\n');
+    s
+}
+
 /// One row of the table.
 struct Row {
     scene: &'static str,
@@ -472,12 +568,29 @@ fn main() -> Result<()> {
         .map_or_else(|| "none".to_owned(), |c| c.adapter_info().name);
     let t0 = Instant::now();
     let mut rows: Vec<Row> = Vec::new();
+    let mut autos: Vec<AutoNote> = Vec::new();
     for spec in &specs {
         eprintln!("{}: baking (depth maps, pyramid, cone maps) ...", spec.name);
         let baked = Baked::new(&spec.field)?;
         let mut gpu = match &ctx {
             Some(c) => Some(GpuScene::new(c, spec, &baked, args.size)?),
             None => None,
+        };
+        // `Method::auto`'s cost: fitted to the adapter on this field's plane views, or the
+        // charged fetches without one.
+        let auto_methods = AutoMethodBudget::default().methods;
+        let cost = match &ctx {
+            Some(c) => {
+                eprintln!("{}: fitting the auto cost to the GPU ...", spec.name);
+                depthrelief_tools::auto_cost::calibrate(
+                    c,
+                    &spec.field,
+                    &baked.data,
+                    &auto_methods,
+                    args.rounds.min(3),
+                )?
+            }
+            None => AutoCost::fetches(),
         };
         for &theta in &thetas {
             let (_, search) = view_of(spec, theta, args.search_size)?;
@@ -505,6 +618,35 @@ fn main() -> Result<()> {
                     }
                 }
             }
+            // `Method::auto` at each floor: a plane row is seen at its θ; the sphere shows
+            // every incidence, so its sample spans the default view angles. Measured once with
+            // the loosest budget, chosen again per floor from the kept figures.
+            let mut budget = AutoMethodBudget::default().with_max_wrong_share(1.0);
+            if spec.kind == SceneKind::Plane {
+                budget = budget.with_thetas(&[theta]);
+            }
+            let sample = Method::auto(&spec.field, &baked.data, &budget, &cost)?;
+            for (floor, label) in FLOORS {
+                match sample.rechoose(floor, &cost) {
+                    Ok(c) => {
+                        points.push((AUTO, label, c.method));
+                        autos.push(AutoNote {
+                            scene: spec.name,
+                            theta,
+                            floor,
+                            choice: Some(c.reason.clone()),
+                            seconds: c.seconds,
+                        });
+                    }
+                    Err(e) => autos.push(AutoNote {
+                        scene: spec.name,
+                        theta,
+                        floor,
+                        choice: Some(format!("none: {e}")),
+                        seconds: sample.seconds,
+                    }),
+                }
+            }
             let figures: Vec<Figures> = points
                 .iter()
                 .map(|p| measure(&spec.field, &baked, &p.2, &view))
@@ -526,7 +668,12 @@ fn main() -> Result<()> {
                     theta,
                     method: p.0,
                     which: p.1,
-                    setting: setting(&p.2),
+                    // An auto row names the method it chose.
+                    setting: if p.0 == AUTO {
+                        format!("{} {}", p.2.name(), setting(&p.2))
+                    } else {
+                        setting(&p.2)
+                    },
                     figures: f,
                     gpu_ms: t,
                     bytes,
@@ -548,6 +695,7 @@ fn main() -> Result<()> {
     };
     let csv = to_csv(&rows);
     let mut md = to_markdown(&rows, &args, &adapter, t0.elapsed().as_secs_f64());
+    md.push_str(&fastest_markdown(&rows, &autos));
     let mut files = vec![("comparison.csv", csv.into_bytes())];
     if let Some((map, g)) = &ground {
         md.push_str(&ground_markdown(map, g, &args));

@@ -25,6 +25,7 @@
 //! the method's parameters, `cpu.rs` and `gpu.rs` are the two renderers, `output.rs` computes
 //! and writes what a run writes, `legend.rs` draws the heatmap's legend.
 
+mod auto;
 mod cpu;
 mod gpu;
 mod legend;
@@ -170,13 +171,43 @@ fn parse_method(s: &str) -> Result<MethodId, String> {
     s.parse::<MethodId>().map_err(|e| e.to_string())
 }
 
-/// The help of `--method`: every method of the registry with its summary.
+/// `--method`: a method of the registry, or `auto`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum MethodArg {
+    /// This method, its parameters from the flags.
+    Id(MethodId),
+    /// `Method::auto`'s choice for the run (its parameters its own).
+    Auto,
+}
+
+fn parse_method_arg(s: &str) -> Result<MethodArg, String> {
+    if s == "auto" {
+        Ok(MethodArg::Auto)
+    } else {
+        parse_method(s).map(MethodArg::Id)
+    }
+}
+
+/// The help of `--method`: every method of the registry with its summary, and `auto`.
 fn method_help() -> String {
     let mut help = String::from("Relief method, a name of the method registry:");
     for id in MethodId::ALL {
         help.push_str(&format!("\n  {}: {}", id.name(), id.info().summary));
     }
+    help.push_str(
+        "\n  auto: the cheapest setting of any method within --auto-budget wrong surface on this \
+         height map and view (Method::auto; cost fitted to the GPU, or charged fetches with \
+         --cpu); auto.json says what it chose and why",
+    );
     help
+}
+
+/// `--auto-budget`: a share in 0..=1.
+fn parse_share(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a share of 0 to 1 (0.01 = 1 %)")),
+    }
 }
 
 fn parse_compare(s: &str) -> Result<(MethodId, MethodId), String> {
@@ -221,8 +252,16 @@ struct Args {
     #[arg(long, value_name = "A,B", value_parser = parse_compare, conflicts_with = "cpu")]
     compare: Option<(MethodId, MethodId)>,
 
-    #[arg(long, value_name = "METHOD", value_parser = parse_method, default_value = "depthmap", long_help = method_help(), help = "Relief method (see --help for the registry's names)")]
+    #[arg(long = "method", value_name = "METHOD", value_parser = parse_method_arg, default_value = "depthmap", long_help = method_help(), help = "Relief method (see --help for the registry's names, and auto)")]
+    method_arg: MethodArg,
+
+    /// The method drawn: `--method`, or what `auto` chose.
+    #[arg(skip = MethodId::DepthMap)]
     method: MethodId,
+
+    /// With --method auto: the largest wrong-surface share allowed (0.01 = 1 %).
+    #[arg(long, value_name = "SHARE", default_value_t = 0.01, value_parser = parse_share)]
+    auto_budget: f64,
 
     /// GPU, every method: curved silhouettes (with --method exact: the displaced-sphere ground
     /// truth itself, on the CPU, sphere only). The ray bends with the mesh's per-vertex curvature
@@ -437,7 +476,7 @@ fn parse_light(s: &str) -> Result<View, String> {
 }
 
 fn main() -> Result<()> {
-    let args = Args::parse();
+    let mut args = Args::parse();
     let (az, theta) = args
         .view
         .map_or_else(|| args.scene.default_view(), |v| (v.azimuth, v.theta));
@@ -453,6 +492,22 @@ fn main() -> Result<()> {
             )
             .exit();
     }
+    let auto_choice = match args.method_arg {
+        MethodArg::Id(m) => {
+            args.method = m;
+            None
+        }
+        MethodArg::Auto if args.compare.is_some() => {
+            Args::command()
+                .error(
+                    clap::error::ErrorKind::ArgumentConflict,
+                    "--method auto chooses one method; --compare names its two",
+                )
+                .exit();
+        }
+        MethodArg::Auto => Some(auto::resolve(&mut args, theta)?),
+    };
+    let auto_json = auto_choice.as_ref().map(auto::report).transpose()?;
     let light_needs_maps =
         args.shadows == ShadowArg::Depthmap || matches!(args.ao, AoArg::Runtime | AoArg::Baked);
     let methods_needing_maps =
@@ -655,7 +710,12 @@ fn main() -> Result<()> {
         (None, Some(kind)) => render_cpu(&args, kind, view, &prepared)?,
         (None, None) => unreachable!("checked above"),
     };
-    write_outputs(&args.out, &out)?;
+    let extra: Vec<(&str, &[u8])> = auto_json
+        .as_deref()
+        .map(|j| ("auto.json", j))
+        .into_iter()
+        .collect();
+    write_outputs(&args.out, &out, &extra)?;
 
     let s = &out.stats;
     println!(

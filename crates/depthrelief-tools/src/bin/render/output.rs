@@ -512,7 +512,8 @@ pub(crate) fn png(img: DynamicImage) -> Result<Vec<u8>> {
     Ok(buf.into_inner())
 }
 
-pub(crate) fn write_outputs(dir: &Path, out: &Outputs) -> Result<()> {
+/// Writes every output of `out` and the `extra` files (name, bytes) into `dir`, all or nothing.
+pub(crate) fn write_outputs(dir: &Path, out: &Outputs, extra: &[(&str, &[u8])]) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("--out {}", dir.display()))?;
     let mut json = serde_json::to_vec_pretty(&out.stats).context("encoding stats.json")?;
     json.push(b'\n');
@@ -527,6 +528,7 @@ pub(crate) fn write_outputs(dir: &Path, out: &Outputs) -> Result<()> {
     if let Some(lod) = &out.lod {
         files.push(("lod.png", lod));
     }
+    files.extend_from_slice(extra);
     // The whole set or nothing: every target must be free to replace, every file goes to a
     // temporary beside its target first, and only when all of them are written are they
     // renamed into place.
