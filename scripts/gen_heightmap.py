@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""A height map the repository does not ship, for acceptance runs on unseen input: Worley
-ridges (thin walls between cells) over a few octaves of value noise, tileable, deterministic.
+"""A height map the repository does not ship, for acceptance runs on unseen input, tileable and
+deterministic: `walls` (the default), Worley ridges (thin walls between cells) over a few octaves
+of value noise; `spikes`, narrow cones a few texels wide scattered over gentle value noise.
 
-    python3 scripts/gen_heightmap.py OUT.png [SIDE] [SEED]
+    python3 scripts/gen_heightmap.py OUT.png [SIDE] [SEED] [walls|spikes]
 
 Writes an 8-bit grey PNG in the height convention (white = high), SIDE x SIDE (default 512),
 with no dependency beyond the standard library.
@@ -30,6 +31,11 @@ def main():
     out = sys.argv[1]
     side = int(sys.argv[2]) if len(sys.argv) > 2 else 512
     rng = random.Random(int(sys.argv[3]) if len(sys.argv) > 3 else 7)
+    kind = sys.argv[4] if len(sys.argv) > 4 else "walls"
+    if kind not in ("walls", "spikes"):
+        sys.exit(f"gen_heightmap: kind {kind!r}: expected walls or spikes")
+    spikes = [(rng.random(), rng.random(), 0.5 + 0.5 * rng.random()) for _ in range(90)]
+    radius = 5.0 / side  # a spike's base radius: 5 texels
     cells = 6
     points = [[(rng.random(), rng.random()) for _ in range(cells)] for _ in range(cells)]
     lattice = [[rng.random() for _ in range(16)] for _ in range(16)]
@@ -60,9 +66,19 @@ def main():
                     dx, dy = i + ox - cu, j + oy - cv
                     d.append(math.hypot(dx, dy))
             d.sort()
-            wall = max(0.0, 1.0 - (d[1] - d[0]) * 12.0)  # thin walls at the cell borders
             base = sum(value_noise(u, v, f) / f for f in (2, 4, 8)) / 1.75
-            h = 0.55 * base + 0.45 * wall
+            if kind == "walls":
+                wall = max(0.0, 1.0 - (d[1] - d[0]) * 12.0)  # thin walls at the cell borders
+                h = 0.55 * base + 0.45 * wall
+            else:
+                peak = 0.0
+                for sx, sy, tall in spikes:
+                    dx = (u - sx + 0.5) % 1.0 - 0.5  # tileable distance
+                    dy = (v - sy + 0.5) % 1.0 - 0.5
+                    r = math.hypot(dx, dy) / radius
+                    if r < 1.0:
+                        peak = max(peak, tall * (1.0 - r))
+                h = 0.35 * base + 0.65 * peak
             row.append(max(0, min(255, int(round(h * 255)))))
         rows.append(row)
     png_grey8(out, side, rows)

@@ -747,3 +747,50 @@ fn exact_with_silhouettes_renders_the_displaced_sphere() {
         text(&o.stderr)
     );
 }
+
+/// `--method auto` renders with `Method::auto`'s choice for the run's height map and view: the
+/// method of `stats.json` is the one `auto.json` names, chosen within the budget, and a budget
+/// no setting can meet fails naming it and writes nothing.
+#[test]
+fn method_auto_renders_its_choice_and_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("auto");
+    let args = [
+        "--cpu",
+        "--method",
+        "auto",
+        "--scene",
+        "plane",
+        "--view",
+        "30,45",
+        "--height",
+        "builtin:bumps",
+        "--size",
+        "48x32",
+    ];
+    let o = run(&out, &args, None);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let auto: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("auto.json")).unwrap()).unwrap();
+    let s = stats(&out);
+    assert_eq!(auto["method"], s["method"], "{auto}");
+    assert_eq!(auto["theta_deg"], serde_json::json!([45.0]));
+    let chosen = auto["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["method"] == auto["method"] && c["setting"] == auto["setting"])
+        .expect("the choice is a candidate");
+    assert_eq!(chosen["within_budget"], true);
+    assert!(chosen["worst_wrong_share"].as_f64().unwrap() <= 0.7 * 0.01);
+    // A share above 1 is refused before anything runs.
+    let bad = dir.path().join("bad");
+    let o = run(&bad, &[&args[..], &["--auto-budget", "2"]].concat(), None);
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("--auto-budget"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(files_in(&bad).is_empty());
+}

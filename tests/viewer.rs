@@ -1239,3 +1239,39 @@ fn footprint_aware_tracing_on_the_ground_fetches_less_and_the_level_view_shows_i
         "no pixel at the scale's top (the horizon)"
     );
 }
+
+/// "Choose for this surface" runs `Method::auto` in the background and takes its choice: the
+/// method and its setting in the panel's settings, and the reason shown.
+#[test]
+fn choosing_for_the_surface_takes_method_autos_choice() {
+    let mut h = harness_sized(
+        Options {
+            scene: app::camera::SceneChoice::Plane,
+            height: HeightSource::Builtin(Builtin::Bumps),
+            ..options(MethodChoice::Pom, ViewMode::Shaded)
+        },
+        900.0,
+    );
+    settle(&mut h);
+    assert!(h.state().auto_note.is_none());
+    h.get_by_label("Choose for this surface").click();
+    settle(&mut h);
+    let note = h
+        .state()
+        .auto_note
+        .clone()
+        .unwrap_or_else(|| panic!("no choice: {:?}", h.state().messages()));
+    let s = &h.state().settings;
+    let chosen = s.method_of(s.method);
+    assert!(
+        note.starts_with(&format!("{} {}:", chosen.name(), chosen.setting_label())),
+        "the settings ({} {}) are not the choice: {note}",
+        chosen.name(),
+        chosen.setting_label()
+    );
+    let head: String = note.chars().take(20).collect();
+    assert!(
+        h.query_by_label_contains(&head).is_some(),
+        "the reason is not shown"
+    );
+}

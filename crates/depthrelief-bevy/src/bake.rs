@@ -14,7 +14,8 @@ use bevy::pbr::MeshMaterial3d;
 use bevy::tasks::{block_on, poll_once, AsyncComputeTaskPool, Task};
 use depthrelief_bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
 use depthrelief_bake::load::Convention;
-use depthrelief_bake::methods::Method;
+use depthrelief_bake::methods::auto::{AutoCost, AutoMethodBudget};
+use depthrelief_bake::methods::{DataSettings, Method, MethodData};
 use depthrelief_bake::{format, Addressing, Bake, BitDepth, DepthMapSet, Directions, HeightField};
 
 use crate::textures::{height_field_from_image, ReliefData, ReliefTextures};
@@ -82,6 +83,12 @@ pub struct BakeRelief {
     pub cones: Option<ConeKind>,
     /// Where the bake is cached.
     pub cache: BakeCache,
+    /// Choose the method for the height map first (`Method::auto` within this budget, by
+    /// fetches charged by 8-lane groups), then bake what the choice reads and set the
+    /// material's method to it. The choice's baked data comes from the candidates' bake (with
+    /// this job's directions, resolution, oversample and bits), which is not cached; the
+    /// `read` flags above are ignored. `None` (the default): the material keeps its method.
+    pub auto: Option<AutoMethodBudget>,
 }
 
 impl BakeRelief {
@@ -104,6 +111,18 @@ impl BakeRelief {
             safe_starts: true,
             cones: None,
             cache: BakeCache::NextToAsset,
+            auto: None,
+        }
+    }
+
+    /// Chooses the method for `image` within `budget` (`Method::auto`) and bakes what the
+    /// choice reads, with the defaults of [`BakeRelief::new`] otherwise; the material's method
+    /// is set to the choice when the bake is done ([`ReliefBaked::chosen`]).
+    #[must_use]
+    pub fn auto(image: Handle<Image>, depth_scale: f32, budget: AutoMethodBudget) -> Self {
+        Self {
+            auto: Some(budget),
+            ..Self::new(image, depth_scale)
         }
     }
 
@@ -142,6 +161,8 @@ pub struct ReliefBaked {
     pub cache_path: Option<PathBuf>,
     /// Seconds the task ran.
     pub seconds: f64,
+    /// With [`BakeRelief::auto`]: the method chosen (now the material's) and why.
+    pub chosen: Option<(Method, String)>,
 }
 
 /// Inserted when a [`BakeRelief`] failed, with the error's message.
@@ -198,11 +219,15 @@ pub fn run_bake(
     cache: Option<(PathBuf, PathBuf)>,
 ) -> Result<(ReliefData, ReliefBaked), ReliefError> {
     let start = Instant::now();
+    if let Some(budget) = &job.auto {
+        return run_auto_bake(field, job, budget, start);
+    }
     let mut report = ReliefBaked {
         maps_from_cache: false,
         starts_from_cache: false,
         cache_path: cache.as_ref().map(|c| c.0.clone()),
         seconds: 0.0,
+        chosen: None,
     };
     let maps = if job.depth_maps {
         let cached = cache
@@ -258,6 +283,47 @@ pub fn run_bake(
             pyramid,
             cones,
             starts,
+        },
+        report,
+    ))
+}
+
+/// [`run_bake`] with [`BakeRelief::auto`]: the candidates' data, the choice, and the pieces
+/// the choice reads.
+fn run_auto_bake(
+    field: HeightField,
+    job: &BakeRelief,
+    budget: &AutoMethodBudget,
+    start: Instant,
+) -> Result<(ReliefData, ReliefBaked), ReliefError> {
+    let settings = DataSettings::new(job.depth_scale).with_bake(job.bake());
+    let data = MethodData::build_for(budget.methods.iter().copied(), &field, &settings)
+        .map_err(|e| ReliefError::Auto(e.to_string()))?;
+    let choice = Method::auto(&field, &data, budget, &AutoCost::fetches())
+        .map_err(|e| ReliefError::Auto(e.to_string()))?;
+    let method = choice.method;
+    let reads = method.info().reads;
+    let cones = method.cone_kind().and_then(|k| data.cone_map(k)).cloned();
+    let MethodData {
+        maps,
+        pyramid,
+        starts,
+        ..
+    } = data;
+    let report = ReliefBaked {
+        maps_from_cache: false,
+        starts_from_cache: false,
+        cache_path: None,
+        seconds: start.elapsed().as_secs_f64(),
+        chosen: Some((method, choice.reason)),
+    };
+    Ok((
+        ReliefData {
+            field,
+            maps: maps.filter(|_| reads.depth_maps),
+            pyramid: pyramid.filter(|_| reads.pyramid),
+            cones,
+            starts: starts.filter(|_| reads.safe_starts),
         },
         report,
     ))
@@ -325,6 +391,10 @@ pub fn finish_bakes(
                 if let Some(mut m) = material.and_then(|m| materials.get_mut(&m.0)) {
                     m.extension.set_textures(&textures);
                     m.extension.depth_scale = job.depth_scale;
+                    if let Some((method, reason)) = &report.chosen {
+                        m.extension.method = *method;
+                        info!("depthrelief: auto chose {reason}");
+                    }
                 }
                 info!(
                     "depthrelief: baked {}x{} in {:.2} s (depth maps {})",
@@ -404,6 +474,35 @@ mod tests {
         let (third, report) = run_bake(field(), &other, cache).unwrap();
         assert!(!report.maps_from_cache);
         assert_eq!(third.maps.unwrap().directions, Directions::new(8, 2));
+    }
+
+    #[test]
+    fn an_auto_bake_chooses_a_method_and_bakes_what_it_reads() {
+        let budget = AutoMethodBudget {
+            theta_deg: vec![0.0, 60.0],
+            frame_size: 64,
+            tile_stride: 2,
+            ..AutoMethodBudget::default()
+        };
+        let job = BakeRelief {
+            auto: Some(budget.clone()),
+            ..small_job(0.1)
+        };
+        let (data, report) = run_bake(field(), &job, None).unwrap();
+        let (method, reason) = report.chosen.expect("a choice");
+        assert!(reason.starts_with(method.name()), "{reason}");
+        // What the choice reads is there, and it traces with it.
+        let reads = method.info().reads;
+        assert_eq!(data.maps.is_some(), reads.depth_maps);
+        assert_eq!(data.pyramid.is_some(), reads.pyramid);
+        assert_eq!(data.starts.is_some(), reads.safe_starts);
+        assert_eq!(data.cones.is_some(), reads.cones.is_some());
+        // The same choice as the library's on the same data.
+        let settings = DataSettings::new(0.1).with_bake(job.bake());
+        let all =
+            MethodData::build_for(budget.methods.iter().copied(), &field(), &settings).unwrap();
+        let direct = Method::auto(&field(), &all, &budget, &AutoCost::fetches()).unwrap();
+        assert_eq!(direct.method, method);
     }
 
     #[test]

@@ -131,6 +131,30 @@ pub fn relief(
     )
 }
 
+/// [`relief`] with the method chosen for the height map ([`BakeRelief::auto`]: `Method::auto`
+/// within `budget`, by charged fetches): the mesh draws flat until the bake is done, then with
+/// the choice ([`ReliefBaked::chosen`] says which and why).
+#[must_use]
+pub fn relief_auto(
+    base: StandardMaterial,
+    height: Handle<Image>,
+    depth_scale: f32,
+    budget: methods::auto::AutoMethodBudget,
+    (materials, images): (&mut Assets<DepthReliefMaterial>, &mut Assets<Image>),
+) -> (MeshMaterial3d<DepthReliefMaterial>, BakeRelief) {
+    // Drawn flat until the bake replaces the placeholders and the method.
+    let placeholder = methods::MethodId::DepthMapExact.default_method();
+    let extension = DepthReliefExtension::new(
+        placeholder,
+        depth_scale,
+        &ReliefTextures::placeholders(images),
+    );
+    (
+        MeshMaterial3d(materials.add(DepthReliefMaterial { base, extension })),
+        BakeRelief::auto(height, depth_scale, budget),
+    )
+}
+
 /// Errors of the plugin's baking and image conversion.
 #[derive(Debug, Error)]
 pub enum ReliefError {
@@ -151,6 +175,9 @@ pub enum ReliefError {
     /// A cache file could not be written.
     #[error("writing the bake cache: {0}")]
     Cache(String),
+    /// `Method::auto` refused its budget or found no method within it.
+    #[error("{0}")]
+    Auto(String),
 }
 
 /// Whether the render pipelines Bevy was asked for are compiled: what a capture, a read-back

@@ -15,9 +15,11 @@ use anyhow::{Context as _, Result};
 use depthrelief::bake::{
     ao::{AoParams, BakedAo},
     baked::{ConeKind, ConeMap, SafeStarts},
+    directions::PolarChoice,
     horizon::visible_base,
     lod::LodParams,
-    methods::MethodData,
+    methods::auto::{AutoCost, AutoMethodBudget},
+    methods::{DataSettings, Method, MethodData, MethodSettings, StartFilter},
     metrics::{self, PixelError},
     record::RayRecord,
     DepthMapSet,
@@ -583,7 +585,71 @@ impl Viewer {
         }
     }
 
+    /// Starts `Method::auto` on the height map, depth scale and view in use (the plane at the
+    /// view's angle; a curved mesh shows every angle, so the default ones), by charged fetches
+    /// (a cost fitted to the GPU would time frames on the device the window draws with). It
+    /// bakes what every candidate reads on its own thread first.
+    pub(super) fn start_auto(&mut self, ctx: &egui::Context) {
+        let field = Arc::clone(&self.field);
+        let depth_scale = self.settings.depth_scale;
+        let mut budget = AutoMethodBudget::default();
+        if self.scene == SceneChoice::Plane {
+            budget = budget.with_thetas(&[self.orbit.theta.clamp(0.0, 88.0)]);
+        } else {
+            budget.views_at_once = true;
+        }
+        let what = format!(
+            "choosing a method (≤ {:.0} % wrong surface)",
+            100.0 * budget.max_wrong_share
+        );
+        let job = Job::spawn(what, 0, ctx, move |_| {
+            let data = MethodData::build_for(
+                budget.methods.iter().copied(),
+                &field,
+                &DataSettings::new(depth_scale),
+            )
+            .map_err(|e| format!("auto: {e}"))?;
+            Method::auto(&field, &data, &budget, &AutoCost::fetches()).map_err(|e| e.to_string())
+        });
+        self.auto_job = Some(job);
+    }
+
+    /// Takes `Method::auto`'s choice into the settings when its job is done.
+    fn poll_auto_job(&mut self) {
+        let Some(job) = &self.auto_job else { return };
+        match job.poll() {
+            Poll::Running => {}
+            Poll::Done(Ok(choice)) => {
+                self.auto_job = None;
+                let m = choice.method;
+                let s = MethodSettings::of(&m);
+                let set = &mut self.settings;
+                set.method = m.id();
+                set.linear = s.linear;
+                set.binary = s.binary;
+                set.layers = s.layers as u32;
+                set.max_iterations = s.max_iterations;
+                set.cone_steps = s.cone_steps;
+                set.cone_min_step = s.min_step;
+                set.grid_aligned = s.grid_aligned;
+                set.bracket_start = s.start_filter == StartFilter::Bracket;
+                set.polar_nearest = s.polar_choice == PolarChoice::Nearest;
+                self.auto_note = Some(format!("{} ({:.1} s)", choice.reason, choice.seconds));
+                self.dirty = true;
+            }
+            Poll::Done(Err(e)) => {
+                self.auto_job = None;
+                self.report(anyhow::anyhow!(e));
+            }
+            Poll::Failed => {
+                self.auto_job = None;
+                self.report(anyhow::anyhow!("the auto thread failed"));
+            }
+        }
+    }
+
     pub(super) fn poll_jobs(&mut self, ctx: &egui::Context) {
+        self.poll_auto_job();
         if let Some(job) = &self.bake_job {
             match job.poll() {
                 Poll::Running => {}

@@ -714,6 +714,10 @@ pub struct Viewer {
     lod: Option<LodState>,
     /// The running job building it, and what for.
     lod_job: Option<(LodKey, Job<MethodData>)>,
+    /// The running `Method::auto` job ([`Viewer::start_auto`]).
+    auto_job: Option<Job<Result<depthrelief::bake::methods::auto::MethodChoice, String>>>,
+    /// What the last `Method::auto` chose and why.
+    pub auto_note: Option<String>,
     material: ReliefMaterial,
     /// What the user set.
     pub settings: Settings,
@@ -931,6 +935,8 @@ impl Viewer {
             starts_job: None,
             lod: None,
             lod_job: None,
+            auto_job: None,
+            auto_note: None,
             material,
             settings,
             orbit: Orbit::new(view),
@@ -964,6 +970,7 @@ impl Viewer {
             || self.ao_job.is_some()
             || self.starts_job.is_some()
             || self.lod_job.is_some()
+            || self.auto_job.is_some()
             || self.lod_wanted()
             || self.ao_wanted()
             || self.cones.iter().any(|s| s.job.is_some())

@@ -187,6 +187,27 @@ impl Viewer {
                     ui.radio_value(&mut self.settings.method, m, m.name());
                 }
             });
+            ui.horizontal(|ui| {
+                let running = self.auto_job.is_some();
+                if ui
+                    .add_enabled(!running, egui::Button::new("Choose for this surface"))
+                    .on_hover_text(
+                        "Method::auto: the cheapest setting of any method that keeps the wrong \
+                         surface within 1 % in every sampled view of this height map (the \
+                         plane at this view's angle; other meshes at 0° to 80°), by fetches \
+                         charged by 8-lane groups",
+                    )
+                    .clicked()
+                {
+                    self.start_auto(ui.ctx());
+                }
+                if let Some(j) = &self.auto_job {
+                    ui.label(format!("{} ... {:.0} s", j.what, j.elapsed_s()));
+                }
+            });
+            if let Some(note) = &self.auto_note {
+                ui.label(RichText::new(note).weak());
+            }
         }
         ui.add(egui::Slider::new(&mut self.settings.linear, 1..=256).text("linear steps"));
         ui.add(egui::Slider::new(&mut self.settings.binary, 0..=16).text("binary steps"));

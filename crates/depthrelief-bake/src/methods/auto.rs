@@ -18,7 +18,9 @@
 //! A candidate meets the budget when its wrong-surface share (`docs/method.md` §5, against
 //! [`exact::first_hit`]) is at most [`AutoMethodBudget::safety`] × [`AutoMethodBudget::max_wrong_share`]
 //! in **every** view of the sample (the safety leaves room for the pixels the sample does not
-//! see). Among those, the choice is the one of least predicted cost ([`AutoCost`]): by default
+//! see), or, where the views are seen at once as on a curved mesh
+//! ([`AutoMethodBudget::views_at_once`]), on their mean weighted by a sphere's screen area per
+//! view angle ([`area_weights`]). Among those, the choice is the one of least predicted cost ([`AutoCost`]): by default
 //! the fetches charged by 8-lane groups, the device-independent proxy; with a cost fitted from
 //! GPU timings ([`AutoCost::fitted`]), milliseconds. A method whose ladder has no setting within
 //! budget is reported with its most accurate setting and not chosen.
@@ -63,6 +65,12 @@ pub struct AutoMethodBudget {
     /// The methods searched, each over its registry ladder at its default other parameters
     /// (default: every method with a ladder the GPU draws itself).
     pub methods: Vec<MethodId>,
+    /// Whether the view angles are seen at once, as on a curved mesh, rather than one at a time,
+    /// as on a plane (default false). At once, the budget and the cost are on the mean over the
+    /// views, each weighted by the share of a sphere's screen area its angle stands for
+    /// ([`area_weights`]); one at a time, the budget holds in every view and the cost is the
+    /// plain mean.
+    pub views_at_once: bool,
 }
 
 impl Default for AutoMethodBudget {
@@ -78,8 +86,37 @@ impl Default for AutoMethodBudget {
                 .into_iter()
                 .filter(|m| m.info().ladder.is_some())
                 .collect(),
+            views_at_once: false,
         }
     }
+}
+
+/// The share of a sphere's screen area each view angle of `theta_deg` stands for: the angles
+/// sorted, each owning the band of incidences up to the midpoints with its neighbours (the first
+/// from 0°, the last to 90°); a sphere seen from afar shows incidence θ on a share
+/// `sin 2θ dθ` of its disc, so a band `[a, b]` weighs `sin² b − sin² a`. The weights sum to 1;
+/// they are returned in the order of `theta_deg`.
+#[must_use]
+pub fn area_weights(theta_deg: &[f32]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..theta_deg.len()).collect();
+    order.sort_by(|&a, &b| theta_deg[a].total_cmp(&theta_deg[b]));
+    let sorted: Vec<f64> = order.iter().map(|&i| f64::from(theta_deg[i])).collect();
+    let sin2 = |deg: f64| deg.to_radians().sin().powi(2);
+    let mut weights = vec![0.0; theta_deg.len()];
+    for (k, &i) in order.iter().enumerate() {
+        let lo = if k == 0 {
+            0.0
+        } else {
+            0.5 * (sorted[k - 1] + sorted[k])
+        };
+        let hi = if k + 1 == sorted.len() {
+            90.0
+        } else {
+            0.5 * (sorted[k] + sorted[k + 1])
+        };
+        weights[i] = sin2(hi) - sin2(lo);
+    }
+    weights
 }
 
 impl AutoMethodBudget {
@@ -235,11 +272,12 @@ pub struct AutoMethodCandidate {
     pub method: Method,
     /// Its largest wrong-surface share over the views of the sample.
     pub worst_wrong_share: f64,
-    /// Its wrong-surface share over every traced pixel.
+    /// Its wrong-surface share, the mean over the views (weighted as
+    /// [`AutoMethodBudget::views_at_once`] says).
     pub wrong_share: f64,
-    /// Mean fetches per traced pixel (height and baked data).
+    /// Mean fetches per traced pixel (height and baked data), the same mean.
     pub mean_fetches: f64,
-    /// Fetches charged by 8-lane groups, per traced pixel (the mean over the views).
+    /// Fetches charged by 8-lane groups, per traced pixel, the same mean.
     pub charged_8: f64,
     /// The same by 32-lane groups.
     pub charged_32: f64,
@@ -396,16 +434,27 @@ impl Method {
         if rays == 0 {
             return Err(MethodError::Auto("the sample traced no pixel".into()));
         }
+        // Each view's weight in the means: its view angle's share of a sphere's area when the
+        // angles are seen at once (split over its azimuths), else equal.
+        let angle_weights = area_weights(&budget.theta_deg);
+        let weights: Vec<f64> = (0..views.len())
+            .map(|i| {
+                if budget.views_at_once {
+                    angle_weights[i / budget.azimuths as usize] / f64::from(budget.azimuths)
+                } else {
+                    1.0 / views.len() as f64
+                }
+            })
+            .collect();
         let mut candidates = Vec::new();
         for &id in &budget.methods {
             for method in id.ladder(&MethodSettings::default()) {
                 let per = measure(field, data, method, &views, budget.frame_size)?;
-                let n = per.len() as f64;
                 let worst = per.iter().map(|p| p.0).fold(0.0, f64::max);
-                let weights: Vec<f64> = views.iter().map(|v| v.rays.len() as f64).collect();
-                let total: f64 = weights.iter().sum();
-                let wrong = per.iter().zip(&weights).map(|(p, w)| p.0 * w).sum::<f64>() / total;
-                let mean = |f: fn(&(f64, f64, f64, f64)) -> f64| per.iter().map(f).sum::<f64>() / n;
+                let mean = |f: fn(&(f64, f64, f64, f64)) -> f64| {
+                    per.iter().zip(&weights).map(|(p, w)| f(p) * w).sum::<f64>()
+                };
+                let wrong = mean(|p| p.0);
                 candidates.push(AutoMethodCandidate {
                     method,
                     worst_wrong_share: worst,
@@ -466,7 +515,12 @@ fn select(
     let limit = budget.safety * budget.max_wrong_share;
     for c in &mut candidates {
         c.cost = cost.predict(c.method.id(), c.charged_8);
-        c.within_budget = c.worst_wrong_share <= limit;
+        let judged = if budget.views_at_once {
+            c.wrong_share
+        } else {
+            c.worst_wrong_share
+        };
+        c.within_budget = judged <= limit;
     }
     let best = candidates
         .iter()
@@ -482,9 +536,14 @@ fn select(
             .iter()
             .min_by(|a, b| a.worst_wrong_share.total_cmp(&b.worst_wrong_share));
         return Err(MethodError::Auto(format!(
-            "no setting keeps the wrong surface within {:.3} % in every view; the most \
-             accurate, {}, reaches {:.3} %",
+            "no setting keeps the wrong surface within {:.3} % {}; the most accurate, {}, \
+             reaches {:.3} % in its worst view",
             100.0 * limit,
+            if budget.views_at_once {
+                "over the views seen at once"
+            } else {
+                "in every view"
+            },
             closest.map_or("none".into(), |c| format!(
                 "{} {}",
                 c.method.name(),
@@ -495,9 +554,9 @@ fn select(
     };
     let reason = format!(
         "{} {}: the least cost ({:.2}, {}) of the {} settings of {} methods that keep the \
-         wrong surface within {:.3} % ({:.0} % of the {:.3} % budget) in each of {} views \
-         ({} traced pixels each setting); its worst view {:.3} %, {:.2} fetches charged by 8 \
-         lanes",
+         wrong surface within {:.3} % ({:.0} % of the {:.3} % budget) {} of {} views ({} traced \
+         pixels each setting); {:.3} % over the views, {:.3} % in its worst, {:.2} fetches \
+         charged by 8 lanes",
         chosen.method.name(),
         chosen.method.setting_label(),
         chosen.cost,
@@ -507,8 +566,14 @@ fn select(
         100.0 * limit,
         100.0 * budget.safety,
         100.0 * budget.max_wrong_share,
+        if budget.views_at_once {
+            "over the area-weighted mean"
+        } else {
+            "in each"
+        },
         sample.0,
         sample.1,
+        100.0 * chosen.wrong_share,
         100.0 * chosen.worst_wrong_share,
         chosen.charged_8,
     );
@@ -618,6 +683,52 @@ mod tests {
         };
         let e = Method::auto(&field, &data, &budget, &AutoCost::fetches()).unwrap_err();
         assert!(e.to_string().contains("view angles"), "{e}");
+    }
+
+    #[test]
+    fn the_area_weights_are_a_spheres_bands() {
+        let w = area_weights(&[0.0, 30.0, 45.0, 60.0, 70.0, 80.0]);
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // The band of 45° is [37.5°, 52.5°]: sin² 52.5° − sin² 37.5°.
+        let s2 = |d: f64| d.to_radians().sin().powi(2);
+        assert!((w[2] - (s2(52.5) - s2(37.5))).abs() < 1e-12);
+        // The order of the angles does not matter.
+        let back = area_weights(&[80.0, 70.0, 60.0, 45.0, 30.0, 0.0]);
+        assert!(w
+            .iter()
+            .rev()
+            .zip(&back)
+            .all(|(a, b)| (a - b).abs() < 1e-12));
+        assert_eq!(area_weights(&[60.0]), vec![1.0]);
+    }
+
+    #[test]
+    fn views_seen_at_once_judge_the_mean_not_the_worst() {
+        let field = Builtin::Bumps.build(128);
+        let budget = small_budget();
+        let data = MethodData::build_for(
+            budget.methods.iter().copied(),
+            &field,
+            &DataSettings::new(0.1),
+        )
+        .unwrap();
+        let each = Method::auto(&field, &data, &budget, &AutoCost::fetches()).unwrap();
+        let at_once = AutoMethodBudget {
+            views_at_once: true,
+            ..budget.clone()
+        };
+        let mean = Method::auto(&field, &data, &at_once, &AutoCost::fetches()).unwrap();
+        assert!(mean.chosen.wrong_share <= 0.7 * 0.01);
+        // Every setting within budget in every view is within it on the mean, so the choice
+        // costs no more than the one judged view by view.
+        for c in each.candidates.iter().filter(|c| c.within_budget) {
+            let same = mean
+                .candidates
+                .iter()
+                .find(|m| m.method == c.method)
+                .unwrap();
+            assert!(same.within_budget, "{c:?}");
+        }
     }
 
     #[test]

@@ -70,6 +70,10 @@ struct Args {
     /// Only these view angles, comma-separated degrees.
     #[arg(long, value_delimiter = ',')]
     thetas: Vec<f32>,
+    /// More plane scenes: height maps of your own (PNG or EXR, white = high), each compared
+    /// like the rocks and named by its file stem; comma-separated.
+    #[arg(long, value_name = "FILE,FILE", value_delimiter = ',')]
+    height: Vec<PathBuf>,
     /// The ground scene's supersampled reference: N x N rays per pixel.
     #[arg(long, value_name = "N", default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
     ground_rate: u32,
@@ -368,6 +372,19 @@ fn measure(field: &HeightField, baked: &Baked, method: &Method, view: &View) -> 
 
 /// The `method` of the rows `Method::auto` chose.
 const AUTO: &str = "auto";
+/// The `method` of the row that measures the frame without a trace: relief at one linear step
+/// and no halving, whose one sample lies at depth 1, solid by definition, so it fetches nothing
+/// (`docs/method.md` §5); what is left is the frame's raster, shading and record. No method
+/// that fetches can be faster.
+const NO_FETCH: &str = "no-fetch";
+
+/// The trace of [`NO_FETCH`].
+fn floor_method() -> Method {
+    Method::Relief(depthrelief::bake::methods::ReliefParams {
+        linear: 1,
+        binary: 0,
+    })
+}
 
 /// What `Method::auto` said at one row and floor.
 struct AutoNote {
@@ -405,13 +422,16 @@ fn ours(r: &Row) -> Option<bool> {
 /// fastest of all (GPU ms, the same rounds).
 fn fastest_markdown(rows: &[Row], autos: &[AutoNote]) -> String {
     let mut s = String::from(
-        "## Fastest at equal accuracy, and `Method::auto`\n\nPer row and floor, among the rows above that meet the floor on the rendered frame (defaults and cheapest settings): the fastest of the project's methods (`depthmap`, `depthmap-exact`) and of the peers, by GPU ms, and their ratio (peer / ours: above 1 when ours is faster). Then `Method::auto` with that budget: its choice, its wrong surface on the frame, its GPU ms over the fastest row of any method that meets the floor. Its cost model: fetches charged by 8-lane groups, fitted to the adapter per method on the scene's plane views (`depthrelief_tools::auto_cost`); its sample: 2 azimuths of the plane at the row's θ (the sphere: every default view angle), one 8 × 4 tile in 16 of a 512² frame, within 70 % of the budget.\n\n| scene | θ | floor | fastest of ours | ms | fastest peer | ms | peer / ours | auto's choice | wrong | ms | auto / fastest | meets | selection s |\n| --- | ---: | ---: | --- | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: | --- | ---: |\n",
+        "## Fastest at equal accuracy, and `Method::auto`\n\nPer row and floor, among the rows above that meet the floor on the rendered frame (defaults and cheapest settings): the fastest of the project's methods (`depthmap`, `depthmap-exact`) and of the peers, by GPU ms, and their ratio (peer / ours: above 1 when ours is faster). Peer / no-fetch frame: the fastest peer over the frame without a trace (the row `no-fetch`: relief at 1 + 0 steps, whose one sample is solid by definition and fetches nothing), the most any method that fetches could be faster than that peer. Then `Method::auto` with that budget: its choice, its wrong surface on the frame, its GPU ms over the fastest row of any method that meets the floor. Its cost model: fetches charged by 8-lane groups, fitted to the adapter per method on the scene's plane views (`depthrelief_tools::auto_cost`); its sample: 2 azimuths of the plane at the row's θ (the sphere: every default view angle, judged on their mean weighted by a sphere's area per angle), one 8 × 4 tile in 16 of a 512² frame, within 70 % of the budget.\n\n| scene | θ | floor | fastest of ours | ms | fastest peer | ms | peer / ours | peer / no-fetch frame | auto's choice | wrong | ms | auto / fastest | meets | selection s |\n| --- | ---: | ---: | --- | ---: | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | --- | ---: |\n",
     );
     let label = |r: &Row| format!("{} {}", r.method, r.setting);
     for a in autos {
         let ours_best = fastest(rows, a.scene, a.theta, a.floor, |r| ours(r) == Some(true));
         let peer_best = fastest(rows, a.scene, a.theta, a.floor, |r| ours(r) == Some(false));
-        let any_best = fastest(rows, a.scene, a.theta, a.floor, |r| r.method != AUTO);
+        let any_best = fastest(rows, a.scene, a.theta, a.floor, |r| ours(r).is_some());
+        let no_fetch = rows
+            .iter()
+            .find(|r| r.scene == a.scene && r.theta == a.theta && r.method == NO_FETCH);
         let floor_label = FLOORS.iter().find(|f| f.0 == a.floor).map_or("", |f| f.1);
         let auto_row = rows.iter().find(|r| {
             r.scene == a.scene && r.theta == a.theta && r.method == AUTO && r.which == floor_label
@@ -440,7 +460,7 @@ fn fastest_markdown(rows: &[Row], autos: &[AutoNote]) -> String {
             None => (a.choice.clone().unwrap_or_default(), "–".into(), "–"),
         };
         s.push_str(&format!(
-            "| {} | {} | {} % | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
+            "| {} | {} | {} % | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
             a.scene,
             a.theta,
             100.0 * a.floor,
@@ -449,6 +469,7 @@ fn fastest_markdown(rows: &[Row], autos: &[AutoNote]) -> String {
             peer_best.map_or("none".into(), label),
             ms(peer_best),
             ratio(peer_best, ours_best),
+            ratio(peer_best, no_fetch),
             choice,
             wrong,
             ms(auto_row),
@@ -548,11 +569,25 @@ fn main() -> Result<()> {
         .filter(|s| *s != GROUND)
         .cloned()
         .collect();
-    let specs = if !args.scenes.is_empty() && others.is_empty() {
+    let mut specs = if !args.scenes.is_empty() && others.is_empty() {
         Vec::new()
     } else {
         scenes(&others)?
     };
+    for path in &args.height {
+        let field = depthrelief::bake::load::load(path, Default::default())
+            .with_context(|| format!("--height {}", path.display()))?;
+        let stem = path.file_stem().map_or_else(
+            || path.display().to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        // A name for the tables; the tool runs once, so the few bytes stay for its life.
+        specs.push(SceneSpec {
+            name: Box::leak(stem.into_boxed_str()),
+            kind: SceneKind::Plane,
+            field,
+        });
+    }
     let thetas: Vec<f32> = if args.thetas.is_empty() {
         THETAS.to_vec()
     } else {
@@ -618,12 +653,15 @@ fn main() -> Result<()> {
                     }
                 }
             }
+            points.push((NO_FETCH, "no fetch", floor_method()));
             // `Method::auto` at each floor: a plane row is seen at its θ; the sphere shows
             // every incidence, so its sample spans the default view angles. Measured once with
             // the loosest budget, chosen again per floor from the kept figures.
             let mut budget = AutoMethodBudget::default().with_max_wrong_share(1.0);
             if spec.kind == SceneKind::Plane {
                 budget = budget.with_thetas(&[theta]);
+            } else {
+                budget.views_at_once = true;
             }
             let sample = Method::auto(&spec.field, &baked.data, &budget, &cost)?;
             for (floor, label) in FLOORS {
@@ -752,7 +790,7 @@ fn bytes_label(b: usize) -> String {
 
 fn to_markdown(rows: &[Row], args: &Args, adapter: &str, secs: f64) -> String {
     let mut s = format!(
-        "# Every method on the same pixels\n\n`cargo run --release -p depthrelief-tools --bin compare -- --out DIR` \
+        "# Every method on the same pixels\n\n`cargo run --release -p depthrelief-tools --bin compare -- {}` \
          ({}² pixels, search for the cheapest setting at {}², GPU: {adapter}, median of {} \
          alternated rounds; {secs:.0} s). Fetches: every texture instruction (docs/method.md §5), the mean and charged by 8- and 32-lane groups (each 4 × 2 or 8 × 4 tile paying for its slowest pixel). \
          Wrong: share of relief pixels more than one texel or 0.05 in depth from the exact hit. \
@@ -760,7 +798,10 @@ fn to_markdown(rows: &[Row], args: &Args, adapter: &str, secs: f64) -> String {
          directions at 32², 8 bits, oversampled at 512². The default scene is the pyramids on \
          the sphere (θ is the camera's latitude); the planes are seen from azimuth \
          {PLANE_AZIMUTH}°.\n\n",
-        args.size, args.search_size, args.rounds
+        std::env::args().skip(1).collect::<Vec<_>>().join(" "),
+        args.size,
+        args.search_size,
+        args.rounds
     );
     let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene).collect();
     scenes.dedup();

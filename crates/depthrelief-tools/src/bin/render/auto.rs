@@ -21,6 +21,8 @@ pub(crate) fn resolve(args: &mut Args, theta: f32) -> Result<MethodChoice> {
     // A plane is seen at the one view angle of the run; the other scenes show many at once.
     if args.scene == SceneChoice::Plane {
         budget = budget.with_thetas(&[theta]);
+    } else {
+        budget.views_at_once = true;
     }
     eprintln!(
         "auto: baking what the {} candidate methods read ...",
