@@ -1,7 +1,8 @@
 //! The cost model of `Method::auto` fitted to a GPU: per method, frames of two settings of its
-//! ladder at three plane views of the user's field, timed in alternated rounds, each frame's
-//! fetches charged by 8-lane groups from the CPU twin on the same pixels; a line per method
-//! through its `(charged fetches, ms)` points ([`AutoCost::fitted`]).
+//! ladder at three views of the user's field on the scene it will be drawn on (the plane, or
+//! the sphere for a curved mesh), timed in alternated rounds, each frame's fetches charged by
+//! 8-lane groups from the CPU twin on the same pixels; a line per method through its `(charged
+//! fetches, ms)` points ([`AutoCost::fitted`]).
 
 use anyhow::{Context, Result};
 use depthrelief::bake::methods::auto::AutoCost;
@@ -14,7 +15,8 @@ use depthrelief::render::{
 };
 use rayon::prelude::*;
 
-/// The views of the fit: the plane at these polar angles, azimuth 30°.
+/// The views of the fit: these polar angles of the plane (azimuth 30°), or latitudes of the
+/// sphere.
 const VIEWS: [f32; 3] = [0.0, 60.0, 80.0];
 /// The side of a fit frame, pixels.
 const SIZE: u32 = 256;
@@ -44,7 +46,8 @@ fn charged(
 }
 
 /// Fits the cost of `methods` on `ctx`'s adapter over `rounds` alternated rounds (after one
-/// warm-up): `data` holds every piece they read, at its depth scale.
+/// warm-up), drawn on `kind` (the plane or the sphere): `data` holds every piece they read, at
+/// its depth scale.
 ///
 /// # Errors
 /// A method whose data is missing, a GPU failure.
@@ -53,6 +56,7 @@ pub fn calibrate(
     field: &HeightField,
     data: &MethodData,
     methods: &[MethodId],
+    kind: SceneKind,
     rounds: u32,
 ) -> Result<AutoCost> {
     let mut renderer = ReliefRenderer::new(&ctx.device)?;
@@ -61,7 +65,8 @@ pub fn calibrate(
         let m = renderer.material(&ctx.device, &ctx.queue, field, &id.default_method(), data)?;
         materials.push((id, m));
     }
-    let mesh = Mesh::for_scene(SceneKind::Plane);
+    let mesh = Mesh::for_scene(kind);
+    let azimuth = if kind == SceneKind::Plane { 30.0 } else { 0.0 };
     let mesh = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
     let target = HeadlessTarget::new(ctx, SIZE, SIZE)?;
     // Every (method, setting, view) of the fit, with its charged fetches.
@@ -73,8 +78,8 @@ pub fn calibrate(
                 continue;
             };
             for &theta in &VIEWS {
-                let params = SceneParams::new(SceneKind::Plane, SIZE, SIZE)
-                    .with_view(30.0, theta)
+                let params = SceneParams::new(kind, SIZE, SIZE)
+                    .with_view(azimuth, theta)
                     .with_depth_scale(data.depth_scale);
                 let c = charged(field, data, method, &params)?;
                 points.push((id, method, params, c));

@@ -6,8 +6,8 @@
 //!
 //! Per view angle of [`AutoMethodBudget::theta_deg`] and each of
 //! [`AutoMethodBudget::azimuths`] azimuths (spread evenly, off the depth maps' bins), the plane
-//! scene ([`SceneKind::Plane`]) at [`AutoMethodBudget::frame_size`]² pixels, the density of a
-//! frame; of its pixels only every [`AutoMethodBudget::tile_stride`]-th tile of 8 × 4 pixels
+//! scene ([`SceneKind::Plane`], or the sphere, [`AutoMethodBudget::scene`]) at
+//! [`AutoMethodBudget::frame_size`]² pixels, the density of a frame; of its pixels only every [`AutoMethodBudget::tile_stride`]-th tile of 8 × 4 pixels
 //! (a 32-lane SIMD group, which holds two 8-lane ones) is traced, in a fixed pattern spread over
 //! the frame. A traced tile is whole, so the fetches charged by SIMD groups
 //! ([`RayRecord::group_fetches`]) are those a frame's groups pay, and the tiles spread over the
@@ -65,6 +65,11 @@ pub struct AutoMethodBudget {
     /// The methods searched, each over its registry ladder at its default other parameters
     /// (default: every method with a ladder the GPU draws itself).
     pub methods: Vec<MethodId>,
+    /// The scene each view of the sample is a frame of (default [`SceneKind::Plane`], the
+    /// stand-in for any surface seen at one view angle; [`SceneKind::Sphere`] for the sphere
+    /// itself, whose frame at a latitude shows every incidence, so its views are frames of
+    /// what is drawn, judged one by one). The ground is not a sample scene.
+    pub scene: SceneKind,
     /// Whether the view angles are seen at once, as on a curved mesh, rather than one at a time,
     /// as on a plane (default false). At once, the budget and the cost are on the mean over the
     /// views, each weighted by the share of a sphere's screen area its angle stands for
@@ -86,6 +91,7 @@ impl Default for AutoMethodBudget {
                 .into_iter()
                 .filter(|m| m.info().ladder.is_some())
                 .collect(),
+            scene: SceneKind::Plane,
             views_at_once: false,
         }
     }
@@ -174,6 +180,9 @@ impl AutoMethodBudget {
         }
         if self.methods.is_empty() {
             return bad("no method to choose from".into());
+        }
+        if self.scene == SceneKind::Ground {
+            return bad("the ground is no sample scene (its views are fixed)".into());
         }
         if let Some(m) = self.methods.iter().find(|m| m.info().ladder.is_none()) {
             return bad(format!("{} has no ladder to search", m.name()));
@@ -339,7 +348,7 @@ fn sample_views(
         for k in 0..budget.azimuths {
             // Off the depth maps' azimuth bins and the axes.
             let azimuth = (k as f32 + 0.382) * 360.0 / budget.azimuths as f32;
-            let params = SceneParams::new(SceneKind::Plane, budget.frame_size, budget.frame_size)
+            let params = SceneParams::new(budget.scene, budget.frame_size, budget.frame_size)
                 .with_view(azimuth, theta)
                 .with_depth_scale(depth_scale);
             let params = SceneParams {
@@ -347,6 +356,9 @@ fn sample_views(
                     / AUTO_FRAME_SIZE as f32,
                 ..params
             };
+            params
+                .validate()
+                .map_err(|e| MethodError::Auto(e.to_string()))?;
             let rays = scene::pixel_rays(&params).map_err(|e| MethodError::Auto(format!("{e}")))?;
             let (pixels, rays): (Vec<usize>, Vec<ViewRay>) = rays
                 .into_iter()

@@ -422,7 +422,7 @@ fn ours(r: &Row) -> Option<bool> {
 /// fastest of all (GPU ms, the same rounds).
 fn fastest_markdown(rows: &[Row], autos: &[AutoNote]) -> String {
     let mut s = String::from(
-        "## Fastest at equal accuracy, and `Method::auto`\n\nPer row and floor, among the rows above that meet the floor on the rendered frame (defaults and cheapest settings): the fastest of the project's methods (`depthmap`, `depthmap-exact`) and of the peers, by GPU ms, and their ratio (peer / ours: above 1 when ours is faster). Peer / no-fetch frame: the fastest peer over the frame without a trace (the row `no-fetch`: relief at 1 + 0 steps, whose one sample is solid by definition and fetches nothing), the most any method that fetches could be faster than that peer. Then `Method::auto` with that budget: its choice, its wrong surface on the frame, its GPU ms over the fastest row of any method that meets the floor. Its cost model: fetches charged by 8-lane groups, fitted to the adapter per method on the scene's plane views (`depthrelief_tools::auto_cost`); its sample: 2 azimuths of the plane at the row's θ (the sphere: every default view angle, judged on their mean weighted by a sphere's area per angle), one 8 × 4 tile in 16 of a 512² frame, within 70 % of the budget.\n\n| scene | θ | floor | fastest of ours | ms | fastest peer | ms | peer / ours | peer / no-fetch frame | auto's choice | wrong | ms | auto / fastest | meets | selection s |\n| --- | ---: | ---: | --- | ---: | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | --- | ---: |\n",
+        "## Fastest at equal accuracy, and `Method::auto`\n\nPer row and floor, among the rows above that meet the floor on the rendered frame (defaults and cheapest settings): the fastest of the project's methods (`depthmap`, `depthmap-exact`) and of the peers, by GPU ms, and their ratio (peer / ours: above 1 when ours is faster). Peer / no-fetch frame: the fastest peer over the frame without a trace (the row `no-fetch`: relief at 1 + 0 steps, whose one sample is solid by definition and fetches nothing), the most any method that fetches could be faster than that peer. Then `Method::auto` with that budget: its choice, its wrong surface on the frame, its GPU ms over the fastest row of any method that meets the floor. Its cost model: fetches charged by 8-lane groups, fitted to the adapter per method on three views of the scene itself (`depthrelief_tools::auto_cost`); its sample: the row's scene at its θ from 2 azimuths, one 8 × 4 tile in 16 of a 512² frame, within 70 % of the budget in each.\n\n| scene | θ | floor | fastest of ours | ms | fastest peer | ms | peer / ours | peer / no-fetch frame | auto's choice | wrong | ms | auto / fastest | meets | selection s |\n| --- | ---: | ---: | --- | ---: | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | --- | ---: |\n",
     );
     let label = |r: &Row| format!("{} {}", r.method, r.setting);
     for a in autos {
@@ -622,6 +622,7 @@ fn main() -> Result<()> {
                     &spec.field,
                     &baked.data,
                     &auto_methods,
+                    spec.kind,
                     args.rounds.min(3),
                 )?
             }
@@ -654,15 +655,13 @@ fn main() -> Result<()> {
                 }
             }
             points.push((NO_FETCH, "no fetch", floor_method()));
-            // `Method::auto` at each floor: a plane row is seen at its θ; the sphere shows
-            // every incidence, so its sample spans the default view angles. Measured once with
-            // the loosest budget, chosen again per floor from the kept figures.
-            let mut budget = AutoMethodBudget::default().with_max_wrong_share(1.0);
-            if spec.kind == SceneKind::Plane {
-                budget = budget.with_thetas(&[theta]);
-            } else {
-                budget.views_at_once = true;
-            }
+            // `Method::auto` at each floor, its sample frames of the row's own scene at its θ
+            // (a plane's polar angle, the sphere's latitude). Measured once with the loosest
+            // budget, chosen again per floor from the kept figures.
+            let mut budget = AutoMethodBudget::default()
+                .with_max_wrong_share(1.0)
+                .with_thetas(&[theta]);
+            budget.scene = spec.kind;
             let sample = Method::auto(&spec.field, &baked.data, &budget, &cost)?;
             for (floor, label) in FLOORS {
                 match sample.rechoose(floor, &cost) {

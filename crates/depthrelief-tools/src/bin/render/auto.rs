@@ -5,6 +5,7 @@
 use anyhow::{Context, Result};
 use depthrelief::bake::methods::auto::{AutoCost, AutoMethodBudget, MethodChoice};
 use depthrelief::bake::methods::{DataSettings, Method, MethodData, MethodSettings};
+use depthrelief::bake::scene::SceneKind;
 use serde_json::json;
 
 use crate::{Args, SceneChoice};
@@ -18,11 +19,15 @@ use crate::{Args, SceneChoice};
 pub(crate) fn resolve(args: &mut Args, theta: f32) -> Result<MethodChoice> {
     let field = args.height.load(args.depth_input)?;
     let mut budget = AutoMethodBudget::default().with_max_wrong_share(args.auto_budget);
-    // A plane is seen at the one view angle of the run; the other scenes show many at once.
-    if args.scene == SceneChoice::Plane {
-        budget = budget.with_thetas(&[theta]);
-    } else {
-        budget.views_at_once = true;
+    // The plane and the sphere are sampled as themselves at the run's view; a mesh shows many
+    // view angles at once, sampled as planes.
+    match args.scene {
+        SceneChoice::Plane => budget = budget.with_thetas(&[theta]),
+        SceneChoice::Sphere => {
+            budget = budget.with_thetas(&[theta]);
+            budget.scene = SceneKind::Sphere;
+        }
+        _ => budget.views_at_once = true,
     }
     eprintln!(
         "auto: baking what the {} candidate methods read ...",
@@ -40,8 +45,21 @@ pub(crate) fn resolve(args: &mut Args, theta: f32) -> Result<MethodChoice> {
         match depthrelief::render::GpuContext::new_headless() {
             Ok(ctx) => {
                 eprintln!("auto: fitting the cost to {} ...", ctx.adapter_info().name);
-                depthrelief_tools::auto_cost::calibrate(&ctx, &field, &data, &budget.methods, 3)
-                    .context("auto: fitting the cost")?
+                // Fitted on the plane for a plane (or the ground), on the sphere for a curved
+                // mesh.
+                let kind = match args.scene.analytic() {
+                    Some(SceneKind::Plane | SceneKind::Ground) => SceneKind::Plane,
+                    _ => SceneKind::Sphere,
+                };
+                depthrelief_tools::auto_cost::calibrate(
+                    &ctx,
+                    &field,
+                    &data,
+                    &budget.methods,
+                    kind,
+                    3,
+                )
+                .context("auto: fitting the cost")?
             }
             Err(e) => {
                 eprintln!("auto: {e}; choosing by charged fetches");
