@@ -66,9 +66,13 @@ fn the_comparison_measures_every_method_but_the_ground_truth() {
         "compare failed:\n{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // Every registry method but the ground truth, and the tool's own rows: `Method::auto`'s
+    // choices and the frame without a trace.
+    let mut expected = measured();
+    expected.extend(["auto".to_owned(), "no-fetch".to_owned()]);
     assert_eq!(
         column(&dir.path().join("comparison.csv"), "method"),
-        measured()
+        expected
     );
 }
 
@@ -83,6 +87,10 @@ fn the_sweep_measures_every_method_but_the_ground_truth() {
             "--no-auto",
             "--size",
             "16x16",
+            "--ground-size",
+            "32",
+            "--ground-rate",
+            "2",
             "--out",
         ])
         .arg(&out)
@@ -95,10 +103,21 @@ fn the_sweep_measures_every_method_but_the_ground_truth() {
     );
     // The sweep's `method` column holds its series: the registry names and named settings.
     let series = column(&out.join("tradeoff.csv"), "method");
+    // The ground scene measures every method too, at level 0 and footprint-aware.
+    let ground = column(&out.join("ground.csv"), "series");
+    let modes = column(&out.join("ground.csv"), "footprint_aware");
     for name in measured() {
         assert!(
             series.contains(&name),
             "the sweep leaves out {name}: {series:?}"
         );
+        assert!(
+            ground.contains(&name),
+            "the ground leaves out {name}: {ground:?}"
+        );
     }
+    assert_eq!(
+        modes,
+        BTreeSet::from(["false".to_owned(), "true".to_owned()])
+    );
 }

@@ -66,6 +66,10 @@ fn quick_sweep_covers_every_method_scene_and_view() {
             "--no-auto",
             "--size",
             "40x40",
+            "--ground-size",
+            "48",
+            "--ground-rate",
+            "2",
             "--out",
         ])
         .arg(&out)
@@ -76,6 +80,28 @@ fn quick_sweep_covers_every_method_scene_and_view() {
         "tradeoff failed:\n{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // The ground scene: every point on the default data twice, at level 0 then footprint-aware.
+    let mut ground = csv::Reader::from_path(out.join("ground.csv")).unwrap();
+    let gh: Vec<String> = ground.headers().unwrap().iter().map(String::from).collect();
+    let gcol = |n: &str| gh.iter().position(|h| h == n).unwrap();
+    let grows: Vec<csv::StringRecord> = ground.records().map(Result::unwrap).collect();
+    assert!(
+        !grows.is_empty() && grows.len().is_multiple_of(2),
+        "{} ground rows",
+        grows.len()
+    );
+    for pair in grows.chunks(2) {
+        assert_eq!(pair[0][gcol("series")], pair[1][gcol("series")]);
+        assert_eq!(pair[0][gcol("params")], pair[1][gcol("params")]);
+        assert_eq!(
+            (
+                &pair[0][gcol("footprint_aware")],
+                &pair[1][gcol("footprint_aware")]
+            ),
+            ("false", "true")
+        );
+        assert!(pair[0][gcol("fade_start")].is_empty() && !pair[1][gcol("fade_start")].is_empty());
+    }
     let mut reader = csv::Reader::from_path(out.join("tradeoff.csv")).unwrap();
     let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
     for col in [
@@ -357,6 +383,15 @@ fn quick_sweep_covers_every_method_scene_and_view() {
     for s in SCENES {
         assert!(report.contains(&format!("### {s}, θ = 85°")), "report: {s}");
     }
+    // The ground scene's section comes last, with a row per setting and series of its own.
+    let (views_part, ground_part) = report
+        .split_once("## The ground scene (footprint-aware tracing)")
+        .expect("the report has the ground scene's section");
+    assert!(
+        ground_part.contains("| maxmip | `max_iterations=4096` |"),
+        "{ground_part}"
+    );
+    let report = views_part;
     // Every view's table of the cheapest settings at ≤ 1 % has a maxmip row (it is exact).
     assert_eq!(
         report.matches("| maxmip | `max_iterations=").count(),

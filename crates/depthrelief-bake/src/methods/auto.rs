@@ -608,6 +608,19 @@ mod tests {
     use crate::builtin::Builtin;
     use crate::methods::DataSettings;
 
+    /// The bumps at 128², the small budget and every candidate's data.
+    fn fixture() -> (HeightField, AutoMethodBudget, MethodData) {
+        let field = Builtin::Bumps.build(128);
+        let budget = small_budget();
+        let data = MethodData::build_for(
+            budget.methods.iter().copied(),
+            &field,
+            &DataSettings::new(0.1),
+        )
+        .unwrap();
+        (field, budget, data)
+    }
+
     fn small_budget() -> AutoMethodBudget {
         AutoMethodBudget {
             theta_deg: vec![0.0, 60.0],
@@ -619,14 +632,7 @@ mod tests {
 
     #[test]
     fn the_choice_meets_the_budget_and_no_setting_within_it_is_cheaper() {
-        let field = Builtin::Bumps.build(128);
-        let budget = small_budget();
-        let data = MethodData::build_for(
-            budget.methods.iter().copied(),
-            &field,
-            &DataSettings::new(0.1),
-        )
-        .unwrap();
+        let (field, budget, data) = fixture();
         let choice = Method::auto(&field, &data, &budget, &AutoCost::fetches()).unwrap();
         assert!(choice.chosen.worst_wrong_share <= budget.safety * budget.max_wrong_share);
         for c in choice.candidates.iter().filter(|c| c.within_budget) {
@@ -660,14 +666,7 @@ mod tests {
 
     #[test]
     fn a_fitted_cost_changes_the_choice_to_the_cheapest_in_its_unit() {
-        let field = Builtin::Bumps.build(128);
-        let budget = small_budget();
-        let data = MethodData::build_for(
-            budget.methods.iter().copied(),
-            &field,
-            &DataSettings::new(0.1),
-        )
-        .unwrap();
+        let (field, budget, data) = fixture();
         let by_fetches = Method::auto(&field, &data, &budget, &AutoCost::fetches()).unwrap();
         // Make the method chosen by fetches ten times dearer per fetch: the choice moves.
         let id = by_fetches.method.id();
@@ -716,14 +715,7 @@ mod tests {
 
     #[test]
     fn views_seen_at_once_judge_the_mean_not_the_worst() {
-        let field = Builtin::Bumps.build(128);
-        let budget = small_budget();
-        let data = MethodData::build_for(
-            budget.methods.iter().copied(),
-            &field,
-            &DataSettings::new(0.1),
-        )
-        .unwrap();
+        let (field, budget, data) = fixture();
         let each = Method::auto(&field, &data, &budget, &AutoCost::fetches()).unwrap();
         let at_once = AutoMethodBudget {
             views_at_once: true,
