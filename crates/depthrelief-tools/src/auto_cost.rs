@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use depthrelief::bake::methods::auto::AutoCost;
 use depthrelief::bake::methods::{Method, MethodData, MethodId, MethodSettings};
 use depthrelief::bake::record::{RayRecord, SIMD_GROUP_8};
-use depthrelief::bake::scene::{self, Camera, SceneKind, SceneParams};
+use depthrelief::bake::scene::{self, Camera, PixelRay, SceneKind, SceneParams};
 use depthrelief::bake::{shade, HeightField};
 use depthrelief::render::{
     set_camera, GpuContext, HeadlessTarget, Material, Mesh, MeshBuffers, ReliefRenderer,
@@ -23,15 +23,15 @@ const SIZE: u32 = 256;
 /// The ladder steps timed per method (indices into its ladder).
 const STEPS: [usize; 2] = [0, 2];
 
-/// The charged fetches of `method` on the rays of `params`.
+/// The charged fetches of `method` on `rays`, the pixel rays of `params`.
 fn charged(
     field: &HeightField,
     data: &MethodData,
     method: Method,
     params: &SceneParams,
+    rays: &[Option<PixelRay>],
 ) -> Result<f64> {
     let tracer = data.tracer(field, method)?;
-    let rays = scene::pixel_rays(params).context("fit view")?;
     let traces: Vec<_> = rays
         .par_iter()
         .map(|p| p.map(|p| (p.ray, tracer.trace(&p.ray))))
@@ -69,6 +69,16 @@ pub fn calibrate(
     let azimuth = if kind == SceneKind::Plane { 30.0 } else { 0.0 };
     let mesh = MeshBuffers::new(&ctx.device, &mesh.vertices, &mesh.indices)?;
     let target = HeadlessTarget::new(ctx, SIZE, SIZE)?;
+    // The views' pixel rays, computed once for every method and setting.
+    let views: Vec<(SceneParams, Vec<Option<PixelRay>>)> = VIEWS
+        .iter()
+        .map(|&theta| {
+            let params = SceneParams::new(kind, SIZE, SIZE)
+                .with_view(azimuth, theta)
+                .with_depth_scale(data.depth_scale);
+            Ok((params, scene::pixel_rays(&params).context("fit view")?))
+        })
+        .collect::<Result<_>>()?;
     // Every (method, setting, view) of the fit, with its charged fetches.
     let mut points: Vec<(MethodId, Method, SceneParams, f64)> = Vec::new();
     for &id in methods {
@@ -77,12 +87,9 @@ pub fn calibrate(
             let Some(&method) = ladder.get(k.min(ladder.len().saturating_sub(1))) else {
                 continue;
             };
-            for &theta in &VIEWS {
-                let params = SceneParams::new(kind, SIZE, SIZE)
-                    .with_view(azimuth, theta)
-                    .with_depth_scale(data.depth_scale);
-                let c = charged(field, data, method, &params)?;
-                points.push((id, method, params, c));
+            for (params, rays) in &views {
+                let c = charged(field, data, method, params, rays)?;
+                points.push((id, method, *params, c));
             }
         }
     }

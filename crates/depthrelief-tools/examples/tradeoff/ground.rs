@@ -128,7 +128,8 @@ pub fn run(
     let reference = supersampled_reference(&scene, &pyramid, rate)?;
     let relief_pixels = reference.coverage.iter().filter(|c| **c > 0.0).count();
 
-    let mut rows = Vec::with_capacity(2 * points.len());
+    // Each row with its point's index, to put them back in the points' order.
+    let mut rows: Vec<(usize, GroundRow)> = Vec::with_capacity(2 * points.len());
     for (which, d) in [(false, Some(&data)), (true, original.as_ref())] {
         let Some(d) = d else { continue };
         let lod_data = d.lod_data().context("footprint-aware data")?;
@@ -136,10 +137,10 @@ pub fn run(
             Some(c) => Some(GpuTiming::new(c, &field, d, &params, &lod_data)?),
             None => None,
         };
-        let mine = points.iter().filter(|p| {
+        let mine = points.iter().enumerate().filter(|(_, p)| {
             (p.cone_map() == Some((ConeKind::Relaxed, ConeGenerator::Original))) == which
         });
-        for p in mine {
+        for (k, p) in mine {
             let tracer = d.tracer(&field, p.method)?;
             let lod = LodParams::for_method(p.method.id());
             let ms = match timing.as_mut() {
@@ -149,24 +150,18 @@ pub fn run(
             for with in [false, true] {
                 let l = with.then_some((&lod, &lod_data));
                 let (_, f) = measure(&scene, &tracer, l, &reference)?;
-                rows.push(row(
-                    p,
-                    with.then_some(lod.fade_start),
-                    relief_pixels,
-                    &f,
-                    ms,
+                rows.push((
+                    k,
+                    row(p, with.then_some(lod.fade_start), relief_pixels, &f, ms),
                 ));
             }
             tick(&format!("ground: {} {}", p.series, p.params()));
         }
     }
-    // Back in the points' order (the original generator's points were measured last).
-    let order = |r: &GroundRow| {
-        points
-            .iter()
-            .position(|p| p.series == r.series && p.params() == r.params)
-    };
-    rows.sort_by_key(|r| (order(r), r.footprint_aware));
+    // Back in the points' order (the original generator's points were measured last); the
+    // sort is stable, so each point's level-0 row stays before its footprint-aware one.
+    rows.sort_by_key(|r| r.0);
+    let rows: Vec<GroundRow> = rows.into_iter().map(|r| r.1).collect();
     let info = GroundInfo {
         height_map: spec.height_map,
         size,
