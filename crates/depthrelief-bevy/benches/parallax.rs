@@ -7,13 +7,19 @@
 //! cargo bench -p depthrelief-bevy --bench parallax -- --quick    # one view, short blocks
 //! cargo bench -p depthrelief-bevy --bench parallax -- --out DIR --size 512 --block 12
 //! cargo bench -p depthrelief-bevy --bench parallax -- --view plane:60 --series occlusion-16,pom
+//! cargo bench -p depthrelief-bevy --bench parallax -- --view plane:60 --series occlusion-256,cheapest-depthmap
 //! ```
 //!
 //! Views: the rocks plane (`assets/gray_rocks_disp_512.png`, one tile, depth scale 0.1 uv)
 //! seen from θ 45°, 60° and 80°, and the teapot with the built-in bricks. Series: Bevy's plain
 //! `StandardMaterial` (the pass without relief), Bevy's Occlusion at 16 to 256 layers (16 is
 //! Bevy's default), Bevy's Relief with 5 steps (its default), and every GPU method of the
-//! plugin's registry at its defaults.
+//! plugin's registry at its defaults and at the cheapest setting of its registry ladder that
+//! meets the 1 % budget on the view (`cheapest-NAME` in `--series`; searched as Bevy's layer
+//! count is: Bevy's count on its GPU frames, the plugin's ladder on its CPU twin over the rays
+//! the GPU traced, which the replay tests hold equal to the GPU's hits; the table's wrong
+//! surface is then the GPU frame's), and footprint-aware (`lod-NAME`; depthmap-exact and
+//! relief by default), timed only.
 //!
 //! **Accuracy.** Every pixel's ray comes from the GPU itself (the plugin's
 //! [`ReliefDisplay::Ray`] view: entry and slope in uv space), so the CPU's exact hit is that of
@@ -24,6 +30,9 @@
 //! 0.05 from it in depth (`depthrelief_bake::metrics`); Bevy returns no depth, so its depth is
 //! the uv's position along the ray, and only judged where the ray moves at least 0.02 uv per
 //! unit of depth (elsewhere the uv decides alone).
+//!
+//! Each view runs the app twice: once for the rays (the ladders are searched on them), once for
+//! the series.
 //!
 //! **Time.** Each series drawn until its pipelines are compiled, then rounds of alternating
 //! blocks of frames; the median of the opaque pass's GPU time (timestamp queries, Bevy's
@@ -49,10 +58,11 @@ use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
 use depthrelief_bevy::bake_crate::baked::{
-    ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts,
+    ConeGenerator, ConeKind, ConeMap, MeanNormals, MinPyramid, SafeStarts,
 };
 use depthrelief_bevy::bake_crate::builtin::Builtin;
 use depthrelief_bevy::bake_crate::load::{self, Convention};
+use depthrelief_bevy::bake_crate::lod::LodParams;
 use depthrelief_bevy::bake_crate::methods::{Method, PomParams, Tracer};
 use depthrelief_bevy::bake_crate::metrics::{WRONG_SURFACE_DEPTH, WRONG_SURFACE_TEXELS};
 use depthrelief_bevy::bake_crate::record::{RayRecord, SIMD_GROUP_8};
@@ -88,7 +98,20 @@ enum Series {
     BevyRelief(u32),
     /// One of the plugin's methods at its defaults.
     Plugin(MethodId),
+    /// One of the plugin's methods at the cheapest setting of its registry ladder that puts
+    /// at most [`BUDGET`] of the view's pixels on the wrong surface (searched on the CPU twin
+    /// over the view's own rays, as Bevy's layer count is searched on its frames).
+    Cheapest(Method),
+    /// One of the plugin's methods at its defaults, footprint-aware
+    /// (`DepthReliefExtension::lod` at `LodParams::for_method`). Its accuracy is measured
+    /// against the supersampled reference, not the exact hit (`docs/horizon/`), so the table
+    /// gives its time alone.
+    Lod(MethodId),
 }
+
+/// The methods drawn footprint-aware by default ([`Series::Lod`]): an exact one and a
+/// searching one (`--series lod-NAME` draws any).
+const LOD_METHODS: [MethodId; 2] = [MethodId::DepthMapExact, MethodId::Relief];
 
 impl Series {
     fn label(self) -> String {
@@ -97,6 +120,12 @@ impl Series {
             Series::BevyOcclusion(n) => format!("Bevy Occlusion {n} layers"),
             Series::BevyRelief(n) => format!("Bevy Relief {n} steps"),
             Series::Plugin(m) => format!("depthrelief {}", m.name()),
+            Series::Cheapest(m) => format!(
+                "depthrelief {} {} (cheapest ≤ 1 %)",
+                m.id().name(),
+                m.setting_label()
+            ),
+            Series::Lod(m) => format!("depthrelief {} footprint-aware", m.name()),
         }
     }
 
@@ -108,6 +137,17 @@ impl Series {
             Series::BevyOcclusion(n) => format!("occlusion-{n}"),
             Series::BevyRelief(n) => format!("bevy-relief-{n}"),
             Series::Plugin(m) => m.name().into(),
+            Series::Cheapest(m) => format!("cheapest-{}", m.id().name()),
+            Series::Lod(m) => format!("lod-{}", m.name()),
+        }
+    }
+
+    /// The plugin's method this series draws, if it is one of the plugin's.
+    fn plugin_method(self) -> Option<Method> {
+        match self {
+            Series::Plugin(id) | Series::Lod(id) => Some(id.default_method()),
+            Series::Cheapest(m) => Some(m),
+            _ => None,
         }
     }
 
@@ -127,6 +167,20 @@ fn all_series() -> Vec<Series> {
     s.extend(OCCLUSION_LAYERS.iter().map(|&n| Series::BevyOcclusion(n)));
     s.push(Series::BevyRelief(BEVY_RELIEF_STEPS));
     s.extend(MethodId::gpu_methods().into_iter().map(Series::Plugin));
+    s.extend(LOD_METHODS.into_iter().map(Series::Lod));
+    s
+}
+
+/// Every series `--series` can name: [`all_series`] and the footprint-aware one of every
+/// method.
+fn known_series() -> Vec<Series> {
+    let mut s = all_series();
+    s.extend(
+        MethodId::gpu_methods()
+            .into_iter()
+            .filter(|m| !LOD_METHODS.contains(m))
+            .map(Series::Lod),
+    );
     s
 }
 
@@ -181,6 +235,7 @@ fn bake_surface(field: HeightField) -> anyhow::Result<Surface> {
             ConeGenerator::Exact,
         )),
         starts: Some(starts),
+        normals: Some(MeanNormals::build(&field, DEPTH_SCALE)),
         field: field.clone(),
     };
     let cone_data = ReliefData {
@@ -200,9 +255,25 @@ struct Job {
     subject: Subject,
     surface: Surface,
     series: Vec<Series>,
+    /// The plugin's methods whose ladders are searched for their cheapest setting at ≤ 1 %
+    /// ([`Series::Cheapest`]).
+    search: Vec<MethodId>,
     size: u32,
     block: u32,
     rounds: u32,
+    /// What this run of the app does.
+    stage: Stage,
+}
+
+/// The two runs of the app per view: the rays first (what the ladders are searched on), then
+/// the series.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stage {
+    /// Capture the plugin's ray view (its high and low part) and the hit record of the first
+    /// series (the coverage).
+    Rays,
+    /// Capture every series in its accuracy view, then time them.
+    Series,
 }
 
 /// One step of a view's run.
@@ -419,9 +490,12 @@ fn show(
 ) {
     let mut e = commands.entity(scene.mesh);
     match s {
-        Series::Plugin(id) => {
+        Series::Plugin(_) | Series::Cheapest(_) | Series::Lod(_) => {
+            let method = s.plugin_method().expect("a plugin series");
+            let id = method.id();
             if let Some(mut m) = materials.get_mut(&scene.relief) {
-                m.extension.method = id.default_method();
+                m.extension.method = method;
+                m.extension.lod = matches!(s, Series::Lod(_)).then(|| LodParams::for_method(id));
                 m.extension.display = match (capture, ray) {
                     (false, _) => ReliefDisplay::Shaded,
                     (true, None) => ReliefDisplay::Hit,
@@ -469,19 +543,20 @@ struct DriveState {
 fn steps(job: &Job) -> Vec<Step> {
     let n = job.series.len();
     let mut v: Vec<Step> = Vec::new();
-    let first_plugin = job
-        .series
-        .iter()
-        .position(|s| matches!(s, Series::Plugin(_)))
-        .expect("a plugin series");
-    v.push(Step::Capture {
-        k: first_plugin,
-        ray: Some(ReliefDisplay::Ray),
-    });
-    v.push(Step::Capture {
-        k: first_plugin,
-        ray: Some(ReliefDisplay::RayLow),
-    });
+    if job.stage == Stage::Rays {
+        // The rays run shows one plugin series: its ray views and its hit record.
+        return vec![
+            Step::Capture {
+                k: 0,
+                ray: Some(ReliefDisplay::Ray),
+            },
+            Step::Capture {
+                k: 0,
+                ray: Some(ReliefDisplay::RayLow),
+            },
+            Step::Capture { k: 0, ray: None },
+        ];
+    }
     v.extend((0..n).map(|k| Step::Capture { k, ray: None }));
     v.extend((0..n).map(Step::Prepare));
     v.push(Step::Time);
@@ -696,21 +771,37 @@ fn wrap(a: f32, b: f32) -> f32 {
     (a - b + 0.5).rem_euclid(1.0) - 0.5
 }
 
-/// Share of the covered pixels on the wrong surface: `uv_d` gives a pixel's hit uv and, for
-/// the plugin, its depth (`None`: recovered from the uv along the ray).
+/// Whether a hit at `uv` (and depth `d`, where known) is on the wrong surface for `ray`, whose
+/// exact hit lies at depth `exact_d`: more than [`WRONG_SURFACE_TEXELS`] from it in uv or more
+/// than [`WRONG_SURFACE_DEPTH`] in depth.
+fn is_wrong(
+    field: &HeightField,
+    ray: &ViewRay,
+    exact_d: f64,
+    uv: glam::Vec2,
+    d: Option<f32>,
+) -> bool {
+    let (w, h) = (field.width() as f32, field.height() as f32);
+    let exact_uv = ray.uv_at(exact_d as f32);
+    let (du, dv) = (wrap(uv.x, exact_uv.x) * w, wrap(uv.y, exact_uv.y) * h);
+    let texels = f64::from((du * du + dv * dv).sqrt());
+    let depth = d.map_or(0.0, |d| (f64::from(d) - exact_d).abs());
+    texels > WRONG_SURFACE_TEXELS || depth > WRONG_SURFACE_DEPTH
+}
+
+/// Share of the covered pixels on the wrong surface in `capture`: a pixel's hit uv and, for
+/// the plugin (`has_depth`), its depth; for Bevy the depth is recovered from the uv along the
+/// ray where the ray moves enough per unit of depth.
 fn wrong_share(
     field: &HeightField,
     rays: &[(u32, u32, ViewRay, f64)],
     capture: &Image,
     has_depth: bool,
 ) -> f64 {
-    let (w, h) = (field.width() as f32, field.height() as f32);
     let mut wrong = 0usize;
     for &(x, y, ray, exact_d) in rays {
         let p = pixel(capture, x, y);
-        let exact_uv = ray.uv_at(exact_d as f32);
-        let (du, dv) = (wrap(p[0], exact_uv.x) * w, wrap(p[1], exact_uv.y) * h);
-        let texels = f64::from((du * du + dv * dv).sqrt());
+        let uv = glam::Vec2::new(p[0], p[1]);
         let slope2 = ray.slope.length_squared();
         let d = if has_depth {
             Some(p[2])
@@ -720,29 +811,83 @@ fn wrong_share(
         } else {
             None
         };
-        let depth = d.map_or(0.0, |d| (f64::from(d) - exact_d).abs());
-        if texels > WRONG_SURFACE_TEXELS || depth > WRONG_SURFACE_DEPTH {
+        if is_wrong(field, &ray, exact_d, uv, d) {
             wrong += 1;
         }
     }
     wrong as f64 / rays.len().max(1) as f64
 }
 
-/// Fetches per relief pixel of a series' trace on the rays read back, from its CPU twin: the
-/// mean, and the mean charged by lavapipe's 8-lane groups (each 4 × 2 tile of pixels pays for
-/// its longest trace, `RayRecord::group_fetches`). Bevy's Occlusion is the plugin's `pom` twin
-/// at its layer count (the loop of Bevy's `parallaxed_uv`); the plain material and Bevy's
-/// Relief have no twin here (`None`).
+/// A trace's CPU twin on the rays read back: its wrong-surface share, and its fetches per relief
+/// pixel: the mean, and the mean charged by lavapipe's 8-lane groups (each 4 × 2 tile of pixels
+/// pays for its longest trace, `RayRecord::group_fetches`).
+struct CpuFigures {
+    wrong: f64,
+    fetches: (f64, f64),
+}
+
+/// [`CpuFigures`] of `method` on `data` over `rays` (frame side `size`).
+fn cpu_figures(
+    data: &ReliefData,
+    method: Method,
+    rays: &[(u32, u32, ViewRay, f64)],
+    size: u32,
+) -> anyhow::Result<CpuFigures> {
+    use rayon::prelude::*;
+    let tracer = Tracer::with_precomputed(&data.field, DEPTH_SCALE, method, data.precomputed())?;
+    let traces: Vec<_> = rays.par_iter().map(|r| tracer.trace(&r.2)).collect();
+    let mut record = RayRecord::new(size, size);
+    let (mut total, mut wrong) = (0u64, 0usize);
+    for (&(x, y, ray, exact_d), t) in rays.iter().zip(&traces) {
+        let i = (y * size + x) as usize;
+        record.hit_d[i] = t.hit_d;
+        record.height_fetches[i] = t.height_fetches;
+        record.depthmap_fetches[i] = t.depthmap_fetches;
+        total += u64::from(t.height_fetches + t.depthmap_fetches);
+        if is_wrong(
+            &data.field,
+            &ray,
+            exact_d,
+            ray.uv_at(t.hit_d),
+            Some(t.hit_d),
+        ) {
+            wrong += 1;
+        }
+    }
+    let n = rays.len().max(1) as f64;
+    Ok(CpuFigures {
+        wrong: wrong as f64 / n,
+        fetches: (total as f64 / n, record.group_fetches(SIMD_GROUP_8)),
+    })
+}
+
+/// The data a plugin method reads in this bench: conservative cones for `cone`, relaxed ones
+/// for every other method.
+fn data_of(surface: &Surface, id: MethodId) -> &ReliefData {
+    if id == MethodId::Cone {
+        &surface.cone_data
+    } else {
+        &surface.data
+    }
+}
+
+/// Fetches per relief pixel of a series' trace on the rays read back, from its CPU twin
+/// ([`CpuFigures::fetches`]). Bevy's Occlusion is the plugin's `pom` twin at its layer count
+/// (the loop of Bevy's `parallaxed_uv`); the plain material and Bevy's Relief have no twin here
+/// (`None`).
 fn fetches(
     surface: &Surface,
     s: Series,
     rays: &[(u32, u32, ViewRay, f64)],
     size: u32,
 ) -> anyhow::Result<Option<(f64, f64)>> {
-    use rayon::prelude::*;
     let (method, data) = match s {
-        Series::Plugin(id) if id == MethodId::Cone => (id.default_method(), &surface.cone_data),
-        Series::Plugin(id) => (id.default_method(), &surface.data),
+        Series::Plugin(_) | Series::Cheapest(_) => {
+            let m = s.plugin_method().expect("a plugin series");
+            (m, data_of(surface, m.id()))
+        }
+        // Its CPU twin needs each pixel's footprint, which the rays alone do not give.
+        Series::Lod(_) => return Ok(None),
         Series::BevyOcclusion(n) => (
             Method::Pom(PomParams {
                 max_layers: n as f32,
@@ -751,19 +896,34 @@ fn fetches(
         ),
         Series::Plain | Series::BevyRelief(_) => return Ok(None),
     };
-    let tracer = Tracer::with_precomputed(&data.field, DEPTH_SCALE, method, data.precomputed())?;
-    let traces: Vec<_> = rays.par_iter().map(|r| tracer.trace(&r.2)).collect();
-    let mut record = RayRecord::new(size, size);
-    let mut total = 0u64;
-    for (&(x, y, _, _), t) in rays.iter().zip(&traces) {
-        let i = (y * size + x) as usize;
-        record.hit_d[i] = t.hit_d;
-        record.height_fetches[i] = t.height_fetches;
-        record.depthmap_fetches[i] = t.depthmap_fetches;
-        total += u64::from(t.height_fetches + t.depthmap_fetches);
+    Ok(Some(cpu_figures(data, method, rays, size)?.fetches))
+}
+
+/// The cheapest setting of `id`'s registry ladder (by fetches charged by 8-lane groups) whose
+/// CPU twin puts at most [`BUDGET`] of `rays` on the wrong surface, if one does.
+fn cheapest_setting(
+    surface: &Surface,
+    id: MethodId,
+    rays: &[(u32, u32, ViewRay, f64)],
+    size: u32,
+) -> anyhow::Result<Option<Method>> {
+    use depthrelief_bevy::bake_crate::methods::MethodSettings;
+    let mut best: Option<(f64, Method)> = None;
+    for m in id.ladder(&MethodSettings::of(&id.default_method())) {
+        let f = cpu_figures(data_of(surface, id), m, rays, size)?;
+        eprintln!(
+            "  {} {}: {:.3} % wrong, {:.1} / {:.1} fetches",
+            id.name(),
+            m.setting_label(),
+            f.wrong * 100.0,
+            f.fetches.0,
+            f.fetches.1
+        );
+        if f.wrong <= BUDGET && best.is_none_or(|(c, _)| f.fetches.1 < c) {
+            best = Some((f.fetches.1, m));
+        }
     }
-    let mean = total as f64 / rays.len().max(1) as f64;
-    Ok(Some((mean, record.group_fetches(SIMD_GROUP_8))))
+    Ok(best.map(|(_, m)| m))
 }
 
 struct Row {
@@ -783,30 +943,33 @@ struct ViewResult {
 
 fn measure(job: Job, first: bool) -> anyhow::Result<ViewResult> {
     let subject = job.subject;
-    let series = job.series.clone();
     let surface = job.surface.clone();
     let field = surface.data.field.clone();
-    eprintln!(
-        "parallax bench: {} ({} series)",
-        subject.name(),
-        series.len()
-    );
-    let captures = run_view(job, first)?;
-    let plan_len = 2 + series.len();
-    if captures.images.len() < plan_len {
+    let size = job.size;
+    // First run: the rays, from the plugin's first series (relief where none is listed).
+    let ray_series = job
+        .series
+        .iter()
+        .copied()
+        .find(|s| matches!(s, Series::Plugin(_)))
+        .unwrap_or(Series::Plugin(MethodId::Relief));
+    eprintln!("parallax bench: {}, the rays", subject.name());
+    let ray_captures = run_view(
+        Job {
+            series: vec![ray_series],
+            stage: Stage::Rays,
+            ..job.clone()
+        },
+        first,
+    )?;
+    if ray_captures.images.len() < 3 {
         bail!(
-            "{}: {} captures of {plan_len}",
+            "{}: {} captures of the rays, not 3",
             subject.name(),
-            captures.images.len()
+            ray_captures.images.len()
         );
     }
-    let (ray_image, low_image) = (&captures.images[0], &captures.images[1]);
-    let first_plugin = series
-        .iter()
-        .position(|s| matches!(s, Series::Plugin(_)))
-        .context("a plugin series")?;
-    let coverage_image = &captures.images[2 + first_plugin];
-    let size = ray_image.texture_descriptor.size.width;
+    let [ray_image, low_image, coverage_image] = [0, 1, 2].map(|k| &ray_captures.images[k]);
     let mut rays = Vec::new();
     for y in 0..size {
         for x in 0..size {
@@ -824,16 +987,48 @@ fn measure(job: Job, first: bool) -> anyhow::Result<ViewResult> {
         rays.par_iter_mut()
             .for_each(|r| r.3 = exact::first_hit(&field, &r.2).d);
     }
+
+    // The plugin's ladders searched on those rays; a cheapest setting that is the default
+    // already listed is not drawn twice.
+    let mut series = job.series.clone();
+    for &id in &job.search {
+        if let Some(m) = cheapest_setting(&surface, id, &rays, size)? {
+            if !(m == id.default_method() && series.contains(&Series::Plugin(id))) {
+                series.push(Series::Cheapest(m));
+            }
+        }
+    }
+    eprintln!(
+        "parallax bench: {} ({} series)",
+        subject.name(),
+        series.len()
+    );
+    let captures = run_view(
+        Job {
+            series: series.clone(),
+            stage: Stage::Series,
+            ..job
+        },
+        false,
+    )?;
+    if captures.images.len() < series.len() {
+        bail!(
+            "{}: {} captures of {}",
+            subject.name(),
+            captures.images.len(),
+            series.len()
+        );
+    }
     let mut rows = Vec::with_capacity(series.len());
     for (k, &s) in series.iter().enumerate() {
         rows.push(Row {
             series: s,
-            wrong: (s != Series::Plain).then(|| {
+            wrong: (!matches!(s, Series::Plain | Series::Lod(_))).then(|| {
                 wrong_share(
                     &field,
                     &rays,
-                    &captures.images[2 + k],
-                    matches!(s, Series::Plugin(_)),
+                    &captures.images[k],
+                    s.plugin_method().is_some(),
                 )
             }),
             fetches: fetches(&surface, s, &rays, size)?,
@@ -861,7 +1056,13 @@ fn report(results: &[ViewResult], size: u32, block: u32, rounds: u32) -> String 
          pixel, from each trace's CPU twin on the same rays (Bevy's Occlusion: the plugin's `pom`, \
          the same loop, at that layer count; none for Bevy's Relief): the mean, and charged by \
          lavapipe's 8-lane groups (4 × 2 pixels pay for their longest trace); ms per fetch: the \
-         median relief-added time over the 8-lane charged fetches.\n\n"
+         median relief-added time over the 8-lane charged fetches. The plugin's methods are drawn \
+         at their defaults and at the cheapest setting of their registry ladder (by 8-lane \
+         charged fetches) whose CPU twin puts at most 1 % of the view's rays on the wrong \
+         surface (\"cheapest ≤ 1 %\", left out where it is the default); its wrong surface in \
+         the table is the GPU frame's. Footprint-aware rows (`LodParams::for_method`) give their \
+         time alone: their accuracy is measured against a supersampled reference \
+         (`docs/horizon/`), not the exact hit.\n\n"
     );
     for r in results {
         md += &format!("## {}\n\n{} relief pixels.\n\n", r.subject.name(), r.pixels);
@@ -899,7 +1100,8 @@ fn report(results: &[ViewResult], size: u32, block: u32, rounds: u32) -> String 
             .rows
             .iter()
             .filter(|w| {
-                matches!(w.series, Series::Plugin(_)) && w.wrong.is_some_and(|s| s <= BUDGET)
+                matches!(w.series, Series::Plugin(_) | Series::Cheapest(_))
+                    && w.wrong.is_some_and(|s| s <= BUDGET)
             })
             .min_by(|a, b| {
                 let t = |w: &Row| w.pass_ms.map_or(f64::MAX, |t| t.0);
@@ -938,6 +1140,7 @@ fn main() -> anyhow::Result<()> {
     let (mut size, mut block, mut quick) = (512u32, 24u32, false);
     let (mut rounds, mut only): (Option<u32>, Option<Subject>) = (None, None);
     let mut series = all_series();
+    let mut search = MethodId::gpu_methods();
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -950,9 +1153,21 @@ fn main() -> anyhow::Result<()> {
                     .next()
                     .context("--series needs a list: plain,occlusion-16,pom")?;
                 let keys: Vec<&str> = keys.split(',').collect();
-                let all = all_series();
-                if let Some(k) = keys.iter().find(|k| !all.iter().any(|s| s.key() == **k)) {
-                    let known: Vec<String> = all.iter().map(|s| s.key()).collect();
+                let all = known_series();
+                let cheapest = |id: MethodId| format!("cheapest-{}", id.name());
+                let is_known = |k: &str| {
+                    all.iter().any(|s| s.key() == k)
+                        || MethodId::gpu_methods()
+                            .into_iter()
+                            .any(|id| cheapest(id) == k)
+                };
+                search = MethodId::gpu_methods()
+                    .into_iter()
+                    .filter(|&id| keys.contains(&cheapest(id).as_str()))
+                    .collect();
+                if let Some(k) = keys.iter().find(|k| !is_known(k)) {
+                    let mut known: Vec<String> = all.iter().map(|s| s.key()).collect();
+                    known.extend(MethodId::gpu_methods().into_iter().map(cheapest));
                     bail!(
                         "--series: no series {k:?}; the series: {}",
                         known.join(", ")
@@ -1012,16 +1227,19 @@ fn main() -> anyhow::Result<()> {
                 subject,
                 surface,
                 series: series.clone(),
+                search: search.clone(),
                 size,
                 block: if quick { 12 } else { block },
                 rounds,
+                stage: Stage::Series,
             },
             k == 0,
         )?);
     }
     let md = report(&results, size, block, rounds);
     print!("{md}");
-    if !quick && only.is_none() && rounds >= 3 && series.len() == all_series().len() {
+    let complete = series.len() == all_series().len() && search == MethodId::gpu_methods();
+    if !quick && only.is_none() && rounds >= 3 && complete {
         std::fs::create_dir_all(&out).with_context(|| format!("{}", out.display()))?;
         let path = out.join("parallax.md");
         std::fs::write(&path, md).with_context(|| format!("{}", path.display()))?;

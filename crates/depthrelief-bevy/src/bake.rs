@@ -12,7 +12,9 @@ use bevy::image::Image;
 use bevy::log::{error, info};
 use bevy::pbr::MeshMaterial3d;
 use bevy::tasks::{block_on, poll_once, AsyncComputeTaskPool, Task};
-use depthrelief_bake::baked::{ConeGenerator, ConeKind, ConeMap, MinPyramid, SafeStarts};
+use depthrelief_bake::baked::{
+    ConeGenerator, ConeKind, ConeMap, MeanNormals, MinPyramid, SafeStarts,
+};
 use depthrelief_bake::load::Convention;
 use depthrelief_bake::methods::auto::{AutoCost, AutoMethodBudget};
 use depthrelief_bake::methods::{DataSettings, Method, MethodData};
@@ -278,6 +280,7 @@ pub fn run_bake(
     report.seconds = start.elapsed().as_secs_f64();
     Ok((
         ReliefData {
+            normals: Some(MeanNormals::build(&field, job.depth_scale)),
             field,
             maps,
             pyramid,
@@ -319,6 +322,7 @@ fn run_auto_bake(
     };
     Ok((
         ReliefData {
+            normals: Some(MeanNormals::build(&field, job.depth_scale)),
             field,
             maps: maps.filter(|_| reads.depth_maps),
             pyramid: pyramid.filter(|_| reads.pyramid),

@@ -60,11 +60,15 @@ pub enum ReliefDisplay {
     /// What [`ReliefDisplay::Ray`] rounded off, times 4096: `ray + low / 4096` is the ray to
     /// about 22 bits through an `Rgba16Float` target (Bevy's HDR main texture).
     RayLow,
+    /// The relief's shading normal at the hit in the tangent frame (T along +u, B along +v,
+    /// the polygon's normal), unlit: `(x, y, z, 1)`, unit length. Footprint-aware, the mean
+    /// normal of the level the hit lies on (before the fade blends it into Bevy's normal).
+    Normal,
 }
 
 impl ReliefDisplay {
     /// Every display, in the order of their codes.
-    pub const ALL: [ReliefDisplay; 9] = [
+    pub const ALL: [ReliefDisplay; 10] = [
         ReliefDisplay::Shaded,
         ReliefDisplay::HeightFetches,
         ReliefDisplay::DepthMapFetches,
@@ -74,6 +78,7 @@ impl ReliefDisplay {
         ReliefDisplay::Shadow,
         ReliefDisplay::Ray,
         ReliefDisplay::RayLow,
+        ReliefDisplay::Normal,
     ];
 
     /// The code of `DepthReliefUniform::display` (`DISPLAY_*` in the shader).
@@ -89,6 +94,7 @@ impl ReliefDisplay {
             ReliefDisplay::Shadow => 6,
             ReliefDisplay::Ray => 7,
             ReliefDisplay::RayLow => 8,
+            ReliefDisplay::Normal => 9,
         }
     }
 }
@@ -173,6 +179,12 @@ pub struct DepthReliefExtension {
     /// tracing ([`crate::textures::mip_atlas_image`]).
     #[texture(108, sample_type = "float", filterable = false)]
     pub mip_atlas: Handle<Image>,
+    /// The mean shading normals, one mip level per level, with their trilinear sampler,
+    /// read by footprint-aware tracing at the traced level
+    /// ([`crate::textures::mean_normals_image`]).
+    #[texture(109)]
+    #[sampler(110)]
+    pub mean_normals: Handle<Image>,
 }
 
 impl DepthReliefExtension {
@@ -197,6 +209,7 @@ impl DepthReliefExtension {
             safe_starts: textures.safe_starts.clone(),
             gather: textures.gather.clone(),
             mip_atlas: textures.mip_atlas.clone(),
+            mean_normals: textures.mean_normals.clone(),
         }
     }
 
@@ -210,6 +223,7 @@ impl DepthReliefExtension {
         self.safe_starts = textures.safe_starts.clone();
         self.gather = textures.gather.clone();
         self.mip_atlas = textures.mip_atlas.clone();
+        self.mean_normals = textures.mean_normals.clone();
     }
 }
 

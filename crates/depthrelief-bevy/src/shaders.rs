@@ -52,7 +52,7 @@ const MIP_ATLAS: &str = "relief_mip_atlas";
 /// footprint-aware `_at` ones), then [`MATERIAL_WGSL`], then `trace_method`, the dispatch on
 /// the key's shader def ([`crate::method_shader_def`]) generated from the method registry,
 /// relief when none is set, and with `DEPTHRELIEF_LOD` its footprint-aware twin
-/// `trace_method_at`.
+/// `trace_method_at` and `method_traces_levels` (whether the hit lies on the traced level).
 #[must_use]
 pub fn material_wgsl() -> String {
     use depthrelief_bake::methods::MethodId;
@@ -66,7 +66,7 @@ pub fn material_wgsl() -> String {
             .filter_map(depthrelief_shaders::lod_entry),
     );
     format!(
-        "#import {LIBRARY_IMPORT_PATH}::{{{}}}\n{MATERIAL_WGSL}\n{}#ifdef DEPTHRELIEF_LOD\n{}#endif\n",
+        "#import {LIBRARY_IMPORT_PATH}::{{{}}}\n{MATERIAL_WGSL}\n{}#ifdef DEPTHRELIEF_LOD\n{}{}#endif\n",
         entries.join(", "),
         depthrelief_shaders::shader_def_dispatch_wgsl(
             "trace_method",
@@ -79,6 +79,11 @@ pub fn material_wgsl() -> String {
             crate::method_shader_def,
             &BINDINGS,
             MIP_ATLAS,
+            MethodId::Relief,
+        ),
+        depthrelief_shaders::shader_def_traces_levels_wgsl(
+            "method_traces_levels",
+            crate::method_shader_def,
             MethodId::Relief,
         )
     )

@@ -1,13 +1,14 @@
 //! The relief's textures as Bevy [`Image`]s: the height field, the depth maps, the min
-//! pyramid, the cone map, the safe starts and the mean mip chain's atlas, in the formats `depthrelief-render` uploads them
-//! in, and the way back from a loaded height image to a [`HeightField`].
+//! pyramid, the cone map, the safe starts, the mean mip chain's atlas and the mean shading
+//! normals, in the formats `depthrelief-render` uploads them in, and the way back from a loaded
+//! height image to a [`HeightField`].
 
 use bevy::asset::{Assets, Handle, RenderAssetUsages};
 use bevy::image::{Image, ImageAddressMode, ImageFilterMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::render::render_resource::{
     Extent3d, TextureDimension, TextureFormat, TextureViewDescriptor, TextureViewDimension,
 };
-use depthrelief_bake::baked::{ConeMap, MeanMips, MinPyramid, SafeStarts};
+use depthrelief_bake::baked::{ConeMap, MeanMips, MeanNormals, MinPyramid, SafeStarts};
 use depthrelief_bake::load::Convention;
 use depthrelief_bake::methods::Precomputed;
 use depthrelief_bake::{Addressing, DepthMapSet, HeightError, HeightField};
@@ -60,6 +61,8 @@ pub struct ReliefTextures {
     pub gather: Handle<Image>,
     /// The mean mip chain's atlas ([`mip_atlas_image`]), for footprint-aware tracing.
     pub mip_atlas: Handle<Image>,
+    /// The mean shading normals ([`mean_normals_image`]), for footprint-aware shading.
+    pub mean_normals: Handle<Image>,
     /// Their layout.
     pub layout: ReliefLayout,
 }
@@ -77,6 +80,10 @@ pub struct ReliefData {
     pub cones: Option<ConeMap>,
     /// Its safe starts, if baked.
     pub starts: Option<SafeStarts>,
+    /// Its mean shading normals at the material's depth scale (`MeanNormals::build`), the
+    /// normal a footprint-aware trace shades with at its level. Without them every level
+    /// shades with level 0's normal at the hit.
+    pub normals: Option<MeanNormals>,
 }
 
 impl ReliefData {
@@ -141,6 +148,9 @@ impl ReliefTextures {
             ),
             gather: images.add(gather_image()),
             mip_atlas: images.add(mip_atlas_image(&data.field)),
+            mean_normals: images.add(data.normals.as_ref().map_or_else(flat_normals_image, |n| {
+                mean_normals_image(n, data.field.addressing())
+            })),
             layout: data.layout(),
         }
     }
@@ -155,6 +165,7 @@ impl ReliefTextures {
             safe_starts: images.add(placeholder_u32_array()),
             gather: images.add(gather_image()),
             mip_atlas: images.add(placeholder(TextureFormat::R32Float, 4)),
+            mean_normals: images.add(flat_normals_image()),
             layout: ReliefLayout::default(),
         }
     }
@@ -229,6 +240,56 @@ pub fn mip_atlas_image(field: &HeightField) -> Image {
         bytemuck::cast_slice(&atlas.texels).to_vec(),
         TextureFormat::R32Float,
     )
+}
+
+/// The mean shading normals (`MeanNormals`: level 0 the per-texel normals, each level above
+/// the mean of the four below, not renormalised) as one `Rgba16Float` image with a mip level per
+/// level, `(x, y, z, 0)` in the tangent frame, and a trilinear sampler addressed as the height
+/// field (`addressing`, the field's): what the shader's `mean_normal` reads
+/// (`depthrelief-render` uploads the same).
+#[must_use]
+pub fn mean_normals_image(normals: &MeanNormals, addressing: Addressing) -> Image {
+    let (w, h, _) = normals.level(0);
+    let mut bytes = Vec::new();
+    for l in 0..=normals.top() {
+        let (_, _, texels) = normals.level(l);
+        for n in texels {
+            for c in [n[0], n[1], n[2], 0.0] {
+                bytes.extend(f32_to_f16(c).to_le_bytes());
+            }
+        }
+    }
+    let mut image = image_2d(w, h, 1, bytes, TextureFormat::Rgba16Float);
+    image.texture_descriptor.mip_level_count = normals.top() + 1;
+    image.sampler = normals_sampler(addressing);
+    image
+}
+
+/// The one-level chain of the flat normal `(0, 0, 1)`: with it the shader's `mean_normal` is
+/// level 0's normal at every level.
+fn flat_normals_image() -> Image {
+    let bytes = [0.0, 0.0, 1.0, 0.0]
+        .into_iter()
+        .flat_map(|c: f32| f32_to_f16(c).to_le_bytes())
+        .collect();
+    let mut image = image_2d(1, 1, 1, bytes, TextureFormat::Rgba16Float);
+    image.sampler = normals_sampler(Addressing::Wrap);
+    image
+}
+
+/// Linear in uv and between mip levels, repeating or clamped as `addressing` says.
+fn normals_sampler(addressing: Addressing) -> ImageSampler {
+    let mode = match addressing {
+        Addressing::Wrap => ImageAddressMode::Repeat,
+        Addressing::Clamp => ImageAddressMode::ClampToEdge,
+    };
+    ImageSampler::Descriptor(ImageSamplerDescriptor {
+        label: Some("depthrelief mean normals".to_owned()),
+        address_mode_u: mode,
+        address_mode_v: mode,
+        address_mode_w: mode,
+        ..ImageSamplerDescriptor::linear()
+    })
 }
 
 /// The height field as a depth map for Bevy's own parallax mapping

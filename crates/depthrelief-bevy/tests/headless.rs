@@ -26,6 +26,10 @@
 //! Bevy's deferred renderer (the material's `OpaqueRendererMethod::Deferred`, a deferred
 //! prepass on the camera) must give the forward frame, within 1 % in every channel, on ≥ 99 %
 //! of the pixels; another method's deferred frame must not.
+//!
+//! Footprint-aware, each pixel's hit must agree with the CPU's trace at the pixel's level, and
+//! its shading normal with the CPU's mean normal of the level the hit lies on (within a degree
+//! on ≥ 99 % of the traced pixels); level 0's hits and normals must not.
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -42,7 +46,8 @@ use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
-use depthrelief_bevy::bake_crate::baked::{MeanMips, MinPyramid, SafeStarts};
+use depthrelief_bevy::bake_crate::baked::{MeanMips, MeanNormals, MinPyramid, SafeStarts};
+use depthrelief_bevy::bake_crate::horizon::mean_normal;
 use depthrelief_bevy::bake_crate::load::{self, Convention};
 use depthrelief_bevy::bake_crate::lod::{footprint_texels, LodParams};
 use depthrelief_bevy::bake_crate::methods::{Method, MethodId, Precomputed, Tracer};
@@ -1111,6 +1116,108 @@ fn footprint_aware_tracing_matches_the_cpu_at_each_pixels_level() {
             assert!(
                 share0 < 0.99,
                 "{}: the CPU at level 0 agrees too ({:.3} %): the test cannot fail",
+                case.method.name(),
+                share0 * 100.0
+            );
+        }
+    }
+}
+
+/// Largest angle between the GPU's and the CPU's shading normal at which they agree. The GPU
+/// reads the mean normals through its trilinear filter (lavapipe weighs with 8 fractional
+/// bits) from `f16` texels (11-bit mantissa), and its hit lies within a float rounding of the
+/// CPU's: a degree holds those, where a level off (level 0's normal against level 1's mean)
+/// is tens of degrees on the rocks.
+const NORMAL_TOLERANCE_DEG: f32 = 1.0;
+
+/// Share of the traced pixels (not faded out) whose GPU shading normal (`ReliefDisplay::Normal`)
+/// lies within [`NORMAL_TOLERANCE_DEG`] of the CPU's at the CPU's hit: the mean normal of the
+/// level the hit lies on (`horizon::mean_normal` at the pixel's level for the methods that trace
+/// levels, level 0 for the exact ones), or level 0's normal with `level0`; and the count.
+fn normal_agreement(
+    image: &Image,
+    field: &HeightField,
+    method: Method,
+    lod: LodParams,
+    level0: bool,
+) -> (f64, usize) {
+    let normals = MeanNormals::build(field, DEPTH_SCALE);
+    let cos_tol = NORMAL_TOLERANCE_DEG.to_radians().cos();
+    with_tracer(field, method, DEPTH_SCALE, |tracer| {
+        let frame = plane_frame();
+        let (mut traced, mut good) = (0usize, 0usize);
+        for (x, y, px, ray) in relief_pixels(image, &frame, DEPTH_SCALE) {
+            let l = lod.lod(pixel_footprint(x, y, &frame, field));
+            if l.fade >= 1.0 {
+                continue;
+            }
+            traced += 1;
+            let t = tracer.trace_at_level(&ray, l.level).expect("mips");
+            let uv = ray.uv_at(t.hit_d * (1.0 - l.fade));
+            let level = if tracer.traces_levels() && !level0 {
+                l.level
+            } else {
+                0.0
+            };
+            let cpu = mean_normal(field, &normals, level, uv, DEPTH_SCALE).normalize();
+            let gpu = depthrelief_bevy::bake_crate::glam::Vec3::new(px[0], px[1], px[2]);
+            if gpu.normalize_or_zero().dot(cpu) >= cos_tol {
+                good += 1;
+            }
+        }
+        (good as f64 / traced.max(1) as f64, traced)
+    })
+}
+
+/// Footprint-aware, the relief shades with the mean normal of the level its hit lies on: the
+/// GPU's normal agrees with the CPU's on ≥ 99 % of the traced pixels, for relief (which traces
+/// the pixel's level) and depthmap-exact (level 0, exactly); relief's against level 0's normal
+/// must not agree.
+#[test]
+fn footprint_aware_shading_uses_the_mean_normal_of_the_traced_level() {
+    require_vulkan();
+    let lod = LodParams {
+        bias: 0.0,
+        fade_start: 2.0,
+        fade_width: 1.0,
+    };
+    let cases: Vec<Case> = [MethodId::Relief, MethodId::DepthMapExact]
+        .into_iter()
+        .map(|id| Case {
+            lod: Some(lod),
+            ..Case::of(id)
+        })
+        .collect();
+    let images = render(Run {
+        cases: cases.clone(),
+        display: ReliefDisplay::Normal,
+        prepass: false,
+        light: None,
+        deferred: false,
+    });
+    assert_eq!(images.len(), cases.len(), "expected one capture per case");
+    let field = rocks();
+    for (k, image) in &images {
+        let case = cases[*k];
+        let (share, traced) = normal_agreement(image, &field, case.method, lod, false);
+        let (share0, _) = normal_agreement(image, &field, case.method, lod, true);
+        println!(
+            "{} footprint-aware: shading normal within {NORMAL_TOLERANCE_DEG}° of the CPU's on {:.3} % of {traced} traced pixels; of level 0's normal on {:.3} %",
+            case.method.name(),
+            share * 100.0,
+            share0 * 100.0
+        );
+        assert!(traced > (SIZE * SIZE / 4) as usize, "too few pixels");
+        assert!(
+            share >= 0.99,
+            "{}: the shading normal agrees with the CPU's on only {:.3} %",
+            case.method.name(),
+            share * 100.0
+        );
+        if !case.method.info().exact {
+            assert!(
+                share0 < 0.9,
+                "{}: level 0's normal agrees too ({:.3} %): the test cannot fail",
                 case.method.name(),
                 share0 * 100.0
             );

@@ -68,7 +68,8 @@ pub use uniforms::{AoMode, Display, MethodUniforms, ReliefUniforms, ShadowMode};
 pub use wgsl::{
     entry_call, fragment_entry, heatmap_table_wgsl, library_wgsl, light_fragment_entry, lod_entry,
     lod_entry_call, method_dispatch_wgsl, pipeline_wgsl, run_function,
-    shader_def_dispatch_lod_wgsl, shader_def_dispatch_wgsl, Bindings, LIBRARY_FILES,
+    shader_def_dispatch_lod_wgsl, shader_def_dispatch_wgsl, shader_def_traces_levels_wgsl,
+    Bindings, LIBRARY_FILES,
 };
 
 /// The `bytemuck` the uniforms are `Pod` of.

@@ -330,6 +330,22 @@ pub fn shader_def_dispatch_lod_wgsl(
     )
 }
 
+/// A WGSL function `fn {name}() -> bool`, dispatched as [`shader_def_dispatch_wgsl`]: whether
+/// the method whose shader def is set traces the levels of the mean mip chain when tracing
+/// footprint-aware (the searching methods, which have a [`lod_entry`]; the exact ones trace
+/// level 0 at every footprint, `Tracer::traces_levels` on the CPU), so a shader shades the hit
+/// with the normal of the surface it lies on.
+#[must_use]
+pub fn shader_def_traces_levels_wgsl(
+    name: &str,
+    def: impl Fn(MethodId) -> String,
+    fallback: MethodId,
+) -> String {
+    def_dispatch(&format!("fn {name}() -> bool"), def, fallback, |id| {
+        lod_entry(id).is_some().to_string()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

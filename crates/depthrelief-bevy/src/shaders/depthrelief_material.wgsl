@@ -45,7 +45,7 @@
 #endif
 #import depthrelief::library::{
     ViewRay, Trace, MethodUniforms, view_ray_from_tangent, tangent_normal, heatmap_color,
-    srgb_to_linear, Lod, Surface, lod_of, footprint_texels, surface_at_level,
+    srgb_to_linear, Lod, Surface, lod_of, footprint_texels, surface_at_level, mean_normal,
 }
 
 /// WGSL twin of `depthrelief_bevy::DepthReliefUniform` (the same 96 bytes: its first 16 fields
@@ -66,7 +66,8 @@ struct DepthReliefUniform {
 /// height fetches, of the depth-map fetches, of both, the hit record (fract(u), fract(v), d, 1),
 /// the depths (prepass depth, hit depth, 0, 1) and the shadow at the hit of the first
 /// directional light, or without one of the first point or spot light of the hit's cluster
-/// (shadow, d, 0, 1), the view ray (fract(entry), slope) for tests and tools.
+/// (shadow, d, 0, 1), the view ray (fract(entry), slope) for tests and tools, the relief's
+/// shading normal at the hit in the tangent frame (x, y, z, 1).
 const DISPLAY_SHADED: u32 = 0u;
 const DISPLAY_HEIGHT_FETCHES: u32 = 1u;
 const DISPLAY_DEPTHMAP_FETCHES: u32 = 2u;
@@ -76,6 +77,7 @@ const DISPLAY_PREPASS_DEPTH: u32 = 5u;
 const DISPLAY_SHADOW: u32 = 6u;
 const DISPLAY_RAY: u32 = 7u;
 const DISPLAY_RAY_LOW: u32 = 8u;
+const DISPLAY_NORMAL: u32 = 9u;
 
 /// `x` rounded to the nearest `f16` (what an `Rgba16Float` target stores exactly).
 fn f16_round(x: vec4<f32>) -> vec4<f32> {
@@ -98,6 +100,10 @@ fn f16_round(x: vec4<f32>) -> vec4<f32> {
 @group(#{MATERIAL_BIND_GROUP}) @binding(106) var gather_sampler: sampler;
 /// The mean mip chain's atlas (R32Float, lod.wgsl), gathered: read with DEPTHRELIEF_LOD.
 @group(#{MATERIAL_BIND_GROUP}) @binding(108) var relief_mip_atlas: texture_2d<f32>;
+/// The mean shading normals, one mip level per level (Rgba16Float), and their trilinear
+/// sampler: read with DEPTHRELIEF_LOD.
+@group(#{MATERIAL_BIND_GROUP}) @binding(109) var relief_mean_normals: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(110) var relief_normal_sampler: sampler;
 
 /// The height field's addressing as a constant of the pipeline (DEPTHRELIEF_CLAMP, from the
 /// layout; the uniform holds the same): every texel read and every cell of the pyramid walks
@@ -111,20 +117,34 @@ const RELIEF_ADDRESSING: u32 = 0u;
 /// The trace of the method the key's shader def selects (`trace_method`, generated from the
 /// method registry by `depthrelief_bevy::shaders::material_wgsl`). Without the bracket start in
 /// the key the depth maps' single bin is compiled alone (as depthrelief-render's BRACKET_START
-/// override does). With DEPTHRELIEF_LOD, `trace_method_at` on the surface at the pixel's
-/// level.
-fn run_trace(ray: ViewRay, lod: Lod) -> Trace {
+/// override does). With DEPTHRELIEF_LOD, `trace_method_at` on surface `s`, the pixel's level
+/// (the searching methods trace it, the exact ones level 0).
+fn run_trace(ray: ViewRay, s: Surface) -> Trace {
     var p = relief.method;
     p.addressing = RELIEF_ADDRESSING;
 #ifndef DEPTHRELIEF_BRACKET_START
     p.start_filter = 0u;
 #endif
 #ifdef DEPTHRELIEF_LOD
-    // The surface at the pixel's level (`trace_method_at`: the searching methods trace it,
-    // the exact ones level 0).
-    return trace_method_at(ray, p, surface_at_level(vec2<i32>(textureDimensions(relief_height)), lod.level));
+    return trace_method_at(ray, p, s);
 #else
     return trace_method(ray, p);
+#endif
+}
+
+/// The relief's shading normal in the tangent frame at hit uv `uv` of a trace of surface `s`:
+/// with DEPTHRELIEF_LOD the mean normal of the level the hit lies on (`mean_normal`: the traced
+/// level for the searching methods, level 0 for the exact ones, as the CPU's `lod_pixel`
+/// shades), else level 0's exact normal. Unit length.
+fn relief_normal_t(uv: vec2<f32>, s: Surface) -> vec3<f32> {
+#ifdef DEPTHRELIEF_LOD
+    var level = 0.0;
+    if method_traces_levels() {
+        level = s.level;
+    }
+    return normalize(mean_normal(relief_height, gather_sampler, relief_mean_normals, relief_normal_sampler, level, uv, relief.method.depth_scale, RELIEF_ADDRESSING));
+#else
+    return tangent_normal(relief_height, gather_sampler, uv, relief.method.depth_scale, RELIEF_ADDRESSING);
 #endif
 }
 
@@ -151,6 +171,8 @@ struct ReliefHit {
     uv: vec2<f32>,
     /// The relief's unit world normal at the hit.
     normal: vec3<f32>,
+    /// The same in the tangent frame (T along +u, B along +v, N).
+    normal_t: vec3<f32>,
     /// The hit's world position.
     world: vec3<f32>,
     /// How far the relief has faded into the polygon (footprint-aware tracing; 0 without):
@@ -186,16 +208,22 @@ fn relief_hit(uv: vec2<f32>, world: vec3<f32>, world_normal: vec3<f32>, world_ta
     let v_world = view_direction(world);
     let v_t = vec3<f32>(dot(v_world, t), dot(v_world, b), dot(v_world, n));
 
-    var h = ReliefHit(ViewRay(uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), uv, n, world, lod.fade);
+    var h = ReliefHit(ViewRay(uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), uv, n, vec3<f32>(0.0, 0.0, 1.0), world, lod.fade);
     if v_t.z < 0.0 {
         let ray = view_ray_from_tangent(uv, normalize(v_t), relief.method.depth_scale);
         h.ray = ray;
         // Faded out: the polygon itself, nothing traced.
         if lod.fade < 1.0 {
-            h.trace = run_trace(ray, lod);
+#ifdef DEPTHRELIEF_LOD
+            let s = surface_at_level(vec2<i32>(textureDimensions(relief_height)), lod.level);
+#else
+            let s = Surface(vec4<i32>(0), vec4<i32>(0), 0.0, 0.0);
+#endif
+            h.trace = run_trace(ray, s);
             h.trace.hit_d = h.trace.hit_d * (1.0 - lod.fade);
             h.uv = ray.entry + ray.slope * h.trace.hit_d;
-            let nt = tangent_normal(relief_height, gather_sampler, h.uv, relief.method.depth_scale, RELIEF_ADDRESSING);
+            let nt = relief_normal_t(h.uv, s);
+            h.normal_t = nt;
             h.normal = normalize(t * nt.x + b * nt.y + n * nt.z);
             let dist = h.trace.hit_d * relief.method.depth_scale * world_per_uv / max(-v_t.z, 1e-4);
             h.world = world + v_world * dist;
@@ -250,7 +278,7 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
     var in = vertex_output;
 #ifdef DEPTHRELIEF_FLAT_PREPASS
     // The polygon, as Bevy's own prepass holds it (no trace).
-    var h = ReliefHit(ViewRay(in.uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), in.uv, vec3<f32>(0.0, 0.0, 1.0), in.world_position.xyz, 0.0);
+    var h = ReliefHit(ViewRay(in.uv, vec2<f32>(0.0)), Trace(0.0, 0u, 0u), in.uv, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), in.world_position.xyz, 0.0);
 #ifdef NORMAL_PREPASS_OR_DEFERRED_PREPASS
     h.normal = normalize(in.world_normal);
 #endif
@@ -317,6 +345,9 @@ fn fragment(vertex_output: VertexOutput, @builtin(front_facing) is_front: bool) 
         return out;
     } else if relief.display == DISPLAY_RAY {
         out.color = f16_round(vec4<f32>(fract(h.ray.entry), h.ray.slope));
+        return out;
+    } else if relief.display == DISPLAY_NORMAL {
+        out.color = vec4<f32>(h.normal_t, 1.0);
         return out;
     } else if relief.display == DISPLAY_RAY_LOW {
         let ray = vec4<f32>(fract(h.ray.entry), h.ray.slope);
