@@ -557,6 +557,11 @@ fn steps(job: &Job) -> Vec<Step> {
             Step::Capture { k: 0, ray: None },
         ];
     }
+    // The plugin's pipeline first: `PipelineReadiness` waits for one of the material's
+    // pipelines, which the plain material alone never queues.
+    if let Some(k) = job.series.iter().position(|s| s.plugin_method().is_some()) {
+        v.push(Step::Prepare(k));
+    }
     v.extend((0..n).map(|k| Step::Capture { k, ray: None }));
     v.extend((0..n).map(Step::Prepare));
     v.push(Step::Time);
@@ -607,8 +612,12 @@ fn drive(
     match step {
         Step::Capture { k, ray } => {
             let captured = shared.0.lock().unwrap().images.len();
-            // Captures are stored in plan order: step i's is image i.
-            if captured > state.step {
+            // Captures are stored in plan order: the i-th capture step's is image i.
+            let index = plan[..state.step]
+                .iter()
+                .filter(|s| matches!(s, Step::Capture { .. }))
+                .count();
+            if captured > index {
                 state.step += 1;
                 state.entered = false;
                 return;
@@ -639,7 +648,6 @@ fn drive(
             // One screenshot in flight at a time (each holds a frame's copy until it lands).
             if state.frames >= 3 && state.frames.is_multiple_of(16) && readiness.ready() {
                 let shared = shared.0.clone();
-                let index = state.step;
                 commands
                     .spawn(Screenshot::image(scene.target.clone()))
                     .observe(move |ev: On<ScreenshotCaptured>| {
