@@ -109,9 +109,15 @@ enum Series {
     Lod(MethodId),
 }
 
-/// The methods drawn footprint-aware by default ([`Series::Lod`]): an exact one and a
-/// searching one (`--series lod-NAME` draws any).
-const LOD_METHODS: [MethodId; 2] = [MethodId::DepthMapExact, MethodId::Relief];
+/// The methods drawn footprint-aware by default ([`Series::Lod`]): the registry's first
+/// searching method and its first exact one (`--series lod-NAME` draws any).
+fn lod_methods() -> Vec<MethodId> {
+    let gpu = MethodId::gpu_methods();
+    [false, true]
+        .into_iter()
+        .filter_map(|exact| gpu.iter().copied().find(|m| m.info().exact == exact))
+        .collect()
+}
 
 impl Series {
     fn label(self) -> String {
@@ -167,7 +173,7 @@ fn all_series() -> Vec<Series> {
     s.extend(OCCLUSION_LAYERS.iter().map(|&n| Series::BevyOcclusion(n)));
     s.push(Series::BevyRelief(BEVY_RELIEF_STEPS));
     s.extend(MethodId::gpu_methods().into_iter().map(Series::Plugin));
-    s.extend(LOD_METHODS.into_iter().map(Series::Lod));
+    s.extend(lod_methods().into_iter().map(Series::Lod));
     s
 }
 
@@ -178,7 +184,7 @@ fn known_series() -> Vec<Series> {
     s.extend(
         MethodId::gpu_methods()
             .into_iter()
-            .filter(|m| !LOD_METHODS.contains(m))
+            .filter(|m| !lod_methods().contains(m))
             .map(Series::Lod),
     );
     s
@@ -1205,6 +1211,14 @@ fn main() -> anyhow::Result<()> {
         bail!("--block: at least 12 frames (10 settle)");
     }
     let rounds = rounds.unwrap_or(if quick { 1 } else { 3 });
+    // The runs wait for the plugin's pipelines (`PipelineReadiness`): one of its series must be
+    // drawn.
+    if !series
+        .iter()
+        .any(|s| matches!(s, Series::Plugin(_) | Series::Lod(_)))
+    {
+        bail!("--series: name at least one of the plugin's methods or lod-NAME series");
+    }
     let rocks_path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/gray_rocks_disp_512.png");
     let rocks = load::load(&rocks_path, Convention::Height)

@@ -277,10 +277,11 @@ pub fn run_bake(
     let cones = job
         .cones
         .map(|kind| ConeMap::build(&field, kind, ConeGenerator::Exact));
+    let normals = MeanNormals::build(&field, job.depth_scale);
     report.seconds = start.elapsed().as_secs_f64();
     Ok((
         ReliefData {
-            normals: Some(MeanNormals::build(&field, job.depth_scale)),
+            normals: Some(normals),
             field,
             maps,
             pyramid,
@@ -313,6 +314,7 @@ fn run_auto_bake(
         starts,
         ..
     } = data;
+    let normals = MeanNormals::build(&field, job.depth_scale);
     let report = ReliefBaked {
         maps_from_cache: false,
         starts_from_cache: false,
@@ -322,7 +324,7 @@ fn run_auto_bake(
     };
     Ok((
         ReliefData {
-            normals: Some(MeanNormals::build(&field, job.depth_scale)),
+            normals: Some(normals),
             field,
             maps: maps.filter(|_| reads.depth_maps),
             pyramid: pyramid.filter(|_| reads.pyramid),

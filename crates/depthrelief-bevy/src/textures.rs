@@ -82,7 +82,8 @@ pub struct ReliefData {
     pub starts: Option<SafeStarts>,
     /// Its mean shading normals at the material's depth scale (`MeanNormals::build`), the
     /// normal a footprint-aware trace shades with at its level. Without them every level
-    /// shades with level 0's normal at the hit.
+    /// shades with level 0's normal at the hit. Built for one depth scale: a material drawn at
+    /// another shades its levels above 0 with normals of the wrong steepness.
     pub normals: Option<MeanNormals>,
 }
 
@@ -259,8 +260,16 @@ pub fn mean_normals_image(normals: &MeanNormals, addressing: Addressing) -> Imag
             }
         }
     }
-    let mut image = image_2d(w, h, 1, bytes, TextureFormat::Rgba16Float);
+    // `Image::new` checks one level's size; the mips follow it in the data (level-major).
+    let mut image = image_2d(
+        w,
+        h,
+        1,
+        vec![0; w as usize * h as usize * 8],
+        TextureFormat::Rgba16Float,
+    );
     image.texture_descriptor.mip_level_count = normals.top() + 1;
+    image.data = Some(bytes);
     image.sampler = normals_sampler(addressing);
     image
 }
@@ -556,6 +565,31 @@ mod tests {
         assert_eq!(f16_to_f32(f32_to_f16(1e6)), f32::INFINITY);
         assert_eq!(f32_to_f16(1.0), 0x3c00);
         assert!(f16_to_f32(f32_to_f16(f32::NAN)).is_nan());
+    }
+
+    /// The mean normals' image holds every level, level 0 first, at 8 bytes a texel, with a
+    /// mip level per level (built in a debug build too: `Image::new` checks level 0's size).
+    #[test]
+    fn the_mean_normals_image_holds_every_level() {
+        let field = depthrelief_bake::builtin::Builtin::Bumps.build(16);
+        let normals = MeanNormals::build(&field, 0.1);
+        let image = mean_normals_image(&normals, field.addressing());
+        let levels = normals.top() + 1;
+        assert_eq!(levels, 5);
+        assert_eq!(image.texture_descriptor.mip_level_count, levels);
+        let texels: usize = (0..levels)
+            .map(|l| {
+                let (w, h, _) = normals.level(l);
+                w as usize * h as usize
+            })
+            .sum();
+        let data = image.data.as_ref().expect("data");
+        assert_eq!(data.len(), texels * 8);
+        // Level 0's first texel, then the top level's one texel at the end.
+        let z = |o: usize| f16_to_f32(u16::from_le_bytes([data[o + 4], data[o + 5]]));
+        assert!((z(0) - normals.level(0).2[0][2]).abs() < 1e-3);
+        let top = normals.level(levels - 1).2[0];
+        assert!((z(data.len() - 8) - top[2]).abs() < 1e-3);
     }
 
     fn image(width: u32, height: u32, format: TextureFormat, data: Vec<u8>) -> Image {

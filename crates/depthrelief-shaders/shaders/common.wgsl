@@ -53,14 +53,13 @@ fn address(i: i32, n: i32, addressing: u32) -> i32 {
 }
 
 /// The uv at which one textureGather under a repeat sampler reads the 2 x 2 texels from (i, j)
-/// (clamped to -1..n-1 first with clamp addressing; with wrap the sampler's repeat wraps them):
-/// the texel corner between their centres, half a texel from every footprint boundary, so no
-/// rounding of the coordinate can move the footprint (f32 holds (i + 1) / n to a relative
-/// 2^-24, a thousandth of a texel at a thousand tiles from the origin).
+/// (wrapped into the texture first, or clamped to -1..n-1): the texel corner between their
+/// centres, half a texel from every footprint boundary, so no rounding of the coordinate can
+/// move the footprint.
 fn gather_uv(i: i32, j: i32, size: vec2<i32>, addressing: u32) -> vec2<f32> {
-    var ij = vec2<i32>(i, j);
-    if addressing != ADDRESS_WRAP {
-        ij = vec2<i32>(clamp(i, -1, size.x - 1), clamp(j, -1, size.y - 1));
+    var ij = vec2<i32>(clamp(i, -1, size.x - 1), clamp(j, -1, size.y - 1));
+    if addressing == ADDRESS_WRAP {
+        ij = vec2<i32>(wrap_index(i, size.x), wrap_index(j, size.y));
     }
     return vec2<f32>(ij + vec2<i32>(1)) * (1.0 / vec2<f32>(size));
 }
@@ -97,22 +96,25 @@ struct BilinearCell {
 }
 
 /// Twin of `HeightField::bilinear_cell`: x = u W - 0.5, i = floor(x), weights x - i, the four
-/// texels by one gather with the addressing mode. With wrap the gather's corner is
-/// (i + 1) / W in floats, without the integer round trip (the corner `gather_uv` takes, the
-/// repeat sampler wrapping it); one gather either way, as a SIMD CPU driver runs both sides of
-/// a branch.
+/// texels by one gather with the addressing mode. With wrap the gather's corner, i + 1, is
+/// wrapped in floats (i + 1 - W floor((i + 1) / W): exact for whole numbers below 2^24, in
+/// 0..=W, a corner the repeat sampler reads as `gather_uv`'s) without the integer round trip;
+/// one gather either way, as a SIMD CPU driver runs both sides of a branch.
 fn bilinear_cell(height: texture_2d<f32>, gather_sampler: sampler, uv: vec2<f32>, addressing: u32) -> BilinearCell {
     let size = vec2<i32>(textureDimensions(height));
     let fsize = vec2<f32>(size);
+    let inv = 1.0 / fsize;
     let x = uv.x * fsize.x - 0.5;
     let y = uv.y * fsize.y - 0.5;
     let x0 = floor(x);
     let y0 = floor(y);
     let i = i32(x0);
     let j = i32(y0);
-    var corner = (vec2<f32>(x0, y0) + vec2<f32>(1.0)) * (1.0 / fsize);
+    let n = vec2<f32>(x0, y0) + vec2<f32>(1.0);
+    var corner = (n - fsize * floor(n * inv)) * inv;
     if addressing != ADDRESS_WRAP {
-        corner = gather_uv(i, j, size, addressing);
+        // `gather_uv`'s clamp, without its wrap (which a SIMD driver would run here too).
+        corner = vec2<f32>(clamp(vec2<i32>(i, j), vec2<i32>(-1), size - vec2<i32>(1)) + vec2<i32>(1)) * inv;
     }
     let h = gathered_corners(textureGather(0, height, gather_sampler, corner), i, j, size, addressing);
     return BilinearCell(h, vec2<f32>(x - x0, y - y0));

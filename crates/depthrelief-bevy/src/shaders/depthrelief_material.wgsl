@@ -45,7 +45,8 @@
 #endif
 #import depthrelief::library::{
     ViewRay, Trace, MethodUniforms, view_ray_from_tangent, tangent_normal, heatmap_color,
-    srgb_to_linear, Lod, Surface, lod_of, footprint_texels, surface_at_level, mean_normal,
+    srgb_to_linear, Lod, Surface, lod_of, footprint_texels, surface_at_level, surface_base,
+    mean_normal,
 }
 
 /// WGSL twin of `depthrelief_bevy::DepthReliefUniform` (the same 96 bytes: its first 16 fields
@@ -217,7 +218,7 @@ fn relief_hit(uv: vec2<f32>, world: vec3<f32>, world_normal: vec3<f32>, world_ta
 #ifdef DEPTHRELIEF_LOD
             let s = surface_at_level(vec2<i32>(textureDimensions(relief_height)), lod.level);
 #else
-            let s = Surface(vec4<i32>(0), vec4<i32>(0), 0.0, 0.0);
+            let s = surface_base();
 #endif
             h.trace = run_trace(ray, s);
             h.trace.hit_d = h.trace.hit_d * (1.0 - lod.fade);
