@@ -260,16 +260,14 @@ pub fn mean_normals_image(normals: &MeanNormals, addressing: Addressing) -> Imag
             }
         }
     }
-    // `Image::new` checks one level's size; the mips follow it in the data (level-major).
-    let mut image = image_2d(
+    let mut image = mip_chain_image(
         w,
         h,
-        1,
-        vec![0; w as usize * h as usize * 8],
+        normals.top() + 1,
+        bytes,
         TextureFormat::Rgba16Float,
+        8,
     );
-    image.texture_descriptor.mip_level_count = normals.top() + 1;
-    image.data = Some(bytes);
     image.sampler = normals_sampler(addressing);
     image
 }
@@ -406,15 +404,28 @@ pub fn pyramid_image(pyramid: &MinPyramid) -> Image {
         data.extend_from_slice(bytemuck::cast_slice(&level.mins));
     }
     let (w, h) = (levels[0].width, levels[0].height);
+    mip_chain_image(w, h, levels.len() as u32, data, TextureFormat::R32Float, 4)
+}
+
+/// A 2D image of `mips` mip levels whose `data` holds every level, level 0 (`width` ×
+/// `height`) first, at `texel_bytes` a texel.
+fn mip_chain_image(
+    width: u32,
+    height: u32,
+    mips: u32,
+    data: Vec<u8>,
+    format: TextureFormat,
+    texel_bytes: usize,
+) -> Image {
     // `Image::new` checks one level's size; the mips follow it in the data (level-major).
     let mut image = image_2d(
-        w,
-        h,
+        width,
+        height,
         1,
-        vec![0; w as usize * h as usize * 4],
-        TextureFormat::R32Float,
+        vec![0; width as usize * height as usize * texel_bytes],
+        format,
     );
-    image.texture_descriptor.mip_level_count = levels.len() as u32;
+    image.texture_descriptor.mip_level_count = mips;
     image.data = Some(data);
     image
 }
